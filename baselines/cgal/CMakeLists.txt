@@ -1,0 +1,1 @@
+# CGAL baselines: placeholder.

@@ -1,0 +1,155 @@
+"""Cases as plug-in components: a name, typed parameters with defaults, and ``build``.
+
+A case spec on the command line is ``name:key=value,key=value`` (``name`` alone takes the
+defaults). A case that cannot be built here (a missing model file, say) raises :class:`Skip`
+with the reason; the harness records it as skipped and goes on.
+
+To add a case, write a module in ``cases/`` with a subclass of :class:`Case` decorated with
+:func:`register`, and import the module in ``cases/__init__.py``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+
+from harness.tree import Node, format_tree, primitives
+
+__all__ = ["Case", "CaseInstance", "Skip", "register", "CASES", "build_case", "parse_spec",
+           "format_spec", "case_names"]
+
+
+class Skip(Exception):
+    """This case cannot be built here; the message says why (e.g. a model file is missing)."""
+
+
+@dataclass
+class CaseInstance:
+    """A built case: the tree with its meshes, and what Sheng's Table 1 reports of it."""
+    name: str
+    params: dict[str, Any]
+    tree: Node
+    description: str = ""
+    warnings: list[str] = field(default_factory=list)
+
+    @property
+    def spec(self) -> str:
+        return format_spec(self.name, self.params)
+
+    @property
+    def stats(self) -> dict[str, int]:
+        faces = [p.n_faces for p in primitives(self.tree)]
+        return {
+            "n_primitives": len(faces),
+            "faces_total": int(sum(faces)),
+            "faces_min": int(min(faces)) if faces else 0,
+            "faces_max": int(max(faces)) if faces else 0,
+        }
+
+    @property
+    def tree_text(self) -> str:
+        return format_tree(self.tree)
+
+
+class Case:
+    """Base class for a case.
+
+    ``params`` maps each parameter name to ``(default, converter, help)``; the converter turns
+    the text of the spec into the value (``int``, ``float``, ``str``...).
+    """
+    name: str = "?"
+    description: str = ""
+    params: dict[str, tuple[Any, Callable[[str], Any], str]] = {}
+
+    def build(self, **params: Any) -> CaseInstance:
+        raise NotImplementedError
+
+    def resolve(self, given: dict[str, str]) -> dict[str, Any]:
+        unknown = set(given) - set(self.params)
+        if unknown:
+            raise ValueError(f"case {self.name!r} has no parameter(s) {', '.join(sorted(unknown))}; "
+                             f"it takes {', '.join(self.params) or 'none'}")
+        out = {}
+        for key, (default, conv, _) in self.params.items():
+            if key in given:
+                try:
+                    out[key] = conv(given[key])
+                except Exception as exc:
+                    raise ValueError(f"case {self.name!r}: bad value {given[key]!r} for {key}: {exc}") from exc
+            else:
+                out[key] = default
+        return out
+
+
+CASES: dict[str, Case] = {}
+
+
+def register(cls: type[Case]) -> type[Case]:
+    CASES[cls.name] = cls()
+    return cls
+
+
+def case_names() -> list[str]:
+    return list(CASES)
+
+
+def parse_spec(spec: str) -> tuple[str, dict[str, str]]:
+    """``"ring_spheres:n=20,op=union"`` -> ``("ring_spheres", {"n": "20", "op": "union"})``."""
+    name, _, rest = spec.partition(":")
+    params: dict[str, str] = {}
+    if rest.strip():
+        for part in _split_params(rest):
+            key, eq, val = part.partition("=")
+            if not eq:
+                raise ValueError(f"case spec {spec!r}: {part!r} is not key=value")
+            params[key.strip()] = val.strip()
+    return name.strip(), params
+
+
+def _split_params(rest: str) -> list[str]:
+    """Split on commas that are not inside parentheses or quotes (tree values contain both)."""
+    parts, depth, quote, cur = [], 0, False, []
+    for ch in rest:
+        if ch == "'":
+            quote = not quote
+        elif not quote and ch == "(":
+            depth += 1
+        elif not quote and ch == ")":
+            depth -= 1
+        if ch == "," and depth == 0 and not quote:
+            parts.append("".join(cur))
+            cur = []
+        else:
+            cur.append(ch)
+    parts.append("".join(cur))
+    return [p for p in parts if p.strip()]
+
+
+def format_spec(name: str, params: dict[str, Any]) -> str:
+    if not params:
+        return name
+    return name + ":" + ",".join(f"{k}={_fmt(v)}" for k, v in params.items())
+
+
+def _fmt(v: Any) -> str:
+    if isinstance(v, float) and v.is_integer():
+        return repr(v)
+    return str(v)
+
+
+def build_case(spec: str) -> CaseInstance:
+    """Build a case from its spec. Raises KeyError (unknown case), ValueError (bad parameter)
+    or :class:`Skip`."""
+    name, given = parse_spec(spec)
+    if name not in CASES:
+        raise KeyError(f"unknown case {name!r}; known: {', '.join(CASES)}")
+    case = CASES[name]
+    params = case.resolve(given)
+    inst = case.build(**params)
+    inst.name, inst.params = name, params
+    return inst
+
+
+def as_float64(V) -> np.ndarray:
+    return np.ascontiguousarray(V, dtype=np.float64)

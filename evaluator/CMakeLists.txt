@@ -1,0 +1,1 @@
+# ncsg: placeholder until the evaluator lands.

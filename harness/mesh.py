@@ -1,0 +1,134 @@
+"""Checks on triangle meshes: topology (closed, oriented, edge-manifold), volume, and the
+validation of a primitive before it is handed to an evaluator.
+
+All functions take ``V`` (#V by 3 float64) and ``F`` (#F by 3 integer) arrays.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, asdict
+
+import numpy as np
+
+__all__ = ["MeshReport", "inspect_mesh", "signed_volume", "validate_primitive",
+           "InvalidInput", "bbox_diagonal", "merge_duplicate_vertices"]
+
+
+class InvalidInput(ValueError):
+    """A primitive the harness refuses, with a message naming the primitive and the defect."""
+
+
+@dataclass
+class MeshReport:
+    n_vertices: int
+    n_faces: int
+    boundary_edges: int          # undirected edges used by exactly one face
+    unpaired_edges: int          # undirected edges whose two directions are used unequally often
+    nonmanifold_edges: int       # undirected edges used by more than two faces
+    degenerate_faces: int        # faces with a repeated vertex index
+    closed: bool                 # no boundary edges
+    oriented: bool               # every directed edge u->v matched by as many v->u
+    manifold: bool               # every edge used by exactly two faces
+    volume: float                # signed volume (negative: inside-out)
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def _edge_counts(F: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per undirected edge (u < v): the count of u->v uses and of v->u uses."""
+    if len(F) == 0:
+        z = np.zeros(0, dtype=np.int64)
+        return z, z, z
+    e = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]).astype(np.int64)
+    fwd = e[:, 0] < e[:, 1]
+    lo = np.where(fwd, e[:, 0], e[:, 1])
+    hi = np.where(fwd, e[:, 1], e[:, 0])
+    key = lo * (int(e.max()) + 1) + hi
+    uniq, inv = np.unique(key, return_inverse=True)
+    n_fwd = np.bincount(inv, weights=fwd, minlength=len(uniq)).astype(np.int64)
+    n_all = np.bincount(inv, minlength=len(uniq)).astype(np.int64)
+    return uniq, n_fwd, n_all - n_fwd
+
+
+def signed_volume(V: np.ndarray, F: np.ndarray) -> float:
+    """Signed volume by the divergence theorem (positive for outward-facing triangles)."""
+    if len(F) == 0:
+        return 0.0
+    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    # Translate to the bounding-box centre first so the sum is not dominated by cancellation.
+    o = 0.5 * (V.min(axis=0) + V.max(axis=0))
+    a, b, c = a - o, b - o, c - o
+    return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
+
+
+def bbox_diagonal(V: np.ndarray) -> float:
+    if len(V) == 0:
+        return 0.0
+    return float(np.linalg.norm(V.max(axis=0) - V.min(axis=0)))
+
+
+def inspect_mesh(V: np.ndarray, F: np.ndarray) -> MeshReport:
+    """Topology and volume of a mesh, on its indices as given (no vertex merging)."""
+    V = np.asarray(V, dtype=np.float64).reshape(-1, 3)
+    F = np.asarray(F, dtype=np.int64).reshape(-1, 3)
+    degenerate = int(np.count_nonzero((F[:, 0] == F[:, 1]) | (F[:, 1] == F[:, 2]) | (F[:, 2] == F[:, 0])))
+    _, n_fwd, n_bwd = _edge_counts(F)
+    total = n_fwd + n_bwd
+    boundary = int(np.count_nonzero(total == 1))
+    unpaired = int(np.count_nonzero(n_fwd != n_bwd))
+    nonmanifold = int(np.count_nonzero(total > 2))
+    ok_idx = len(F) == 0 or (F.min() >= 0 and F.max() < len(V))
+    vol = signed_volume(V, F) if ok_idx and np.isfinite(V).all() else float("nan")
+    return MeshReport(
+        n_vertices=int(len(V)), n_faces=int(len(F)), boundary_edges=boundary,
+        unpaired_edges=unpaired, nonmanifold_edges=nonmanifold, degenerate_faces=degenerate,
+        closed=boundary == 0, oriented=unpaired == 0,
+        manifold=bool(np.all(total == 2)) if len(total) else True, volume=vol,
+    )
+
+
+def validate_primitive(index: int, name: str, V: np.ndarray, F: np.ndarray,
+                       allow_inside_out: bool = False) -> MeshReport:
+    """Raise :class:`InvalidInput` naming primitive ``index`` ``name`` and its first defect.
+
+    Checked in order: shape, non-finite coordinates, out-of-range indices, emptiness, open
+    (boundary edges), inconsistent orientation, inside-out (negative volume; allowed when
+    ``allow_inside_out``, since an inside-out closed mesh denotes a valid unbounded set).
+    """
+    who = f"primitive {index} {name!r}"
+    V = np.asarray(V)
+    F = np.asarray(F)
+    if V.ndim != 2 or V.shape[1] != 3:
+        raise InvalidInput(f"{who}: vertices must be #V by 3, got shape {V.shape}")
+    if F.ndim != 2 or F.shape[1] != 3:
+        raise InvalidInput(f"{who}: faces must be #F by 3, got shape {F.shape}")
+    bad = ~np.isfinite(V).all(axis=1)
+    if bad.any():
+        raise InvalidInput(f"{who}: {int(bad.sum())} vertices with non-finite coordinates "
+                           f"(first: vertex {int(np.argmax(bad))})")
+    if len(F) == 0:
+        raise InvalidInput(f"{who}: no faces")
+    if F.min() < 0 or F.max() >= len(V):
+        n = int(np.count_nonzero((F < 0) | (F >= len(V))))
+        raise InvalidInput(f"{who}: {n} face indices out of range 0..{len(V) - 1}")
+    rep = inspect_mesh(V, F)
+    if rep.boundary_edges:
+        raise InvalidInput(f"{who}: not closed, {rep.boundary_edges} boundary edges")
+    if rep.unpaired_edges:
+        raise InvalidInput(f"{who}: inconsistently oriented, {rep.unpaired_edges} edges used "
+                           f"more often in one direction than the other")
+    if rep.volume < 0 and not allow_inside_out:
+        raise InvalidInput(f"{who}: inside-out (signed volume {rep.volume:.6g} < 0)")
+    return rep
+
+
+def merge_duplicate_vertices(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Merge vertices with bit-identical coordinates; drop faces that become degenerate."""
+    V = np.asarray(V, dtype=np.float64).reshape(-1, 3)
+    F = np.asarray(F, dtype=np.int64).reshape(-1, 3)
+    if len(V) == 0:
+        return V, F
+    uniq, inv = np.unique(V, axis=0, return_inverse=True)
+    F2 = inv.reshape(-1)[F]
+    keep = (F2[:, 0] != F2[:, 1]) & (F2[:, 1] != F2[:, 2]) & (F2[:, 2] != F2[:, 0])
+    return uniq, F2[keep]
