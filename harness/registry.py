@@ -78,3 +78,9 @@ def describe(name: str) -> EvaluatorInfo:
         except Exception:
             pass
         return EvaluatorInfo(name, False, str(exc), "", caps, "")
+
+
+def describe_all() -> list[dict]:
+    """:func:`describe` for every registered evaluator, as dicts (run in a worker by the CLI)."""
+    from dataclasses import asdict
+    return [asdict(describe(n)) for n in EVALUATORS]

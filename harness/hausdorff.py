@@ -1,0 +1,142 @@
+"""Symmetric Hausdorff distance between two triangle meshes, in double precision.
+
+Why not pymeshlab alone: MeshLab's filter computes in single precision (distances come back
+as float32 values, e.g. 0.0010000000474974513 for 1e-3) and ignores distances beyond a
+``maxdist`` cut-off, so it cannot confirm agreement at the 1e-9 (relative) level we ask of an
+exact evaluator. Here samples of each mesh (all vertices, edge midpoints and seeded random
+points on faces) are measured against the other mesh's triangles with an exact candidate
+search: a k-d tree on triangle centroids and a search radius that cannot miss the closest
+triangle. :func:`hausdorff_pymeshlab` is kept as an independent cross-check.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["hausdorff", "point_mesh_distance", "hausdorff_pymeshlab", "sample_surface"]
+
+
+def sample_surface(V: np.ndarray, F: np.ndarray, n_face_samples: int, seed: int = 0) -> np.ndarray:
+    """Vertices used by faces, edge midpoints, and ``n_face_samples`` area-weighted random points."""
+    if len(F) == 0:
+        return np.zeros((0, 3))
+    used = V[np.unique(F)]
+    e = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
+    e = np.unique(np.sort(e, axis=1), axis=0)
+    mids = 0.5 * (V[e[:, 0]] + V[e[:, 1]])
+    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
+    pts = [used, mids]
+    if n_face_samples > 0 and area.sum() > 0:
+        rng = np.random.default_rng(seed)
+        idx = rng.choice(len(F), size=n_face_samples, p=area / area.sum())
+        r1, r2 = rng.random(n_face_samples), rng.random(n_face_samples)
+        flip = r1 + r2 > 1
+        r1[flip], r2[flip] = 1 - r1[flip], 1 - r2[flip]
+        pts.append(a[idx] + r1[:, None] * (b[idx] - a[idx]) + r2[:, None] * (c[idx] - a[idx]))
+    return np.concatenate(pts)
+
+
+def _point_triangle_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """Distance from each point p[i] to triangle (a[i], b[i], c[i]) (vectorised, by regions)."""
+    ab, ac, ap = b - a, c - a, p - a
+    d1 = np.einsum("ij,ij->i", ab, ap)
+    d2 = np.einsum("ij,ij->i", ac, ap)
+    bp = p - b
+    d3 = np.einsum("ij,ij->i", ab, bp)
+    d4 = np.einsum("ij,ij->i", ac, bp)
+    cp = p - c
+    d5 = np.einsum("ij,ij->i", ab, cp)
+    d6 = np.einsum("ij,ij->i", ac, cp)
+    va = d3 * d6 - d5 * d4
+    vb = d5 * d2 - d1 * d6
+    vc = d1 * d4 - d3 * d2
+    closest = np.empty_like(p)
+    done = np.zeros(len(p), dtype=bool)
+
+    def put(mask, value):
+        nonlocal done
+        m = mask & ~done
+        closest[m] = value[m] if value.ndim == 2 else value
+        done |= m
+
+    put((d1 <= 0) & (d2 <= 0), a)
+    put((d3 >= 0) & (d4 <= d3), b)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        v = d1 / (d1 - d3)
+        put((vc <= 0) & (d1 >= 0) & (d3 <= 0), a + v[:, None] * ab)
+        put((d6 >= 0) & (d5 <= d6), c)
+        w = d2 / (d2 - d6)
+        put((vb <= 0) & (d2 >= 0) & (d6 <= 0), a + w[:, None] * ac)
+        w2 = (d4 - d3) / ((d4 - d3) + (d5 - d6))
+        put((va <= 0) & ((d4 - d3) >= 0) & ((d5 - d6) >= 0), b + w2[:, None] * (c - b))
+        denom = va + vb + vc
+        vv, ww = vb / denom, vc / denom
+        inner = a + vv[:, None] * ab + ww[:, None] * ac
+    rest = ~done
+    closest[rest] = inner[rest]
+    # Degenerate triangles (zero area) can leave NaN: fall back to the nearest corner.
+    bad = ~np.isfinite(closest).all(axis=1)
+    if bad.any():
+        corners = np.stack([a[bad], b[bad], c[bad]], axis=1)
+        d = np.linalg.norm(corners - p[bad][:, None, :], axis=2)
+        closest[bad] = corners[np.arange(bad.sum()), d.argmin(axis=1)]
+    return np.linalg.norm(p - closest, axis=1)
+
+
+def point_mesh_distance(P: np.ndarray, V: np.ndarray, F: np.ndarray, chunk: int = 20000) -> np.ndarray:
+    """Unsigned distance from each point of ``P`` (#P by 3) to the surface (V, F)."""
+    from scipy.spatial import cKDTree
+
+    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    cen = (a + b + c) / 3.0
+    # The farthest any point of a triangle lies from its centroid.
+    reach = np.max(np.stack([np.linalg.norm(x - cen, axis=1) for x in (a, b, c)]), axis=0)
+    rmax = float(reach.max())
+    tree = cKDTree(cen)
+    out = np.empty(len(P))
+    for s in range(0, len(P), chunk):
+        Q = P[s:s + chunk]
+        # Nearest centroid bounds the distance from above; any triangle whose centroid is
+        # farther than (that bound + rmax) cannot be closer.
+        d0, i0 = tree.query(Q, k=1)
+        best = _point_triangle_distance(Q, a[i0], b[i0], c[i0])
+        cand = tree.query_ball_point(Q, best + rmax)
+        lens = np.fromiter((len(x) for x in cand), dtype=np.int64, count=len(cand))
+        qi = np.repeat(np.arange(len(Q)), lens)
+        ti = np.fromiter((t for x in cand for t in x), dtype=np.int64, count=int(lens.sum()))
+        d = _point_triangle_distance(Q[qi], a[ti], b[ti], c[ti])
+        np.minimum.at(best, qi, d)
+        out[s:s + chunk] = best
+    return out
+
+
+def hausdorff(VA: np.ndarray, FA: np.ndarray, VB: np.ndarray, FB: np.ndarray,
+              n_face_samples: int = 20000, seed: int = 0) -> float:
+    """Symmetric Hausdorff distance (max of both one-sided distances, sampled).
+
+    Two empty meshes are at distance 0; an empty and a non-empty one at infinity.
+    """
+    VA, VB = np.asarray(VA, float), np.asarray(VB, float)
+    FA, FB = np.asarray(FA, np.int64), np.asarray(FB, np.int64)
+    if len(FA) == 0 and len(FB) == 0:
+        return 0.0
+    if len(FA) == 0 or len(FB) == 0:
+        return float("inf")
+    dab = point_mesh_distance(sample_surface(VA, FA, n_face_samples, seed), VB, FB).max()
+    dba = point_mesh_distance(sample_surface(VB, FB, n_face_samples, seed + 1), VA, FA).max()
+    return float(max(dab, dba))
+
+
+def hausdorff_pymeshlab(VA, FA, VB, FB, samples: int = 20000) -> float:
+    """The same measure by MeshLab's filter (single precision), for cross-checks."""
+    import pymeshlab
+
+    ms = pymeshlab.MeshSet()
+    ms.add_mesh(pymeshlab.Mesh(np.asarray(VA, float), np.asarray(FA, np.int32)))
+    ms.add_mesh(pymeshlab.Mesh(np.asarray(VB, float), np.asarray(FB, np.int32)))
+    span = np.ptp(np.concatenate([VA, VB]), axis=0)
+    big = pymeshlab.PureValue(float(10 * np.linalg.norm(span) + 1.0))  # no cut-off
+    kw = dict(samplevert=True, sampleedge=True, sampleface=True, samplenum=samples, maxdist=big)
+    d1 = ms.get_hausdorff_distance(sampledmesh=0, targetmesh=1, **kw)["max"]
+    d2 = ms.get_hausdorff_distance(sampledmesh=1, targetmesh=0, **kw)["max"]
+    return float(max(d1, d2))

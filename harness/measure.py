@@ -1,0 +1,179 @@
+"""One measured evaluation, run inside a worker process (see :mod:`harness.isolation`).
+
+:func:`evaluate_job` builds the case (or loads a saved tree), checks the input, runs warm-ups,
+then one timed evaluation, checks the output and measures it against a reference mesh. It
+returns the measured part of a run record; the harness adds the environment columns.
+"""
+from __future__ import annotations
+
+import os
+import time
+import traceback
+from typing import Any
+
+import numpy as np
+
+from .evaluator import EvaluationError, Result, Unavailable, Unsupported
+from .mesh import InvalidInput, bbox_diagonal, inspect_mesh, signed_volume, validate_primitive
+from .memory import peak_rss_mb, reset_peak_rss, rss_mb
+from .registry import get_evaluator
+from .tree import Complement, format_tree, iter_nodes, primitives
+from .treeio import load_mesh, load_tree, save_mesh
+
+__all__ = ["evaluate_job", "load_job_tree", "output_checks"]
+
+
+def load_job_tree(job: dict):
+    """The tree of a job: ``{"case": spec}`` or ``{"tree_file": path}``.
+
+    Returns ``(tree, case_info)`` where case_info holds the case's stats and warnings.
+    """
+    if "case" in job:
+        from cases import build_case
+        inst = build_case(job["case"])
+        info = dict(inst.stats)
+        info.update(case=inst.name, case_spec=inst.spec, params=inst.params,
+                    warnings=inst.warnings)
+        return inst.tree, info
+    tree = load_tree(job["tree_file"])
+    faces = [p.n_faces for p in primitives(tree)]
+    info = {"n_primitives": len(faces), "faces_total": sum(faces),
+            "faces_min": min(faces), "faces_max": max(faces)}
+    return tree, info
+
+
+def _validate(tree, allow_inside_out: bool) -> str | None:
+    seen: set[str] = set()
+    for i, p in enumerate(primitives(tree)):
+        if p.name in seen:
+            continue
+        seen.add(p.name)
+        try:
+            validate_primitive(i, p.name, p.V, p.F, allow_inside_out=allow_inside_out)
+        except InvalidInput as exc:
+            return str(exc)
+    return None
+
+
+def output_checks(res: Result) -> dict:
+    rep = inspect_mesh(res.V, res.F)
+    return {"tris_out": rep.n_faces, "verts_out": rep.n_vertices, "closed": rep.closed,
+            "oriented": rep.oriented, "manifold": rep.manifold, "unbounded": bool(res.unbounded),
+            "volume": rep.volume}
+
+
+def _compare(res: Result, reference_mesh: str) -> dict:
+    from .hausdorff import hausdorff
+    VR, FR, ubr = load_mesh(reference_mesh)
+    d = hausdorff(res.V, res.F, VR, FR)
+    diag = bbox_diagonal(VR) if len(VR) else bbox_diagonal(res.V)
+    vr = signed_volume(VR, FR)
+    vo = signed_volume(res.V, res.F)
+    out = {"hausdorff": d, "hausdorff_rel": (d / diag) if diag > 0 else (0.0 if d == 0 else float("inf")),
+           "volume_rel_diff": abs(vo - vr) / abs(vr) if vr != 0 else (0.0 if vo == 0 else float("inf")),
+           "reference_unbounded": ubr}
+    if ubr != bool(res.unbounded):
+        out["hausdorff_note"] = "unbounded flag differs from the reference"
+    return out
+
+
+def _one_run(ev, tree, threads) -> tuple[Result, float, float, float]:
+    t0 = time.perf_counter()
+    prepared = ev.prepare(tree, threads)
+    t1 = time.perf_counter()
+    computed = ev.compute(prepared)
+    t2 = time.perf_counter()
+    res = ev.finish(computed)
+    t3 = time.perf_counter()
+    inside = float(res.counters.pop("convert_s_inside", 0.0) or 0.0)
+    # A library that converts inside its one call reports how long that took; move it from
+    # the evaluation time to the conversion time.
+    wall = (t2 - t1) - inside
+    convert = (t1 - t0) + (t3 - t2) + inside
+    return res, wall, convert, t3 - t0
+
+
+def evaluate_job(job: dict, evaluator: str, threads: int | None = None, warmup: int = 1,
+                 warmup_skip_above_s: float = 5.0, save_mesh_path: str | None = None,
+                 reference_mesh: str | None = None) -> dict:
+    """Build, validate, warm up, time, check. Returns the measured fields of a run record."""
+    rec: dict[str, Any] = {"evaluator": evaluator, "threads_requested": threads}
+    try:
+        ev = get_evaluator(evaluator)
+        ev.check_available()
+        rec["evaluator_version"] = ev.version()
+    except Unavailable as exc:
+        rec.update(status="unavailable", error=str(exc))
+        return rec
+    try:
+        tree, info = load_job_tree(job)
+    except Exception as exc:
+        from cases import Skip
+        if isinstance(exc, Skip):
+            rec.update(status="skipped", error=str(exc))
+            return rec
+        raise
+    rec.update(info)
+    rec["tree"] = format_tree(tree)
+    rec["tris_in"] = info["faces_total"]
+    caps = ev.capabilities
+
+    defect = _validate(tree, allow_inside_out=caps.unbounded_input)
+    if not caps.complement and any(isinstance(n, Complement) for n in iter_nodes(tree)):
+        from .complements import eliminate_complements
+        try:
+            tree = eliminate_complements(tree)
+        except Unsupported as exc:
+            if defect is None:
+                rec.update(status="unsupported", error=f"{evaluator}: {exc}")
+                return rec
+
+    # A defective input is recorded as invalid_input, but the evaluator still runs on it:
+    # what each library does with bad input is what the identity sweeps study.
+    warm: list[float] = []
+    try:
+        for _ in range(warmup if defect is None else 0):
+            *_, total = _one_run(ev, tree, threads)
+            warm.append(total)
+            if total > warmup_skip_above_s:
+                break
+        rss0 = rss_mb()
+        exact_peak = reset_peak_rss()
+        res, wall, convert, _ = _one_run(ev, tree, threads)
+        peak = peak_rss_mb() - (rss0 if exact_peak else 0.0)
+    except (Unsupported, Unavailable) as exc:
+        status = "unsupported" if isinstance(exc, Unsupported) else "unavailable"
+        return _finish_defect(rec, defect, status, str(exc))
+    except MemoryError:
+        return _finish_defect(rec, defect, "mle", "MemoryError")
+    except Exception as exc:  # EvaluationError, a library's own exception, ValueError on bad input
+        msg = f"{type(exc).__name__}: {exc}"
+        status = "mle" if "bad_alloc" in msg else "fail"
+        if not isinstance(exc, (EvaluationError, ValueError)):
+            rec["traceback"] = traceback.format_exc(limit=8)
+        return _finish_defect(rec, defect, status, msg)
+
+    rec.update(wall_s=wall, convert_s=convert, warmup_s=warm, peak_mem_mb=max(peak, 0.0),
+               phases=res.phases, counters=res.counters, threads=res.threads,
+               cpus=sorted(os.sched_getaffinity(0)), notes=res.notes or None)
+    rec.update(output_checks(res))
+    if save_mesh_path:
+        save_mesh(save_mesh_path, res.V, res.F, res.unbounded)
+        rec["mesh_file"] = save_mesh_path
+    if defect is not None:
+        return _finish_defect(rec, defect, "ok", None)
+    rec["status"] = "ok"
+    rec["error"] = None
+    if reference_mesh and os.path.exists(reference_mesh):
+        rec.update(_compare(res, reference_mesh))
+    return rec
+
+
+def _finish_defect(rec: dict, defect: str | None, status: str, error: str | None) -> dict:
+    if defect is None:
+        rec.update(status=status, error=error)
+    else:
+        rec.update(status="invalid_input", error=defect, evaluator_status=status,
+                   evaluator_error=error)
+    return rec
+

@@ -1,0 +1,260 @@
+"""Benchmark sweeps: every (case, evaluator, repeat) in its own fresh worker process.
+
+Records are appended to the JSON Lines file as each run ends (nothing measured is lost when a
+sweep is killed), and ``resume=True`` skips runs already in the file. The reference result of
+each case is computed once (first exact baseline that succeeds, see :mod:`harness.reference`);
+when that baseline is itself part of the sweep, its first repeat *is* the reference run.
+"""
+from __future__ import annotations
+
+import datetime as _dt
+import logging
+import os
+import shutil
+import threading
+import uuid
+from concurrent.futures import ThreadPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Iterable
+
+from .isolation import run_isolated
+from .machine import git_commit, library_versions, machine_info
+from .records import append_record, read_records, run_key
+from .reference import REFERENCE_ORDER, ReferenceStore, case_slug
+from .registry import evaluator_names
+
+__all__ = ["RunSettings", "Task", "run_sweep", "canonical_case_spec", "expand_evaluators"]
+
+log = logging.getLogger("csgbench")
+
+
+@dataclass
+class RunSettings:
+    """How to run a sweep (the CLI's options)."""
+    out: Path
+    repeat: int = 1
+    timeout_s: float | None = 600.0
+    mem_limit_mb: float | None = None
+    jobs: int = 1
+    threads: int | None = None          # passed to evaluators that take a thread count
+    cpus: list[int] | None = None       # CPU affinity of every worker (None: all)
+    warmup: int = 1
+    resume: bool = False
+    keep_meshes: str = "first"          # "first" repeat, "all" or "none"
+    reference: bool = True              # compute Hausdorff against a reference
+    executor: str = "local"
+    scheduler: str | None = None
+    extra_fields: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Task:
+    case_spec: str
+    evaluator: str
+    repeat: int
+
+
+def canonical_case_spec(spec: str) -> str:
+    """The spec with every parameter resolved to its value (defaults filled in)."""
+    from cases import CASES, parse_spec
+    from cases.registry import format_spec
+    name, given = parse_spec(spec)
+    if name not in CASES:
+        raise KeyError(f"unknown case {name!r}; known: {', '.join(CASES)}")
+    return format_spec(name, CASES[name].resolve(given))
+
+
+def expand_evaluators(names: Iterable[str]) -> list[str]:
+    out: list[str] = []
+    for n in names:
+        for part in n.split(","):
+            part = part.strip()
+            if not part:
+                continue
+            for m in (evaluator_names() if part == "all" else [part]):
+                if m not in out:
+                    out.append(m)
+    return out
+
+
+def _now() -> str:
+    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+
+
+class _Sweep:
+    def __init__(self, settings: RunSettings, evaluators: list[str]) -> None:
+        self.s = settings
+        self.evaluators = evaluators
+        self.out = Path(settings.out)
+        stem = self.out.with_suffix("")
+        self.mesh_dir = Path(f"{stem}.meshes")
+        self.refs = ReferenceStore(f"{stem}.refs")
+        self.write_lock = threading.Lock()
+        self.case_locks: dict[str, threading.Lock] = {}
+        self.case_info: dict[str, dict] = {}
+        # (case, evaluator) pairs whose outcome will not change with another repeat
+        # (time or memory limit hit, unsupported, unavailable, skipped, invalid input).
+        self.settled: dict[tuple[str, str], str] = {
+            (r.get("case_spec"), r.get("evaluator")): r["status"]
+            for r in old if r.get("status") in _SETTLED}
+        old = list(read_records(self.out)) if settings.resume else []
+        self.done = {run_key(r) for r in old}
+        self.env = {"machine": machine_info(), "host": machine_info()["host"],
+                    "libs": library_versions(), "git_commit": git_commit()}
+
+    # -- records
+    def key(self, t: Task) -> tuple:
+        return ("run", t.case_spec, t.evaluator, t.repeat, self.s.threads)
+
+    def write(self, t: Task, measured: dict) -> dict:
+        rec = {"kind": "run", "run_id": uuid.uuid4().hex[:12], "case": t.case_spec.split(":")[0],
+               "case_spec": t.case_spec, "evaluator": t.evaluator, "repeat": t.repeat,
+               "timeout_s": self.s.timeout_s, "mem_limit_mb": self.s.mem_limit_mb}
+        info = self.case_info.get(t.case_spec, {})
+        for k in ("params", "n_primitives", "faces_total", "faces_min", "faces_max", "tree"):
+            rec[k] = info.get(k)
+        rec.update(measured)
+        rec["tris_in"] = rec.get("faces_total")
+        mesh = rec.pop("mesh_file", None)
+        rec["mesh_path"] = os.path.relpath(mesh, self.out.parent) if mesh else None
+        rec.update(self.s.extra_fields)
+        rec.update(self.env)
+        rec["timestamp"] = _now()
+        with self.write_lock:
+            append_record(self.out, rec)
+        return rec
+
+    # -- one isolated evaluation
+    def measure(self, t: Task, save_mesh: str | None, reference_mesh: str | None) -> dict:
+        kwargs = {"job": {"case": t.case_spec}, "evaluator": t.evaluator,
+                  "threads": self.s.threads, "warmup": self.s.warmup,
+                  "save_mesh_path": save_mesh, "reference_mesh": reference_mesh}
+        out = run_isolated("harness.measure:evaluate_job", kwargs, timeout_s=self.s.timeout_s,
+                           mem_limit_mb=self.s.mem_limit_mb, cpus=self.s.cpus)
+        if out.status == "ok":
+            measured = out.result
+            for k in ("params", "n_primitives", "faces_total", "faces_min", "faces_max", "tree"):
+                if measured.get(k) is not None:
+                    self.case_info.setdefault(t.case_spec, {})[k] = measured[k]
+            for w in measured.pop("warnings", None) or []:
+                log.warning("%s: %s", t.case_spec, w)
+        else:
+            measured = {"status": out.status, "error": out.error,
+                        "peak_mem_mb": out.max_rss_mb if out.status == "mle" else None}
+            if out.extra.get("traceback"):
+                measured["traceback"] = out.extra["traceback"]
+        measured.setdefault("evaluator", t.evaluator)
+        measured["threads_requested"] = self.s.threads
+        measured["cpus"] = measured.get("cpus") or self.s.cpus
+        return measured
+
+    def mesh_path(self, t: Task) -> str | None:
+        keep = self.s.keep_meshes
+        if keep == "none" or (keep == "first" and t.repeat != 0):
+            return None
+        d = self.mesh_dir / case_slug(t.case_spec)
+        d.mkdir(parents=True, exist_ok=True)
+        return str(d / f"{t.evaluator}-r{t.repeat}.npz")
+
+    # -- the reference of a case
+    def reference(self, case_spec: str, on_record: Callable[[dict], None]) -> dict:
+        lock = self.case_locks.setdefault(case_spec, threading.Lock())
+        with lock:
+            meta = self.refs.get(case_spec)
+            if meta is not None:
+                return meta
+            tried = {}
+            for cand in REFERENCE_ORDER:
+                t = Task(case_spec, cand, 0)
+                in_sweep = cand in self.evaluators and self.key(t) not in self.done
+                ref_file = str(self.refs.mesh_path(case_spec))
+                self.refs.dir.mkdir(parents=True, exist_ok=True)
+                measured = self.measure(t, ref_file, None)
+                tried[cand] = measured.get("status")
+                if in_sweep:
+                    # A legitimate run of that evaluator: record it as its first repeat.
+                    mine = self.mesh_path(t)
+                    if measured.get("status") == "ok" and mine:
+                        shutil.copyfile(ref_file, mine)
+                        measured["mesh_file"] = mine
+                    if measured.get("status") == "ok":
+                        measured.update(reference=cand, hausdorff=0.0, hausdorff_rel=0.0,
+                                        volume_rel_diff=0.0)
+                    self.done.add(self.key(t))
+                    self.note_outcome(t, measured)
+                    on_record(self.write(t, measured))
+                if measured.get("status") == "ok":
+                    return self.refs.put(case_spec, cand, tried)
+            return self.refs.put(case_spec, None, tried)
+
+    # -- a task
+    def run_task(self, t: Task, on_record: Callable[[dict], None]) -> None:
+        ref = {"evaluator": None, "mesh": None}
+        if self.s.reference:
+            ref = self.reference(t.case_spec, on_record)
+        if self.key(t) in self.done:
+            return
+        if (t.case_spec, t.evaluator) in self.settled:
+            log.info("not repeating %s on %s: %s", t.evaluator, t.case_spec,
+                     self.settled[(t.case_spec, t.evaluator)])
+            if bar_hook := getattr(self, "skip_hook", None):
+                bar_hook()
+            return
+        measured = self.measure(t, self.mesh_path(t), ref.get("mesh"))
+        if measured.get("status") == "ok":
+            measured["reference"] = ref.get("evaluator")
+        self.done.add(self.key(t))
+        self.note_outcome(t, measured)
+        on_record(self.write(t, measured))
+
+    def note_outcome(self, t: Task, measured: dict) -> None:
+        if measured.get("status") in _SETTLED:
+            self.settled[(t.case_spec, t.evaluator)] = measured["status"]
+
+
+# A run that ends like this is not repeated: the next repeat would end the same way, and a
+# time limit hit by every repeat would multiply the sweep's length for nothing.
+_SETTLED = {"tle", "mle", "unsupported", "unavailable", "skipped", "invalid_input"}
+
+
+def run_sweep(case_specs: list[str], evaluators: list[str], settings: RunSettings,
+              progress: bool = True) -> list[dict]:
+    """Run every case with every evaluator ``settings.repeat`` times; return the new records."""
+    evaluators = expand_evaluators(evaluators)
+    specs = [canonical_case_spec(c) for c in case_specs]
+    sweep = _Sweep(settings, evaluators)
+    order = {name: i for i, name in enumerate(list(REFERENCE_ORDER) + evaluators)}
+    tasks = [Task(c, e, r) for c in specs for e in sorted(evaluators, key=order.__getitem__)
+             for r in range(settings.repeat)]
+    todo = [t for t in tasks if sweep.key(t) not in sweep.done]
+    new: list[dict] = []
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(total=len(todo), unit="run", dynamic_ncols=True, desc="csgbench")
+
+    def on_record(rec: dict) -> None:
+        new.append(rec)
+        if bar is not None:
+            wall = rec.get("wall_s")
+            bar.set_postfix_str(f"{rec['evaluator']} {rec['case_spec'][:40]} {rec['status']}"
+                                + (f" {wall:.3g}s" if isinstance(wall, float) else ""))
+            bar.update(1)
+
+    if bar is not None:
+        sweep.skip_hook = lambda: bar.update(1)
+    if settings.executor == "dask":
+        from .distributed import run_tasks_dask  # optional dependency
+        run_tasks_dask(sweep, todo, on_record)
+    elif settings.jobs <= 1:
+        for t in todo:
+            sweep.run_task(t, on_record)
+    else:
+        with ThreadPoolExecutor(max_workers=settings.jobs) as pool:
+            futs = [pool.submit(sweep.run_task, t, on_record) for t in todo]
+            for f in as_completed(futs):
+                f.result()
+    if bar is not None:
+        bar.close()
+    return new

@@ -1,0 +1,38 @@
+"""The benchmark suites `make bench` runs: the default (minutes on a 2-core laptop) and the
+papers' scale (`make bench FULL=1`)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = ["Suite", "SUITES"]
+
+
+@dataclass(frozen=True)
+class Suite:
+    cases: tuple[str, ...]
+    repeat: int
+    timeout_s: float          # per run: keeps CGAL Nef from eating the budget
+    mem_limit_mb: float
+    description: str
+
+
+SUITES = {
+    "default": Suite(
+        cases=(
+            "ring_spheres:n=25", "ring_spheres:n=50", "ring_spheres:n=100",
+            "bigcylinder:n=28",
+            "cube_sphere_sphere",
+            "pair:a=horse,b=cow,op=union",
+            "equivalent:model=cow,op=intersection",
+        ),
+        repeat=3, timeout_s=60.0, mem_limit_mb=8000.0,
+        description="Sheng's scenes at laptop scale, one real-model pair, one equivalent pair"),
+    "full": Suite(
+        cases=tuple(f"ring_spheres:n={n}" for n in range(100, 801, 100)) + (
+            "bigcylinder:n=28", "cube_sphere_sphere",
+            "pair:a=horse,b=cow,op=union", "pair:a=horse,b=cow,op=intersection",
+            "equivalent:model=cow,op=intersection", "equivalent:model=horse,op=intersection",
+        ),
+        repeat=3, timeout_s=2000.0, mem_limit_mb=16000.0,
+        description="the papers' scale: Ring with 100..800 spheres, TLE at 2,000 s as in Sheng et al."),
+}
