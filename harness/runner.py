@@ -20,7 +20,7 @@ from typing import Callable, Iterable
 
 from .isolation import run_isolated
 from .machine import git_commit, library_versions, machine_info
-from .records import append_record, read_records, run_key
+from .records import RUN_FIELDS, append_record, read_records, run_key
 from .reference import REFERENCE_ORDER, ReferenceStore, case_slug
 from .registry import evaluator_names
 
@@ -93,13 +93,14 @@ class _Sweep:
         self.write_lock = threading.Lock()
         self.case_locks: dict[str, threading.Lock] = {}
         self.case_info: dict[str, dict] = {}
+        self.slow: dict[tuple[str, str], float] = {}
+        old = list(read_records(self.out)) if settings.resume else []
+        self.done = {run_key(r) for r in old}
         # (case, evaluator) pairs whose outcome will not change with another repeat
         # (time or memory limit hit, unsupported, unavailable, skipped, invalid input).
         self.settled: dict[tuple[str, str], str] = {
             (r.get("case_spec"), r.get("evaluator")): r["status"]
             for r in old if r.get("status") in _SETTLED}
-        old = list(read_records(self.out)) if settings.resume else []
-        self.done = {run_key(r) for r in old}
         self.env = {"machine": machine_info(), "host": machine_info()["host"],
                     "libs": library_versions(), "git_commit": git_commit()}
 
@@ -121,19 +122,27 @@ class _Sweep:
         rec.update(self.s.extra_fields)
         rec.update(self.env)
         rec["timestamp"] = _now()
+        for k in RUN_FIELDS:  # one schema for every record, whatever happened
+            rec.setdefault(k, None)
         with self.write_lock:
             append_record(self.out, rec)
         return rec
 
     # -- one isolated evaluation
     def measure(self, t: Task, save_mesh: str | None, reference_mesh: str | None) -> dict:
+        # A warm-up is for load-time effects that a run of seconds does not notice; once a
+        # repeat of this pair took longer than that, later repeats go without.
+        slow = self.slow.get((t.case_spec, t.evaluator), 0.0) > _WARMUP_SKIP_ABOVE_S
         kwargs = {"job": {"case": t.case_spec}, "evaluator": t.evaluator,
-                  "threads": self.s.threads, "warmup": self.s.warmup,
+                  "threads": self.s.threads, "warmup": 0 if slow else self.s.warmup,
+                  "warmup_skip_above_s": _WARMUP_SKIP_ABOVE_S,
                   "save_mesh_path": save_mesh, "reference_mesh": reference_mesh}
         out = run_isolated("harness.measure:evaluate_job", kwargs, timeout_s=self.s.timeout_s,
                            mem_limit_mb=self.s.mem_limit_mb, cpus=self.s.cpus)
         if out.status == "ok":
             measured = out.result
+            if isinstance(measured.get("wall_s"), (int, float)):
+                self.slow[(t.case_spec, t.evaluator)] = measured["wall_s"]
             for k in ("params", "n_primitives", "faces_total", "faces_min", "faces_max", "tree"):
                 if measured.get(k) is not None:
                     self.case_info.setdefault(t.case_spec, {})[k] = measured[k]
@@ -212,6 +221,8 @@ class _Sweep:
         if measured.get("status") in _SETTLED:
             self.settled[(t.case_spec, t.evaluator)] = measured["status"]
 
+
+_WARMUP_SKIP_ABOVE_S = 5.0
 
 # A run that ends like this is not repeated: the next repeat would end the same way, and a
 # time limit hit by every repeat would multiply the sweep's length for nothing.

@@ -1,0 +1,86 @@
+"""Helpers shared by the Python baselines: importing a library as an availability check,
+complement elimination with the evaluator's name in the message, primitive tables, and mesh
+clean-up."""
+from __future__ import annotations
+
+import importlib
+from importlib import metadata
+from types import ModuleType
+
+import numpy as np
+
+from harness.complements import eliminate_complements
+from harness.evaluator import Unavailable, Unsupported
+from harness.tree import Node, Primitive, iter_nodes
+
+__all__ = ["require", "package_version", "bounded_tree", "unique_primitives",
+           "remove_unreferenced", "check_bound"]
+
+
+def require(module: str, who: str) -> ModuleType:
+    """Import ``module`` or raise :class:`Unavailable` saying why ``who`` cannot run."""
+    try:
+        return importlib.import_module(module)
+    except Exception as exc:  # ImportError, or a broken extension module
+        raise Unavailable(f"{who}: cannot import {module}: {type(exc).__name__}: {exc}") from exc
+
+
+def package_version(dist: str) -> str:
+    """The installed distribution's version, or ``"unknown"``."""
+    try:
+        return metadata.version(dist)
+    except metadata.PackageNotFoundError:
+        return "unknown"
+
+
+def bounded_tree(tree: Node, who: str) -> Node:
+    """``tree`` rewritten without complements (:func:`harness.complements.eliminate_complements`).
+
+    Raises
+    ------
+    Unsupported
+        The tree denotes an unbounded set; the message names ``who`` and the node.
+    """
+    try:
+        return eliminate_complements(tree)
+    except Unsupported as exc:
+        raise Unsupported(f"{who}: {exc}") from exc
+
+
+def check_bound(tree: Node, who: str) -> None:
+    """Raise ``ValueError`` if a leaf of ``tree`` has no mesh (a parsed, unbound tree)."""
+    for n in iter_nodes(tree):
+        if isinstance(n, Primitive) and (n.V is None or n.F is None):
+            raise ValueError(f"{who}: primitive {n.name!r} has no mesh bound to it")
+
+
+def unique_primitives(tree: Node) -> tuple[list[Primitive], dict[int, int]]:
+    """The distinct primitives of ``tree`` and a map from ``id(leaf)`` to their index.
+
+    Leaves are the same primitive when they are the same object, or have the same name and
+    equal meshes (``bind`` makes one object per leaf even for a repeated name). Sharing
+    matters for the arrangement: a repeated primitive is one surface, not two coincident ones.
+    """
+    prims: list[Primitive] = []
+    index: dict[int, int] = {}
+    for n in iter_nodes(tree):
+        if not isinstance(n, Primitive) or id(n) in index:
+            continue
+        for k, p in enumerate(prims):
+            if p.name == n.name and p == n:
+                index[id(n)] = k
+                break
+        else:
+            index[id(n)] = len(prims)
+            prims.append(n)
+    return prims, index
+
+
+def remove_unreferenced(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Drop vertices no face uses, renumbering the faces."""
+    V = np.asarray(V, dtype=np.float64).reshape(-1, 3)
+    F = np.asarray(F, dtype=np.int64).reshape(-1, 3)
+    if len(F) == 0:
+        return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
+    used, inv = np.unique(F.reshape(-1), return_inverse=True)
+    return V[used], inv.reshape(-1, 3).astype(np.int64)

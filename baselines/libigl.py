@@ -1,0 +1,81 @@
+"""The libigl baseline, incremental: ``igl.copyleft.cgal.mesh_boolean`` pair by pair.
+
+Each n-ary node is left-folded (``a + b + c`` -> ``(a + b) + c``; ``a - b - c`` ->
+``(a - b) - c``). Every binary step is exact inside (CGAL's exact kernel: mesh arrangement,
+winding numbers, Zhou et al. 2016) but its output is rounded to doubles before the next step,
+so a deep tree accumulates one rounding per level. Complements are rewritten away first.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from harness.evaluator import Capabilities, EvaluationError, Evaluator, Result, Unavailable
+from harness.tree import Difference, Intersection, Node, Primitive, Union
+
+from ._tree_ops import bounded_tree, check_bound, package_version, require
+
+__all__ = ["Libigl"]
+
+_WHO = "libigl"
+_OPS = {Union: "union", Intersection: "intersect", Difference: "minus"}
+
+
+@dataclass
+class _Prepared:
+    tree: Node
+    counters: dict = field(default_factory=dict)
+
+
+class Libigl(Evaluator):
+    """libigl's ``mesh_boolean`` folded along the tree, two operands at a time."""
+
+    name = "libigl"
+    capabilities = Capabilities(nary=False, complement=False, exact=True, threads=False)
+    description = ("libigl copyleft.cgal.mesh_boolean, binary and incremental (n-ary nodes "
+                   "left-folded); exact arrangement per step, output rounded to double each step")
+
+    def version(self) -> str:
+        return package_version("libigl")
+
+    def check_available(self) -> None:
+        cg = require("igl.copyleft.cgal", _WHO)
+        if not hasattr(cg, "mesh_boolean"):
+            raise Unavailable(f"{_WHO}: igl.copyleft.cgal has no mesh_boolean")
+
+    def prepare(self, tree: Node, threads: int | None = None) -> _Prepared:
+        """Rewrite complements away (unbounded trees are Unsupported)."""
+        require("igl.copyleft.cgal", _WHO)
+        check_bound(tree, _WHO)
+        return _Prepared(bounded_tree(tree, _WHO))
+
+    def compute(self, prepared: _Prepared) -> tuple[np.ndarray, np.ndarray, dict]:
+        cg = require("igl.copyleft.cgal", _WHO)
+        steps = 0
+
+        def ev(node: Node) -> tuple[np.ndarray, np.ndarray]:
+            nonlocal steps
+            if isinstance(node, Primitive):
+                return node.V, node.F
+            V, F = ev(node.children[0])
+            for c in node.children[1:]:
+                V2, F2 = ev(c)
+                try:
+                    V, F, _ = cg.mesh_boolean(V, F, V2, F2, _OPS[type(node)])
+                except Exception as exc:  # libigl reports failures as exceptions
+                    raise EvaluationError(f"{_WHO}: mesh_boolean {_OPS[type(node)]!r} failed: "
+                                          f"{type(exc).__name__}: {exc}") from exc
+                steps += 1
+                V = np.asarray(V, dtype=np.float64).reshape(-1, 3)
+                F = np.asarray(F, dtype=np.int64).reshape(-1, 3)
+            return V, F
+
+        V, F = ev(prepared.tree)
+        return V, F, {"binary_booleans": steps}
+
+    def finish(self, computed: tuple[np.ndarray, np.ndarray, dict]) -> Result:
+        V, F, counters = computed
+        return Result(V=V, F=F, unbounded=False, counters=counters, threads=None,
+                      notes="exact CGAL arithmetic inside each binary step; output of every "
+                            "step rounded to double")

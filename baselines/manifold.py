@@ -1,0 +1,111 @@
+"""The manifold3d baseline: ``Manifold.batch_boolean`` once per n-ary node.
+
+manifold3d takes bounded, closed, oriented 2-manifolds only, so trees with complements are
+first rewritten by :func:`harness.complements.eliminate_complements` (unbounded trees are
+:class:`~harness.evaluator.Unsupported`). Input goes through ``Mesh64`` so coordinates are not
+rounded to float32 (manifold 3.x computes in double precision). The library is robust
+rather than exact: it decides with an epsilon tolerance and symbolic perturbation.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from harness.evaluator import Capabilities, EvaluationError, Evaluator, Result, Unavailable
+from harness.tree import Difference, Intersection, Node, Primitive, Union
+
+from ._tree_ops import bounded_tree, check_bound, package_version, require, unique_primitives
+
+__all__ = ["Manifold3d"]
+
+_WHO = "manifold3d"
+
+
+@dataclass
+class _Prepared:
+    tree: Node
+    leaves: dict[int, Any]                 # id(leaf) -> manifold3d.Manifold
+    counters: dict = field(default_factory=dict)
+
+
+class Manifold3d(Evaluator):
+    """manifold3d, n-ary by ``batch_boolean`` (Union -> Add, Intersection -> Intersect,
+    Difference -> Subtract of the tail from the head)."""
+
+    name = "manifold3d"
+    capabilities = Capabilities(nary=True, complement=False, exact=False, threads=False)
+    description = ("manifold3d (Manifold library): batch_boolean per n-ary node; float "
+                   "tolerance-based, double precision via Mesh64; complements rewritten away")
+
+    def version(self) -> str:
+        return package_version("manifold3d")
+
+    def check_available(self) -> None:
+        m = require("manifold3d", _WHO)
+        for attr in ("Manifold", "Mesh64", "OpType", "Error"):
+            if not hasattr(m, attr):
+                raise Unavailable(f"{_WHO}: manifold3d {self.version()} has no {attr} "
+                                  f"(need manifold3d >= 3.0)")
+
+    def prepare(self, tree: Node, threads: int | None = None) -> _Prepared:
+        """Rewrite complements away and build one ``Manifold`` per distinct primitive.
+
+        Raises
+        ------
+        Unsupported
+            The tree is unbounded.
+        EvaluationError
+            manifold3d rejects a primitive (its status is not ``NoError``).
+        """
+        m = require("manifold3d", _WHO)
+        check_bound(tree, _WHO)
+        tree = bounded_tree(tree, _WHO)
+        prims, index = unique_primitives(tree)
+        built = []
+        for k, p in enumerate(prims):
+            mesh = m.Mesh64(vert_properties=np.ascontiguousarray(p.V, dtype=np.float64),
+                            tri_verts=np.ascontiguousarray(p.F, dtype=np.uint64))
+            man = m.Manifold(mesh)
+            st = man.status()
+            if st != m.Error.NoError:
+                raise EvaluationError(f"{_WHO}: primitive {k} {p.name!r} rejected: status "
+                                      f"{st.name}")
+            built.append(man)
+        leaves = {lid: built[k] for lid, k in index.items()}
+        return _Prepared(tree, leaves, {"primitives": len(prims)})
+
+    def compute(self, prepared: _Prepared) -> tuple[Any, dict]:
+        m = require("manifold3d", _WHO)
+        ops = {Union: m.OpType.Add, Intersection: m.OpType.Intersect,
+               Difference: m.OpType.Subtract}
+        n_batches = 0
+
+        def ev(node: Node):
+            nonlocal n_batches
+            if isinstance(node, Primitive):
+                return prepared.leaves[id(node)]
+            kids = [ev(c) for c in node.children]
+            if len(kids) == 1:
+                return kids[0]
+            n_batches += 1
+            return m.Manifold.batch_boolean(kids, ops[type(node)])
+
+        out = ev(prepared.tree)
+        # Booleans are lazy in manifold: force the evaluation here, inside the timed phase.
+        st = out.status()
+        out.num_tri()
+        counters = dict(prepared.counters, batch_booleans=n_batches)
+        if st != m.Error.NoError:
+            raise EvaluationError(f"{_WHO}: boolean failed with status {st.name}")
+        return out, counters
+
+    def finish(self, computed: tuple[Any, dict]) -> Result:
+        out, counters = computed
+        # An empty manifold with NoError is a valid (empty) result.
+        mesh = out.to_mesh64()
+        V = np.asarray(mesh.vert_properties, dtype=np.float64)[:, :3]
+        F = np.asarray(mesh.tri_verts, dtype=np.int64).reshape(-1, 3)
+        return Result(V=V, F=F, unbounded=False, counters=counters, threads=None,
+                      notes="input via Mesh64 (double precision, no float32 rounding)")

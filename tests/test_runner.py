@@ -1,0 +1,112 @@
+"""Sweeps: records appended as runs end, resume, limits contained, required fields."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from harness.records import RUN_FIELDS, read_records
+from harness.runner import RunSettings, run_sweep
+
+REPO = Path(__file__).resolve().parent.parent
+CASE = "cube_sphere_sphere:res=8"
+
+
+@pytest.fixture(autouse=True)
+def _worker_path(monkeypatch):
+    monkeypatch.setenv("PYTHONPATH", str(REPO))
+
+
+def _settings(out, **kw):
+    base = dict(out=out, repeat=2, timeout_s=60, warmup=0, reference=False)
+    base.update(kw)
+    return RunSettings(**base)
+
+
+def test_records_have_every_field_and_limits_are_contained(tmp_path):
+    out = tmp_path / "r.jsonl"
+    evs = ["manifold3d", "tests.bad_evaluators:Hang", "tests.bad_evaluators:Crash"]
+    recs = run_sweep([CASE], evs, _settings(out, timeout_s=4), progress=False)
+    on_disk = list(read_records(out))
+    assert len(on_disk) == len(recs)
+    by = {}
+    for r in on_disk:
+        by.setdefault(r["evaluator"], []).append(r)
+    assert [r["status"] for r in by["manifold3d"]] == ["ok", "ok"]
+    assert [r["repeat"] for r in by["manifold3d"]] == [0, 1]
+    # a time limit is not repeated: the next repeat would end the same way
+    assert [r["status"] for r in by["tests.bad_evaluators:Hang"]] == ["tle"]
+    assert [r["status"] for r in by["tests.bad_evaluators:Crash"]] == ["fail", "fail"]
+    assert "SIGSEGV" in by["tests.bad_evaluators:Crash"][0]["error"]
+    ok = by["manifold3d"][0]
+    missing = [k for k in RUN_FIELDS if k not in ok]
+    assert not missing, missing
+    assert ok["n_primitives"] == 3 and ok["closed"] and ok["oriented"]
+    assert ok["machine"]["n_cpus"] >= 1 and ok["case"] == "cube_sphere_sphere"
+    assert ok["params"] == {"res": 8, "seed": 0}
+    # a failed run still says what case it was
+    assert by["tests.bad_evaluators:Hang"][0]["n_primitives"] == 3
+
+
+def test_resume_skips_what_is_recorded(tmp_path):
+    out = tmp_path / "r.jsonl"
+    run_sweep([CASE], ["manifold3d"], _settings(out, repeat=1), progress=False)
+    again = run_sweep([CASE], ["manifold3d"], _settings(out, repeat=2, resume=True), progress=False)
+    assert [r["repeat"] for r in again] == [1]
+    assert len(list(read_records(out))) == 2
+
+
+def test_reference_and_hausdorff(tmp_path):
+    pytest.importorskip("igl")
+    out = tmp_path / "r.jsonl"
+    recs = run_sweep([CASE], ["manifold3d"], _settings(out, repeat=1, reference=True), progress=False)
+    r = recs[-1]
+    assert r["reference"] in ("cgal-nef", "cgal-corefine", "libigl")
+    assert r["hausdorff_rel"] < 1e-6 and r["volume_rel_diff"] < 1e-6
+    assert (tmp_path / r["mesh_path"]).exists()
+
+
+def test_a_killed_sweep_keeps_what_it_measured(tmp_path):
+    out = tmp_path / "r.jsonl"
+    cmd = [sys.executable, "-m", "harness.cli", "run", "--case", CASE, "--evaluator",
+           "manifold3d,tests.bad_evaluators:Hang", "--repeat", "1", "--timeout", "600",
+           "--warmup", "0", "--no-reference", "--no-progress", "--out", str(out)]
+    proc = subprocess.Popen(cmd, cwd=REPO, start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.time() + 120
+        while time.time() < deadline and not list(read_records(out)):
+            time.sleep(0.2)
+        time.sleep(1.0)  # the hanging run has started
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+    recs = list(read_records(out))
+    assert [(r["evaluator"], r["status"]) for r in recs] == [("manifold3d", "ok")]
+    again = run_sweep([CASE], ["manifold3d", "tests.bad_evaluators:Raises"],
+                      _settings(out, repeat=1, resume=True), progress=False)
+    assert [r["evaluator"] for r in again] == ["tests.bad_evaluators:Raises"]
+
+
+def test_cli_list_and_run(tmp_path, capsys):
+    from harness.cli import main
+    assert main(["list", "--json"]) == 0
+    listing = json.loads(capsys.readouterr().out)
+    names = {c["name"] for c in listing["cases"]}
+    assert {"ring_spheres", "bigcylinder", "cube_sphere_sphere", "pair", "files"} <= names
+    evs = {e["name"]: e for e in listing["evaluators"]}
+    assert set(evs) >= {"ncsg", "manifold3d", "libigl", "libigl-nary", "cgal-nef", "cgal-corefine"}
+    assert all(e["available"] or e["reason"] for e in evs.values())
+    out = tmp_path / "x.jsonl"
+    assert main(["run", "--case", CASE, "--evaluator", "manifold3d", "--repeat", "1",
+                 "--no-reference", "--no-progress", "--out", str(out)]) == 0
+    assert [r["status"] for r in read_records(out)] == ["ok"]
+
+
+def test_unknown_case_is_a_clear_error(tmp_path):
+    with pytest.raises(KeyError, match="unknown case 'nope'"):
+        run_sweep(["nope"], ["manifold3d"], _settings(tmp_path / "r.jsonl"), progress=False)
