@@ -1,2 +1,6 @@
 """The benchmark cases: generated scenes of the papers and the real models."""
 from .registry import CASES, Case, CaseInstance, Skip, build_case, case_names, parse_spec, register  # noqa: F401
+from . import (  # noqa: F401,E402  (importing a case module registers its cases)
+    ring_spheres, bigcylinder, cube_sphere_sphere, equivalent, complementary, pair, files,
+    cube_grid, degenerate,
+)

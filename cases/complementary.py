@@ -1,0 +1,28 @@
+"""Barki et al. 2015, §6.2 and Table 3 (complement laws): P with its complement."""
+from __future__ import annotations
+
+from harness.tree import Complement, Intersection, Primitive, Union
+
+from .converters import choice
+from .models import SHAPES, operand_mesh
+from .registry import Case, CaseInstance, register
+
+
+@register
+class Complementary(Case):
+    name = "complementary"
+    description = ("Barki 2015 complement laws: P ∪ ~P_copy (all of space) or P ∩ ~P_copy "
+                   "(empty), P_copy a separate primitive with P's mesh. model is a file of the "
+                   f"models folder or a generated shape ({', '.join(SHAPES)}).")
+    params = {
+        "model": ("cow", str, f"model name (file or stem) or shape: {', '.join(SHAPES)}"),
+        "op": ("union", choice("union", "intersection"),
+               "union (result: all of space) or intersection (result: empty)"),
+    }
+
+    def build(self, model: str = "cow", op: str = "union") -> CaseInstance:
+        V, F, warnings = operand_mesh(model)
+        p = Primitive("P", V, F)
+        q = Complement(Primitive("P_copy", V.copy(), F.copy()))
+        tree = Union(p, q) if op == "union" else Intersection(p, q)
+        return CaseInstance(self.name, {}, tree, self.description, warnings)

@@ -1,0 +1,27 @@
+"""Barki et al. 2015, §6.2 and Table 2: equivalent operands, P ∩ P and P ∪ P."""
+from __future__ import annotations
+
+from harness.tree import Intersection, Primitive, Union
+
+from .converters import choice
+from .models import SHAPES, operand_mesh
+from .registry import Case, CaseInstance, register
+
+
+@register
+class Equivalent(Case):
+    name = "equivalent"
+    description = ("Barki 2015 Table 2: P ∩ P or P ∪ P with two separate primitives P and "
+                   "P_copy holding identical meshes; the result is P itself. model is a file "
+                   f"of the models folder or a generated shape ({', '.join(SHAPES)}).")
+    params = {
+        "model": ("cow", str, f"model name (file or stem) or shape: {', '.join(SHAPES)}"),
+        "op": ("intersection", choice("intersection", "union"), "intersection or union"),
+    }
+
+    def build(self, model: str = "cow", op: str = "intersection") -> CaseInstance:
+        V, F, warnings = operand_mesh(model)
+        p = Primitive("P", V, F)
+        q = Primitive("P_copy", V.copy(), F.copy())
+        tree = Intersection(p, q) if op == "intersection" else Union(p, q)
+        return CaseInstance(self.name, {}, tree, self.description, warnings)
