@@ -1,0 +1,266 @@
+"""Tables after Barki et al. 2015: Table 1 (pairs of real models), Table 2 (equivalent
+operands), Table 4 (Hausdorff distance to the reference) and Table 5 (topology)."""
+from __future__ import annotations
+
+from collections import defaultdict
+
+from .aggregate import NOT_RUN, WRONG_RESULT_TOLERANCE, is_wrong_result
+from .common import MARK_LEGEND, evaluator_cells, ours_hardware_note, render_published
+from .context import CaseRef, Context
+from .published import (TOPOLOGY_ROWS, barki_operand_row, barki_pair_row, paper_value,
+                        published_table, topology_row_of)
+from .ratios import here_ratio, paper_ratio
+from .style import base_evaluator, evaluator_order
+from .table import Table
+
+__all__ = ["barki_tables", "topology_evidence", "topology_verdict"]
+
+_OPS_ONE_PASS = ("union", "intersection")
+
+
+def _pair_of(ref: CaseRef) -> tuple[str, str]:
+    return str(ref.param("a", "?")), str(ref.param("b", "?"))
+
+
+def _pair_cases(ctx: Context) -> list[CaseRef]:
+    return sorted(ctx.cases_named("pair"), key=lambda r: (_pair_of(r), str(r.param("op", ""))))
+
+
+def _equivalent_cases(ctx: Context) -> list[CaseRef]:
+    return sorted(ctx.cases_named("equivalent"),
+                  key=lambda r: (str(r.param("model", "")), str(r.param("op", ""))))
+
+
+def _paper_pair_label(ref: CaseRef, table: str = "barki2015_table1") -> str:
+    i = barki_pair_row(*_pair_of(ref), table=table)
+    if i is None:
+        return ""
+    row = published_table(table).iloc[i]
+    return f"{row['p']}, {row['q']}"
+
+
+def _table1_ours(ctx: Context) -> Table:
+    rows = [[f"{a}, {b}", str(ref.param("op", "")), _paper_pair_label(ref), ref.spec]
+            + evaluator_cells(ctx, ref.spec, "wall_s")
+            for ref in _pair_cases(ctx) for a, b in [_pair_of(ref)]]
+    return Table(name="barki_table1", title="Barki Table 1 — pairs of real models: median time (s)",
+                 columns=["Pair", "Op", "Barki pair", "Case"] + [f"{c} (s)" for c in ctx.columns],
+                 rows=rows,
+                 caption=(f"{ours_hardware_note(ctx)} One operation per run (Barki et al. time "
+                          "union and intersection in one pass)."),
+                 notes=[MARK_LEGEND], empty_note="no pair records in the results")
+
+
+def _sum_ratio_row(ctx: Context, refs: list[CaseRef], num_col: str, den_col: str) -> tuple[str, str]:
+    """Ratio over union + intersection (the ops Barki time together), and the ops used."""
+    refs = [r for r in refs if r.param("op") in _OPS_ONE_PASS] or refs
+    ops = "+".join(str(r.param("op", "")) for r in refs)
+    return (here_ratio([ctx.cell(r.spec, num_col) for r in refs],
+                       [ctx.cell(r.spec, den_col) for r in refs], num_col, den_col), ops)
+
+
+def _ratio_table(ctx: Context, name: str, title: str, table: str, label_of_row, group_of) -> Table:
+    """Nef / Barki (paper) beside cgal-nef / ncsg (here), per published row."""
+    pub = published_table(table)
+    groups: dict[int, list[CaseRef]] = defaultdict(list)
+    for ref in ctx.cases:
+        i = group_of(ref)
+        if i is not None:
+            groups[i].append(ref)
+    den_cols = ctx.columns_of("ncsg") or ["ncsg"]
+    num_cols = ctx.columns_of("cgal-nef") or ["cgal-nef"]
+    columns = ["Barki row", "Cases here", "Nef / Barki (paper)"]
+    columns += [f"{n} / {d} (here)" for n in num_cols for d in den_cols] + ["Ops summed here"]
+    rows = []
+    for i, prow in pub.iterrows():
+        refs = groups.get(int(i), [])
+        row = [label_of_row(prow), "; ".join(r.spec for r in refs) or NOT_RUN,
+               paper_ratio(paper_value(prow["nef_s"]), paper_value(prow["ours_s"]))]
+        ops = ""
+        for n in num_cols:
+            for d in den_cols:
+                if refs:
+                    text, ops = _sum_ratio_row(ctx, refs, n, d)
+                else:
+                    text = NOT_RUN
+                row.append(text)
+        rows.append(row + [ops or NOT_RUN])
+    return Table(name=name, title=title, columns=columns, rows=rows,
+                 caption=("Barki's \"ours\" is their own exact method; the exact evaluator under "
+                          "test here, ncsg, takes its place. Their times cover union and "
+                          "intersection in one pass, so ours sum the two runs' medians."),
+                 notes=["n/a: one side has no time (its mark says why)."])
+
+
+def _table2_ours(ctx: Context) -> Table:
+    rows = []
+    for ref in _equivalent_cases(ctx):
+        i = barki_operand_row(ref.param("model"))
+        paper = published_table("barki2015_table2").iloc[i]["operand"] if i is not None else ""
+        rows.append([str(ref.param("model", "")), str(ref.param("op", "")), paper, ref.spec]
+                    + evaluator_cells(ctx, ref.spec, "wall_s"))
+    return Table(name="barki_table2", title="Barki Table 2 — equivalent operands (P op P): median time (s)",
+                 columns=["Operand", "Op", "Barki operand", "Case"] + [f"{c} (s)" for c in ctx.columns],
+                 rows=rows, caption=ours_hardware_note(ctx), notes=[MARK_LEGEND],
+                 empty_note="no equivalent records in the results")
+
+
+def _reference_of(ctx: Context, spec: str) -> str:
+    refs = []
+    for col in ctx.columns:
+        for r in ctx.cell(spec, col).records:
+            if r.get("reference") and r["reference"] not in refs:
+                refs.append(str(r["reference"]))
+    return ", ".join(refs) or "n/a"
+
+
+def _table4_ours(ctx: Context) -> Table:
+    rows = [[f"{a}, {b}", str(ref.param("op", "")), _reference_of(ctx, ref.spec), ref.spec]
+            + evaluator_cells(ctx, ref.spec, "hausdorff", flag_wrong=False)
+            for ref in _pair_cases(ctx) for a, b in [_pair_of(ref)]]
+    return Table(name="barki_table4",
+                 title="Barki Table 4 — Hausdorff distance to the reference (model units)",
+                 columns=["Pair", "Op", "Reference", "Case"] + ctx.columns, rows=rows,
+                 caption=("Symmetric Hausdorff distance of each result to the reference "
+                          "evaluator's (Barki et al.'s reference is CGAL Nef); median over ok "
+                          "repeats."),
+                 notes=[MARK_LEGEND], empty_note="no pair records in the results")
+
+
+# ---------------------------------------------------------------------------------------
+# Table 5: topology
+
+def _identity_outcome(verdict) -> str | None:
+    v = str(verdict)
+    if v == "pass":
+        return "pass"
+    if v in ("fail", "error"):
+        return "fail"
+    if v == "unsupported":
+        return "rejected"
+    return None
+
+
+def _run_outcome(rec: dict) -> str | None:
+    status = rec.get("status")
+    if status == "invalid_input":
+        status = rec.get("evaluator_status")  # what the evaluator itself did with the input
+    if status == "ok":
+        return "fail" if is_wrong_result(rec) else "pass"
+    if status in ("fail", "tle", "mle"):
+        return "fail"
+    if status == "unsupported":
+        return "rejected"
+    return None  # unavailable, skipped, or an input the harness refused
+
+
+def topology_evidence(ctx: Context) -> dict[tuple[str, str], list[str]]:
+    """Outcomes (pass / fail / rejected) per (Table 5 row, evaluator) from identity verdicts
+    of the topology families (a record's own ``topology`` key first, else its family) and
+    from runs of the topology cases."""
+    evidence: dict[tuple[str, str], list[str]] = defaultdict(list)
+    ids = ctx.data.identities
+    if not ids.empty and "family" in ids:
+        for rec in ids.to_dict("records"):
+            row = topology_row_of(rec.get("topology")) or topology_row_of(rec.get("family"))
+            out = _identity_outcome(rec.get("verdict"))
+            if row and out and rec.get("evaluator"):
+                evidence[(row, str(rec["evaluator"]))].append(out)
+    for (spec, col), cell in ctx.cells.items():
+        for rec in cell.records:
+            row = topology_row_of(rec.get("case"))
+            out = _run_outcome(rec)
+            if row and out:
+                evidence[(row, base_evaluator(col))].append(out)
+    return evidence
+
+
+def topology_verdict(outcomes: list[str]) -> str:
+    """Barki's mark: YES all passed, NO1 accepted but failed, NO2 rejected, — no test."""
+    if not outcomes:
+        return NOT_RUN
+    n, passed = len(outcomes), outcomes.count("pass")
+    if "fail" in outcomes:
+        mark = "NO1"
+    elif "rejected" in outcomes:
+        mark = "NO2"
+    else:
+        mark = "YES"
+    return f"{mark} {passed}/{n}"
+
+
+def _topology_evaluators(ctx: Context) -> list[str]:
+    names = {base_evaluator(c) for c in ctx.columns} | set(ctx.data.identity_evaluators)
+    return evaluator_order(names)
+
+
+def _table5_ours(ctx: Context) -> Table:
+    evidence = topology_evidence(ctx)
+    evaluators = _topology_evaluators(ctx)
+    rows = [[label] + [topology_verdict(evidence.get((key, ev), [])) for ev in evaluators]
+            for key, label in TOPOLOGY_ROWS.items()]
+    return Table(
+        name="barki_table5", title="Barki Table 5 — topology capabilities",
+        columns=["Topology"] + evaluators, rows=rows,
+        caption=("YES every test passed; NO1 accepted but failed (a wrong result, an error, "
+                 "TLE or MLE) in at least one; NO2 rejected (unsupported) in at least one and "
+                 "failed in none; n/m tests passed out of m. Evidence: identity-test verdicts "
+                 "of the families non_manifold, unbounded, intra_mesh_disjoint, "
+                 "inter_mesh_disjoint (and others named after a row), and runs of the cases "
+                 "cube_grid (non-manifoldness), disjoint, equivalent, complementary."),
+        notes=[f"— no test of that topology for that evaluator in the results. An ok run "
+               f"counts as failed when its result is over {WRONG_RESULT_TOLERANCE:g} from the "
+               "reference; invalid_input counts by what the evaluator itself did."])
+
+
+def _table5_comparison(ctx: Context) -> Table:
+    pub = published_table("barki2015_table5_topology")
+    evidence = topology_evidence(ctx)
+    rows = []
+    for _, prow in pub.iterrows():
+        key = prow["topology"]
+        rows.append([TOPOLOGY_ROWS.get(key, key), prow["nef"],
+                     topology_verdict(evidence.get((key, "cgal-nef"), [])), prow["ours"],
+                     topology_verdict(evidence.get((key, "ncsg"), []))])
+    return Table(name="barki_table5_comparison",
+                 title="Barki Table 5 — CGAL Nef and the exact method, paper and here",
+                 columns=["Topology", "Nef (paper)", "cgal-nef (here)", "Barki (paper)", "ncsg (here)"],
+                 rows=rows, caption="Barki's own method has no package; ncsg stands beside it.")
+
+
+def _table4_published_notes() -> list[str]:
+    return ["Hausdorff distance to CGAL Nef's result by Metro sampling, model units."]
+
+
+def barki_tables(ctx: Context) -> list[Table]:
+    """Every Barki et al. table: ours, the published one, and the comparable ratios."""
+    return [
+        _table1_ours(ctx),
+        render_published("barki_table1_published", "barki2015_table1",
+                         "Barki Table 1 (published) — pairs of real models, time (s)", "barki2015",
+                         notes=["NO failed; NO* boundaries or degenerate elements; NO** "
+                                "limits or inconsistent input (PGBT's own reasons)."]),
+        _ratio_table(ctx, "barki_table1_ratios",
+                     "Barki Table 1 — CGAL Nef relative to the exact method, paper and here",
+                     "barki2015_table1", lambda prow: f"{prow['p']}, {prow['q']}",
+                     lambda ref: barki_pair_row(*_pair_of(ref)) if ref.case == "pair" else None),
+        _table2_ours(ctx),
+        render_published("barki_table2_published", "barki2015_table2",
+                         "Barki Table 2 (published) — equivalent operands, time (s)", "barki2015",
+                         notes=["NO failed."]),
+        _ratio_table(ctx, "barki_table2_ratios",
+                     "Barki Table 2 — CGAL Nef relative to the exact method, paper and here",
+                     "barki2015_table2", lambda prow: prow["operand"],
+                     lambda ref: barki_operand_row(ref.param("model"))
+                     if ref.case == "equivalent" else None),
+        _table4_ours(ctx),
+        render_published("barki_table4_published", "barki2015_table4_hausdorff",
+                         "Barki Table 4 (published) — Hausdorff distance to CGAL Nef", "barki2015",
+                         notes=_table4_published_notes(), times=False),
+        _table5_ours(ctx),
+        render_published("barki_table5_published", "barki2015_table5_topology",
+                         "Barki Table 5 (published) — topology", "barki2015",
+                         notes=["YES handled; NO1 accepted but failed; NO2 rejected."],
+                         times=False, row_labels=TOPOLOGY_ROWS),
+        _table5_comparison(ctx),
+    ]
