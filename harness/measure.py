@@ -130,17 +130,22 @@ def evaluate_job(job: dict, evaluator: str, threads: int | None = None, warmup: 
 
     # A defective input is recorded as invalid_input, but the evaluator still runs on it:
     # what each library does with bad input is what the identity sweeps study.
+    # Memory is measured on the first evaluation in this fresh process: after it, the
+    # allocator keeps freed pages resident and a second call would seem to need nothing.
+    # The first evaluation is an untimed warm-up unless it takes longer than
+    # ``warmup_skip_above_s``: load-time effects do not matter at that scale, so it is the
+    # timed sample and the run costs one evaluation, not two.
     warm: list[float] = []
     try:
-        for _ in range(warmup if defect is None else 0):
-            *_, total = _one_run(ev, tree, threads)
-            warm.append(total)
-            if total > warmup_skip_above_s:
-                break
         rss0 = rss_mb()
         exact_peak = reset_peak_rss()
-        res, wall, convert, _ = _one_run(ev, tree, threads)
+        res, wall, convert, total = _one_run(ev, tree, threads)
         peak = peak_rss_mb() - (rss0 if exact_peak else 0.0)
+        n_warm = warmup if defect is None else 0
+        while n_warm > 0 and total <= warmup_skip_above_s:
+            warm.append(total)
+            n_warm -= 1
+            res, wall, convert, total = _one_run(ev, tree, threads)
     except (Unsupported, Unavailable) as exc:
         status = "unsupported" if isinstance(exc, Unsupported) else "unavailable"
         return _finish_defect(rec, defect, status, str(exc))
