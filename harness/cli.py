@@ -31,7 +31,11 @@ def _add_run_options(p: argparse.ArgumentParser, defaults_from_suite: bool = Fal
     p.add_argument("--threads", type=int, default=None,
                    help="threads for evaluators that take a thread count (default: theirs)")
     p.add_argument("--cpus", default=None, help="CPU affinity of each worker, e.g. 0 or 0-1")
-    p.add_argument("--warmup", type=int, default=1, help="untimed warm-up evaluations per run")
+    p.add_argument("--warmup", type=int, default=1,
+                   help="untimed warm-up evaluations per run (skipped when one takes over 5 s)")
+    p.add_argument("--repeat-budget", type=float, default=None,
+                   help="start no further repeat of a (case, evaluator) once its repeats took "
+                        "this many seconds in all")
     p.add_argument("--keep-meshes", choices=("first", "all", "none"), default="first")
     p.add_argument("--no-reference", action="store_true", help="skip the Hausdorff reference")
     p.add_argument("--resume", action="store_true", help="skip runs already in --out")
@@ -48,6 +52,8 @@ def _settings(args, suite=None):
         repeat=args.repeat if args.repeat is not None else (suite.repeat if suite else 1),
         timeout_s=args.timeout if args.timeout is not None else (suite.timeout_s if suite else 600.0),
         mem_limit_mb=args.mem_limit if args.mem_limit is not None else (suite.mem_limit_mb if suite else None),
+        repeat_budget_s=(args.repeat_budget if args.repeat_budget is not None
+                         else (suite.repeat_budget_s if suite else None)),
         jobs=args.jobs, threads=args.threads, cpus=_cpus(args.cpus), warmup=args.warmup,
         resume=args.resume, keep_meshes=args.keep_meshes, reference=not args.no_reference,
         executor=args.executor, scheduler=args.scheduler)

@@ -49,6 +49,17 @@ def _tree_rss_mb(proc: psutil.Process) -> float:
     return total / 2**20
 
 
+def _die_with_parent() -> None:
+    """In the child before exec: get SIGKILL when the launching thread's process dies, so a
+    killed sweep (or a killed Dask worker) leaves no evaluation running unsupervised."""
+    try:
+        import ctypes
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG = 1
+    except OSError:
+        pass
+
+
 def _kill_tree(proc: subprocess.Popen) -> None:
     try:
         os.killpg(proc.pid, signal.SIGKILL)
@@ -76,7 +87,8 @@ def run_isolated(call: str, kwargs: dict, *, timeout_s: float | None = None,
             proc = subprocess.Popen(
                 [sys.executable, "-m", "harness.worker", str(req_path), str(resp_path)],
                 stdin=subprocess.DEVNULL, stdout=err, stderr=err, env=penv,
-                start_new_session=True)  # its own process group: kill takes its children too
+                start_new_session=True,  # its own process group: kill takes its children too
+                preexec_fn=_die_with_parent)
             ps = psutil.Process(proc.pid)
             status, reason, peak = None, None, 0.0
             while True:

@@ -60,6 +60,7 @@ RUN_FIELDS = {
     "mesh_path": "output mesh file (relative to the results file), if kept",
     "machine": "dict: host, cpu, n_cpus, mem_gb, os, python",
     "host": "host name that ran it",
+    "worker": "Dask worker address that ran it (dask executor only)",
     "libs": "dict of library versions",
     "git_commit": "commit of csgbench that ran it",
     "timestamp": "ISO 8601 UTC, when the run ended",

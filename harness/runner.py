@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterable
 
-from .isolation import run_isolated
+from .executors import LocalExecutor
 from .machine import git_commit, library_versions, machine_info
 from .records import RUN_FIELDS, append_record, read_records, run_key
 from .reference import REFERENCE_ORDER, ReferenceStore, case_slug
@@ -40,6 +40,9 @@ class RunSettings:
     threads: int | None = None          # passed to evaluators that take a thread count
     cpus: list[int] | None = None       # CPU affinity of every worker (None: all)
     warmup: int = 1
+    # Once the repeats of one (case, evaluator) have spent this many evaluation seconds, no
+    # further repeat is started (at least one always runs). None: always `repeat` repeats.
+    repeat_budget_s: float | None = None
     resume: bool = False
     keep_meshes: str = "first"          # "first" repeat, "all" or "none"
     reference: bool = True              # compute Hausdorff against a reference
@@ -93,9 +96,14 @@ class _Sweep:
         self.write_lock = threading.Lock()
         self.case_locks: dict[str, threading.Lock] = {}
         self.case_info: dict[str, dict] = {}
-        self.slow: dict[tuple[str, str], float] = {}
         old = list(read_records(self.out)) if settings.resume else []
         self.done = {run_key(r) for r in old}
+        # evaluation seconds spent per (case, evaluator), for the repeat budget
+        self.spent: dict[tuple[str, str], float] = {}
+        for r in old:
+            if isinstance(r.get("wall_s"), (int, float)):
+                pair = (r.get("case_spec"), r.get("evaluator"))
+                self.spent[pair] = self.spent.get(pair, 0.0) + r["wall_s"]
         # (case, evaluator) pairs whose outcome will not change with another repeat
         # (time or memory limit hit, unsupported, unavailable, skipped, invalid input).
         self.settled: dict[tuple[str, str], str] = {
@@ -103,6 +111,8 @@ class _Sweep:
             for r in old if r.get("status") in _SETTLED}
         self.env = {"machine": machine_info(), "host": machine_info()["host"],
                     "libs": library_versions(), "git_commit": git_commit()}
+        # Where the isolated calls run (harness.executors); run_tasks_dask swaps in Dask's.
+        self.executor = LocalExecutor(settings.jobs)
 
     # -- records
     def key(self, t: Task) -> tuple:
@@ -118,9 +128,11 @@ class _Sweep:
         rec.update(measured)
         rec["tris_in"] = rec.get("faces_total")
         mesh = rec.pop("mesh_file", None)
+        where = rec.pop("_where", None) or {}  # host, worker, ... of a Dask worker
         rec["mesh_path"] = os.path.relpath(mesh, self.out.parent) if mesh else None
         rec.update(self.s.extra_fields)
         rec.update(self.env)
+        rec.update(where)
         rec["timestamp"] = _now()
         for k in RUN_FIELDS:  # one schema for every record, whatever happened
             rec.setdefault(k, None)
@@ -130,19 +142,20 @@ class _Sweep:
 
     # -- one isolated evaluation
     def measure(self, t: Task, save_mesh: str | None, reference_mesh: str | None) -> dict:
-        # A warm-up is for load-time effects that a run of seconds does not notice; once a
-        # repeat of this pair took longer than that, later repeats go without.
-        slow = self.slow.get((t.case_spec, t.evaluator), 0.0) > _WARMUP_SKIP_ABOVE_S
         kwargs = {"job": {"case": t.case_spec}, "evaluator": t.evaluator,
-                  "threads": self.s.threads, "warmup": 0 if slow else self.s.warmup,
+                  "threads": self.s.threads, "warmup": self.s.warmup,
                   "warmup_skip_above_s": _WARMUP_SKIP_ABOVE_S,
                   "save_mesh_path": save_mesh, "reference_mesh": reference_mesh}
-        out = run_isolated("harness.measure:evaluate_job", kwargs, timeout_s=self.s.timeout_s,
-                           mem_limit_mb=self.s.mem_limit_mb, cpus=self.s.cpus)
+        done = self.executor.run("harness.measure:evaluate_job", kwargs,
+                                 timeout_s=self.s.timeout_s, mem_limit_mb=self.s.mem_limit_mb,
+                                 cpus=self.s.cpus, in_files=("reference_mesh",),
+                                 out_files=("save_mesh_path",))
+        out = done.isolated()
         if out.status == "ok":
             measured = out.result
             if isinstance(measured.get("wall_s"), (int, float)):
-                self.slow[(t.case_spec, t.evaluator)] = measured["wall_s"]
+                pair = (t.case_spec, t.evaluator)
+                self.spent[pair] = self.spent.get(pair, 0.0) + measured["wall_s"]
             for k in ("params", "n_primitives", "faces_total", "faces_min", "faces_max", "tree"):
                 if measured.get(k) is not None:
                     self.case_info.setdefault(t.case_spec, {})[k] = measured[k]
@@ -156,6 +169,8 @@ class _Sweep:
         measured.setdefault("evaluator", t.evaluator)
         measured["threads_requested"] = self.s.threads
         measured["cpus"] = measured.get("cpus") or self.s.cpus
+        if done.where:
+            measured["_where"] = done.where
         return measured
 
     def mesh_path(self, t: Task) -> str | None:
@@ -204,9 +219,12 @@ class _Sweep:
             ref = self.reference(t.case_spec, on_record)
         if self.key(t) in self.done:
             return
-        if (t.case_spec, t.evaluator) in self.settled:
-            log.info("not repeating %s on %s: %s", t.evaluator, t.case_spec,
-                     self.settled[(t.case_spec, t.evaluator)])
+        pair = (t.case_spec, t.evaluator)
+        budget = self.s.repeat_budget_s
+        over = budget is not None and t.repeat > 0 and self.spent.get(pair, 0.0) >= budget
+        if pair in self.settled or over:
+            why = self.settled.get(pair) or f"repeat budget of {budget:g} s spent"
+            log.info("not repeating %s on %s: %s", t.evaluator, t.case_spec, why)
             if bar_hook := getattr(self, "skip_hook", None):
                 bar_hook()
             return

@@ -14,6 +14,7 @@ class Suite:
     timeout_s: float          # per run: keeps CGAL Nef from eating the budget
     mem_limit_mb: float
     description: str
+    repeat_budget_s: float | None = None  # see RunSettings.repeat_budget_s
 
 
 SUITES = {
@@ -25,7 +26,7 @@ SUITES = {
             "pair:a=horse,b=cow,op=union",
             "equivalent:model=cow,op=intersection",
         ),
-        repeat=3, timeout_s=60.0, mem_limit_mb=8000.0,
+        repeat=3, timeout_s=60.0, mem_limit_mb=8000.0, repeat_budget_s=40.0,
         description="Sheng's scenes at laptop scale, one real-model pair, one equivalent pair"),
     "full": Suite(
         cases=tuple(f"ring_spheres:n={n}" for n in range(100, 801, 100)) + (

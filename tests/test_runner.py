@@ -7,6 +7,7 @@ import sys
 import time
 from pathlib import Path
 
+import psutil
 import pytest
 
 from harness.records import RUN_FIELDS, read_records
@@ -82,9 +83,13 @@ def test_a_killed_sweep_keeps_what_it_measured(tmp_path):
         while time.time() < deadline and not list(read_records(out)):
             time.sleep(0.2)
         time.sleep(1.0)  # the hanging run has started
+        workers = psutil.Process(proc.pid).children(recursive=True)
     finally:
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()
+    # the hanging evaluation dies with the sweep that launched it
+    gone, alive = psutil.wait_procs(workers, timeout=10)
+    assert not alive
     recs = list(read_records(out))
     assert [(r["evaluator"], r["status"]) for r in recs] == [("manifold3d", "ok")]
     again = run_sweep([CASE], ["manifold3d", "tests.bad_evaluators:Raises"],
@@ -110,3 +115,10 @@ def test_cli_list_and_run(tmp_path, capsys):
 def test_unknown_case_is_a_clear_error(tmp_path):
     with pytest.raises(KeyError, match="unknown case 'nope'"):
         run_sweep(["nope"], ["manifold3d"], _settings(tmp_path / "r.jsonl"), progress=False)
+
+
+def test_repeat_budget_stops_further_repeats(tmp_path):
+    out = tmp_path / "r.jsonl"
+    recs = run_sweep([CASE], ["manifold3d"], _settings(out, repeat=3, repeat_budget_s=0.0),
+                     progress=False)
+    assert [r["repeat"] for r in recs] == [0]

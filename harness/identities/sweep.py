@@ -1,0 +1,508 @@
+"""Boolean-identity sweeps: every (law, family, seed, evaluator) judged, one record each.
+
+For each task both sides of the law are evaluated as trees by the evaluator, each in its own
+worker (:func:`harness.isolation.run_isolated` of :func:`harness.measure.evaluate_job` on a
+saved tree file), then compared in a worker (:func:`.verdict.compare_meshes`). Records are
+appended to the JSON Lines file as verdicts finish; ``resume`` skips verdicts already there.
+
+Caching, so that thousands of verdicts are practical on 2 cores: the operand set of a
+``(family, seed)`` is generated once and saved; each side's tree file is saved once and
+shared by all evaluators; each side's result is saved once per evaluator and reused by every
+law with the same side (``P ∪ Q`` is a side of two laws, ``P`` of four). All of it lives in
+``<out stem>.work/`` (deleted at the end of a complete sweep unless ``keep_work``; kept, and
+reused, when a sweep is killed and resumed).
+
+Every ``fail`` and ``error`` leaves ``<out dir>/failures/<id>/`` with the operands and both
+results as OBJ files, the trees (npz and text), the record, and the exact command that
+reproduces the verdict.
+
+The per-task function :func:`run_identity_task` is a plain top-level function of picklable
+arguments (two dicts), so an executor can ship it to another process or a Dask worker; the
+parent only writes records.
+"""
+from __future__ import annotations
+
+import datetime as _dt
+import hashlib
+import json
+import logging
+import os
+import re
+import shlex
+import shutil
+import threading
+import time
+import traceback
+import uuid
+from concurrent.futures import ThreadPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+from harness.isolation import run_isolated
+from harness.machine import git_commit, library_versions, machine_info
+from harness.records import append_record, read_records
+from harness.tree import format_tree, map_leaves, primitives
+
+from .laws import CONSTANTS, LAWS, select_laws
+from .operands import FAMILIES, NAMES, GenContext, OperandSet, generate, select_families
+from .verdict import SideOutcome, classify_side, constant_side, judge
+
+__all__ = ["IdentitySettings", "run_identities", "run_identity_task", "identity_key",
+           "describe_evaluators", "failure_id", "expand_evaluators"]
+
+log = logging.getLogger("csgbench")
+
+
+@dataclass
+class IdentitySettings:
+    """How to run an identity sweep (the CLI's options)."""
+    out: Path
+    laws: list[str] = field(default_factory=lambda: list(LAWS))
+    families: list[str] = field(default_factory=lambda: ["primitives"])
+    evaluators: list[str] = field(default_factory=lambda: ["all"])
+    seed: int = 1
+    count: int = 1
+    tol: float = 1e-9
+    timeout_s: float | None = 300.0
+    mem_limit_mb: float | None = None
+    jobs: int = 1
+    resume: bool = False
+    executor: str = "local"
+    scheduler: str | None = None
+    cumulative_baseline: str = "libigl-nary"
+    max_model_faces: int = 20000
+    samples: int = 2000
+    keep_work: bool = False
+
+
+def identity_key(rec: dict) -> tuple:
+    """What identifies a verdict for ``--resume``."""
+    return ("identity", rec.get("law"), rec.get("family"), int(rec.get("seed", -1)),
+            rec.get("evaluator"))
+
+
+def expand_evaluators(names) -> list[str]:
+    from harness.runner import expand_evaluators as _expand
+    return _expand(names)
+
+
+def describe_evaluators(names: list[str]) -> dict:
+    """Availability and capabilities of the evaluators (run in a worker: imports libraries)."""
+    from dataclasses import asdict
+    from harness.registry import describe
+    return {n: asdict(describe(n)) for n in names}
+
+
+def _slug(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", text).strip("_") or "x"
+
+
+def failure_id(task: dict) -> str:
+    return f"{task['law']}.{task['family']}.s{task['seed']}.{_slug(task['evaluator'])}"
+
+
+def _now() -> str:
+    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+
+
+# ---------------------------------------------------------------- file caches with locks
+_LOCKS: dict[str, threading.Lock] = {}
+_LOCKS_GUARD = threading.Lock()
+
+
+def _lock(key: str) -> threading.Lock:
+    with _LOCKS_GUARD:
+        return _LOCKS.setdefault(key, threading.Lock())
+
+
+def _gen_context(config: dict) -> GenContext:
+    return GenContext(models_dir=config.get("models_dir"),
+                      max_model_faces=int(config.get("max_model_faces", 20000)),
+                      cumulative_evaluator=config.get("cumulative_baseline", "libigl-nary"),
+                      timeout_s=config.get("timeout_s"), mem_limit_mb=config.get("mem_limit_mb"),
+                      scratch=str(Path(config["work"]) / "scratch"))
+
+
+def operand_set(family: str, seed: int, config: dict) -> OperandSet:
+    """The operand set of ``(family, seed)``: loaded when saved, else generated and saved."""
+    path = Path(config["work"]) / "operands" / family / f"s{seed}.npz"
+    with _lock(str(path)):
+        if path.exists():
+            try:
+                return OperandSet.load(path)
+            except Exception:  # a truncated file of a killed run: make it again
+                log.warning("operand file %s unreadable; regenerating", path)
+        ops = generate(family, seed, _gen_context(config))
+        ops.save(path)
+        return ops
+
+
+def _tree_file(tree, family: str, seed: int, config: dict) -> tuple[str, str]:
+    """The saved tree file of a side (shared by all evaluators) and its text."""
+    from harness.treeio import save_tree
+    text = format_tree(tree)
+    h = hashlib.sha1(text.encode()).hexdigest()[:16]
+    path = Path(config["work"]) / "trees" / family / f"s{seed}" / f"{h}.npz"
+    with _lock(str(path)):
+        if not path.exists():
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tmp = path.with_name(f".{h}.{uuid.uuid4().hex[:6]}.npz")
+            save_tree(tmp, tree)
+            os.replace(tmp, path)
+    return str(path), text
+
+
+def _side(tree, family: str, seed: int, evaluator: str, config: dict) -> dict:
+    """Evaluate one side in a worker, or reuse the cached result of the same tree."""
+    tree_path, text = _tree_file(tree, family, seed, config)
+    h = Path(tree_path).stem
+    d = Path(config["work"]) / "sides" / family / f"s{seed}" / _slug(evaluator)
+    meta_path, mesh_path = d / f"{h}.json", d / f"{h}.npz"
+    with _lock(str(meta_path)):
+        if meta_path.exists():
+            try:
+                return json.loads(meta_path.read_text())
+            except json.JSONDecodeError:
+                pass
+        d.mkdir(parents=True, exist_ok=True)
+        kwargs = {"job": {"tree_file": tree_path}, "evaluator": evaluator, "threads": None,
+                  "warmup": 0, "save_mesh_path": str(mesh_path)}
+        out = run_isolated("harness.measure:evaluate_job", kwargs,
+                           timeout_s=config.get("timeout_s"),
+                           mem_limit_mb=config.get("mem_limit_mb"))
+        res = {"tree_file": tree_path, "tree": text, "iso_status": out.status,
+               "iso_error": out.error, "measured": out.result,
+               "mesh": str(mesh_path) if mesh_path.exists() else None,
+               "elapsed_s": out.elapsed_s, "stderr_tail": out.stderr_tail[-2000:]}
+        tmp = meta_path.with_suffix(f".{uuid.uuid4().hex[:6]}.tmp")
+        from harness.records import _jsonable
+        tmp.write_text(json.dumps(_jsonable(res)))
+        os.replace(tmp, meta_path)
+        return res
+
+
+def _compare_in_worker(config: dict) -> Callable[[str, str], dict]:
+    def compare(lhs_mesh: str, rhs_mesh: str) -> dict:
+        out = run_isolated("harness.identities.verdict:compare_meshes",
+                           {"lhs_mesh": lhs_mesh, "rhs_mesh": rhs_mesh, "tol": config["tol"],
+                            "samples": int(config.get("samples", 2000))},
+                           timeout_s=config.get("timeout_s"),
+                           mem_limit_mb=config.get("mem_limit_mb"))
+        if out.status != "ok":
+            raise RuntimeError(f"{out.status}: {out.error}")
+        return out.result
+    return compare
+
+
+# ---------------------------------------------------------------- one task
+def run_identity_task(task: dict, config: dict) -> dict:
+    """Judge one law on one operand set with one evaluator; return its record.
+
+    ``task``: ``law``, ``family``, ``seed``, ``evaluator``. ``config``: ``work`` (cache
+    folder), ``failures`` (folder of failure folders), ``tol``, ``timeout_s``,
+    ``mem_limit_mb``, ``caps`` (evaluator name -> capabilities dict), ``samples``,
+    ``cumulative_baseline``, ``max_model_faces``, ``models_dir``. Never raises: a problem of
+    the harness itself gives verdict ``error`` with ``harness_error`` set.
+    """
+    t0 = time.perf_counter()
+    law, fam = LAWS[task["law"]], FAMILIES[task["family"]]
+    rec: dict = {"kind": "identity", "id": uuid.uuid4().hex[:12], "law": law.id,
+                 "identity": law.identity, "family": fam.name, "topology": fam.topology,
+                 "seed": int(task["seed"]), "evaluator": task["evaluator"], "tol": config["tol"]}
+    try:
+        _run(task, config, law, fam, rec)
+    except Exception as exc:  # noqa: BLE001 - a harness bug must not stop the sweep
+        rec.update(verdict="error", reason=f"harness error: {type(exc).__name__}: {exc}",
+                   harness_error=traceback.format_exc(limit=12))
+        try:
+            _write_failure(task, config, rec, None, {}, {})
+        except Exception:  # noqa: BLE001
+            pass
+    rec["task_s"] = time.perf_counter() - t0
+    return rec
+
+
+def _run(task: dict, config: dict, law, fam, rec: dict) -> None:
+    ev, seed = task["evaluator"], int(task["seed"])
+    opset = operand_set(fam.name, seed, config)
+    if opset.skipped:
+        rec.update(verdict="skipped", reason=opset.skipped, operands=[])
+        return
+    descs = {d["name"]: d for d in opset.describe()}
+    rec["operands"] = [descs[n] for n in law.operands]
+    caps = (config.get("caps") or {}).get(ev) or {}
+    nodes = opset.nodes()
+    trees = {w: law.side(w, nodes) for w in ("lhs", "rhs")}
+    for w, t in trees.items():
+        rec[f"{w}_tree"] = CONSTANTS[t] if isinstance(t, str) else format_tree(t)
+    if fam.needs_capability and not caps.get(fam.needs_capability):
+        rec.update(verdict="unsupported", checks_failed=[],
+                   reason=f"{ev} has no {fam.needs_capability} capability: the family's "
+                          f"operands ({fam.name}) are not given to it",
+                   lhs_status="unsupported", rhs_status="unsupported")
+        return
+    outcomes: dict[str, SideOutcome] = {}
+    raw: dict[str, dict] = {}
+    for w, t in trees.items():
+        if isinstance(t, str):
+            outcomes[w] = constant_side(t)
+            continue
+        r = _side(t, fam.name, seed, ev, config)
+        raw[w] = r
+        names = {p.name for p in primitives(t)}
+        nm = [n for n in NAMES if n in names and (descs[n]["nonmanifold_edges"]
+                                                   or descs[n]["nonmanifold_vertices"])]
+        outcomes[w] = classify_side(r["iso_status"], r["iso_error"], r["measured"], caps, nm,
+                                    r.get("mesh"))
+    v = judge(outcomes["lhs"], outcomes["rhs"], config["tol"], _compare_in_worker(config))
+    rec.update(v)
+    for w, o in outcomes.items():
+        rec[f"{w}_status"] = o.status
+        rec[f"{w}_error"] = o.error
+        rec[f"{w}_s"] = o.wall_s
+        rec[f"{w}_tris"] = o.tris
+        rec[f"{w}_unbounded"] = o.unbounded
+        rec[f"{w}_closed"] = o.closed
+        rec[f"{w}_oriented"] = o.oriented
+        rec[f"{w}_volume"] = o.volume
+        if o.defect:
+            rec[f"{w}_input_defect"] = o.defect
+    m = (raw.get("lhs") or raw.get("rhs") or {}).get("measured") or {}
+    rec["evaluator_version"] = m.get("evaluator_version")
+    if rec["verdict"] in ("fail", "error"):
+        _write_failure(task, config, rec, opset, trees, raw)
+
+
+# ---------------------------------------------------------------- failures in hand
+def repro_argv(task: dict, config: dict, out: str) -> list[str]:
+    """The ``csgbench identities`` command line that re-runs exactly this verdict."""
+    argv = ["csgbench", "identities", "--laws", task["law"], "--family", task["family"],
+            "--seed", str(task["seed"]), "--count", "1", "--evaluator", task["evaluator"],
+            "--tol", repr(float(config["tol"]))]
+    if config.get("timeout_s") is not None:
+        argv += ["--timeout", f"{config['timeout_s']:g}"]
+    if config.get("mem_limit_mb") is not None:
+        argv += ["--mem-limit", f"{config['mem_limit_mb']:g}"]
+    if task["family"] in ("cumulative",):
+        argv += ["--cumulative-baseline", config.get("cumulative_baseline", "libigl-nary")]
+    if task["family"] in ("models", "rotated_copy", "mixed"):
+        argv += ["--max-model-faces", str(config.get("max_model_faces", 20000))]
+    if int(config.get("samples", 2000)) != 2000:
+        argv += ["--samples", str(config["samples"])]
+    argv += ["--out", out, "--no-progress"]
+    return argv
+
+
+def write_obj(path: str | os.PathLike, V, F) -> None:
+    """A plain OBJ (vertices with 17 significant digits: doubles round-trip exactly)."""
+    import numpy as np
+    V = np.asarray(V, dtype=np.float64).reshape(-1, 3)
+    F = np.asarray(F, dtype=np.int64).reshape(-1, 3)
+    with open(path, "w") as fh:
+        fh.write(f"# csgbench identities: {len(V)} vertices, {len(F)} triangles\n")
+        if len(V):
+            np.savetxt(fh, V, fmt="v %.17g %.17g %.17g")
+        if len(F):
+            np.savetxt(fh, F + 1, fmt="f %d %d %d")
+
+
+def _write_failure(task: dict, config: dict, rec: dict, opset: OperandSet | None,
+                   trees: dict, raw: dict) -> None:
+    from harness.records import _jsonable
+    from harness.treeio import load_mesh
+    folder = Path(config["failures"]) / failure_id(task)
+    if folder.exists():
+        shutil.rmtree(folder)
+    folder.mkdir(parents=True)
+    argv = repro_argv(task, config, str((folder / "repro" / "identities.jsonl").resolve()))
+    command = shlex.join(argv)
+    rec["failure_dir"] = str(folder)
+    rec["repro_command"] = command
+    files: list[str] = []
+    if opset is not None:
+        for n in LAWS[task["law"]].operands:
+            op = opset.operands[n]
+            write_obj(folder / f"{n}.obj", op.V, op.F)
+            files.append(f"{n}.obj: operand {n} ({op.kind}"
+                         + {"node": "; the law uses its COMPLEMENT, ~" + n,
+                            "mesh": "; stored INSIDE-OUT: it denotes the unbounded set"}
+                         .get(op.flip or "", "") + ")")
+    run_lines = []
+    for w, t in trees.items():
+        if isinstance(t, str):
+            (folder / f"{w}_tree.txt").write_text(f"{CONSTANTS[t]} (constant side)\n")
+            files.append(f"{w}_tree.txt: the {w} is the constant {CONSTANTS[t]}")
+            continue
+        (folder / f"{w}_tree.txt").write_text(format_tree(t) + "\n")
+        r = raw.get(w) or {}
+        if r.get("tree_file") and os.path.exists(r["tree_file"]):
+            shutil.copyfile(r["tree_file"], folder / f"{w}_tree.npz")
+        files.append(f"{w}_tree.txt, {w}_tree.npz: the {w} tree (text; npz with its meshes, "
+                     f"harness.treeio.load_tree)")
+        if r.get("mesh") and os.path.exists(r["mesh"]):
+            shutil.copyfile(r["mesh"], folder / f"{w}_result.npz")
+            V, F, ub = load_mesh(r["mesh"])
+            write_obj(folder / f"{w}_result.obj", V, F)
+            files.append(f"{w}_result.obj, {w}_result.npz: the evaluator's {w} result "
+                         f"({len(F)} triangles, unbounded={ub}; the flag is only in the npz)")
+        if opset is not None:
+            files_tree = format_tree(map_leaves(
+                t, lambda p: type(p)(str((folder / f"{p.name}.obj").resolve()))))
+            run_lines.append(shlex.join(["csgbench", "run", "--case", f"files:tree={files_tree}",
+                                         "--evaluator", task["evaluator"], "--no-reference",
+                                         "--out", str((folder / "repro" / f"{w}.jsonl")
+                                                      .resolve())]))
+    (folder / "record.json").write_text(json.dumps(_jsonable(rec), indent=1, ensure_ascii=False))
+    (folder / "command.txt").write_text(command + "\n")
+    (folder / "repro.json").write_text(json.dumps({"argv": argv}) + "\n")
+    law = LAWS[task["law"]]
+    lines = [
+        f"csgbench identity {rec.get('verdict', '?').upper()}: {law.id}  ({law.identity})",
+        "",
+        f"evaluator : {task['evaluator']}",
+        f"family    : {task['family']}  (seed {task['seed']})",
+        f"lhs       : {rec.get('lhs_tree')}   -> {rec.get('lhs_status')}",
+        f"rhs       : {rec.get('rhs_tree')}   -> {rec.get('rhs_status')}",
+        f"reason    : {rec.get('reason')}",
+        f"checks    : {', '.join(rec.get('checks_failed') or []) or '-'}",
+        f"hausdorff_rel = {rec.get('hausdorff_rel')}, volume_rel_diff = "
+        f"{rec.get('volume_rel_diff')}, tol = {config['tol']:g}",
+        "",
+        "Reproduce the verdict (from the repository, with the same models folder"
+        + (f" CSGBENCH_MODELS={config.get('models_dir')}" if config.get("models_dir") else "")
+        + (f"; the evaluator is named by path, so its module must be importable by the "
+           f"workers, e.g. PYTHONPATH=<repo>" if ":" in task["evaluator"] else "")
+        + "):",
+        "",
+        "    " + command,
+        "",
+        "Evaluate one side alone on the OBJ operands (a benchmark run; complements as in the tree):",
+        "",
+        *("    " + ln for ln in run_lines),
+        "",
+        "Files:",
+        *("  " + f for f in files),
+        "  record.json: the full verdict record; command.txt / repro.json: the command above",
+        "",
+        "OBJ files keep vertices to 17 digits (doubles round-trip exactly); an empty result "
+        "is an OBJ without faces, and whether it is the empty set or all of space is the "
+        "`unbounded` flag of the npz / record.",
+    ]
+    if rec.get("harness_error"):
+        lines += ["", "Harness traceback:", rec["harness_error"]]
+    (folder / "README.txt").write_text("\n".join(lines) + "\n")
+
+
+# ---------------------------------------------------------------- the sweep
+def _config(settings: IdentitySettings, caps: dict) -> dict:
+    from cases.models import models_dir
+    out = Path(settings.out)
+    work = Path(f"{out.with_suffix('')}.work")
+    return {"work": str(work.resolve()), "failures": str((out.parent / "failures").resolve()),
+            "tol": float(settings.tol), "timeout_s": settings.timeout_s,
+            "mem_limit_mb": settings.mem_limit_mb, "caps": caps, "samples": settings.samples,
+            "cumulative_baseline": settings.cumulative_baseline,
+            "max_model_faces": settings.max_model_faces,
+            "models_dir": str(models_dir())}
+
+
+def plan_tasks(settings: IdentitySettings, evaluators: list[str]) -> list[dict]:
+    """Tasks ordered so that one operand set's tasks run together (the cache stays warm)."""
+    laws = select_laws(settings.laws)
+    fams = select_families(settings.families)
+    seeds = range(int(settings.seed), int(settings.seed) + int(settings.count))
+    return [{"law": law, "family": f, "seed": s, "evaluator": e}
+            for s in seeds for f in fams for e in evaluators for law in laws]
+
+
+def run_identities(settings: IdentitySettings, progress: bool = True,
+                   on_record: Callable[[dict], None] | None = None) -> list[dict]:
+    """Run the sweep; return the new records (also appended to ``settings.out``)."""
+    evaluators = expand_evaluators(settings.evaluators)
+    d = run_isolated("harness.identities.sweep:describe_evaluators", {"names": evaluators},
+                     timeout_s=300)
+    if d.status != "ok":
+        raise RuntimeError(f"cannot describe the evaluators: {d.error}")
+    info = d.result
+    usable = []
+    for e in evaluators:
+        if info[e]["available"]:
+            usable.append(e)
+        else:
+            print(f"identities: skipping {e}: unavailable: {info[e]['reason']}")
+    caps = {e: info[e]["capabilities"] for e in usable}
+    config = _config(settings, caps)
+    work = Path(config["work"])
+    out = Path(settings.out)
+    if not settings.resume and work.exists():
+        shutil.rmtree(work)  # results cached by an earlier sweep may be of other code
+    done = set()
+    if settings.resume:
+        done = {identity_key(r) for r in read_records(out) if r.get("kind") == "identity"}
+    tasks = plan_tasks(settings, usable)
+    todo = [t for t in tasks if identity_key(t) not in done]
+    if len(tasks) != len(todo):
+        print(f"identities: resuming, {len(tasks) - len(todo)} of {len(tasks)} verdicts "
+              f"already in {out}")
+    env = {"machine": machine_info(), "host": machine_info()["host"],
+           "libs": library_versions(), "git_commit": git_commit()}
+    new: list[dict] = []
+    lock = threading.Lock()
+    bar = None
+    if progress and todo:
+        from tqdm import tqdm
+        bar = tqdm(total=len(todo), unit="verdict", dynamic_ncols=True, desc="identities")
+
+    def record(rec: dict) -> None:
+        rec.update(env)
+        rec["timestamp"] = _now()
+        with lock:
+            append_record(out, rec)
+            new.append(rec)
+            if on_record is not None:
+                on_record(rec)
+            if bar is not None:
+                bar.set_postfix_str(f"{rec['law'][:22]} {rec['family'][:12]} s{rec['seed']} "
+                                    f"{rec['evaluator'][:14]} {rec['verdict']}")
+                bar.update(1)
+
+    if settings.executor == "dask":
+        _run_dask(todo, config, settings.scheduler, record)
+    elif settings.jobs <= 1:
+        for t in todo:
+            record(run_identity_task(t, config))
+    else:
+        with ThreadPoolExecutor(max_workers=settings.jobs) as pool:
+            futs = [pool.submit(run_identity_task, t, config) for t in todo]
+            for f in as_completed(futs):
+                record(f.result())
+    if bar is not None:
+        bar.close()
+    if not settings.keep_work and work.exists():
+        shutil.rmtree(work, ignore_errors=True)
+    return new
+
+
+def _run_dask(todo: list[dict], config: dict, scheduler: str | None,
+              record: Callable[[dict], None]) -> None:
+    """Ship :func:`run_identity_task` to a Dask cluster (the work folder must be shared)."""
+    try:
+        from harness.distributed import run_identity_tasks_dask  # the project's executor
+    except ImportError:
+        run_identity_tasks_dask = None
+    if run_identity_tasks_dask is not None:
+        run_identity_tasks_dask(todo, config, scheduler, record)
+        return
+    try:
+        from distributed import Client, as_completed as dask_completed
+    except ImportError as exc:
+        raise RuntimeError("--executor dask needs the 'distributed' package "
+                           "(pip install csgbench[dask])") from exc
+    client = Client(scheduler) if scheduler else Client()
+    try:
+        futs = [client.submit(run_identity_task, t, config, pure=False) for t in todo]
+        for f in dask_completed(futs):
+            record(f.result())
+    finally:
+        client.close()

@@ -1,0 +1,329 @@
+"""The verdict on one identity for one evaluator: do both sides denote the same set?
+
+Verdicts:
+
+* ``pass`` -- both sides were evaluated and denote the same regularized set: the same
+  unbounded flag, both outputs closed and oriented, symmetric Hausdorff distance at most
+  ``tol`` times the bounding-box diagonal, relative volume difference at most ``tol``. An
+  empty mesh is ∅ with ``unbounded=False`` and E³ with ``unbounded=True``; the two are told
+  apart, and an empty side never matches a non-empty one.
+* ``fail`` -- both sides were evaluated and differ; ``checks_failed`` lists the checks that
+  tripped (``closed``, ``oriented``, ``unbounded``, ``emptiness``, ``hausdorff``, ``volume``)
+  and ``reason`` says which side and by how much.
+* ``unsupported`` -- the evaluator cannot express a side (e.g. manifold3d and an unbounded
+  tree), or rejected an operand outside what it declares it takes (a non-manifold operand
+  without ``nonmanifold_input``; an operand the harness itself finds defective, such as a
+  combinatorially open mesh, refused with an error). Reported, never counted as a pass:
+  Barki's Table 5 "NO2".
+* ``error`` -- a crash, a time or memory limit, or an exception on an input the evaluator
+  should take; also a failed comparison.
+* ``skipped`` -- the operands could not be made here (a missing model); no evaluator ran.
+
+The distance comparison runs in a worker (:func:`compare_meshes` through
+:func:`harness.isolation.run_isolated`), since the distance code can crash like any other.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+
+from .laws import CONSTANTS, E3, EMPTY
+
+__all__ = ["VERDICTS", "SideOutcome", "classify_side", "constant_side", "judge",
+           "compare_meshes", "CHECKS", "hausdorff_tiered", "point_mesh_distance_tiered"]
+
+VERDICTS = ("pass", "fail", "error", "unsupported", "skipped")
+CHECKS = ("closed", "oriented", "unbounded", "emptiness", "hausdorff", "volume")
+
+_ERRORS = ("crash", "tle", "mle", "fail", "unavailable")
+_UNSUPPORTED = ("unsupported", "rejected")
+
+
+@dataclass
+class SideOutcome:
+    """What became of one side.
+
+    status : ``ok``; ``unsupported`` (the evaluator cannot express it); ``rejected`` (an
+        operand outside the evaluator's declared input domain, refused with an error);
+        ``fail`` (an exception); ``crash``, ``tle``, ``mle`` (the worker died, ran out of time
+        or memory); ``unavailable``; ``const`` (a constant side, E³ or ∅).
+    """
+    status: str
+    error: str | None = None
+    defect: str | None = None            # the harness's objection to the input, if any
+    wall_s: float | None = None
+    tris: int | None = None
+    closed: bool | None = None
+    oriented: bool | None = None
+    unbounded: bool | None = None
+    volume: float | None = None
+    mesh: str | None = None              # the output mesh file (npz), when ok
+    const: str | None = None             # E3 / EMPTY for a constant side
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return self.status in ("ok", "const")
+
+    @property
+    def empty(self) -> bool:
+        return (self.tris or 0) == 0
+
+    def label(self) -> str:
+        """∅, E³, or a short description of the output."""
+        if self.empty:
+            return CONSTANTS[E3] if self.unbounded else CONSTANTS[EMPTY]
+        return f"{self.tris} triangles{', unbounded' if self.unbounded else ''}"
+
+
+def constant_side(const: str) -> SideOutcome:
+    """The side of a complement law that is E³ or ∅: an empty mesh with the flag."""
+    return SideOutcome("const", tris=0, closed=True, oriented=True, unbounded=const == E3,
+                       volume=0.0, const=const)
+
+
+def classify_side(iso_status: str, iso_error: str | None, measured: dict | None,
+                  capabilities: dict, nonmanifold_operands: list[str] | None = None,
+                  mesh: str | None = None) -> SideOutcome:
+    """Turn a worker outcome of :func:`harness.measure.evaluate_job` into a
+    :class:`SideOutcome`.
+
+    Parameters
+    ----------
+    iso_status, iso_error : the :class:`~harness.isolation.IsolatedOutcome`'s status and error
+    measured : what ``evaluate_job`` returned (``None`` unless ``iso_status == "ok"``)
+    capabilities : the evaluator's :class:`~harness.evaluator.Capabilities` as a dict
+    nonmanifold_operands : names of this side's operands that are non-manifold
+    mesh : where the output mesh was saved
+    """
+    if iso_status != "ok":
+        st = {"fail": "crash"}.get(iso_status, iso_status)
+        return SideOutcome(st, iso_error or iso_status)
+    m = measured or {}
+    status = m.get("status")
+    defect = None
+    error = m.get("error")
+    if status == "invalid_input":
+        defect = error
+        status, error = m.get("evaluator_status"), m.get("evaluator_error")
+        if status in ("fail", "unsupported"):
+            return SideOutcome("rejected", f"input outside the evaluator's domain ({defect}); "
+                                           f"the evaluator refused it: {error}", defect,
+                               m.get("wall_s"))
+    if status == "fail" and nonmanifold_operands and not capabilities.get("nonmanifold_input"):
+        return SideOutcome("rejected", f"non-manifold operand(s) {', '.join(nonmanifold_operands)}"
+                                       f" and no nonmanifold_input capability; the evaluator "
+                                       f"refused it: {error}", defect, m.get("wall_s"))
+    if status == "ok":
+        return SideOutcome("ok", None, defect, m.get("wall_s"), m.get("tris_out"),
+                           m.get("closed"), m.get("oriented"), bool(m.get("unbounded")),
+                           _num(m.get("volume")), mesh)
+    if status in ("unsupported", "unavailable", "mle", "tle"):
+        return SideOutcome(status, error, defect, m.get("wall_s"))
+    return SideOutcome("fail", error or f"status {status}", defect, m.get("wall_s"),
+                       extra={"traceback": m.get("traceback")} if m.get("traceback") else {})
+
+
+def _num(v: Any) -> float | None:
+    if v is None:
+        return None
+    if isinstance(v, str):
+        return float(v)  # "inf" / "-inf" from JSON
+    return float(v)
+
+
+def _fmt(x: float | None) -> str:
+    if x is None:
+        return "?"
+    return "inf" if math.isinf(x) else f"{x:.3g}"
+
+
+def judge(lhs: SideOutcome, rhs: SideOutcome, tol: float,
+          compare: Callable[[str, str], dict] | None = None) -> dict:
+    """The verdict on ``lhs = rhs``.
+
+    ``compare(lhs_mesh, rhs_mesh)`` returns :func:`compare_meshes`' dict (run it in a worker);
+    it may raise ``RuntimeError`` for a failed comparison. Returns a dict with ``verdict``,
+    ``reason``, ``checks_failed``, ``hausdorff``, ``hausdorff_rel``, ``volume_rel_diff``.
+    """
+    out: dict[str, Any] = {"verdict": None, "reason": None, "checks_failed": [],
+                           "hausdorff": None, "hausdorff_rel": None, "volume_rel_diff": None,
+                           "bbox_diagonal": None}
+    bad = [(w, s) for w, s in (("lhs", lhs), ("rhs", rhs)) if s.status in _ERRORS]
+    if bad:
+        out["verdict"] = "error"
+        out["reason"] = "; ".join(f"{w}: {s.status}: {_short(s.error)}" for w, s in bad)
+        return out
+    uns = [(w, s) for w, s in (("lhs", lhs), ("rhs", rhs)) if s.status in _UNSUPPORTED]
+    if uns:
+        out["verdict"] = "unsupported"
+        out["reason"] = "; ".join(f"{w} {s.status}: {_short(s.error)}" for w, s in uns)
+        return out
+    if not (lhs.ok and rhs.ok):  # pragma: no cover - every status is handled above
+        out["verdict"] = "error"
+        out["reason"] = f"unexpected side status {lhs.status} / {rhs.status}"
+        return out
+
+    checks: list[str] = []
+    msgs: list[str] = []
+    for w, s in (("lhs", lhs), ("rhs", rhs)):
+        if s.const is None and not s.closed:
+            checks.append("closed")
+            msgs.append(f"{w} output is not closed")
+        if s.const is None and not s.oriented:
+            checks.append("oriented")
+            msgs.append(f"{w} output is not consistently oriented")
+    if bool(lhs.unbounded) != bool(rhs.unbounded):
+        checks.append("unbounded")
+        msgs.append(f"unbounded flag differs: lhs {'unbounded' if lhs.unbounded else 'bounded'}"
+                    f" ({lhs.label()}), rhs {'unbounded' if rhs.unbounded else 'bounded'} "
+                    f"({rhs.label()})")
+    if lhs.empty != rhs.empty:
+        checks.append("emptiness")
+        msgs.append(f"lhs is {lhs.label()}, rhs is {rhs.label()}")
+        out["hausdorff"] = out["hausdorff_rel"] = float("inf")
+        vol = lhs.volume if not lhs.empty else rhs.volume
+        out["volume_rel_diff"] = 1.0 if vol else 0.0
+    elif lhs.empty and rhs.empty:
+        out["hausdorff"] = out["hausdorff_rel"] = out["volume_rel_diff"] = 0.0
+    else:
+        if compare is None:
+            raise ValueError("judge needs compare for two non-empty sides")
+        try:
+            d = compare(lhs.mesh, rhs.mesh)
+        except RuntimeError as exc:
+            out["verdict"] = "error"
+            out["reason"] = f"comparison failed: {_short(str(exc))}"
+            out["checks_failed"] = checks
+            return out
+        out.update({k: d.get(k) for k in ("hausdorff", "hausdorff_rel", "volume_rel_diff",
+                                          "bbox_diagonal")})
+        hr, vr = _num(d.get("hausdorff_rel")), _num(d.get("volume_rel_diff"))
+        if hr is None or not hr <= tol:
+            checks.append("hausdorff")
+            msgs.append(f"symmetric Hausdorff distance {_fmt(_num(d.get('hausdorff')))} = "
+                        f"{_fmt(hr)} of the bounding-box diagonal > tol {tol:g}")
+        if vr is None or not vr <= tol:
+            checks.append("volume")
+            msgs.append(f"volumes differ: lhs {d.get('volume_lhs'):.12g}, rhs "
+                        f"{d.get('volume_rhs'):.12g} (relative {_fmt(vr)} > tol {tol:g})")
+    checks = list(dict.fromkeys(checks))
+    out["checks_failed"] = checks
+    if checks:
+        out["verdict"] = "fail"
+        out["reason"] = "; ".join(msgs)
+    else:
+        out["verdict"] = "pass"
+        out["reason"] = None
+    return out
+
+
+def _short(s: str | None, n: int = 400) -> str:
+    s = (s or "").strip().replace("\n", " ")
+    return s if len(s) <= n else s[:n - 3] + "..."
+
+
+# ---------------------------------------------------------------- the comparison (a worker)
+def compare_meshes(lhs_mesh: str, rhs_mesh: str, tol: float = 1e-9,
+                   samples: int = 2000) -> dict:
+    """Distances between two saved output meshes (``harness.treeio.save_mesh`` files).
+
+    Run in a worker: ``run_isolated("harness.identities.verdict:compare_meshes", {...})``.
+
+    Returns
+    -------
+    dict
+        ``hausdorff`` (symmetric, sampled, double precision: :func:`harness.hausdorff.hausdorff`),
+        ``bbox_diagonal`` (of both meshes' used vertices together), ``hausdorff_rel``,
+        ``volume_lhs``, ``volume_rhs``, ``volume_rel_diff`` (``|vl - vr| / max(|vl|, |vr|)``),
+        ``identical`` (same arrays), ``within_tol``.
+    """
+    from harness.mesh import bbox_diagonal, signed_volume
+    from harness.treeio import load_mesh
+
+    VL, FL, _ = load_mesh(lhs_mesh)
+    VR, FR, _ = load_mesh(rhs_mesh)
+    identical = (VL.shape == VR.shape and FL.shape == FR.shape and np.array_equal(VL, VR)
+                 and np.array_equal(FL, FR))
+    used = [V[np.unique(F)] for V, F in ((VL, FL), (VR, FR)) if len(F)]
+    diag = bbox_diagonal(np.concatenate(used)) if used else 0.0
+    vl, vr = signed_volume(VL, FL), signed_volume(VR, FR)
+    if identical:
+        d = 0.0
+    else:
+        d = hausdorff_tiered(VL, FL, VR, FR, n_face_samples=int(samples))
+    rel = d / diag if diag > 0 else (0.0 if d == 0 else float("inf"))
+    den = max(abs(vl), abs(vr))
+    vrel = abs(vl - vr) / den if den > 0 else 0.0
+    return {"hausdorff": float(d), "bbox_diagonal": float(diag), "hausdorff_rel": float(rel),
+            "volume_lhs": float(vl), "volume_rhs": float(vr), "volume_rel_diff": float(vrel),
+            "identical": bool(identical), "within_tol": bool(rel <= tol and vrel <= tol)}
+
+
+def point_mesh_distance_tiered(P: np.ndarray, V: np.ndarray, F: np.ndarray,
+                               chunk: int = 4000) -> np.ndarray:
+    """Unsigned distance from each point of ``P`` to the surface ``(V, F)``, exactly as
+    :func:`harness.hausdorff.point_mesh_distance` (the same point-triangle distance, no
+    candidate missed) but with the triangles grouped in tiers of similar size.
+
+    The single search radius of the plain version is the largest triangle's reach, so a mesh
+    mixing a few large triangles with many small ones (a model cut by a box) makes every
+    point a candidate of every triangle: minutes and gigabytes. Here each tier has its own
+    k-d tree and its own reach, and the running best distance shrinks the radius tier by tier.
+    """
+    from scipy.spatial import cKDTree
+
+    from harness.hausdorff import _point_triangle_distance
+
+    P = np.asarray(P, dtype=np.float64).reshape(-1, 3)
+    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    cen = (a + b + c) / 3.0
+    reach = np.max(np.stack([np.linalg.norm(x - cen, axis=1) for x in (a, b, c)]), axis=0)
+    # an upper bound for every point: the triangle of the nearest centroid
+    _, i0 = cKDTree(cen).query(P, k=1)
+    best = _point_triangle_distance(P, a[i0], b[i0], c[i0])
+    # tiers: the smallest 90% of the triangles together, the others by powers of two
+    base = max(float(np.quantile(reach, 0.9)), 1e-300)
+    level = np.ceil(np.log2(np.maximum(reach, base) / base)).astype(np.int64)
+    for lv in np.unique(level):
+        idx = np.flatnonzero(level == lv)
+        tree = cKDTree(cen[idx])
+        rmax = float(reach[idx].max())
+        for s in range(0, len(P), chunk):
+            bq = best[s:s + chunk]
+            # a triangle of this tier can beat bq only if its centroid is within bq + rmax
+            dn, _ = tree.query(P[s:s + chunk], k=1)
+            rows = np.flatnonzero(dn <= bq + rmax)
+            if len(rows) == 0:
+                continue
+            Q = P[s:s + chunk][rows]
+            cand = tree.query_ball_point(Q, bq[rows] + rmax)
+            lens = np.fromiter((len(x) for x in cand), dtype=np.int64, count=len(cand))
+            qi = np.repeat(np.arange(len(Q)), lens)
+            ti = idx[np.fromiter((t for x in cand for t in x), dtype=np.int64,
+                                 count=int(lens.sum()))]
+            d = _point_triangle_distance(Q[qi], a[ti], b[ti], c[ti])
+            sub = bq[rows]
+            np.minimum.at(sub, qi, d)
+            bq[rows] = sub
+            best[s:s + chunk] = bq
+    return best
+
+
+def hausdorff_tiered(VA, FA, VB, FB, n_face_samples: int = 2000, seed: int = 0) -> float:
+    """Symmetric sampled Hausdorff distance as :func:`harness.hausdorff.hausdorff` (vertices,
+    edge midpoints and seeded random face points of each mesh against the other's
+    triangles), computed with :func:`point_mesh_distance_tiered`."""
+    from harness.hausdorff import sample_surface
+    VA, VB = np.asarray(VA, float), np.asarray(VB, float)
+    FA, FB = np.asarray(FA, np.int64), np.asarray(FB, np.int64)
+    if len(FA) == 0 and len(FB) == 0:
+        return 0.0
+    if len(FA) == 0 or len(FB) == 0:
+        return float("inf")
+    dab = point_mesh_distance_tiered(sample_surface(VA, FA, n_face_samples, seed), VB, FB).max()
+    dba = point_mesh_distance_tiered(sample_surface(VB, FB, n_face_samples, seed + 1), VA, FA).max()
+    return float(max(dab, dba))
