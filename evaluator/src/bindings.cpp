@@ -1,0 +1,74 @@
+// Python bindings: evaluator._ncsg.evaluate(...) -> dict.
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/vector.h>
+
+#include "ncsg.hpp"
+
+namespace nb = nanobind;
+using namespace nb::literals;
+
+using VArr = nb::ndarray<const double, nb::shape<-1, 3>, nb::c_contig, nb::device::cpu>;
+using FArr = nb::ndarray<const int64_t, nb::shape<-1, 3>, nb::c_contig, nb::device::cpu>;
+using OpArr = nb::ndarray<const int64_t, nb::shape<-1, 2>, nb::c_contig, nb::device::cpu>;
+
+template <class T>
+static nb::ndarray<nb::numpy, T, nb::shape<-1, 3>> to_numpy(std::vector<T>&& v) {
+  auto* heap = new std::vector<T>(std::move(v));
+  nb::capsule owner(heap, [](void* p) noexcept { delete static_cast<std::vector<T>*>(p); });
+  size_t rows = heap->size() / 3;
+  return nb::ndarray<nb::numpy, T, nb::shape<-1, 3>>(heap->data(), {rows, 3}, owner);
+}
+
+static nb::dict evaluate(const std::vector<VArr>& Vs, const std::vector<FArr>& Fs,
+                         const std::vector<std::string>& names, const OpArr& ops, bool validate,
+                         int threads) {
+  if (Vs.size() != Fs.size() || Vs.size() != names.size())
+    throw std::invalid_argument("evaluate: V, F and names must have the same length");
+  std::vector<ncsg::PrimInput> prims(Vs.size());
+  for (size_t i = 0; i < Vs.size(); ++i) {
+    prims[i].V = Vs[i].data();
+    prims[i].nv = static_cast<int64_t>(Vs[i].shape(0));
+    prims[i].F = Fs[i].data();
+    prims[i].nf = static_cast<int64_t>(Fs[i].shape(0));
+    prims[i].name = names[i];
+  }
+  std::vector<std::pair<int32_t, int64_t>> prog(ops.shape(0));
+  for (size_t i = 0; i < prog.size(); ++i) {
+    int64_t op = ops(i, 0);
+    if (op < 0 || op > 4) throw std::invalid_argument("evaluate: bad operation code");
+    prog[i] = {static_cast<int32_t>(op), ops(i, 1)};
+  }
+  ncsg::EvalOptions opt;
+  opt.validate = validate;
+  opt.threads = threads;
+  ncsg::EvalResult R;
+  {
+    nb::gil_scoped_release release;
+    R = ncsg::evaluate(prims, prog, opt);
+  }
+  nb::dict d;
+  d["V"] = to_numpy(std::move(R.V));
+  d["F"] = to_numpy(std::move(R.F));
+  d["unbounded"] = R.unbounded;
+  d["threads"] = R.threads;
+  nb::dict phases, counters;
+  for (auto& [k, v] : R.phases) phases[k.c_str()] = v;
+  for (auto& [k, v] : R.counters) counters[k.c_str()] = v;
+  d["phases"] = phases;
+  d["counters"] = counters;
+  return d;
+}
+
+NB_MODULE(_ncsg, m) {
+  m.doc() = "ncsg: exact non-incremental CSG evaluation of triangle meshes (Sheng et al. 2018)";
+  m.def("evaluate", &evaluate, "V"_a, "F"_a, "names"_a, "ops"_a, "validate"_a = true,
+        "threads"_a = 0,
+        "Evaluate a CSG tree. V, F: lists of (#V,3) float64 and (#F,3) int64 arrays; names: "
+        "primitive names; ops: (#ops,2) int64 postfix program (op, arg) with op 0 = push "
+        "primitive arg, 1 = union of arg operands, 2 = intersection of arg, 3 = difference of "
+        "arg (first minus the rest), 4 = complement. Returns a dict with V, F, unbounded, "
+        "threads, phases, counters.");
+  m.def("version", []() { return std::string(ncsg::version_string()); });
+}

@@ -1,0 +1,117 @@
+// A bounding-volume hierarchy over one primitive's triangle boxes (flat arrays). Used for the
+// self-intersection check of the validation pass and to accelerate ray queries.
+//
+// All tests on boxes are conservative filters only (a box test may say "maybe" for a triangle
+// that is then rejected by an exact predicate); they never decide a geometric question.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "mesh.hpp"
+
+namespace ncsg {
+
+class Bvh {
+ public:
+  struct Node {
+    Box box;
+    int32_t first;  // leaf: first item; inner: left child (right child = left + 1)
+    int32_t count;  // leaf: number of items (> 0); inner: 0
+  };
+
+  // Build over items[begin, end) with their boxes (indexed by item id).
+  void build(const std::vector<Box>& boxes, int32_t begin, int32_t end);
+  bool empty() const { return nodes_.empty(); }
+
+  // Calls fn(item) for every item whose box meets the closed box b.
+  template <class F>
+  void query_box(const Box& b, F&& fn) const {
+    if (nodes_.empty()) return;
+    int32_t stack[128];
+    int sp = 0;
+    stack[sp++] = 0;
+    while (sp) {
+      const Node& n = nodes_[stack[--sp]];
+      if (!n.box.overlaps(b)) continue;
+      if (n.count) {
+        for (int32_t i = 0; i < n.count; ++i) fn(items_[n.first + i]);
+      } else {
+        stack[sp++] = n.first;
+        stack[sp++] = n.first + 1;
+      }
+    }
+  }
+
+  // Calls fn(item) for every item whose box (grown by `slack`) meets the segment p-q.
+  template <class F>
+  void query_segment(const double* p, const double* q, double slack, F&& fn) const {
+    if (nodes_.empty()) return;
+    int32_t stack[128];
+    int sp = 0;
+    stack[sp++] = 0;
+    while (sp) {
+      const Node& n = nodes_[stack[--sp]];
+      if (!segment_meets_box(p, q, n.box, slack)) continue;
+      if (n.count) {
+        for (int32_t i = 0; i < n.count; ++i) fn(items_[n.first + i]);
+      } else {
+        stack[sp++] = n.first;
+        stack[sp++] = n.first + 1;
+      }
+    }
+  }
+
+  // Calls fn(a, b) once for every unordered pair of distinct items whose boxes meet.
+  template <class F>
+  void self_pairs(const std::vector<Box>& boxes, F&& fn) const;
+
+  static bool segment_meets_box(const double* p, const double* q, const Box& b, double slack);
+
+ private:
+  std::vector<Node> nodes_;
+  std::vector<int32_t> items_;
+  int32_t build_rec(const std::vector<Box>& boxes, int32_t lo, int32_t hi, int depth);
+};
+
+template <class F>
+void Bvh::self_pairs(const std::vector<Box>& boxes, F&& fn) const {
+  if (nodes_.empty()) return;
+  std::vector<std::pair<int32_t, int32_t>> stack;
+  stack.push_back({0, 0});
+  while (!stack.empty()) {
+    auto [a, b] = stack.back();
+    stack.pop_back();
+    const Node& na = nodes_[a];
+    const Node& nb = nodes_[b];
+    if (!na.box.overlaps(nb.box)) continue;
+    if (na.count && nb.count) {
+      if (a == b) {
+        for (int32_t i = 0; i < na.count; ++i)
+          for (int32_t j = i + 1; j < na.count; ++j) {
+            int32_t x = items_[na.first + i], y = items_[na.first + j];
+            if (boxes[x].overlaps(boxes[y])) fn(x, y);
+          }
+      } else {
+        for (int32_t i = 0; i < na.count; ++i)
+          for (int32_t j = 0; j < nb.count; ++j) {
+            int32_t x = items_[na.first + i], y = items_[nb.first + j];
+            if (boxes[x].overlaps(boxes[y])) fn(x, y);
+          }
+      }
+    } else if (a == b) {
+      int32_t l = na.first, r = na.first + 1;
+      stack.push_back({l, l});
+      stack.push_back({r, r});
+      stack.push_back({l, r});
+    } else if (na.count) {  // a is a leaf, b is not: descend b
+      stack.push_back({a, nb.first});
+      stack.push_back({a, nb.first + 1});
+    } else {
+      stack.push_back({na.first, b});
+      stack.push_back({na.first + 1, b});
+    }
+  }
+}
+
+}  // namespace ncsg

@@ -1,0 +1,394 @@
+#include "classify.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <functional>
+#include <sstream>
+
+#include "parallel.hpp"
+#include "predicates.hpp"
+
+namespace ncsg {
+
+int32_t FaceTess::find_piece(int k, int32_t p, int32_t q) const {
+  std::array<int32_t, 4> key{k, std::min(p, q), std::max(p, q), -1};
+  auto it = std::lower_bound(bpieces.begin(), bpieces.end(), key);
+  if (it == bpieces.end() || (*it)[0] != key[0] || (*it)[1] != key[1] || (*it)[2] != key[2])
+    return -1;
+  return (*it)[3];
+}
+
+namespace {
+
+using MakeExact = std::function<void(LoosePoint&)>;
+
+int orient2d_loose(int k, const double* a, const double* b, LoosePoint& P, const MakeExact& mk) {
+  int r = sign_of(orient2d_h_expr(k, hp_input<Interval>(a), hp_input<Interval>(b), P.iv));
+  if (r != kUncertain) return r;
+  if (!P.has_exact) mk(P);
+  return sign_of(orient2d_h_expr(k, hp_input<Exact>(a), hp_input<Exact>(b), P.ex));
+}
+
+void ray_direction(int i, double d[3]) {
+  // a deterministic, irrational-looking sequence of unit vectors
+  double z = 1.0 - 2.0 * std::fmod(0.6180339887498949 * (i + 1) + 0.1234567, 1.0);
+  double th = 2.399963229728653 * (i + 1) + 0.7071;
+  double r = std::sqrt(std::max(0.0, 1.0 - z * z));
+  d[0] = r * std::cos(th);
+  d[1] = r * std::sin(th);
+  d[2] = z;
+}
+
+struct Ctx {
+  const ClassifyInput& in;
+  Box world;
+  double reach;  // ray length: far outside every box
+  double slack;  // box filter slack
+};
+
+enum ShootResult { kShootOk, kShootBadOrigin };
+
+ShootResult shoot(const Ctx& c, int32_t P, LoosePoint& o, const MakeExact& mk,
+                  std::vector<int32_t>& S, ClassifyStats& st) {
+  const Soup& soup = *c.in.soup;
+  S.clear();
+  Box ob;
+  if (!quotient_box(o.iv, ob)) {
+    if (!o.has_exact) mk(o);
+    double a[3];
+    exact_approx(o.ex, a);
+    for (int k = 0; k < 3; ++k) {
+      ob.lo[k] = next_down(next_down(next_down(a[k])));
+      ob.hi[k] = next_up(next_up(next_up(a[k])));
+    }
+  }
+  std::vector<int32_t> cand;
+  const auto& nb_begin = *c.in.nb_begin;
+  const auto& nb_list = *c.in.nb_list;
+  for (int32_t i = nb_begin[P]; i < nb_begin[P + 1]; ++i) {
+    int32_t Q = nb_list[i];
+    if (soup.prim_box[Q].overlaps(ob)) cand.push_back(Q);
+  }
+  if (cand.empty()) return kShootOk;
+  double oa[3];
+  for (int k = 0; k < 3; ++k) oa[k] = 0.5 * (ob.lo[k] + ob.hi[k]);
+  for (int attempt = 0; attempt < 64; ++attempt) {
+    double d[3], q[3];
+    ray_direction(attempt, d);
+    for (int k = 0; k < 3; ++k) q[k] = oa[k] + c.reach * d[k];
+    bool retry = false, bad = false;
+    S.clear();
+    for (int32_t Q : cand) {
+      int parity = 0;
+      (*c.in.bvhs)[Q].query_segment(oa, q, c.slack, [&](int32_t t) {
+        if (retry || bad) return;
+        const int32_t* v = soup.tv(t);
+        const double *a = soup.vp(v[0]), *b = soup.vp(v[1]), *cc = soup.vp(v[2]);
+        int so = side_of_plane_loose(a, b, cc, o, mk);
+        int sq = orient3d(a, b, cc, q);
+        if (so == 0) {
+          int k = dominant_axis(a, b, cc);
+          int s = orient2d_axis(k, a, b, cc);
+          int e1 = orient2d_loose(k, a, b, o, mk) * s, e2 = orient2d_loose(k, b, cc, o, mk) * s,
+              e3 = orient2d_loose(k, cc, a, o, mk) * s;
+          if (e1 >= 0 && e2 >= 0 && e3 >= 0) bad = true;  // the origin is on Q's surface
+          else if (sq == 0) retry = true;
+          return;
+        }
+        if (sq == 0) {
+          retry = true;
+          return;
+        }
+        if (so == sq) return;
+        int e1 = orient3d_loose(o, q, a, b, mk), e2 = orient3d_loose(o, q, b, cc, mk),
+            e3 = orient3d_loose(o, q, cc, a, mk);
+        if ((e1 > 0 && e2 > 0 && e3 > 0) || (e1 < 0 && e2 < 0 && e3 < 0)) {
+          parity ^= 1;
+          return;
+        }
+        bool pos = e1 > 0 || e2 > 0 || e3 > 0, neg = e1 < 0 || e2 < 0 || e3 < 0;
+        if (pos && neg) return;  // misses
+        retry = true;            // through an edge or a vertex
+      });
+      if (bad) return kShootBadOrigin;
+      if (retry) break;
+      if (parity) S.push_back(Q);
+    }
+    if (!retry) {
+      ++st.rays;
+      return kShootOk;
+    }
+    ++st.ray_retries;
+  }
+  throw InternalError("ray shooting: no direction avoids every edge and vertex");
+}
+
+constexpr int32_t kUnusedAtom = -2;
+
+struct Group {
+  int32_t lb, le;  // labels in the pool
+  int8_t dec;
+};
+
+class PrimClassifier {
+ public:
+  PrimClassifier(const Ctx& c, int32_t P, ClassifyOutput& out, ClassifyStats& st)
+      : c_(c), in_(c.in), soup_(*c.in.soup), P_(P), out_(out), st_(st) {}
+
+  void run() {
+    tb_ = soup_.prim_tbegin[P_];
+    int32_t te = soup_.prim_tbegin[P_ + 1];
+    nf_ = te - tb_;
+    ++st_.inter_groups;
+    if (!(*in_.prim_active)[P_]) {
+      ++st_.inactive_prims;
+      ++st_.intra_groups;
+      int8_t d = decide(nullptr, 0);
+      for (int32_t t = tb_; t < te; ++t) out_.face_decision[t] = d;
+      if (d == kDiscard) st_.faces_trimmed_early += nf_;
+      return;
+    }
+    atom_base_.assign(nf_, -1);
+    natoms_ = nf_;
+    for (int32_t i = 0; i < nf_; ++i) {
+      int32_t tix = (*in_.tess_of)[tb_ + i];
+      if (tix >= 0) {
+        atom_base_[i] = natoms_;
+        int32_t n = static_cast<int32_t>((*in_.tess)[tix].tris.size());
+        natoms_ += n;
+        atom_face_.insert(atom_face_.end(), n, i);
+      }
+    }
+    group_of_.assign(natoms_, -1);
+    std::vector<int32_t> S;
+    // (the atom ids of intersected faces themselves are unused: their sub-triangles are atoms)
+    for (int32_t i = 0; i < nf_; ++i)
+      if (atom_base_[i] >= 0) group_of_[i] = kUnusedAtom;
+    for (int32_t seed = 0; seed < natoms_; ++seed) {
+      if (group_of_[seed] >= 0 || group_of_[seed] == kUnusedAtom) continue;
+      LoosePoint o;
+      MakeExact mk;
+      origin(seed, o, mk);
+      if (shoot(c_, P_, o, mk, S, st_) == kShootBadOrigin) continue;
+      int32_t g = new_group(S.data(), static_cast<int>(S.size()));
+      flood(seed, g);
+      while (!cands_.empty()) {
+        Cand cd = cands_.front();
+        cands_.pop_front();
+        if (group_of_[cd.atom] >= 0) {
+          check_flip(cd.parent, group_of_[cd.atom], cd.q);
+          continue;
+        }
+        std::vector<int32_t> lab;
+        toggled(cd.parent, cd.q, lab);
+        int32_t g2 = new_group(lab.data(), static_cast<int>(lab.size()));
+        flood(cd.atom, g2);
+      }
+    }
+    for (int32_t a = 0; a < natoms_; ++a)
+      if (group_of_[a] == -1) {
+        std::ostringstream s;
+        s << soup_.who(P_) << ": could not classify a part of its surface (every sample point lies "
+             "on another primitive's surface); not supported yet";
+        throw UnsupportedError(s.str());
+      }
+    // write the decisions
+    for (int32_t i = 0; i < nf_; ++i) {
+      int32_t t = tb_ + i;
+      if (atom_base_[i] < 0) {
+        int8_t d = groups_[group_of_[i]].dec;
+        out_.face_decision[t] = d;
+        if (d == kDiscard) ++st_.faces_trimmed_early;
+      } else {
+        int32_t tix = (*in_.tess_of)[t];
+        auto& dec = out_.sub_decision[tix];
+        dec.resize((*in_.tess)[tix].tris.size());
+        for (size_t j = 0; j < dec.size(); ++j) dec[j] = groups_[group_of_[atom_base_[i] + j]].dec;
+      }
+    }
+    st_.intra_groups += static_cast<int64_t>(groups_.size());
+  }
+
+ private:
+  struct Cand {
+    int32_t atom, parent, q;
+  };
+  const Ctx& c_;
+  const ClassifyInput& in_;
+  const Soup& soup_;
+  int32_t P_;
+  ClassifyOutput& out_;
+  ClassifyStats& st_;
+  int32_t tb_ = 0, nf_ = 0, natoms_ = 0;
+  std::vector<int32_t> atom_base_, atom_face_, group_of_;
+  std::vector<Group> groups_;
+  std::vector<int32_t> pool_;
+  std::deque<Cand> cands_;
+  std::vector<int32_t> stack_;
+
+  int8_t decide(const int32_t* S, int n) const {
+    bool front = in_.tree->eval(S, n, P_, false);
+    bool behind = in_.tree->eval(S, n, P_, true);
+    if (front == behind) return kDiscard;
+    return behind ? kKeep : kFlip;
+  }
+
+  int32_t new_group(const int32_t* S, int n) {
+    Group g;
+    g.lb = static_cast<int32_t>(pool_.size());
+    pool_.insert(pool_.end(), S, S + n);
+    g.le = static_cast<int32_t>(pool_.size());
+    g.dec = decide(S, n);
+    groups_.push_back(g);
+    return static_cast<int32_t>(groups_.size()) - 1;
+  }
+
+  void toggled(int32_t g, int32_t q, std::vector<int32_t>& out) const {
+    out.clear();
+    const Group& x = groups_[g];
+    bool done = false;
+    for (int32_t i = x.lb; i < x.le; ++i) {
+      int32_t v = pool_[i];
+      if (!done && v >= q) {
+        done = true;
+        if (v == q) continue;  // remove
+        out.push_back(q);
+      }
+      out.push_back(v);
+    }
+    if (!done) out.push_back(q);
+  }
+
+  void check_flip(int32_t g, int32_t h, int32_t q) const {
+    std::vector<int32_t> t;
+    toggled(g, q, t);
+    const Group& y = groups_[h];
+    bool ok = static_cast<int32_t>(t.size()) == y.le - y.lb &&
+              std::equal(t.begin(), t.end(), pool_.begin() + y.lb);
+    if (!ok) inconsistent();
+  }
+
+  [[noreturn]] void inconsistent() const {
+    std::ostringstream s;
+    s << soup_.who(P_) << ": inconsistent inside/outside labels across an intersection curve "
+         "(a degenerate configuration); not supported yet";
+    throw UnsupportedError(s.str());
+  }
+
+  void origin(int32_t atom, LoosePoint& o, MakeExact& mk) const {
+    if (atom < nf_) {
+      const int32_t* v = soup_.tv(tb_ + atom);
+      const double *a = soup_.vp(v[0]), *b = soup_.vp(v[1]), *cc = soup_.vp(v[2]);
+      o.iv = hp_centroid(hp_input<Interval>(a), hp_input<Interval>(b), hp_input<Interval>(cc));
+      mk = [a, b, cc](LoosePoint& p) {
+        p.ex = hp_centroid(hp_input<Exact>(a), hp_input<Exact>(b), hp_input<Exact>(cc));
+        p.has_exact = true;
+      };
+      return;
+    }
+    // a sub-triangle: find its face
+    int32_t i = face_of_atom(atom);
+    int32_t tix = (*in_.tess_of)[tb_ + i];
+    const SubTri& st = (*in_.tess)[tix].tris[atom - atom_base_[i]];
+    const PointTable* pts = in_.pts;
+    o.iv = hp_centroid(pts->ival(st.v[0]), pts->ival(st.v[1]), pts->ival(st.v[2]));
+    int32_t p0 = st.v[0], p1 = st.v[1], p2 = st.v[2];
+    mk = [pts, p0, p1, p2](LoosePoint& p) {
+      HP<Exact> t0, t1, t2;
+      p.ex = hp_centroid(pts->exact(p0, t0), pts->exact(p1, t1), pts->exact(p2, t2));
+      p.has_exact = true;
+    };
+  }
+
+  int32_t face_of_atom(int32_t atom) const { return atom_face_[atom - nf_]; }
+
+  template <class F>
+  void neighbors(int32_t x, F&& emit) const {
+    const auto& tess = *in_.tess;
+    const auto& tess_of = *in_.tess_of;
+    auto across = [&](int32_t t, int k, int32_t p, int32_t q) {
+      int32_t a = soup_.adj[3 * t + k];
+      if (a < 0) return;
+      int32_t t2 = a / 3, k2 = a % 3, i2 = t2 - tb_;
+      if (atom_base_[i2] < 0) {
+        emit(i2, -1);
+        return;
+      }
+      int32_t j = tess[tess_of[t2]].find_piece(k2, p, q);
+      if (j < 0) throw InternalError("classify: no matching edge piece across a face edge");
+      emit(atom_base_[i2] + j, -1);
+    };
+    if (x < nf_) {
+      int32_t t = tb_ + x;
+      const int32_t* v = soup_.tv(t);
+      for (int k = 0; k < 3; ++k) across(t, k, v[k], v[(k + 1) % 3]);
+      return;
+    }
+    int32_t i = face_of_atom(x);
+    int32_t t = tb_ + i;
+    const SubTri& st = tess[tess_of[t]].tris[x - atom_base_[i]];
+    for (int e = 0; e < 3; ++e) {
+      int32_t tag = st.tag[e];
+      if (tag == kTagPlain) emit(atom_base_[i] + st.nb[e], -1);
+      else if (tag >= 0) emit(atom_base_[i] + st.nb[e], tag);
+      else across(t, boundary_edge_of(tag), st.v[e], st.v[(e + 1) % 3]);
+    }
+  }
+
+  void flood(int32_t start, int32_t g) {
+    group_of_[start] = g;
+    stack_.clear();
+    stack_.push_back(start);
+    while (!stack_.empty()) {
+      int32_t x = stack_.back();
+      stack_.pop_back();
+      neighbors(x, [&](int32_t y, int32_t q) {
+        if (q < 0) {
+          if (group_of_[y] < 0) {
+            group_of_[y] = g;
+            stack_.push_back(y);
+          } else if (group_of_[y] != g) {
+            inconsistent();
+          }
+        } else {
+          if (group_of_[y] < 0) cands_.push_back({y, g, q});
+          else check_flip(g, group_of_[y], q);
+        }
+      });
+    }
+  }
+};
+
+}  // namespace
+
+void classify(const ClassifyInput& in, ClassifyOutput& out, ClassifyStats& stats, int threads) {
+  const Soup& soup = *in.soup;
+  Ctx c{in, Box::empty(), 0, 0};
+  for (int p = 0; p < soup.n_prims; ++p) c.world.add(soup.prim_box[p]);
+  double diag = 0, amax = 0;
+  for (int k = 0; k < 3; ++k) {
+    diag += (c.world.hi[k] - c.world.lo[k]) * (c.world.hi[k] - c.world.lo[k]);
+    amax = std::max(amax, std::max(std::fabs(c.world.lo[k]), std::fabs(c.world.hi[k])));
+  }
+  diag = std::sqrt(diag);
+  c.reach = 4.0 * diag + 1.0;
+  c.slack = 1e-9 * (diag + amax) + 1e-300;
+  out.face_decision.assign(soup.n_tris(), kDiscard);
+  out.sub_decision.assign(in.tess->size(), {});
+  std::vector<ClassifyStats> local(soup.n_prims);
+  parallel_for(soup.n_prims, threads, [&](int64_t p) {
+    PrimClassifier pc(c, static_cast<int32_t>(p), out, local[p]);
+    pc.run();
+  });
+  for (const auto& l : local) {
+    stats.inter_groups += l.inter_groups;
+    stats.inactive_prims += l.inactive_prims;
+    stats.intra_groups += l.intra_groups;
+    stats.rays += l.rays;
+    stats.ray_retries += l.ray_retries;
+    stats.faces_trimmed_early += l.faces_trimmed_early;
+  }
+}
+
+}  // namespace ncsg

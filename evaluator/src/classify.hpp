@@ -1,0 +1,43 @@
+// Face classification (Sheng §6.1, §6.2.2): two-level grouping and label propagation.
+//
+// First level: per primitive P. A primitive whose bounding box meets no other primitive's has
+// every label "far" (no ray, one group). Otherwise the second level: the atoms of P (its
+// non-intersected faces and the sub-triangles of its intersected faces) are grouped by a
+// breadth-first flood fill across edges that are not intersection segments. A group's labels
+// are the sorted set of primitives whose mesh encloses it. The first group of every connected
+// part gets its labels by exact ray shooting; a group entered across a segment of primitive Q
+// gets its neighbour's labels with Q toggled (Sheng's Proposition 2). Every group's decision
+// (see Decision) is computed once from its labels by the sparse membership evaluation.
+#pragma once
+
+#include <vector>
+
+#include "bvh.hpp"
+#include "csg_tree.hpp"
+#include "implicit_point.hpp"
+#include "intersect.hpp"
+#include "mesh.hpp"
+#include "pipeline.hpp"
+
+namespace ncsg {
+
+struct ClassifyInput {
+  const Soup* soup;
+  const PointTable* pts;
+  const CsgTree* tree;
+  const std::vector<Bvh>* bvhs;
+  const std::vector<uint8_t>* prim_active;
+  const std::vector<int32_t>* nb_begin;   // CSR: primitives whose boxes meet each primitive's
+  const std::vector<int32_t>* nb_list;
+  const std::vector<int32_t>* tess_of;    // per triangle: index into tess, or -1
+  const std::vector<FaceTess>* tess;
+};
+
+struct ClassifyOutput {
+  std::vector<int8_t> face_decision;               // per triangle (non-intersected ones)
+  std::vector<std::vector<int8_t>> sub_decision;   // per FaceTess, per sub-triangle
+};
+
+void classify(const ClassifyInput& in, ClassifyOutput& out, ClassifyStats& stats, int threads);
+
+}  // namespace ncsg

@@ -1,0 +1,137 @@
+#include "csg_tree.hpp"
+
+#include <algorithm>
+
+#include "mesh.hpp"
+
+namespace ncsg {
+
+bool CsgTree::node_value(int32_t n, int32_t count, bool first) const {
+  const CsgNode& x = nodes_[n];
+  switch (x.op) {
+    case CsgOp::Union: return count > 0;
+    case CsgOp::Intersection: return count == x.nchild;
+    case CsgOp::Difference: return first && count == 0;
+    case CsgOp::Complement: return count == 0;
+    default: return false;
+  }
+}
+
+void CsgTree::build(const std::vector<std::pair<int32_t, int64_t>>& ops, int n_prims,
+                    const std::vector<uint8_t>& inside_out) {
+  nodes_.clear();
+  prim_leaves_.assign(n_prims, {});
+  leaf_far_.assign(inside_out.begin(), inside_out.end());
+  std::vector<int32_t> stack;
+  for (auto [op, arg] : ops) {
+    int32_t id = static_cast<int32_t>(nodes_.size());
+    CsgNode node{static_cast<CsgOp>(op), -1, -1, 0, false};
+    if (op == static_cast<int32_t>(CsgOp::Leaf)) {
+      if (arg < 0 || arg >= n_prims) throw InputError("CSG tree: leaf refers to a missing primitive");
+      node.prim = static_cast<int32_t>(arg);
+      prim_leaves_[arg].push_back(id);
+      nodes_.push_back(node);
+      stack.push_back(id);
+      continue;
+    }
+    int64_t k;
+    if (op == static_cast<int32_t>(CsgOp::Complement)) k = 1;
+    else if (op >= 1 && op <= 3) k = arg;
+    else throw InputError("CSG tree: unknown operation code");
+    if (k < 1 || k > static_cast<int64_t>(stack.size()))
+      throw InputError("CSG tree: operation with a wrong number of operands");
+    node.nchild = static_cast<int32_t>(k);
+    nodes_.push_back(node);
+    for (int64_t i = 0; i < k; ++i) {
+      int32_t c = stack[stack.size() - k + i];
+      nodes_[c].parent = id;
+      nodes_[c].first_child = (i == 0);
+    }
+    stack.resize(stack.size() - k);
+    stack.push_back(id);
+  }
+  if (stack.size() != 1) throw InputError("CSG tree: the program does not leave exactly one node");
+  root_ = stack[0];
+  if (root_ != static_cast<int32_t>(nodes_.size()) - 1) throw InputError("CSG tree: malformed program");
+  // far values
+  int32_t n = static_cast<int32_t>(nodes_.size());
+  far_.assign(n, 0);
+  far_count_.assign(n, 0);
+  first_far_.assign(n, 0);
+  for (int32_t i = 0; i < n; ++i) {
+    const CsgNode& x = nodes_[i];
+    if (x.op == CsgOp::Leaf) far_[i] = leaf_far_[x.prim];
+    else far_[i] = node_value(i, far_count_[i], first_far_[i]);
+    if (x.parent >= 0) {
+      bool into_first = x.first_child && nodes_[x.parent].op == CsgOp::Difference;
+      if (into_first) first_far_[x.parent] = far_[i];
+      else far_count_[x.parent] += far_[i];
+    }
+  }
+}
+
+namespace {
+struct Scratch {
+  std::vector<uint32_t> stamp;
+  std::vector<int32_t> delta;
+  std::vector<uint8_t> first, val;
+  std::vector<int32_t> dirty;
+  uint32_t cur = 0;
+};
+thread_local Scratch g_scratch;
+}  // namespace
+
+bool CsgTree::eval(const int32_t* inside, int n, int32_t forced, bool forced_value) const {
+  Scratch& s = g_scratch;
+  size_t nn = nodes_.size();
+  if (s.stamp.size() < nn) {
+    s.stamp.assign(nn, 0);
+    s.delta.assign(nn, 0);
+    s.first.assign(nn, 0);
+    s.val.assign(nn, 0);
+    s.cur = 0;
+  }
+  if (++s.cur == 0) {
+    std::fill(s.stamp.begin(), s.stamp.end(), 0);
+    s.cur = 1;
+  }
+  s.dirty.clear();
+  auto touch = [&](int32_t node) {
+    // mark node and its ancestors dirty
+    while (node >= 0 && s.stamp[node] != s.cur) {
+      s.stamp[node] = s.cur;
+      s.delta[node] = 0;
+      s.first[node] = first_far_[node];
+      s.dirty.push_back(node);
+      node = nodes_[node].parent;
+    }
+  };
+  auto change_leaves = [&](int32_t prim, bool value) {
+    for (int32_t l : prim_leaves_[prim]) {
+      touch(l);
+      s.val[l] = value;
+    }
+  };
+  for (int i = 0; i < n; ++i) {
+    int32_t p = inside[i];
+    if (p == forced) continue;
+    change_leaves(p, !leaf_far_[p]);
+  }
+  if (forced >= 0) change_leaves(forced, forced_value);
+  if (s.dirty.empty()) return far_[root_];
+  std::sort(s.dirty.begin(), s.dirty.end());  // postfix: children before parents
+  for (int32_t node : s.dirty) {
+    const CsgNode& x = nodes_[node];
+    bool v = x.op == CsgOp::Leaf ? s.val[node]
+                                 : node_value(node, far_count_[node] + s.delta[node], s.first[node]);
+    s.val[node] = v;
+    if (x.parent >= 0 && v != static_cast<bool>(far_[node])) {
+      bool into_first = x.first_child && nodes_[x.parent].op == CsgOp::Difference;
+      if (into_first) s.first[x.parent] = v;
+      else s.delta[x.parent] += v ? 1 : -1;
+    }
+  }
+  return s.val[root_];
+}
+
+}  // namespace ncsg

@@ -1,0 +1,236 @@
+#include "implicit_point.hpp"
+
+#include <cmath>
+
+#include "parallel.hpp"
+
+namespace ncsg {
+
+PointTable::PointTable(const Soup* soup) : soup_(soup) {
+  if (soup) n_input_ = soup->n_verts();
+}
+
+PointTable::~PointTable() {
+  for (auto& a : ex_) delete a.load();
+}
+
+void PointTable::reset(const Soup* soup) {
+  for (auto& a : ex_) delete a.load();
+  ex_.clear();
+  keys_.clear();
+  iv_.clear();
+  approx_.clear();
+  box_.clear();
+  soup_ = soup;
+  n_input_ = soup ? soup->n_verts() : 0;
+}
+
+template <class T>
+static HP<T> raw_point(const Soup& s, const PointKey& k) {
+  if (k.kind == static_cast<uint8_t>(PKind::LPI)) {
+    const int32_t* t = s.tv(k.c);
+    return hp_lpi<T>(s.vp(k.a), s.vp(k.b), s.vp(t[0]), s.vp(t[1]), s.vp(t[2]));
+  }
+  const int32_t* t1 = s.tv(k.a);
+  const int32_t* t2 = s.tv(k.b);
+  const int32_t* t3 = s.tv(k.c);
+  const double* P1[3] = {s.vp(t1[0]), s.vp(t1[1]), s.vp(t1[2])};
+  const double* P2[3] = {s.vp(t2[0]), s.vp(t2[1]), s.vp(t2[2])};
+  const double* P3[3] = {s.vp(t3[0]), s.vp(t3[1]), s.vp(t3[2])};
+  return hp_tpi<T>(P1, P2, P3);
+}
+
+HP<Exact> PointTable::compute_exact(const PointKey& k) const {
+  HP<Exact> r = raw_point<Exact>(*soup_, k);
+  int sw = sign_of(r.v[3]);
+  if (sw == 0) throw InternalError("implicit point at infinity");
+  if (sw < 0) hp_negate(r);
+  return r;
+}
+
+const HP<Exact>& PointTable::exact(int32_t id, HP<Exact>& tmp) const {
+  if (id < n_input_) {
+    tmp = hp_input<Exact>(soup_->vp(id));
+    return tmp;
+  }
+  auto& slot = ex_[id - n_input_];
+  HP<Exact>* p = slot.load(std::memory_order_acquire);
+  if (p) return *p;
+  predicate_counters().implicit_exact.fetch_add(1, std::memory_order_relaxed);
+  auto* fresh = new HP<Exact>(compute_exact(keys_[id - n_input_]));
+  HP<Exact>* expected = nullptr;
+  if (slot.compare_exchange_strong(expected, fresh, std::memory_order_acq_rel)) return *fresh;
+  delete fresh;
+  return *expected;
+}
+
+bool quotient_box(const HP<Interval>& p, Box& b) {
+  const Interval& w = p.v[3];
+  if (!(w.lo > 0) || !std::isfinite(w.hi)) return false;
+  for (int k = 0; k < 3; ++k) {
+    const Interval& x = p.v[k];
+    if (!std::isfinite(x.lo) || !std::isfinite(x.hi)) return false;
+    double q1 = x.lo / w.lo, q2 = x.lo / w.hi, q3 = x.hi / w.lo, q4 = x.hi / w.hi;
+    double lo = std::min(std::min(q1, q2), std::min(q3, q4));
+    double hi = std::max(std::max(q1, q2), std::max(q3, q4));
+    b.lo[k] = next_down(lo);
+    b.hi[k] = next_up(hi);
+  }
+  return true;
+}
+
+void exact_approx(const HP<Exact>& p, double out[3]) {
+  for (int k = 0; k < 3; ++k) out[k] = exact_ratio_to_double(p.v[k], p.v[3]);
+}
+
+void PointTable::init_point(size_t i) {
+  const PointKey& k = keys_[i];
+  HP<Interval> iv = raw_point<Interval>(*soup_, k);
+  int sw = sign_of(iv.v[3]);
+  if (sw == kUncertain) sw = sign_of(raw_point<Exact>(*soup_, k).v[3]);
+  if (sw == 0) throw InternalError("implicit point at infinity");
+  if (sw < 0) hp_negate(iv);
+  iv_[i] = iv;
+  Box b;
+  bool tight = quotient_box(iv, b);
+  double a[3];
+  if (tight) {
+    for (int c = 0; c < 3; ++c) {
+      double mx = 0.5 * (iv.v[c].lo + iv.v[c].hi), mw = 0.5 * (iv.v[3].lo + iv.v[3].hi);
+      a[c] = mx / mw;
+      // wide interval: take the exact value
+      if (b.hi[c] - b.lo[c] > 1e-12 * (std::fabs(a[c]) + 1e-300)) tight = false;
+    }
+  }
+  if (!tight) {
+    HP<Exact> tmp;
+    exact_approx(exact(n_input_ + static_cast<int32_t>(i), tmp), a);
+    if (!quotient_box(iv, b)) {
+      for (int c = 0; c < 3; ++c) {
+        // within one ulp of the exact value: widen by a few ulps
+        b.lo[c] = next_down(next_down(next_down(a[c])));
+        b.hi[c] = next_up(next_up(next_up(a[c])));
+      }
+    }
+  }
+  approx_[i] = {a[0], a[1], a[2]};
+  box_[i] = b;
+}
+
+int32_t PointTable::append(const std::vector<PointKey>& keys, int threads) {
+  int32_t first = size();
+  size_t old = keys_.size();
+  keys_.insert(keys_.end(), keys.begin(), keys.end());
+  iv_.resize(keys_.size());
+  approx_.resize(keys_.size());
+  box_.resize(keys_.size());
+  for (size_t i = old; i < keys_.size(); ++i) ex_.emplace_back(nullptr);
+  parallel_for(static_cast<int64_t>(keys.size()), threads,
+               [&](int64_t i) { init_point(old + static_cast<size_t>(i)); }, 256);
+  return first;
+}
+
+void PointTable::approx(int32_t id, double out[3]) const {
+  if (id < n_input_) {
+    const double* p = soup_->vp(id);
+    out[0] = p[0];
+    out[1] = p[1];
+    out[2] = p[2];
+    return;
+  }
+  const auto& a = approx_[id - n_input_];
+  out[0] = a[0];
+  out[1] = a[1];
+  out[2] = a[2];
+}
+
+Box PointTable::box_any(int32_t id) const {
+  if (id >= n_input_) return box_[id - n_input_];
+  Box b;
+  const double* p = soup_->vp(id);
+  for (int k = 0; k < 3; ++k) b.lo[k] = b.hi[k] = p[k];
+  return b;
+}
+
+// ---------------------------------------------------------------- predicates
+
+// Stage 1 of the implicit predicates: the certified coordinate box of each point (it encloses
+// the exact point) in interval arithmetic on coordinate differences. Its error grows with the
+// distance between the points times the box widths, so it decides far closer configurations
+// than determinants of homogeneous coordinates, whose terms do not shrink with the distances.
+static inline Interval coord_iv(const Box& b, int k) { return Interval(b.lo[k], b.hi[k]); }
+
+int side_of_plane(const PointTable& pts, int32_t t, int32_t id) {
+  const Soup& s = pts.soup();
+  const int32_t* v = s.tv(t);
+  if (pts.is_input(id)) return orient3d(s.vp(v[0]), s.vp(v[1]), s.vp(v[2]), s.vp(id));
+  {
+    const double *a = s.vp(v[0]), *b = s.vp(v[1]), *c = s.vp(v[2]);
+    const Box& bx = pts.box(id);
+    Interval ax(a[0]), ay(a[1]), az(a[2]);
+    Interval e1x = Interval(b[0]) - ax, e1y = Interval(b[1]) - ay, e1z = Interval(b[2]) - az;
+    Interval e2x = Interval(c[0]) - ax, e2y = Interval(c[1]) - ay, e2z = Interval(c[2]) - az;
+    Interval nx = e1y * e2z - e1z * e2y, ny = e1z * e2x - e1x * e2z, nz = e1x * e2y - e1y * e2x;
+    Interval d = nx * (coord_iv(bx, 0) - ax) + ny * (coord_iv(bx, 1) - ay) + nz * (coord_iv(bx, 2) - az);
+    int r0 = sign_of(d);
+    if (r0 != kUncertain) return r0;
+  }
+  int r = sign_of(plane_side_expr(s.vp(v[0]), s.vp(v[1]), s.vp(v[2]), pts.ival(id)));
+  if (r != kUncertain) return r;
+  predicate_counters().implicit_exact.fetch_add(1, std::memory_order_relaxed);
+  HP<Exact> tmp;
+  return sign_of(plane_side_expr(s.vp(v[0]), s.vp(v[1]), s.vp(v[2]), pts.exact(id, tmp)));
+}
+
+int orient2d_points(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r) {
+  if (pts.is_input(p) && pts.is_input(q) && pts.is_input(r)) {
+    const Soup& s = pts.soup();
+    return orient2d_axis(k, s.vp(p), s.vp(q), s.vp(r));
+  }
+  {
+    int i = (k + 1) % 3, j = (k + 2) % 3;
+    auto civ = [&](int32_t id, int c) {
+      if (pts.is_input(id)) return Interval(pts.soup().vp(id)[c]);
+      return coord_iv(pts.box(id), c);
+    };
+    Interval px = civ(p, i), py = civ(p, j);
+    Interval d = (civ(q, i) - px) * (civ(r, j) - py) - (civ(q, j) - py) * (civ(r, i) - px);
+    int s0 = sign_of(d);
+    if (s0 != kUncertain) return s0;
+  }
+  int sg = sign_of(orient2d_h_expr(k, pts.ival(p), pts.ival(q), pts.ival(r)));
+  if (sg != kUncertain) return sg;
+  predicate_counters().implicit_exact.fetch_add(1, std::memory_order_relaxed);
+  HP<Exact> t1, t2, t3;
+  return sign_of(orient2d_h_expr(k, pts.exact(p, t1), pts.exact(q, t2), pts.exact(r, t3)));
+}
+
+bool same_point(const PointTable& pts, int32_t p, int32_t q) {
+  if (p == q) return true;
+  Box a = pts.box_any(p), b = pts.box_any(q);
+  if (!a.overlaps(b)) return false;
+  HP<Exact> t1, t2;
+  const HP<Exact>& P = pts.exact(p, t1);
+  const HP<Exact>& Q = pts.exact(q, t2);
+  for (int k = 0; k < 3; ++k)
+    if (sign_of(P.v[k] * Q.v[3] - Q.v[k] * P.v[3]) != 0) return false;
+  return true;
+}
+
+int side_of_plane_loose(const double* a, const double* b, const double* c, LoosePoint& P,
+                        const std::function<void(LoosePoint&)>& make_exact) {
+  int r = sign_of(plane_side_expr(a, b, c, P.iv));
+  if (r != kUncertain) return r;
+  if (!P.has_exact) make_exact(P);
+  return sign_of(plane_side_expr(a, b, c, P.ex));
+}
+
+int orient3d_loose(LoosePoint& P, const double* q, const double* a, const double* b,
+                   const std::function<void(LoosePoint&)>& make_exact) {
+  int r = sign_of(orient3d_h_expr(P.iv, q, a, b));
+  if (r != kUncertain) return r;
+  if (!P.has_exact) make_exact(P);
+  return sign_of(orient3d_h_expr(P.ex, q, a, b));
+}
+
+}  // namespace ncsg

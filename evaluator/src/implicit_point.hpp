@@ -1,0 +1,215 @@
+// Implicit points: intersection points are never rounded while ncsg works with them. Each is
+// defined symbolically by input elements and carries
+//   * homogeneous coordinates (X, Y, Z, W), W > 0, as outward-rounded intervals (the filter),
+//   * the same coordinates exactly (dyadic big integers), computed lazily on first need,
+//   * a double approximation (used for boxes and for writing the output, nowhere else).
+//
+// Kinds:
+//   Input  -- an input vertex (X, Y, Z, 1);
+//   LPI    -- line-plane intersection: the edge (u, v) of one triangle (u < v, so the same
+//             point is built identically by every face that meets it) with the supporting
+//             plane of triangle t;  P = u + (v - u) * (n.(r - u)) / (n.(v - u));
+//   TPI    -- three-plane intersection: the supporting planes of triangles t1 < t2 < t3
+//             (two intersection segments crossing inside a face, Sheng Fig. 13);
+//   Centroid -- of three points (a ray origin strictly inside a sub-triangle).
+// Point ids: [0, n_input) are the input vertices (global vertex ids), then implicit points.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include "arith.hpp"
+#include "mesh.hpp"
+#include "predicates.hpp"
+
+namespace ncsg {
+
+template <class T>
+struct HP {
+  T v[4];  // X, Y, Z, W
+};
+
+enum class PKind : uint8_t { Input = 0, LPI = 1, TPI = 2 };
+
+struct PointKey {
+  uint8_t kind;
+  int32_t a, b, c;  // LPI: edge (a < b), triangle c.  TPI: triangles a < b < c.
+  bool operator<(const PointKey& o) const {
+    if (kind != o.kind) return kind < o.kind;
+    if (a != o.a) return a < o.a;
+    if (b != o.b) return b < o.b;
+    return c < o.c;
+  }
+  bool operator==(const PointKey& o) const {
+    return kind == o.kind && a == o.a && b == o.b && c == o.c;
+  }
+};
+
+// ---------------------------------------------------------------- constructions
+
+template <class T>
+HP<T> hp_input(const double* p) {
+  return HP<T>{{T(p[0]), T(p[1]), T(p[2]), T(1.0)}};
+}
+
+template <class T>
+HP<T> hp_lpi(const double* p, const double* q, const double* r, const double* s, const double* t) {
+  T rx(r[0]), ry(r[1]), rz(r[2]);
+  T e1x = T(s[0]) - rx, e1y = T(s[1]) - ry, e1z = T(s[2]) - rz;
+  T e2x = T(t[0]) - rx, e2y = T(t[1]) - ry, e2z = T(t[2]) - rz;
+  T nx = e1y * e2z - e1z * e2y, ny = e1z * e2x - e1x * e2z, nz = e1x * e2y - e1y * e2x;
+  T px(p[0]), py(p[1]), pz(p[2]);
+  T dx = T(q[0]) - px, dy = T(q[1]) - py, dz = T(q[2]) - pz;
+  T w = nx * dx + ny * dy + nz * dz;
+  T num = nx * (rx - px) + ny * (ry - py) + nz * (rz - pz);
+  return HP<T>{{px * w + dx * num, py * w + dy * num, pz * w + dz * num, w}};
+}
+
+template <class T>
+void plane_of(const double* a, const double* b, const double* c, T& nx, T& ny, T& nz, T& d) {
+  T ax(a[0]), ay(a[1]), az(a[2]);
+  T e1x = T(b[0]) - ax, e1y = T(b[1]) - ay, e1z = T(b[2]) - az;
+  T e2x = T(c[0]) - ax, e2y = T(c[1]) - ay, e2z = T(c[2]) - az;
+  nx = e1y * e2z - e1z * e2y;
+  ny = e1z * e2x - e1x * e2z;
+  nz = e1x * e2y - e1y * e2x;
+  d = nx * ax + ny * ay + nz * az;
+}
+
+template <class T>
+HP<T> hp_tpi(const double* const P1[3], const double* const P2[3], const double* const P3[3]) {
+  T n1x, n1y, n1z, d1, n2x, n2y, n2z, d2, n3x, n3y, n3z, d3;
+  plane_of(P1[0], P1[1], P1[2], n1x, n1y, n1z, d1);
+  plane_of(P2[0], P2[1], P2[2], n2x, n2y, n2z, d2);
+  plane_of(P3[0], P3[1], P3[2], n3x, n3y, n3z, d3);
+  T w = det3(n1x, n1y, n1z, n2x, n2y, n2z, n3x, n3y, n3z);
+  T x = det3(d1, n1y, n1z, d2, n2y, n2z, d3, n3y, n3z);
+  T y = det3(n1x, d1, n1z, n2x, d2, n2z, n3x, d3, n3z);
+  T z = det3(n1x, n1y, d1, n2x, n2y, d2, n3x, n3y, d3);
+  return HP<T>{{x, y, z, w}};
+}
+
+template <class T>
+HP<T> hp_centroid(const HP<T>& A, const HP<T>& B, const HP<T>& C) {
+  T ab = A.v[3] * B.v[3], ac = A.v[3] * C.v[3], bc = B.v[3] * C.v[3];
+  HP<T> r;
+  for (int k = 0; k < 3; ++k) r.v[k] = A.v[k] * bc + B.v[k] * ac + C.v[k] * ab;
+  r.v[3] = T(3.0) * ab * C.v[3];
+  return r;
+}
+
+template <class T>
+void hp_negate(HP<T>& p) {
+  for (auto& c : p.v) c = -c;
+}
+
+// ---------------------------------------------------------------- predicate expressions
+
+// orient3d(a, b, c, P) times W (> 0): the side of P w.r.t. the plane of triangle abc.
+template <class T>
+T plane_side_expr(const double* a, const double* b, const double* c, const HP<T>& P) {
+  T nx, ny, nz, d;
+  T ax(a[0]), ay(a[1]), az(a[2]);
+  T e1x = T(b[0]) - ax, e1y = T(b[1]) - ay, e1z = T(b[2]) - az;
+  T e2x = T(c[0]) - ax, e2y = T(c[1]) - ay, e2z = T(c[2]) - az;
+  nx = e1y * e2z - e1z * e2y;
+  ny = e1z * e2x - e1x * e2z;
+  nz = e1x * e2y - e1y * e2x;
+  const T& w = P.v[3];
+  return nx * (P.v[0] - w * ax) + ny * (P.v[1] - w * ay) + nz * (P.v[2] - w * az);
+}
+
+// orient2d of three points projected along axis k (keeping (k+1)%3, (k+2)%3).
+template <class T>
+T orient2d_h_expr(int k, const HP<T>& P, const HP<T>& Q, const HP<T>& R) {
+  int i = (k + 1) % 3, j = (k + 2) % 3;
+  return det3(P.v[i], P.v[j], P.v[3], Q.v[i], Q.v[j], Q.v[3], R.v[i], R.v[j], R.v[3]);
+}
+
+// orient3d(P, q, a, b) times W^3.
+template <class T>
+T orient3d_h_expr(const HP<T>& P, const double* q, const double* a, const double* b) {
+  const T& w = P.v[3];
+  T r[3][3];
+  const double* pts[3] = {q, a, b};
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k < 3; ++k) r[i][k] = w * T(pts[i][k]) - P.v[k];
+  return det3(r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2]);
+}
+
+// ---------------------------------------------------------------- the point table
+
+class PointTable {
+ public:
+  explicit PointTable(const Soup* soup = nullptr);
+  void reset(const Soup* soup);
+
+  int32_t n_input() const { return n_input_; }
+  int32_t size() const { return n_input_ + static_cast<int32_t>(keys_.size()); }
+  bool is_input(int32_t id) const { return id < n_input_; }
+  const PointKey& key(int32_t id) const { return keys_[id - n_input_]; }
+
+  // Append implicit points with these keys (sorted, unique); computes their filters and
+  // approximations in parallel. Returns the id of the first one.
+  int32_t append(const std::vector<PointKey>& keys, int threads);
+
+  HP<Interval> ival(int32_t id) const {
+    if (id < n_input_) return hp_input<Interval>(soup_->vp(id));
+    return iv_[id - n_input_];
+  }
+  // The exact coordinates; for an input point `tmp` is filled and returned.
+  const HP<Exact>& exact(int32_t id, HP<Exact>& tmp) const;
+  void approx(int32_t id, double out[3]) const;
+  const Box& box(int32_t id) const { return box_[id - n_input_]; }  // implicit points only
+  Box box_any(int32_t id) const;
+
+  const Soup& soup() const { return *soup_; }
+
+ private:
+  const Soup* soup_;
+  int32_t n_input_ = 0;
+  std::vector<PointKey> keys_;
+  std::vector<HP<Interval>> iv_;
+  std::vector<std::array<double, 3>> approx_;
+  std::vector<Box> box_;
+  mutable std::deque<std::atomic<HP<Exact>*>> ex_;
+  HP<Exact> compute_exact(const PointKey& k) const;
+  void init_point(size_t i);
+
+ public:
+  ~PointTable();
+  PointTable(const PointTable&) = delete;
+  PointTable& operator=(const PointTable&) = delete;
+};
+
+// Conservative box of X/W (W > 0 certain) from intervals; false if it cannot be formed.
+bool quotient_box(const HP<Interval>& p, Box& b);
+// Approximate X/W of an exact homogeneous point.
+void exact_approx(const HP<Exact>& p, double out[3]);
+
+// ---------------------------------------------------------------- predicates on points
+
+// Sign of point `id` w.r.t. the supporting plane of triangle t (orient3d(a, b, c, P)).
+int side_of_plane(const PointTable& pts, int32_t t, int32_t id);
+// orient2d of three points projected along axis k.
+int orient2d_points(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r);
+// Exact equality of two points.
+bool same_point(const PointTable& pts, int32_t p, int32_t q);
+
+// A free-standing implicit point (ray origins): its interval and exact coordinates.
+struct LoosePoint {
+  HP<Interval> iv;
+  HP<Exact> ex;
+  bool has_exact = false;
+};
+int side_of_plane_loose(const double* a, const double* b, const double* c, LoosePoint& P,
+                        const std::function<void(LoosePoint&)>& make_exact);
+int orient3d_loose(LoosePoint& P, const double* q, const double* a, const double* b,
+                   const std::function<void(LoosePoint&)>& make_exact);
+
+}  // namespace ncsg

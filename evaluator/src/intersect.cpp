@@ -1,0 +1,205 @@
+#include "intersect.hpp"
+
+#include <algorithm>
+#include <sstream>
+
+#include "parallel.hpp"
+#include "tritri.hpp"
+
+namespace ncsg {
+
+namespace {
+
+std::string face_of(const Soup& s, int32_t t) {
+  std::ostringstream o;
+  o << s.who(s.tri_prim[t]) << " (face " << s.tri_orig[t] << ")";
+  return o.str();
+}
+
+}  // namespace
+
+void compute_intersections(const Soup& soup, const std::vector<std::pair<int32_t, int32_t>>& pairs,
+                           PointTable& pts, Intersections& out, IntersectStats& stats,
+                           int threads) {
+  const int32_t nt = soup.n_tris();
+  stats.candidate_pairs = static_cast<int64_t>(pairs.size());
+  std::vector<TTResult> res(pairs.size());
+  parallel_for(static_cast<int64_t>(pairs.size()), threads, [&](int64_t i) {
+    auto [a, b] = pairs[i];
+    TTResult r = tri_tri_csg(soup, a, b);
+    if (r.kind == TTKind::Coplanar) {
+      std::ostringstream s;
+      s << "coplanar overlapping faces between " << face_of(soup, a) << " and " << face_of(soup, b)
+        << ": not supported yet";
+      throw UnsupportedError(s.str());
+    }
+    if (r.kind == TTKind::Degenerate) {
+      std::ostringstream s;
+      s << "degenerate intersection between " << face_of(soup, a) << " and " << face_of(soup, b)
+        << ": " << r.why << "; not supported yet";
+      throw UnsupportedError(s.str());
+    }
+    res[i] = r;
+  }, 64);
+
+  // segments, in pair order
+  out.segs.clear();
+  struct EndRef {
+    PointKey key;
+    int32_t slot;  // 2 * segment + end
+  };
+  std::vector<EndRef> ends;
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    if (res[i].kind != TTKind::Segment) continue;
+    int32_t sid = static_cast<int32_t>(out.segs.size());
+    Segment sg{pairs[i].first, pairs[i].second, {-1, -1}};
+    out.segs.push_back(sg);
+    for (int k = 0; k < 2; ++k) {
+      const TTEnd& e = res[i].end[k];
+      PointKey key{static_cast<uint8_t>(PKind::LPI), e.u, e.v, e.edge_of_first ? sg.g : sg.f};
+      ends.push_back({key, 2 * sid + k});
+    }
+  }
+  stats.intersecting_pairs = static_cast<int64_t>(out.segs.size());
+  std::sort(ends.begin(), ends.end(), [](const EndRef& x, const EndRef& y) {
+    return x.key == y.key ? x.slot < y.slot : x.key < y.key;
+  });
+  std::vector<PointKey> keys;
+  std::vector<int32_t> run_len, run_first;
+  for (size_t i = 0; i < ends.size(); ++i) {
+    if (i == 0 || !(ends[i].key == ends[i - 1].key)) {
+      keys.push_back(ends[i].key);
+      run_len.push_back(0);
+      run_first.push_back(ends[i].slot);
+    }
+    ++run_len.back();
+    out.segs[ends[i].slot / 2].p[ends[i].slot % 2] = pts.size() + static_cast<int32_t>(keys.size()) - 1;
+  }
+  // An edge-plane point is shared by the two faces on the edge: it ends exactly two segments
+  // (one, if the edge lost its partner face next to a dropped zero-area triangle).
+  auto edge_is_open = [&](const PointKey& k, int32_t seg) {
+    for (int32_t t : {out.segs[seg].f, out.segs[seg].g}) {
+      const int32_t* v = soup.tv(t);
+      for (int i = 0; i < 3; ++i) {
+        int32_t a = v[i], b = v[(i + 1) % 3];
+        if (std::min(a, b) == k.a && std::max(a, b) == k.b) return soup.adj[3 * t + i] < 0;
+      }
+    }
+    return false;
+  };
+  for (size_t i = 0; i < keys.size(); ++i) {
+    if (run_len[i] == 2) continue;
+    const PointKey& k = keys[i];
+    if (run_len[i] == 1 && edge_is_open(k, run_first[i] / 2)) continue;
+    std::ostringstream s;
+    s << "inconsistent intersection: the crossing of edge (" << k.a << ", " << k.b
+      << ") with the plane of " << face_of(soup, k.c) << " ends " << run_len[i]
+      << " segments instead of 2 (a degenerate configuration); not supported yet";
+    throw UnsupportedError(s.str());
+  }
+  pts.append(keys, threads);
+
+  // per-face segment lists
+  out.seg_begin.assign(nt + 1, 0);
+  for (const Segment& s : out.segs) {
+    ++out.seg_begin[s.f + 1];
+    ++out.seg_begin[s.g + 1];
+  }
+  for (int32_t t = 0; t < nt; ++t) out.seg_begin[t + 1] += out.seg_begin[t];
+  out.seg_list.assign(out.seg_begin[nt], 0);
+  {
+    std::vector<int32_t> fill(out.seg_begin.begin(), out.seg_begin.end() - 1);
+    for (int32_t i = 0; i < static_cast<int32_t>(out.segs.size()); ++i) {
+      out.seg_list[fill[out.segs[i].f]++] = i;
+      out.seg_list[fill[out.segs[i].g]++] = i;
+    }
+  }
+  out.intersected.clear();
+  for (int32_t t = 0; t < nt; ++t)
+    if (out.seg_begin[t + 1] > out.seg_begin[t]) out.intersected.push_back(t);
+  stats.intersected_faces = static_cast<int64_t>(out.intersected.size());
+
+  // crossings of segments of different primitives inside each intersected face
+  std::vector<std::vector<PointKey>> face_cross(out.intersected.size());
+  parallel_for(static_cast<int64_t>(out.intersected.size()), threads, [&](int64_t fi) {
+    int32_t f = out.intersected[fi];
+    int32_t b = out.seg_begin[f], e = out.seg_begin[f + 1];
+    if (e - b < 2) return;
+    std::vector<Box> boxes(e - b);
+    for (int32_t i = b; i < e; ++i) {
+      const Segment& s = out.segs[out.seg_list[i]];
+      Box bx = pts.box_any(s.p[0]);
+      bx.add(pts.box_any(s.p[1]));
+      boxes[i - b] = bx;
+    }
+    for (int32_t i = b; i < e; ++i) {
+      int32_t si = out.seg_list[i];
+      int32_t gi = out.other_face(si, f);
+      int32_t qi = soup.tri_prim[gi];
+      for (int32_t j = i + 1; j < e; ++j) {
+        int32_t sj = out.seg_list[j];
+        int32_t gj = out.other_face(sj, f);
+        if (soup.tri_prim[gj] == qi) continue;
+        if (!boxes[i - b].overlaps(boxes[j - b])) continue;
+        const Segment& A = out.segs[si];
+        const Segment& B = out.segs[sj];
+        int a1 = side_of_plane(pts, gj, A.p[0]), b1 = side_of_plane(pts, gj, A.p[1]);
+        if (a1 * b1 > 0) continue;
+        int a2 = side_of_plane(pts, gi, B.p[0]), b2 = side_of_plane(pts, gi, B.p[1]);
+        if (a2 * b2 > 0) continue;
+        if (a1 == 0 || b1 == 0 || a2 == 0 || b2 == 0) {
+          std::ostringstream s;
+          s << "degenerate intersection on " << face_of(soup, f) << ": the intersection curves with "
+            << face_of(soup, gi) << " and " << face_of(soup, gj)
+            << " touch (four faces through one point); not supported yet";
+          throw UnsupportedError(s.str());
+        }
+        int32_t t3[3] = {f, gi, gj};
+        std::sort(t3, t3 + 3);
+        face_cross[fi].push_back(PointKey{static_cast<uint8_t>(PKind::TPI), t3[0], t3[1], t3[2]});
+      }
+    }
+  }, 16);
+
+  struct CrossRef {
+    PointKey key;
+    int32_t face;
+  };
+  std::vector<CrossRef> cr;
+  for (size_t fi = 0; fi < face_cross.size(); ++fi)
+    for (const PointKey& k : face_cross[fi]) cr.push_back({k, out.intersected[fi]});
+  std::sort(cr.begin(), cr.end(), [](const CrossRef& x, const CrossRef& y) {
+    return x.key == y.key ? x.face < y.face : x.key < y.key;
+  });
+  std::vector<PointKey> tkeys;
+  std::vector<int32_t> cross_id(cr.size());
+  for (size_t i = 0; i < cr.size(); ++i) {
+    if (i == 0 || !(cr[i].key == cr[i - 1].key)) tkeys.push_back(cr[i].key);
+    cross_id[i] = pts.size() + static_cast<int32_t>(tkeys.size()) - 1;
+  }
+  // each crossing lies on exactly its three faces
+  for (size_t i = 0, j; i < cr.size(); i = j) {
+    j = i;
+    while (j < cr.size() && cr[j].key == cr[i].key) ++j;
+    if (j - i != 3) {
+      std::ostringstream s;
+      s << "inconsistent intersection: the crossing of the planes of " << face_of(soup, cr[i].key.a)
+        << ", " << face_of(soup, cr[i].key.b) << " and " << face_of(soup, cr[i].key.c)
+        << " was found on " << (j - i) << " of its 3 faces (a degenerate configuration); not supported yet";
+      throw UnsupportedError(s.str());
+    }
+  }
+  stats.crossings = static_cast<int64_t>(tkeys.size());
+  pts.append(tkeys, threads);
+  out.cross_begin.assign(nt + 1, 0);
+  for (const CrossRef& c : cr) ++out.cross_begin[c.face + 1];
+  for (int32_t t = 0; t < nt; ++t) out.cross_begin[t + 1] += out.cross_begin[t];
+  out.cross_list.assign(cr.size(), 0);
+  {
+    std::vector<int32_t> fill(out.cross_begin.begin(), out.cross_begin.end() - 1);
+    // keep each face's crossings sorted by point id (cr is sorted by key = by id)
+    for (size_t i = 0; i < cr.size(); ++i) out.cross_list[fill[cr[i].face]++] = cross_id[i];
+  }
+}
+
+}  // namespace ncsg

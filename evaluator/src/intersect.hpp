@@ -1,0 +1,47 @@
+// The intersection phase (Sheng §5): exact triangle-triangle tests on the candidate pairs,
+// the intersection segments with implicit endpoints (Sheng's cross lists), the per-face
+// point lists with coincident points merged by their symbolic keys, and the crossings of
+// segments from different primitives inside a face (three-plane points, Sheng Fig. 13).
+#pragma once
+
+#include <cstdint>
+#include <utility>
+#include <vector>
+
+#include "implicit_point.hpp"
+#include "mesh.hpp"
+
+namespace ncsg {
+
+// The intersection of triangle f (primitive P) and triangle g (primitive Q != P): a segment
+// between implicit points p[0], p[1]. It lies on both faces.
+struct Segment {
+  int32_t f, g;
+  int32_t p[2];
+};
+
+struct Intersections {
+  std::vector<Segment> segs;
+  // CSR over triangles: the segments lying on each triangle
+  std::vector<int32_t> seg_begin, seg_list;
+  // CSR over triangles: the crossing points (TPI point ids) inside each triangle
+  std::vector<int32_t> cross_begin, cross_list;
+  std::vector<int32_t> intersected;  // triangles with at least one segment, ascending
+
+  int32_t other_face(int32_t seg, int32_t face) const {
+    return segs[seg].f == face ? segs[seg].g : segs[seg].f;
+  }
+};
+
+struct IntersectStats {
+  int64_t candidate_pairs = 0;
+  int64_t intersecting_pairs = 0;
+  int64_t intersected_faces = 0;
+  int64_t crossings = 0;
+};
+
+void compute_intersections(const Soup& soup, const std::vector<std::pair<int32_t, int32_t>>& pairs,
+                           PointTable& pts, Intersections& out, IntersectStats& stats,
+                           int threads);
+
+}  // namespace ncsg

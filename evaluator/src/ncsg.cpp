@@ -1,0 +1,209 @@
+#include "ncsg.hpp"
+
+#include <algorithm>
+#include <chrono>
+
+#include "bvh.hpp"
+#include "classify.hpp"
+#include "csg_tree.hpp"
+#include "implicit_point.hpp"
+#include "intersect.hpp"
+#include "octree.hpp"
+#include "output.hpp"
+#include "parallel.hpp"
+#include "pipeline.hpp"
+#include "predicates.hpp"
+#include "tessellate.hpp"
+#include "validate.hpp"
+
+namespace ncsg {
+
+const char* version_string() { return "ncsg 0.1 (exact; general position)"; }
+
+namespace {
+
+class Clock {
+ public:
+  Clock() : t0_(std::chrono::steady_clock::now()) {}
+  double lap() {
+    auto t = std::chrono::steady_clock::now();
+    double s = std::chrono::duration<double>(t - t0_).count();
+    t0_ = t;
+    return s;
+  }
+
+ private:
+  std::chrono::steady_clock::time_point t0_;
+};
+
+void tessellate_intersected(const Soup& soup, const PointTable& pts, const Intersections& isx,
+                            std::vector<int32_t>& tess_of, std::vector<FaceTess>& tess,
+                            int threads) {
+  tess_of.assign(soup.n_tris(), -1);
+  tess.assign(isx.intersected.size(), FaceTess());
+  for (size_t i = 0; i < isx.intersected.size(); ++i) tess_of[isx.intersected[i]] = static_cast<int32_t>(i);
+  parallel_for(static_cast<int64_t>(tess.size()), threads, [&](int64_t fi) {
+    int32_t t = isx.intersected[fi];
+    FaceTess& ft = tess[fi];
+    ft.face = t;
+    const int32_t* c = soup.tv(t);
+    ft.axis = dominant_axis(soup.vp(c[0]), soup.vp(c[1]), soup.vp(c[2]));
+    TessInput in;
+    in.axis = ft.axis;
+    for (int k = 0; k < 3; ++k) in.corner[k] = c[k];
+    // points with the lines they lie on: the segment's line F x G, a face edge, or for a
+    // crossing point the lines of its two other planes
+    std::vector<std::pair<int32_t, int32_t>> pl;
+    auto on_edge = [&](int32_t pid) {
+      if (pts.is_input(pid)) return -1;
+      const PointKey& k = pts.key(pid);
+      if (k.kind != static_cast<uint8_t>(PKind::LPI)) return -1;
+      for (int e = 0; e < 3; ++e)
+        if (k.a == std::min(c[e], c[(e + 1) % 3]) && k.b == std::max(c[e], c[(e + 1) % 3])) return e;
+      return -1;
+    };
+    for (int32_t i = isx.seg_begin[t]; i < isx.seg_begin[t + 1]; ++i) {
+      const Segment& s = isx.segs[isx.seg_list[i]];
+      int32_t g = s.f == t ? s.g : s.f;
+      for (int32_t p : s.p) {
+        pl.push_back({p, soup.plane_id[g]});
+        int e = on_edge(p);
+        if (e >= 0) pl.push_back({p, edge_line(e)});
+      }
+      in.cons.push_back({s.p[0], s.p[1], soup.tri_prim[g]});
+    }
+    for (int32_t i = isx.cross_begin[t]; i < isx.cross_begin[t + 1]; ++i) {
+      int32_t p = isx.cross_list[i];
+      const PointKey& k = pts.key(p);
+      for (int32_t x : {k.a, k.b, k.c})
+        if (x != t) pl.push_back({p, soup.plane_id[x]});
+    }
+    std::sort(pl.begin(), pl.end());
+    for (size_t i = 0; i < pl.size(); ++i) {
+      if (i == 0 || pl[i].first != pl[i - 1].first) {
+        in.points.push_back(pl[i].first);
+        in.lines.push_back(no_lines());
+      }
+      add_line(in.lines.back(), pl[i].second);
+    }
+    tessellate_face(pts, in, ft.tris);
+    ft.pids = in.points;
+    ft.plines = in.lines;
+    for (size_t j = 0; j < ft.tris.size(); ++j) {
+      const SubTri& s = ft.tris[j];
+      for (int e = 0; e < 3; ++e)
+        if (is_boundary_tag(s.tag[e])) {
+          int32_t p = s.v[e], q = s.v[(e + 1) % 3];
+          ft.bpieces.push_back({boundary_edge_of(s.tag[e]), std::min(p, q), std::max(p, q),
+                                static_cast<int32_t>(j)});
+        }
+    }
+    std::sort(ft.bpieces.begin(), ft.bpieces.end());
+  }, 4);
+}
+
+}  // namespace
+
+EvalResult evaluate(const std::vector<PrimInput>& prims,
+                    const std::vector<std::pair<int32_t, int64_t>>& ops, const EvalOptions& opt) {
+  EvalResult R;
+  int threads = opt.threads > 0 ? opt.threads : default_threads();
+  R.threads = threads;
+  if (prims.empty()) throw InputError("no primitives");
+  Clock clk;
+  auto& pc = predicate_counters();
+  uint64_t ex3 = pc.orient3d_exact.load(), ex2 = pc.orient2d_exact.load(), exi = pc.implicit_exact.load();
+
+  // validate
+  Soup soup;
+  build_soup(prims, soup, threads);
+  std::vector<Bvh> bvhs;
+  build_bvhs(soup, bvhs, threads);
+  if (opt.validate) check_self_intersections(soup, bvhs, threads);
+  CsgTree tree;
+  tree.build(ops, soup.n_prims, soup.inside_out);
+  std::vector<std::pair<std::string, int64_t>> exact_by_phase;
+  uint64_t last_exact = ex3 + ex2 + exi;
+  auto note_exact = [&](const char* phase) {
+    uint64_t now = pc.orient3d_exact.load() + pc.orient2d_exact.load() + pc.implicit_exact.load();
+    exact_by_phase.push_back({std::string("exact_in_") + phase, static_cast<int64_t>(now - last_exact)});
+    last_exact = now;
+  };
+  R.phases.push_back({"validate", clk.lap()});
+  note_exact("validate");
+
+  // octree
+  std::vector<int32_t> nb_begin, nb_list;
+  std::vector<uint8_t> active;
+  primitive_overlaps(soup, nb_begin, nb_list, active);
+  OctreeStats ost;
+  auto pairs = octree_candidate_pairs(soup, active, ost, threads);
+  R.phases.push_back({"octree", clk.lap()});
+  note_exact("octree");
+
+  // intersect
+  PointTable pts(&soup);
+  Intersections isx;
+  IntersectStats ist;
+  compute_intersections(soup, pairs, pts, isx, ist, threads);
+  pairs.clear();
+  pairs.shrink_to_fit();
+  R.phases.push_back({"intersection", clk.lap()});
+  note_exact("intersection");
+
+  // tessellate
+  std::vector<int32_t> tess_of;
+  std::vector<FaceTess> tess;
+  tessellate_intersected(soup, pts, isx, tess_of, tess, threads);
+  int64_t subtris = 0;
+  for (auto& t : tess) subtris += static_cast<int64_t>(t.tris.size());
+  R.phases.push_back({"tessellate", clk.lap()});
+  note_exact("tessellate");
+
+  // classify
+  ClassifyInput cin{&soup, &pts, &tree, &bvhs, &active, &nb_begin, &nb_list, &tess_of, &tess};
+  ClassifyOutput cls;
+  ClassifyStats cst;
+  classify(cin, cls, cst, threads);
+  R.unbounded = tree.eval_far();
+  R.phases.push_back({"classification", clk.lap()});
+  note_exact("classification");
+
+  // output
+  OutputStats os;
+  assemble_output(soup, pts, tess_of, tess, cls, R.V, R.F, os, threads);
+  R.phases.push_back({"output", clk.lap()});
+  note_exact("output");
+
+  auto C = [&](const char* n, int64_t v) { R.counters.push_back({n, v}); };
+  for (auto& e : exact_by_phase) C(e.first.c_str(), e.second);
+  C("primitives", soup.n_prims);
+  C("input_triangles", soup.n_tris());
+  C("dropped_degenerate_triangles", soup.dropped_degenerate);
+  C("octree_cells", ost.cells);
+  C("critical_cells", ost.critical_cells);
+  C("octree_max_depth", ost.max_depth);
+  C("candidate_pairs", ist.candidate_pairs);
+  C("intersecting_pairs", ist.intersecting_pairs);
+  C("intersected_faces", ist.intersected_faces);
+  C("intersection_points", pts.size() - pts.n_input());
+  C("crossing_points", ist.crossings);
+  C("sub_triangles", subtris);
+  C("inter_primitive_groups", cst.inter_groups);
+  C("primitives_without_overlap", cst.inactive_prims);
+  C("intra_primitive_groups", cst.intra_groups);
+  C("rays", cst.rays);
+  C("ray_retries", cst.ray_retries);
+  C("faces_trimmed_early", cst.faces_trimmed_early);
+  C("essential_pieces", os.essential_pieces);
+  C("pseudo_pieces", os.pseudo_pieces);
+  C("retessellated_faces", os.retessellated_faces);
+  C("output_triangles", os.out_triangles);
+  C("output_vertices", os.out_vertices);
+  C("exact_orient3d", static_cast<int64_t>(pc.orient3d_exact.load() - ex3));
+  C("exact_orient2d", static_cast<int64_t>(pc.orient2d_exact.load() - ex2));
+  C("exact_implicit", static_cast<int64_t>(pc.implicit_exact.load() - exi));
+  return R;
+}
+
+}  // namespace ncsg

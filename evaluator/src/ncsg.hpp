@@ -1,0 +1,40 @@
+// ncsg: the whole evaluation of a CSG tree of N triangle-mesh primitives in one pass.
+//
+//   validate  -- copy and check the input (mesh.cpp, validate.cpp)
+//   octree    -- critical cells and candidate triangle pairs (octree.cpp)      [Sheng phase 1]
+//   intersect -- exact intersection segments and crossings (intersect.cpp)     [Sheng phase 2]
+//   tessellate-- exact constrained triangulation of intersected faces (tessellate.cpp)
+//   classify  -- two-level grouping, rays, labels, decisions (classify.cpp)    [Sheng phase 3]
+//   output    -- pseudo-intersections dropped, vertices merged, rounded once (output.cpp)
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "mesh.hpp"
+
+namespace ncsg {
+
+struct EvalOptions {
+  bool validate = true;  // the self-intersection check (the cheap checks always run)
+  int threads = 0;       // 0: all cores
+};
+
+struct EvalResult {
+  std::vector<double> V;   // #V x 3
+  std::vector<int64_t> F;  // #F x 3
+  bool unbounded = false;
+  int threads = 1;
+  std::vector<std::pair<std::string, double>> phases;    // seconds
+  std::vector<std::pair<std::string, int64_t>> counters;
+};
+
+// ops: the tree in postfix form, see CsgTree::build.
+EvalResult evaluate(const std::vector<PrimInput>& prims,
+                    const std::vector<std::pair<int32_t, int64_t>>& ops, const EvalOptions& opt);
+
+const char* version_string();
+
+}  // namespace ncsg

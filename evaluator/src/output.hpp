@@ -1,0 +1,34 @@
+// The output (Sheng §6.2, with an exact twist): for each intersected face, only the pieces of
+// intersection segments where the decision changes ("essential" pieces -- the others belong
+// to pseudo-intersections, Sheng Fig. 12) are kept as edges; if the first tessellation has
+// non-essential pieces, the face is triangulated again with the essential ones only, so the
+// output is topologically simple. The points kept on a face edge are the union of what the
+// two faces on that edge need, so the output has no T-junctions. Then all kept triangles are
+// written with their vertices merged by point identity (exactly equal points are one vertex)
+// and rounded to doubles, once.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "classify.hpp"
+#include "implicit_point.hpp"
+#include "mesh.hpp"
+#include "pipeline.hpp"
+
+namespace ncsg {
+
+struct OutputStats {
+  int64_t out_triangles = 0;
+  int64_t out_vertices = 0;
+  int64_t retessellated_faces = 0;   // intersected faces triangulated again (pass B)
+  int64_t essential_pieces = 0;      // segment pieces that are edges of the output
+  int64_t pseudo_pieces = 0;         // segment pieces dropped (pseudo-intersections)
+};
+
+void assemble_output(const Soup& soup, const PointTable& pts, const std::vector<int32_t>& tess_of,
+                     const std::vector<FaceTess>& tess, const ClassifyOutput& cls,
+                     std::vector<double>& V, std::vector<int64_t>& F, OutputStats& stats,
+                     int threads);
+
+}  // namespace ncsg

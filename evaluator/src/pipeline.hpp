@@ -1,0 +1,40 @@
+// Data passed between the phases of the evaluation.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "tessellate.hpp"
+
+namespace ncsg {
+
+// The decision for a (sub-)face of primitive P: dropped, kept as it is, or kept reversed.
+// It is kept iff the membership differs between the point just in front of it (P's label
+// "outside") and just behind it (P "inside"); reversed when the front is the inside.
+enum Decision : int8_t { kDiscard = 0, kKeep = 1, kFlip = 2 };
+
+// The first tessellation of an intersected face: all its intersection segments inserted.
+struct FaceTess {
+  int32_t face = -1;
+  int axis = 2;
+  std::vector<SubTri> tris;
+  // boundary pieces (face edge k, smaller point id, larger point id, sub-triangle), sorted
+  std::vector<std::array<int32_t, 4>> bpieces;
+  // the face's points (besides its corners), ascending, and the lines each lies on
+  std::vector<int32_t> pids;
+  std::vector<PointLines> plines;
+
+  int32_t find_piece(int k, int32_t p, int32_t q) const;
+};
+
+struct ClassifyStats {
+  int64_t inter_groups = 0;       // primitives classified (first level)
+  int64_t inactive_prims = 0;     // primitives whose box meets no other: far labels, no ray
+  int64_t intra_groups = 0;       // flood-fill groups (second level)
+  int64_t rays = 0;               // rays shot
+  int64_t ray_retries = 0;        // directions rejected (ray through an edge or vertex)
+  int64_t faces_trimmed_early = 0;  // non-intersected faces dropped by their group's label
+};
+
+}  // namespace ncsg

@@ -1,0 +1,81 @@
+// Exact orientation predicates on input points (doubles).
+//
+// Convention (used everywhere in ncsg):
+//   orient3d(a, b, c, d) = sign det[b - a; c - a; d - a] = sign (((b-a) x (c-a)) . (d-a)),
+//   i.e. positive when d is on the side the normal (b-a)x(c-a) of triangle abc points to.
+//   orient2d(a, b, c)    = sign det[b - a; c - a], positive when a, b, c turn counter-clockwise.
+//   orient2d_axis(k, ...) is orient2d on the projection that drops coordinate k and keeps
+//   coordinates ((k+1)%3, (k+2)%3) in that order, so that for a triangle with normal n the
+//   projected orientation is sign(n_k).
+//
+// Each predicate tries a floating-point evaluation with a static error bound (after
+// Shewchuk 1997) and, when that cannot decide, evaluates exactly with dyadic big integers.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+
+#include "arith.hpp"
+
+namespace ncsg {
+
+// How often the exact fallback ran (for tests and statistics).
+struct PredicateCounters {
+  std::atomic<uint64_t> orient3d_exact{0};
+  std::atomic<uint64_t> orient2d_exact{0};
+  std::atomic<uint64_t> implicit_exact{0};
+};
+PredicateCounters& predicate_counters();
+
+int orient3d(const double* a, const double* b, const double* c, const double* d);
+int orient2d_axis(int k, const double* a, const double* b, const double* c);
+int orient2d(const double* a, const double* b, const double* c);  // on (x, y)
+
+// The floating-point filters of orient2d/orient3d on input points assume no product
+// underflows or overflows, which holds when every coordinate is 0 or has a magnitude in
+// [2^-200, 2^200]. Call this with the input's coordinates' range before any predicate;
+// outside that range the filters are switched off for good (every call goes exact).
+void note_input_range(double abs_min_nonzero, double abs_max);
+bool input_filters_enabled();
+
+// Exact (no filter) versions: expansion arithmetic in the filters' range, else GMP; and the
+// GMP versions alone (for tests).
+int orient3d_exact(const double* a, const double* b, const double* c, const double* d);
+int orient2d_axis_exact(int k, const double* a, const double* b, const double* c);
+int orient3d_gmp(const double* a, const double* b, const double* c, const double* d);
+int orient2d_axis_gmp(int k, const double* a, const double* b, const double* c);
+
+// The naive double determinant, no filter (for tests showing where doubles fail).
+double orient3d_naive(const double* a, const double* b, const double* c, const double* d);
+
+// Index of the coordinate with the largest |normal component| of triangle abc (approximate,
+// fine for choosing a projection: for a non-degenerate triangle that component is exactly
+// non-zero).
+int dominant_axis(const double* a, const double* b, const double* c);
+
+// True iff a, b, c are exactly collinear (the triangle has zero area).
+bool collinear3d(const double* a, const double* b, const double* c);
+
+// ----------------------------------------------------------------- generic templates
+
+template <class T>
+inline T det2(const T& a, const T& b, const T& c, const T& d) {
+  return a * d - b * c;
+}
+
+template <class T>
+inline T det3(const T& a0, const T& a1, const T& a2, const T& b0, const T& b1, const T& b2,
+              const T& c0, const T& c1, const T& c2) {
+  return a0 * (b1 * c2 - b2 * c1) - a1 * (b0 * c2 - b2 * c0) + a2 * (b0 * c1 - b1 * c0);
+}
+
+template <class T>
+inline T orient3d_expr(const double* a, const double* b, const double* c, const double* d) {
+  T ax(a[0]), ay(a[1]), az(a[2]);
+  T ux = T(b[0]) - ax, uy = T(b[1]) - ay, uz = T(b[2]) - az;
+  T vx = T(c[0]) - ax, vy = T(c[1]) - ay, vz = T(c[2]) - az;
+  T wx = T(d[0]) - ax, wy = T(d[1]) - ay, wz = T(d[2]) - az;
+  return det3(ux, uy, uz, vx, vy, vz, wx, wy, wz);
+}
+
+}  // namespace ncsg

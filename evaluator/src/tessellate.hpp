@@ -1,0 +1,76 @@
+// Tessellation of one face (Sheng §6.2.1), exact: a constrained triangulation of the face's
+// triangle with given points (on its edges or inside) and constraint segments between them,
+// computed in the face's plane projected along its dominant normal axis, with every decision
+// an exact orient2d on the implicit points. Nothing is rounded here.
+//
+// Algorithm: incremental point insertion (walk to the containing triangle, split it in three,
+// or split an edge in two), then constraint recovery by edge flips (Sloan 1993): the edges
+// a constraint crosses are flipped, when they are diagonals of strictly convex
+// quadrilaterals, until the constraint is an edge (this works on any triangulation). A vertex
+// lying exactly on a constraint splits it. Constraints are expected not to cross each other
+// (the caller inserts their crossing points first); a crossing is reported as an error, never
+// silently resolved. The result is a valid (not necessarily Delaunay) constrained
+// triangulation.
+//
+// The interface is independent of the method, so the triangulator can be replaced.
+#pragma once
+
+#include <array>
+#include <climits>
+#include <cstdint>
+#include <vector>
+
+#include "implicit_point.hpp"
+
+namespace ncsg {
+
+// Edge tags of sub-triangles
+constexpr int32_t kTagPlain = -1;                     // interior, not on a constraint
+inline constexpr int32_t boundary_tag(int k) { return -2 - k; }  // on the face's edge k
+inline constexpr bool is_boundary_tag(int32_t t) { return t <= -2; }
+inline constexpr int boundary_edge_of(int32_t t) { return -2 - t; }
+
+// Lines a point is known to lie on, by construction: the face's edge k (edge_line(k)) or the
+// intersection of the face's plane with the plane of triangle g (g >= 0). Three points
+// sharing a line are collinear, which the triangulator then knows without arithmetic (an
+// exactly collinear triple is the one case the interval filter can never decide).
+constexpr int32_t kNoLine = INT32_MIN;
+inline constexpr int32_t edge_line(int k) { return -10 - k; }
+using PointLines = std::array<int32_t, 4>;
+inline void add_line(PointLines& l, int32_t id) {
+  for (int32_t& x : l) {
+    if (x == id) return;
+    if (x == kNoLine) {
+      x = id;
+      return;
+    }
+  }  // more than 4 lines through a point: forget the extra ones (only costs speed)
+}
+inline PointLines no_lines() { return {kNoLine, kNoLine, kNoLine, kNoLine}; }
+
+struct TessInput {
+  int axis = 2;            // projection axis (dominant normal component of the face)
+  int32_t corner[3];       // the face's corners (point ids), in the face's orientation
+  std::vector<int32_t> points;  // further points (ids), on the edges or inside; unique
+  std::vector<PointLines> lines;  // optional, parallel to points
+  struct Con {
+    int32_t a, b;  // point ids (both among corners/points)
+    int32_t tag;   // >= 0: a constraint (e.g. the primitive whose surface it follows)
+  };
+  std::vector<Con> cons;
+};
+
+// A sub-triangle, oriented like the face. Edge i is v[i] -> v[(i+1)%3]; nb[i] is the
+// sub-triangle across it (index in the output vector) or -1 on the face boundary; tag[i] is
+// kTagPlain, a constraint tag (>= 0), or boundary_tag(k).
+struct SubTri {
+  int32_t v[3];
+  int32_t nb[3];
+  int32_t tag[3];
+};
+
+// Throws InternalError on broken invariants and UnsupportedError when two distinct points
+// coincide or two constraints overlap or cross.
+void tessellate_face(const PointTable& pts, const TessInput& in, std::vector<SubTri>& out);
+
+}  // namespace ncsg

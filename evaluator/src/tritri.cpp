@@ -1,0 +1,248 @@
+#include "tritri.hpp"
+
+#include <algorithm>
+
+#include "predicates.hpp"
+
+namespace ncsg {
+
+namespace {
+
+// ---------------------------------------------------------------- coplanar (2D) tests
+
+bool on_segment_collinear(int k, const double* p, const double* a, const double* b) {
+  // p is collinear with a, b (in the projection dropping k): is it within the segment?
+  int i = (k + 1) % 3, j = (k + 2) % 3;
+  return std::min(a[i], b[i]) <= p[i] && p[i] <= std::max(a[i], b[i]) &&
+         std::min(a[j], b[j]) <= p[j] && p[j] <= std::max(a[j], b[j]);
+}
+
+bool segs_intersect_2d(int k, const double* p1, const double* p2, const double* q1,
+                       const double* q2) {
+  int d1 = orient2d_axis(k, q1, q2, p1), d2 = orient2d_axis(k, q1, q2, p2);
+  int d3 = orient2d_axis(k, p1, p2, q1), d4 = orient2d_axis(k, p1, p2, q2);
+  if (d1 * d2 < 0 && d3 * d4 < 0) return true;
+  if (d1 == 0 && on_segment_collinear(k, p1, q1, q2)) return true;
+  if (d2 == 0 && on_segment_collinear(k, p2, q1, q2)) return true;
+  if (d3 == 0 && on_segment_collinear(k, q1, p1, p2)) return true;
+  if (d4 == 0 && on_segment_collinear(k, q2, p1, p2)) return true;
+  return false;
+}
+
+bool point_in_tri_2d(int k, const double* p, const double* a, const double* b, const double* c) {
+  int s = orient2d_axis(k, a, b, c);
+  if (s == 0) return false;  // degenerate projection (not used on such triangles)
+  return orient2d_axis(k, a, b, p) * s >= 0 && orient2d_axis(k, b, c, p) * s >= 0 &&
+         orient2d_axis(k, c, a, p) * s >= 0;
+}
+
+bool tri_tri_2d(int k, const double* const A[3], const double* const B[3]) {
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      if (segs_intersect_2d(k, A[i], A[(i + 1) % 3], B[j], B[(j + 1) % 3])) return true;
+  if (point_in_tri_2d(k, A[0], B[0], B[1], B[2])) return true;
+  if (point_in_tri_2d(k, B[0], A[0], A[1], A[2])) return true;
+  return false;
+}
+
+// ---------------------------------------------------------------- interval overlap on L
+
+struct End {
+  int a, b;    // local vertex indices: the point is edge a-b crossing the other plane
+  int vertex;  // local index if the point is a vertex lying on the other plane, else -1
+};
+struct Iv {
+  End lo, hi;
+  bool point = false;     // the triangle only touches the plane at one vertex
+  bool edge_in = false;   // an edge of the triangle lies in the other plane
+};
+
+// s: signs of the triangle's vertices w.r.t. the other plane (not all equal, not all 0).
+void make_iv(const int s[3], bool first, Iv& iv) {
+  for (int k = 0; k < 3; ++k) {
+    int a = k, b = (k + 1) % 3, c = (k + 2) % 3;
+    if (s[a] != 0 && s[b] * s[a] <= 0 && s[c] * s[a] <= 0) {
+      End ei{a, b, s[b] == 0 ? b : -1};
+      End ej{a, c, s[c] == 0 ? c : -1};
+      bool pos = s[a] > 0;
+      // Along D = n1 x n2, T1 with its lone vertex on the positive side of plane 2 runs
+      // from the crossing on edge (a,c) to the one on edge (a,b); the other cases follow by
+      // symmetry (negating a sign reverses the order, and D is reversed for T2).
+      if (first == pos) {
+        iv.lo = ej;
+        iv.hi = ei;
+      } else {
+        iv.lo = ei;
+        iv.hi = ej;
+      }
+      iv.point = false;
+      iv.edge_in = s[b] == 0 && s[c] == 0;
+      return;
+    }
+  }
+  for (int k = 0; k < 3; ++k)
+    if (s[k] == 0) {
+      End e{(k + 1) % 3, k, k};
+      iv.lo = iv.hi = e;
+      iv.point = true;
+      iv.edge_in = false;
+      return;
+    }
+}
+
+inline int sdiff(const int s[3], int a, int b) { return s[b] != 0 ? s[b] : -s[a]; }
+
+enum Ov { kOvNone, kOvSegment, kOvTouch };
+struct OvEnd {
+  bool from_first;
+  End e;
+};
+
+// sA: A's vertices against plane B; sB: B's vertices against plane A.
+Ov overlap(const double* const A[3], const double* const B[3], const int sA[3], const int sB[3],
+           OvEnd out[2], const char** why) {
+  Iv I1, I2;
+  make_iv(sA, true, I1);
+  make_iv(sB, false, I2);
+  auto cmp = [&](const End& x, const End& y) {
+    // sign of D . (y - x), x on A's edge, y on B's edge
+    return orient3d(A[x.a], A[x.b], B[y.a], B[y.b]) * sdiff(sB, y.a, y.b) * sdiff(sA, x.a, x.b);
+  };
+  int c1 = cmp(I1.hi, I2.lo);
+  if (c1 > 0) return kOvNone;
+  int c2 = cmp(I1.lo, I2.hi);
+  if (c2 < 0) return kOvNone;
+  if (c1 == 0 || c2 == 0) {
+    *why = "the triangles touch at a single point";
+    return kOvTouch;
+  }
+  if (I1.point || I2.point) {
+    *why = "a vertex lies on the other surface";
+    return kOvTouch;
+  }
+  if (I1.edge_in || I2.edge_in) {
+    *why = "the intersection runs along an edge";
+    return kOvTouch;
+  }
+  int cs = cmp(I1.lo, I2.lo);
+  if (cs == 0) {
+    *why = "two edges meet (an intersection curve passes through an edge of both)";
+    return kOvTouch;
+  }
+  out[0] = cs > 0 ? OvEnd{false, I2.lo} : OvEnd{true, I1.lo};
+  int ce = cmp(I1.hi, I2.hi);
+  if (ce == 0) {
+    *why = "two edges meet (an intersection curve passes through an edge of both)";
+    return kOvTouch;
+  }
+  out[1] = ce > 0 ? OvEnd{true, I1.hi} : OvEnd{false, I2.hi};
+  if (out[0].e.vertex >= 0 || out[1].e.vertex >= 0) {
+    *why = "an intersection curve passes through a vertex";
+    return kOvTouch;
+  }
+  return kOvSegment;
+}
+
+void plane_signs(const double* const P[3], const double* const Q[3], int s[3]) {
+  for (int k = 0; k < 3; ++k) s[k] = orient3d(P[0], P[1], P[2], Q[k]);
+}
+
+bool all_same_strict(const int s[3]) {
+  return (s[0] > 0 && s[1] > 0 && s[2] > 0) || (s[0] < 0 && s[1] < 0 && s[2] < 0);
+}
+
+}  // namespace
+
+bool tri_tri_intersect_closed(const double* a0, const double* a1, const double* a2,
+                              const double* b0, const double* b1, const double* b2) {
+  const double* A[3] = {a0, a1, a2};
+  const double* B[3] = {b0, b1, b2};
+  int sA[3], sB[3];
+  plane_signs(B, A, sA);
+  if (all_same_strict(sA)) return false;
+  plane_signs(A, B, sB);
+  if (all_same_strict(sB)) return false;
+  if (sB[0] == 0 && sB[1] == 0 && sB[2] == 0) return tri_tri_2d(dominant_axis(a0, a1, a2), A, B);
+  OvEnd e[2];
+  const char* why = "";
+  return overlap(A, B, sA, sB, e, &why) != kOvNone;
+}
+
+bool seg_tri_intersect_closed(const double* p, const double* q, const double* t0,
+                              const double* t1, const double* t2) {
+  int sp = orient3d(t0, t1, t2, p), sq = orient3d(t0, t1, t2, q);
+  if (sp * sq > 0) return false;
+  if (sp == 0 && sq == 0) {
+    int k = dominant_axis(t0, t1, t2);
+    const double* T[3] = {t0, t1, t2};
+    for (int i = 0; i < 3; ++i)
+      if (segs_intersect_2d(k, p, q, T[i], T[(i + 1) % 3])) return true;
+    return point_in_tri_2d(k, p, t0, t1, t2);
+  }
+  int a = orient3d(p, q, t0, t1), b = orient3d(p, q, t1, t2), c = orient3d(p, q, t2, t0);
+  return (a >= 0 && b >= 0 && c >= 0) || (a <= 0 && b <= 0 && c <= 0);
+}
+
+bool shared_edge_fold(const double* u, const double* v, const double* w1, const double* w2) {
+  if (orient3d(u, v, w1, w2) != 0) return false;
+  int k = dominant_axis(u, v, w1);
+  return orient2d_axis(k, u, v, w1) * orient2d_axis(k, u, v, w2) > 0;
+}
+
+bool tri_tri_intersect_coplanar(int k, const double* a0, const double* a1, const double* a2,
+                                const double* b0, const double* b1, const double* b2) {
+  const double* A[3] = {a0, a1, a2};
+  const double* B[3] = {b0, b1, b2};
+  return tri_tri_2d(k, A, B);
+}
+
+bool seg_tri_intersect_coplanar(int k, const double* p, const double* q, const double* t0,
+                                const double* t1, const double* t2) {
+  const double* T[3] = {t0, t1, t2};
+  for (int i = 0; i < 3; ++i)
+    if (segs_intersect_2d(k, p, q, T[i], T[(i + 1) % 3])) return true;
+  return point_in_tri_2d(k, p, t0, t1, t2);
+}
+
+bool shared_edge_fold_coplanar(int k, const double* u, const double* v, const double* w1,
+                               const double* w2) {
+  return orient2d_axis(k, u, v, w1) * orient2d_axis(k, u, v, w2) > 0;
+}
+
+TTResult tri_tri_csg(const Soup& soup, int32_t t1, int32_t t2) {
+  TTResult r;
+  const int32_t* ia = soup.tv(t1);
+  const int32_t* ib = soup.tv(t2);
+  const double* A[3] = {soup.vp(ia[0]), soup.vp(ia[1]), soup.vp(ia[2])};
+  const double* B[3] = {soup.vp(ib[0]), soup.vp(ib[1]), soup.vp(ib[2])};
+  int sA[3], sB[3];
+  plane_signs(B, A, sA);
+  if (all_same_strict(sA)) return r;
+  plane_signs(A, B, sB);
+  if (all_same_strict(sB)) return r;
+  if (sB[0] == 0 && sB[1] == 0 && sB[2] == 0) {
+    if (tri_tri_2d(dominant_axis(A[0], A[1], A[2]), A, B)) {
+      r.kind = TTKind::Coplanar;
+      r.why = "coplanar overlapping faces";
+    }
+    return r;
+  }
+  OvEnd e[2];
+  const char* why = "";
+  Ov ov = overlap(A, B, sA, sB, e, &why);
+  if (ov == kOvNone) return r;
+  if (ov == kOvTouch) {
+    r.kind = TTKind::Degenerate;
+    r.why = why;
+    return r;
+  }
+  r.kind = TTKind::Segment;
+  for (int k = 0; k < 2; ++k) {
+    const int32_t* idx = e[k].from_first ? ia : ib;
+    int32_t u = idx[e[k].e.a], v = idx[e[k].e.b];
+    r.end[k] = TTEnd{std::min(u, v), std::max(u, v), e[k].from_first};
+  }
+  return r;
+}
+
+}  // namespace ncsg

@@ -1,0 +1,58 @@
+// Exact triangle-triangle intersection on input points (orient3d / orient2d only).
+//
+// The method is Moeller's interval-overlap framework (Sheng §5.1) made exact: the two
+// intersection intervals lie on the line L of the two supporting planes, and their endpoints
+// are compared along L with one orient3d on input points. For an endpoint x on edge ab of
+// T1 (crossing plane 2) and an endpoint y on edge cd of T2 (crossing plane 1), with
+// D = n1 x n2,
+//     sign(D . (y - x)) = orient3d(a, b, c, d) * sign(n1 . (d - c)) * sign(n2 . (b - a)),
+// because det[b-a, c-a, d-a] = (y-x) . ((d-c) x (b-a)) and, by Binet-Cauchy,
+// (n1 x n2) . ((d-c) x (b-a)) = (n1.(d-c)) (n2.(b-a)). The two sign factors are known from
+// the vertex-versus-plane signs. No point is ever constructed.
+#pragma once
+
+#include <cstdint>
+
+#include "mesh.hpp"
+
+namespace ncsg {
+
+// Closed-set tests (touching counts), used by validation.
+bool tri_tri_intersect_closed(const double* a0, const double* a1, const double* a2,
+                              const double* b0, const double* b1, const double* b2);
+bool seg_tri_intersect_closed(const double* p, const double* q, const double* t0,
+                              const double* t1, const double* t2);
+// Two triangles (u, v, w1) and (v, u, w2) sharing the edge uv fold onto each other.
+bool shared_edge_fold(const double* u, const double* v, const double* w1, const double* w2);
+// The same tests for triangles known to be coplanar (projection along axis k).
+bool tri_tri_intersect_coplanar(int k, const double* a0, const double* a1, const double* a2,
+                                const double* b0, const double* b1, const double* b2);
+bool seg_tri_intersect_coplanar(int k, const double* p, const double* q, const double* t0,
+                                const double* t1, const double* t2);
+bool shared_edge_fold_coplanar(int k, const double* u, const double* v, const double* w1,
+                               const double* w2);
+
+enum class TTKind : uint8_t {
+  None,        // disjoint (closed sets)
+  Segment,     // a proper segment in general position: endpoints strictly inside edges
+  Coplanar,    // coplanar and in contact
+  Degenerate,  // in contact in a non-generic way (through a vertex, along an edge, touching)
+};
+
+// An endpoint of the intersection segment: the crossing of the edge (u, v) (global vertex
+// ids, u < v) of one triangle with the supporting plane of the other one.
+struct TTEnd {
+  int32_t u, v;
+  bool edge_of_first;  // the edge belongs to the first triangle (else to the second)
+};
+
+struct TTResult {
+  TTKind kind = TTKind::None;
+  TTEnd end[2];
+  const char* why = "";
+};
+
+// Intersection of triangles t1 and t2 of the soup (of different primitives).
+TTResult tri_tri_csg(const Soup& soup, int32_t t1, int32_t t2);
+
+}  // namespace ncsg

@@ -1,0 +1,237 @@
+// Exact predicates on hand-made degenerate inputs.
+#include <cmath>
+#include <cstring>
+
+#include "implicit_point.hpp"
+#include "mesh.hpp"
+#include "predicates.hpp"
+#include "test_util.hpp"
+#include "tritri.hpp"
+
+using namespace ncsg;
+
+namespace {
+
+// A soup from explicit triangles (no validation), one primitive per triangle list.
+Soup make_soup(const std::vector<std::vector<std::array<double, 9>>>& prims) {
+  Soup s;
+  s.n_prims = static_cast<int>(prims.size());
+  s.prim_vbegin.push_back(0);
+  s.prim_tbegin.push_back(0);
+  for (size_t p = 0; p < prims.size(); ++p) {
+    for (const auto& t : prims[p]) {
+      int32_t base = static_cast<int32_t>(s.V.size() / 3);
+      for (int k = 0; k < 9; ++k) s.V.push_back(t[k]);
+      for (int k = 0; k < 3; ++k) s.T.push_back(base + k);
+      s.tri_prim.push_back(static_cast<int32_t>(p));
+      s.tri_orig.push_back(static_cast<int32_t>(s.tri_orig.size()));
+      s.adj.insert(s.adj.end(), {-1, -1, -1});
+    }
+    s.prim_vbegin.push_back(static_cast<int32_t>(s.V.size() / 3));
+    s.prim_tbegin.push_back(static_cast<int32_t>(s.T.size() / 3));
+    s.names.push_back("p" + std::to_string(p));
+    s.inside_out.push_back(0);
+  }
+  return s;
+}
+
+double bump(double x, int ulps) {
+  for (int i = 0; i < ulps; ++i) x = std::nextafter(x, 1e300);
+  for (int i = 0; i < -ulps; ++i) x = std::nextafter(x, -1e300);
+  return x;
+}
+
+}  // namespace
+
+TEST(orient3d_exactly_coplanar) {
+  double a[3] = {1, 2, 3}, b[3] = {5, 7, 11}, c[3] = {-2, 4, 9};
+  double d[3];
+  for (int k = 0; k < 3; ++k) d[k] = a[k] + 0.5 * (b[k] - a[k]) + 0.25 * (c[k] - a[k]);  // exact
+  CHECK_EQ(orient3d(a, b, c, d), 0);
+  CHECK_EQ(orient3d(a, b, c, a), 0);
+  double up[3] = {d[0], d[1], bump(d[2], 1)};
+  double dn[3] = {d[0], d[1], bump(d[2], -1)};
+  CHECK(orient3d(a, b, c, up) == -orient3d(a, b, c, dn));
+  CHECK(orient3d(a, b, c, up) != 0);
+  CHECK_EQ(orient3d(a, b, c, up), orient3d_exact(a, b, c, up));
+}
+
+TEST(orient3d_filter_falls_back_where_doubles_fail) {
+  // Points nearly on a plane, perturbed by a few ulps: the naive determinant has the wrong
+  // sign for some; the filtered predicate must agree with the exact one on all of them and
+  // must have used the exact fallback.
+  double a[3] = {0.5, 0.5, 0.5}, b[3] = {12.1, 12.1, 12.3}, c[3] = {24.7, 24.3, 24.1};
+  double base[3];
+  for (int k = 0; k < 3; ++k) base[k] = a[k] + (b[k] - a[k]) * 0.37 + (c[k] - a[k]) * 0.21;
+  uint64_t before = predicate_counters().orient3d_exact.load();
+  int naive_wrong = 0, total = 0;
+  for (int i = -8; i <= 8; ++i)
+    for (int j = -8; j <= 8; ++j) {
+      double d[3] = {bump(base[0], i), bump(base[1], j), base[2]};
+      int ex = orient3d_exact(a, b, c, d);
+      int fi = orient3d(a, b, c, d);
+      double nv = orient3d_naive(a, b, c, d);
+      int ns = nv > 0 ? 1 : (nv < 0 ? -1 : 0);
+      CHECK_EQ(fi, ex);
+      if (ns != ex) ++naive_wrong;
+      ++total;
+    }
+  std::printf("  naive wrong on %d of %d near-coplanar points\n", naive_wrong, total);
+  CHECK(naive_wrong > 0);
+  CHECK(predicate_counters().orient3d_exact.load() > before + static_cast<uint64_t>(total));
+}
+
+TEST(orient3d_nearly_parallel_planes) {
+  // Two planes at an angle of ~1e-17: z = 0 and the plane through (0,0,0), (1,0,0),
+  // (0, 1, 2^-60). Points of the second plane far out are on the positive side of the first.
+  double a[3] = {0, 0, 0}, b[3] = {1, 0, 0}, c[3] = {0, 1, 0};
+  double p[3] = {0.3, 1e3, std::ldexp(1e3, -60)};  // on the tilted plane, above z = 0
+  CHECK_EQ(orient3d(a, b, c, p), 1);
+  double q[3] = {0.3, 1e3, -std::ldexp(1e3, -60)};
+  CHECK_EQ(orient3d(a, b, c, q), -1);
+  double big[3] = {3e15, 1e15, 0};
+  double big2[3] = {3e15 + 1, 1e15, 0};
+  double tiny[3] = {3e15, 1e15 + 1, std::ldexp(1.0, -1000)};
+  CHECK_EQ(orient3d(big, big2, tiny, a), orient3d_exact(big, big2, tiny, a));
+}
+
+TEST(orient2d_collinear_and_ulps) {
+  double p[3] = {0.5, 0.5, 0}, q[3] = {12, 12, 0}, r[3] = {24, 24, 0};
+  CHECK_EQ(orient2d(p, q, r), 0);
+  int wrong = 0;
+  for (int i = -16; i <= 16; ++i)
+    for (int j = -16; j <= 16; ++j) {
+      double pp[3] = {bump(0.5, i), bump(0.5, j), 0};
+      CHECK_EQ(orient2d(pp, q, r), orient2d_axis_exact(2, pp, q, r));
+      double naive = (q[0] - pp[0]) * (r[1] - pp[1]) - (q[1] - pp[1]) * (r[0] - pp[0]);
+      int ns = naive > 0 ? 1 : (naive < 0 ? -1 : 0);
+      if (ns != orient2d_axis_exact(2, pp, q, r)) ++wrong;
+    }
+  std::printf("  naive orient2d wrong on %d of %d\n", wrong, 33 * 33);
+}
+
+TEST(implicit_points_lie_on_their_planes) {
+  // An edge crossing a triangle's plane: the LPI is exactly on that plane and on the edge's
+  // line; the interval filter cannot decide that, the exact fallback must.
+  Soup s = make_soup({{{0.1, 0.2, -0.7, 1.3, 0.45, 0.9, -0.3, 1.1, 0.35}},
+                      {{0.3, 0.3, 0.1, 0.5, 0.6, -0.2, 0.21, 0.77, 0.4}},
+                      {{-0.5, 0.31, 0.2, 1.5, 0.33, 0.25, 0.3, 0.4, -1.0}}});
+  PointTable pts(&s);
+  // edge (0,1) of triangle 0 against the plane of triangle 1; TPI of the three planes
+  std::vector<PointKey> keys{{static_cast<uint8_t>(PKind::LPI), 0, 1, 1},
+                             {static_cast<uint8_t>(PKind::TPI), 0, 1, 2}};
+  int32_t first = pts.append(keys, 1);
+  int32_t lpi = first, tpi = first + 1;
+  CHECK_EQ(side_of_plane(pts, 1, lpi), 0);
+  CHECK(side_of_plane(pts, 2, lpi) != 0);
+  for (int k = 0; k < 3; ++k) CHECK_EQ(orient2d_points(pts, k, 0, 1, lpi), 0);
+  for (int t = 0; t < 3; ++t) CHECK_EQ(side_of_plane(pts, t, tpi), 0);
+  CHECK(!same_point(pts, lpi, tpi));
+  CHECK(same_point(pts, tpi, tpi));
+  // the approximation is close to the exact point
+  double a[3];
+  pts.approx(tpi, a);
+  HP<Exact> tmp;
+  const HP<Exact>& e = pts.exact(tpi, tmp);
+  for (int k = 0; k < 3; ++k) {
+    double x = exact_ratio_to_double(e.v[k], e.v[3]);
+    CHECK(std::fabs(x - a[k]) <= 1e-15 * (1 + std::fabs(x)));
+  }
+  // orientation of implicit points in a face's projection: the LPI between two corners of a
+  // triangle edge and a corner -> strictly oriented
+  CHECK(orient2d_points(pts, 2, 0, lpi, 2) == -orient2d_points(pts, 2, lpi, 0, 2));
+}
+
+TEST(tritri_general_and_degenerate) {
+  // a generic crossing pair
+  Soup s = make_soup({{{0, 0, 0, 1, 0, 0, 0, 1, 0}}, {{0.2, 0.2, -1, 0.3, 0.25, 1, 0.6, 0.1, 0.5}}});
+  TTResult r = tri_tri_csg(s, 0, 1);
+  CHECK(r.kind == TTKind::Segment);
+  // disjoint
+  Soup d = make_soup({{{0, 0, 0, 1, 0, 0, 0, 1, 0}}, {{5, 5, -1, 6, 5, 1, 5, 6, 0.5}}});
+  CHECK(tri_tri_csg(d, 0, 1).kind == TTKind::None);
+  // coplanar overlapping
+  Soup c = make_soup({{{0, 0, 0, 1, 0, 0, 0, 1, 0}}, {{0.2, 0.2, 0, 1.2, 0.2, 0, 0.2, 1.2, 0}}});
+  CHECK(tri_tri_csg(c, 0, 1).kind == TTKind::Coplanar);
+  // coplanar disjoint
+  Soup c2 = make_soup({{{0, 0, 0, 1, 0, 0, 0, 1, 0}}, {{2, 2, 0, 3, 2, 0, 2, 3, 0}}});
+  CHECK(tri_tri_csg(c2, 0, 1).kind == TTKind::None);
+  // a vertex exactly on the other triangle
+  Soup v = make_soup({{{0, 0, 0, 1, 0, 0, 0, 1, 0}}, {{0.25, 0.25, 0, 0.3, 0.2, 1, 0.2, 0.3, 1}}});
+  CHECK(tri_tri_csg(v, 0, 1).kind == TTKind::Degenerate);
+  // sharing an edge position (different primitives), non-coplanar: touch along an edge
+  Soup e = make_soup({{{0, 0, 0, 1, 0, 0, 0, 1, 0}}, {{0, 0, 0, 1, 0, 0, 0.3, 0, 1}}});
+  CHECK(tri_tri_csg(e, 0, 1).kind == TTKind::Degenerate);
+  // sharing a vertex position only
+  Soup sv = make_soup({{{0, 0, 0, 1, 0, 0, 0, 1, 0}}, {{0, 0, 0, -1, 0, 1, 0, -1, 1}}});
+  CHECK(tri_tri_csg(sv, 0, 1).kind == TTKind::Degenerate);
+  // vertex on the other plane but outside the triangle: no contact
+  Soup vo = make_soup({{{0, 0, 0, 1, 0, 0, 0, 1, 0}}, {{3, 3, 0, 3.3, 3.2, 1, 3.2, 3.3, 1}}});
+  CHECK(tri_tri_csg(vo, 0, 1).kind == TTKind::None);
+  // edge through the other triangle's edge (edge-edge)
+  Soup ee = make_soup({{{0, 0, 0, 1, 0, 0, 0, 1, 0}}, {{0.5, -0.5, -1, 0.5, 0.5, 1, 2, 0, 0}}});
+  TTResult rr = tri_tri_csg(ee, 0, 1);
+  CHECK(rr.kind == TTKind::Degenerate);
+}
+
+TEST(validation_closed_tests) {
+  double a[3] = {0, 0, 0}, b[3] = {1, 0, 0}, c[3] = {0, 1, 0};
+  double d[3] = {0.2, 0.2, 0}, e[3] = {0.3, 0.2, 1}, f[3] = {0.2, 0.3, 1};
+  CHECK(tri_tri_intersect_closed(a, b, c, d, e, f));  // touching at a vertex counts
+  double w1[3] = {0.3, 0.3, 0}, w2[3] = {0.4, 0.1, 0}, w3[3] = {0.5, -0.5, 0};
+  CHECK(shared_edge_fold(a, b, w1, w2));   // same side: fold
+  CHECK(!shared_edge_fold(a, b, w1, w3));  // opposite sides: flat
+  double p[3] = {0.2, 0.2, -1}, q[3] = {0.2, 0.2, 1};
+  CHECK(seg_tri_intersect_closed(p, q, a, b, c));
+  double r[3] = {2, 2, -1}, s2[3] = {2, 2, 1};
+  CHECK(!seg_tri_intersect_closed(r, s2, a, b, c));
+  double on_edge_p[3] = {0.5, 0, -1}, on_edge_q[3] = {0.5, 0, 1};
+  CHECK(seg_tri_intersect_closed(on_edge_p, on_edge_q, a, b, c));
+}
+
+TEST(expansion_exact_agrees_with_gmp) {
+  // near-degenerate and exactly degenerate inputs at many scales: the expansion-arithmetic
+  // exact stage must give the GMP sign every time
+  uint64_t x = 88172645463325252ull;
+  auto rnd = [&]() {
+    x ^= x << 13;
+    x ^= x >> 7;
+    x ^= x << 17;
+    return static_cast<double>(x >> 11) / 9007199254740992.0;
+  };
+  int zeros = 0, n = 0;
+  for (int it = 0; it < 20000; ++it) {
+    double scale = std::ldexp(1.0, static_cast<int>(rnd() * 80) - 40);
+    double a[3], b[3], c[3], d[3];
+    for (int k = 0; k < 3; ++k) {
+      a[k] = (rnd() - 0.5) * scale;
+      b[k] = (rnd() - 0.5) * scale;
+      c[k] = (rnd() - 0.5) * scale;
+    }
+    // d on the plane (rounded), sometimes exactly (dyadic combination of small integers)
+    double s = std::floor(rnd() * 8) / 8, t = std::floor(rnd() * 8) / 8;
+    for (int k = 0; k < 3; ++k) d[k] = a[k] + s * (b[k] - a[k]) + t * (c[k] - a[k]);
+    if (it % 3 == 0)
+      for (int k = 0; k < 3; ++k) {  // integer grid: exact coplanarity is common
+        a[k] = std::floor(a[k] / scale * 16);
+        b[k] = std::floor(b[k] / scale * 16);
+        c[k] = std::floor(c[k] / scale * 16);
+        d[k] = a[k] + 2 * (b[k] - a[k]) - (c[k] - a[k]);
+      }
+    if (it % 7 == 0) d[it % 3] = bump(d[it % 3], (it % 5) - 2);
+    int g = orient3d_gmp(a, b, c, d);
+    CHECK_EQ(orient3d_exact(a, b, c, d), g);
+    CHECK_EQ(orient3d(a, b, c, d), g);
+    for (int k = 0; k < 3; ++k) {
+      int g2 = orient2d_axis_gmp(k, a, b, d);
+      CHECK_EQ(orient2d_axis_exact(k, a, b, d), g2);
+      CHECK_EQ(orient2d_axis(k, a, b, d), g2);
+    }
+    zeros += g == 0;
+    ++n;
+  }
+  std::printf("  %d of %d exactly coplanar\n", zeros, n);
+  CHECK(zeros > 100);
+}
+
+int main() { return run_all_tests(); }
