@@ -83,31 +83,51 @@ def _point_triangle_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.
     return np.linalg.norm(p - closest, axis=1)
 
 
-def point_mesh_distance(P: np.ndarray, V: np.ndarray, F: np.ndarray, chunk: int = 20000) -> np.ndarray:
-    """Unsigned distance from each point of ``P`` (#P by 3) to the surface (V, F)."""
+def point_mesh_distance(P: np.ndarray, V: np.ndarray, F: np.ndarray,
+                               chunk: int = 4000) -> np.ndarray:
+    """Unsigned distance from each point of ``P`` (#P by 3) to the surface (V, F).
+
+    No candidate triangle is missed: a triangle can be closer than the current best only if
+    its centroid lies within (best + its reach) of the point. Triangles are grouped in tiers
+    of similar reach, each with its own k-d tree, because one radius set by the largest
+    triangle would make every point a candidate of every triangle on a mesh mixing a few
+    large triangles with many small ones (a model cut by a box).
+    """
     from scipy.spatial import cKDTree
 
+    P = np.asarray(P, dtype=np.float64).reshape(-1, 3)
     a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
     cen = (a + b + c) / 3.0
-    # The farthest any point of a triangle lies from its centroid.
     reach = np.max(np.stack([np.linalg.norm(x - cen, axis=1) for x in (a, b, c)]), axis=0)
-    rmax = float(reach.max())
-    tree = cKDTree(cen)
-    out = np.empty(len(P))
-    for s in range(0, len(P), chunk):
-        Q = P[s:s + chunk]
-        # Nearest centroid bounds the distance from above; any triangle whose centroid is
-        # farther than (that bound + rmax) cannot be closer.
-        d0, i0 = tree.query(Q, k=1)
-        best = _point_triangle_distance(Q, a[i0], b[i0], c[i0])
-        cand = tree.query_ball_point(Q, best + rmax)
-        lens = np.fromiter((len(x) for x in cand), dtype=np.int64, count=len(cand))
-        qi = np.repeat(np.arange(len(Q)), lens)
-        ti = np.fromiter((t for x in cand for t in x), dtype=np.int64, count=int(lens.sum()))
-        d = _point_triangle_distance(Q[qi], a[ti], b[ti], c[ti])
-        np.minimum.at(best, qi, d)
-        out[s:s + chunk] = best
-    return out
+    # an upper bound for every point: the triangle of the nearest centroid
+    _, i0 = cKDTree(cen).query(P, k=1)
+    best = _point_triangle_distance(P, a[i0], b[i0], c[i0])
+    # tiers: the smallest 90% of the triangles together, the others by powers of two
+    base = max(float(np.quantile(reach, 0.9)), 1e-300)
+    level = np.ceil(np.log2(np.maximum(reach, base) / base)).astype(np.int64)
+    for lv in np.unique(level):
+        idx = np.flatnonzero(level == lv)
+        tree = cKDTree(cen[idx])
+        rmax = float(reach[idx].max())
+        for s in range(0, len(P), chunk):
+            bq = best[s:s + chunk]
+            # a triangle of this tier can beat bq only if its centroid is within bq + rmax
+            dn, _ = tree.query(P[s:s + chunk], k=1)
+            rows = np.flatnonzero(dn <= bq + rmax)
+            if len(rows) == 0:
+                continue
+            Q = P[s:s + chunk][rows]
+            cand = tree.query_ball_point(Q, bq[rows] + rmax)
+            lens = np.fromiter((len(x) for x in cand), dtype=np.int64, count=len(cand))
+            qi = np.repeat(np.arange(len(Q)), lens)
+            ti = idx[np.fromiter((t for x in cand for t in x), dtype=np.int64,
+                                 count=int(lens.sum()))]
+            d = _point_triangle_distance(Q[qi], a[ti], b[ti], c[ti])
+            sub = bq[rows]
+            np.minimum.at(sub, qi, d)
+            bq[rows] = sub
+            best[s:s + chunk] = bq
+    return best
 
 
 def hausdorff(VA: np.ndarray, FA: np.ndarray, VB: np.ndarray, FB: np.ndarray,

@@ -32,3 +32,19 @@ def test_agrees_with_meshlab_at_single_precision():
     a, b = trimesh.creation.icosphere(3), trimesh.creation.icosphere(2)
     d = hausdorff(a.vertices, a.faces, b.vertices, b.faces)
     assert d == pytest.approx(hausdorff_pymeshlab(a.vertices, a.faces, b.vertices, b.faces), rel=1e-5)
+
+
+def test_no_closest_triangle_is_missed_on_mixed_sizes():
+    # a fine sphere beside coarse box faces: triangles of very different sizes, against a
+    # brute-force distance to every triangle
+    from harness.hausdorff import _point_triangle_distance, point_mesh_distance
+    s = trimesh.creation.uv_sphere(radius=1.0, count=[40, 20])
+    b = trimesh.creation.box(extents=[1.7, 1.7, 1.9])
+    b.apply_translation([0.4, 0.1, 0.3])
+    m = trimesh.util.concatenate([s, b])
+    P = np.random.default_rng(0).uniform(-2, 2, size=(300, 3))
+    got = point_mesh_distance(P, m.vertices, m.faces)
+    V, F = m.vertices, m.faces
+    brute = np.array([_point_triangle_distance(np.repeat(p[None], len(F), 0), V[F[:, 0]],
+                                               V[F[:, 1]], V[F[:, 2]]).min() for p in P])
+    assert np.array_equal(got, brute)

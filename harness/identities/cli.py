@@ -89,7 +89,11 @@ def cmd_identities(args) -> int:
         executor=args.executor, scheduler=args.scheduler,
         cumulative_baseline=args.cumulative_baseline, max_model_faces=args.max_model_faces,
         samples=args.samples, keep_work=args.keep_work)
-    new = run_identities(settings, progress=not args.no_progress)
+    try:
+        new = run_identities(settings, progress=not args.no_progress)
+    except (RuntimeError, ValueError) as exc:  # e.g. --executor dask without a scheduler
+        print(f"csgbench identities: {exc}", file=sys.stderr)
+        return 2
     df = identity_records(load_records(args.out))
     print(format_summary(df))
     bad = [r for r in new if r.get("verdict") in ("fail", "error")]

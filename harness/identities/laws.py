@@ -58,6 +58,20 @@ class Law:
         """Whether the law itself (not its operands) uses a complement or a constant."""
         return self.group in ("complement", "de_morgan", "simplification")
 
+    @property
+    def unbounded_on_bounded(self) -> bool:
+        """Whether a side denotes an unbounded set even when every operand is bounded
+        (``P ∪ P^c``, both De Morgan laws): an evaluator without complement support cannot
+        express such a law on any operands, so its verdict says nothing of the operands."""
+        from harness.complements import is_unbounded
+        from harness.tree import Primitive
+        nodes = {n: Primitive(n) for n in ("P", "Q", "R")}
+        for w in ("lhs", "rhs"):
+            t = self.side(w, nodes)
+            if (t == E3) if isinstance(t, str) else is_unbounded(t):
+                return True
+        return False
+
 
 def _arity(fn: Callable) -> int:
     return fn.__code__.co_argcount

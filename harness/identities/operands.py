@@ -119,7 +119,12 @@ class OperandSet:
         return {n: op.node() for n, op in self.operands.items()}
 
     def describe(self) -> list[dict]:
-        return [self.operands[n].describe() for n in NAMES if n in self.operands]
+        """Per operand: how it was made and its mesh checks (kept in the saved file)."""
+        cached = getattr(self, "_described", None)
+        if cached is None:
+            cached = [self.operands[n].describe() for n in NAMES if n in self.operands]
+            self._described = cached
+        return [dict(d) for d in cached]
 
     # -- files
     def save(self, path: str | os.PathLike) -> None:
@@ -128,7 +133,7 @@ class OperandSet:
         path.parent.mkdir(parents=True, exist_ok=True)
         arrays = {}
         meta = {"family": self.family, "seed": self.seed, "skipped": self.skipped,
-                "notes": self.notes, "operands": []}
+                "notes": self.notes, "operands": [], "describe": self.describe()}
         for n, op in self.operands.items():
             arrays[f"V_{n}"], arrays[f"F_{n}"] = op.V, op.F
             d = asdict(op)
@@ -147,8 +152,11 @@ class OperandSet:
             for d in meta["operands"]:
                 n = d["name"]
                 ops[n] = Operand(V=z[f"V_{n}"], F=z[f"F_{n}"], **d)
-        return cls(meta["family"], int(meta["seed"]), ops, meta.get("skipped"),
-                   meta.get("notes") or [])
+        out = cls(meta["family"], int(meta["seed"]), ops, meta.get("skipped"),
+                  meta.get("notes") or [])
+        if meta.get("describe") is not None:
+            out._described = meta["describe"]
+        return out
 
 
 def nonmanifold_vertex_count(F: np.ndarray) -> int:

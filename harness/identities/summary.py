@@ -10,7 +10,10 @@ of other kinds (benchmark runs) are ignored.
   evaluator, derived from the families that test each topology
   (:attr:`~.operands.Family.topology`): ``YES`` every judged verdict passed; ``NO1`` the
   operands were accepted but a computation failed (a ``fail`` or ``error``); ``NO2`` the
-  operands were rejected (``unsupported``) and nothing failed; empty when not tested.
+  operands were rejected (``unsupported``) and nothing failed; empty when not tested. Laws
+  that no evaluator without complements can express on any operands (``P ∪ P^c`` = E³, the
+  De Morgan laws) are left out of it for such an evaluator: they say nothing of the
+  operands.
 """
 from __future__ import annotations
 
@@ -102,6 +105,10 @@ def pass_rate_matrix(df: pd.DataFrame, by: str = "law", counts: bool = False) ->
 
 
 def _with_topology(df: pd.DataFrame) -> pd.DataFrame:
+    """The records of families that test a Table 5 topology, with a ``topology`` column,
+    without the verdicts that say nothing of the operands: ``unsupported`` because a side of
+    the law is unbounded whatever the operands (``P ∪ P^c``, De Morgan) for an evaluator
+    without complements."""
     df = identity_records(df).copy()
     fam_topo = {f.name: f.topology for f in FAMILIES.values()}
     if "topology" in df:
@@ -109,7 +116,11 @@ def _with_topology(df: pd.DataFrame) -> pd.DataFrame:
                                               df["family"].map(fam_topo))
     else:
         df["topology"] = df["family"].map(fam_topo)
-    return df[df["topology"].notna()]
+    law_ub = {k: law.unbounded_on_bounded for k, law in LAWS.items()}
+    ub = df["law"].map(law_ub).fillna(False).astype(bool)
+    kind = df["unsupported_kind"] if "unsupported_kind" in df else pd.Series("tree", df.index)
+    by_law = (df["verdict"] == "unsupported") & ub & (kind.fillna("tree") != "operands")
+    return df[df["topology"].notna() & ~by_law]
 
 
 def topology_counts(df: pd.DataFrame) -> pd.DataFrame:

@@ -209,7 +209,8 @@ def run_identity_task(task: dict, config: dict) -> dict:
     law, fam = LAWS[task["law"]], FAMILIES[task["family"]]
     rec: dict = {"kind": "identity", "id": uuid.uuid4().hex[:12], "law": law.id,
                  "identity": law.identity, "family": fam.name, "topology": fam.topology,
-                 "seed": int(task["seed"]), "evaluator": task["evaluator"], "tol": config["tol"]}
+                 "seed": int(task["seed"]), "evaluator": task["evaluator"], "tol": config["tol"],
+                 "law_unbounded": law.unbounded_on_bounded}
     try:
         _run(task, config, law, fam, rec)
     except Exception as exc:  # noqa: BLE001 - a harness bug must not stop the sweep
@@ -237,7 +238,7 @@ def _run(task: dict, config: dict, law, fam, rec: dict) -> None:
     for w, t in trees.items():
         rec[f"{w}_tree"] = CONSTANTS[t] if isinstance(t, str) else format_tree(t)
     if fam.needs_capability and not caps.get(fam.needs_capability):
-        rec.update(verdict="unsupported", checks_failed=[],
+        rec.update(verdict="unsupported", checks_failed=[], unsupported_kind="operands",
                    reason=f"{ev} has no {fam.needs_capability} capability: the family's "
                           f"operands ({fam.name}) are not given to it",
                    lhs_status="unsupported", rhs_status="unsupported")
@@ -268,6 +269,10 @@ def _run(task: dict, config: dict, law, fam, rec: dict) -> None:
         rec[f"{w}_volume"] = o.volume
         if o.defect:
             rec[f"{w}_input_defect"] = o.defect
+    if rec["verdict"] == "unsupported":
+        # "operands": an operand was refused; "tree": a side cannot be expressed
+        rec["unsupported_kind"] = ("operands" if "rejected" in (rec["lhs_status"],
+                                                                rec["rhs_status"]) else "tree")
     m = (raw.get("lhs") or raw.get("rhs") or {}).get("measured") or {}
     rec["evaluator_version"] = m.get("evaluator_version")
     if rec["verdict"] in ("fail", "error"):
@@ -377,7 +382,9 @@ def _write_failure(task: dict, config: dict, rec: dict, opset: OperandSet | None
         "",
         "    " + command,
         "",
-        "Evaluate one side alone on the OBJ operands (a benchmark run; complements as in the tree):",
+        "Evaluate one side alone on the OBJ operands (a benchmark run; complements as in the "
+        "tree; an operand used twice is read as two coincident primitives, 'P.obj' and "
+        "'P.obj@2', so the command above is the exact reproduction):",
         "",
         *("    " + ln for ln in run_lines),
         "",
@@ -455,7 +462,8 @@ def run_identities(settings: IdentitySettings, progress: bool = True,
         bar = tqdm(total=len(todo), unit="verdict", dynamic_ncols=True, desc="identities")
 
     def record(rec: dict) -> None:
-        rec.update(env)
+        for k, v in env.items():  # a Dask worker's own host and machine win
+            rec.setdefault(k, v)
         rec["timestamp"] = _now()
         with lock:
             append_record(out, rec)

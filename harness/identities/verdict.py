@@ -33,7 +33,7 @@ import numpy as np
 from .laws import CONSTANTS, E3, EMPTY
 
 __all__ = ["VERDICTS", "SideOutcome", "classify_side", "constant_side", "judge",
-           "compare_meshes", "CHECKS", "hausdorff_tiered", "point_mesh_distance_tiered"]
+           "compare_meshes", "CHECKS"]
 
 VERDICTS = ("pass", "fail", "error", "unsupported", "skipped")
 CHECKS = ("closed", "oriented", "unbounded", "emptiness", "hausdorff", "volume")
@@ -241,6 +241,7 @@ def compare_meshes(lhs_mesh: str, rhs_mesh: str, tol: float = 1e-9,
         ``volume_lhs``, ``volume_rhs``, ``volume_rel_diff`` (``|vl - vr| / max(|vl|, |vr|)``),
         ``identical`` (same arrays), ``within_tol``.
     """
+    from harness.hausdorff import hausdorff
     from harness.mesh import bbox_diagonal, signed_volume
     from harness.treeio import load_mesh
 
@@ -254,76 +255,10 @@ def compare_meshes(lhs_mesh: str, rhs_mesh: str, tol: float = 1e-9,
     if identical:
         d = 0.0
     else:
-        d = hausdorff_tiered(VL, FL, VR, FR, n_face_samples=int(samples))
+        d = hausdorff(VL, FL, VR, FR, n_face_samples=int(samples))
     rel = d / diag if diag > 0 else (0.0 if d == 0 else float("inf"))
     den = max(abs(vl), abs(vr))
     vrel = abs(vl - vr) / den if den > 0 else 0.0
     return {"hausdorff": float(d), "bbox_diagonal": float(diag), "hausdorff_rel": float(rel),
             "volume_lhs": float(vl), "volume_rhs": float(vr), "volume_rel_diff": float(vrel),
             "identical": bool(identical), "within_tol": bool(rel <= tol and vrel <= tol)}
-
-
-def point_mesh_distance_tiered(P: np.ndarray, V: np.ndarray, F: np.ndarray,
-                               chunk: int = 4000) -> np.ndarray:
-    """Unsigned distance from each point of ``P`` to the surface ``(V, F)``, exactly as
-    :func:`harness.hausdorff.point_mesh_distance` (the same point-triangle distance, no
-    candidate missed) but with the triangles grouped in tiers of similar size.
-
-    The single search radius of the plain version is the largest triangle's reach, so a mesh
-    mixing a few large triangles with many small ones (a model cut by a box) makes every
-    point a candidate of every triangle: minutes and gigabytes. Here each tier has its own
-    k-d tree and its own reach, and the running best distance shrinks the radius tier by tier.
-    """
-    from scipy.spatial import cKDTree
-
-    from harness.hausdorff import _point_triangle_distance
-
-    P = np.asarray(P, dtype=np.float64).reshape(-1, 3)
-    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
-    cen = (a + b + c) / 3.0
-    reach = np.max(np.stack([np.linalg.norm(x - cen, axis=1) for x in (a, b, c)]), axis=0)
-    # an upper bound for every point: the triangle of the nearest centroid
-    _, i0 = cKDTree(cen).query(P, k=1)
-    best = _point_triangle_distance(P, a[i0], b[i0], c[i0])
-    # tiers: the smallest 90% of the triangles together, the others by powers of two
-    base = max(float(np.quantile(reach, 0.9)), 1e-300)
-    level = np.ceil(np.log2(np.maximum(reach, base) / base)).astype(np.int64)
-    for lv in np.unique(level):
-        idx = np.flatnonzero(level == lv)
-        tree = cKDTree(cen[idx])
-        rmax = float(reach[idx].max())
-        for s in range(0, len(P), chunk):
-            bq = best[s:s + chunk]
-            # a triangle of this tier can beat bq only if its centroid is within bq + rmax
-            dn, _ = tree.query(P[s:s + chunk], k=1)
-            rows = np.flatnonzero(dn <= bq + rmax)
-            if len(rows) == 0:
-                continue
-            Q = P[s:s + chunk][rows]
-            cand = tree.query_ball_point(Q, bq[rows] + rmax)
-            lens = np.fromiter((len(x) for x in cand), dtype=np.int64, count=len(cand))
-            qi = np.repeat(np.arange(len(Q)), lens)
-            ti = idx[np.fromiter((t for x in cand for t in x), dtype=np.int64,
-                                 count=int(lens.sum()))]
-            d = _point_triangle_distance(Q[qi], a[ti], b[ti], c[ti])
-            sub = bq[rows]
-            np.minimum.at(sub, qi, d)
-            bq[rows] = sub
-            best[s:s + chunk] = bq
-    return best
-
-
-def hausdorff_tiered(VA, FA, VB, FB, n_face_samples: int = 2000, seed: int = 0) -> float:
-    """Symmetric sampled Hausdorff distance as :func:`harness.hausdorff.hausdorff` (vertices,
-    edge midpoints and seeded random face points of each mesh against the other's
-    triangles), computed with :func:`point_mesh_distance_tiered`."""
-    from harness.hausdorff import sample_surface
-    VA, VB = np.asarray(VA, float), np.asarray(VB, float)
-    FA, FB = np.asarray(FA, np.int64), np.asarray(FB, np.int64)
-    if len(FA) == 0 and len(FB) == 0:
-        return 0.0
-    if len(FA) == 0 or len(FB) == 0:
-        return float("inf")
-    dab = point_mesh_distance_tiered(sample_surface(VA, FA, n_face_samples, seed), VB, FB).max()
-    dba = point_mesh_distance_tiered(sample_surface(VB, FB, n_face_samples, seed + 1), VA, FA).max()
-    return float(max(dab, dba))
