@@ -15,12 +15,12 @@ class Complementary(Case):
                    "(empty), P_copy a separate primitive with P's mesh. model is a file of the "
                    f"models folder or a generated shape ({', '.join(SHAPES)}).")
     params = {
-        "model": ("cow", str, f"model name (file or stem) or shape: {', '.join(SHAPES)}"),
+        "model": ("spot", str, f"model name (file or stem) or shape: {', '.join(SHAPES)}"),
         "op": ("union", choice("union", "intersection"),
                "union (result: all of space) or intersection (result: empty)"),
     }
 
-    def build(self, model: str = "cow", op: str = "union") -> CaseInstance:
+    def build(self, model: str = "spot", op: str = "union") -> CaseInstance:
         V, F, warnings = operand_mesh(model)
         p = Primitive("P", V, F)
         q = Complement(Primitive("P_copy", V.copy(), F.copy()))

@@ -207,14 +207,14 @@ class Opened(Case):
                    "closed, combinatorially open. reference=1 gives the same operands unopened, "
                    "whose result must be the same set.")
     params = {
-        "model": ("cow", str, _MODEL_HELP),
+        "model": ("spot", str, _MODEL_HELP),
         "fraction": (0.05, float, "fraction of the edges given a T-junction"),
         "op": ("union", choice(*OPS), "union, intersection or difference"),
         "seed": (0, int, "seed of the placement and of the edges chosen"),
         "reference": (0, flag, "1: the operands without T-junctions"),
     }
 
-    def build(self, model: str = "cow", fraction: float = 0.05, op: str = "union",
+    def build(self, model: str = "spot", fraction: float = 0.05, op: str = "union",
               seed: int = 0, reference: int = 0) -> CaseInstance:
         (Va, Fa), (Vb, Fb), warnings, rng = _model_pair(model, seed)
         if not reference:
@@ -235,14 +235,14 @@ class ZeroArea(Case):
                    "inserted along edges; still closed, oriented, bounding the same solids. "
                    "reference=1 gives the operands without them.")
     params = {
-        "model": ("cow", str, _MODEL_HELP),
+        "model": ("spot", str, _MODEL_HELP),
         "count": (50, int, "zero-area triangles per operand"),
         "op": ("union", choice(*OPS), "union, intersection or difference"),
         "seed": (0, int, "seed of the placement and of the edges chosen"),
         "reference": (0, flag, "1: the operands without zero-area triangles"),
     }
 
-    def build(self, model: str = "cow", count: int = 50, op: str = "union", seed: int = 0,
+    def build(self, model: str = "spot", count: int = 50, op: str = "union", seed: int = 0,
               reference: int = 0) -> CaseInstance:
         (Va, Fa), (Vb, Fb), warnings, rng = _model_pair(model, seed)
         if not reference:
@@ -260,12 +260,12 @@ class RotatedCopy(Case):
     description = ("Barki 2015 §8.2: a model and a copy of it slightly rotated about its "
                    "bounding-box centre (difference: many small disconnected pieces).")
     params = {
-        "model": ("cow", str, _MODEL_HELP),
+        "model": ("spot", str, _MODEL_HELP),
         "angle": (1.0, float, "rotation of the copy, degrees"),
         "op": ("difference", choice(*OPS), "difference (P - P_rot), union or intersection"),
     }
 
-    def build(self, model: str = "cow", angle: float = 1.0,
+    def build(self, model: str = "spot", angle: float = 1.0,
               op: str = "difference") -> CaseInstance:
         if angle == 0:
             raise ValueError("rotated_copy: angle must not be 0 (that is the equivalent case)")

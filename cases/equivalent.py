@@ -15,11 +15,11 @@ class Equivalent(Case):
                    "P_copy holding identical meshes; the result is P itself. model is a file "
                    f"of the models folder or a generated shape ({', '.join(SHAPES)}).")
     params = {
-        "model": ("cow", str, f"model name (file or stem) or shape: {', '.join(SHAPES)}"),
+        "model": ("spot", str, f"model name (file or stem) or shape: {', '.join(SHAPES)}"),
         "op": ("intersection", choice("intersection", "union"), "intersection or union"),
     }
 
-    def build(self, model: str = "cow", op: str = "intersection") -> CaseInstance:
+    def build(self, model: str = "spot", op: str = "intersection") -> CaseInstance:
         V, F, warnings = operand_mesh(model)
         p = Primitive("P", V, F)
         q = Primitive("P_copy", V.copy(), F.copy())

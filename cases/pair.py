@@ -31,17 +31,19 @@ class Pair(Case):
                    "bounding-box diagonal of `size` and centred at the origin; b rotated "
                    "(seeded) about its centre and moved by `offset` times the size in a seeded "
                    "direction, so the two overlap substantially without coinciding. An "
-                   "inside-out model (horse.ply) is flipped first, with a warning.")
+                   "inside-out model (horse.ply) is flipped first, with a warning. The defaults are two "
+                   "clean models; horse.ply and cow.obj self-intersect (4 and 81 face pairs), so "
+                   "exact evaluators rightly refuse them.")
     params = {
-        "a": ("horse", str, f"first model (file or stem) or shape: {', '.join(SHAPES)}"),
-        "b": ("cow", str, "second model or shape"),
+        "a": ("cheburashka", str, f"first model (file or stem) or shape: {', '.join(SHAPES)}"),
+        "b": ("fandisk", str, "second model or shape"),
         "op": ("union", choice(*OPS), "union, intersection or difference (a - b)"),
         "seed": (0, int, "seed of b's rotation and offset direction"),
         "offset": (0.05, float, "distance between the two centres, as a fraction of size"),
         "size": (1.0, float, "bounding-box diagonal of both models"),
     }
 
-    def build(self, a: str = "horse", b: str = "cow", op: str = "union", seed: int = 0,
+    def build(self, a: str = "cheburashka", b: str = "fandisk", op: str = "union", seed: int = 0,
               offset: float = 0.05, size: float = 1.0) -> CaseInstance:
         if not size > 0:
             raise ValueError("pair: size must be > 0")

@@ -23,17 +23,20 @@ SUITES = {
             "ring_spheres:n=25", "ring_spheres:n=50", "ring_spheres:n=100",
             "bigcylinder:n=28",
             "cube_sphere_sphere",
-            "pair:a=horse,b=cow,op=union",
-            "equivalent:model=cow,op=intersection",
+            "pair:a=cheburashka,b=fandisk,op=union",
+            "equivalent:model=spot,op=intersection",
         ),
         repeat=3, timeout_s=60.0, mem_limit_mb=8000.0, repeat_budget_s=40.0,
         description="Sheng's scenes at laptop scale, one real-model pair, one equivalent pair"),
     "full": Suite(
         cases=tuple(f"ring_spheres:n={n}" for n in range(100, 801, 100)) + (
             "bigcylinder:n=28", "cube_sphere_sphere",
-            "pair:a=horse,b=cow,op=union", "pair:a=horse,b=cow,op=intersection",
-            "equivalent:model=cow,op=intersection", "equivalent:model=horse,op=intersection",
-        ),
+            "pair:a=cheburashka,b=fandisk,op=union", "pair:a=cheburashka,b=fandisk,op=intersection",
+            "pair:a=homer,b=spot,op=union", "pair:a=homer,b=spot,op=intersection",
+            # horse and cow self-intersect: recorded to show what each evaluator does with that
+            "pair:a=horse,b=cow,op=union",
+        ) + tuple(f"equivalent:model={m},op=intersection"
+                  for m in ("spot", "homer", "fandisk", "cheburashka", "cow", "horse")),
         repeat=3, timeout_s=2000.0, mem_limit_mb=16000.0,
         description="the papers' scale: Ring with 100..800 spheres, TLE at 2,000 s as in Sheng et al."),
 }

@@ -269,7 +269,7 @@ def test_horse_is_flipped_with_warning(caplog):
     assert warning.startswith("horse.ply is inside-out (signed volume -") and "flipped" in warning
     assert inspect_mesh(V, F).volume > 0
     with caplog.at_level(logging.WARNING, logger="csgbench"):
-        inst = build_case("pair:op=intersection")
+        inst = build_case("pair:a=horse,b=cow,op=intersection")
     assert inst.warnings == [warning]
     assert any("horse.ply is inside-out" in r.message for r in caplog.records)
     a, b = primitives(inst.tree)
