@@ -168,6 +168,8 @@ def main(argv: list[str] | None = None) -> int:
         add_identities(sub)
     except ImportError:
         pass
+    from .random_trees import add_parser as add_random_trees
+    add_random_trees(sub)
     try:
         from .distributed import add_cluster_parser
         add_cluster_parser(sub)
