@@ -300,3 +300,58 @@ def test_executor_files_dead_workers_and_a_killed_client(tmp_path, csgbench_loca
     keys = [run_key(r) for r in recs]
     assert len(keys) == len(set(keys)) == len(EVALUATORS) * 2
     assert all(r["status"] == "ok" and r["worker"] for r in recs)
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(900)
+def test_identity_sweep_on_dask_matches_local_and_survives_a_dead_worker(tmp_path,
+                                                                         dask_cli_cluster,
+                                                                         monkeypatch):
+    from distributed import Client
+
+    from harness.identities.sweep import IdentitySettings, run_identities
+    from harness.records import read_records
+    monkeypatch.setenv("PYTHONPATH", str(REPO))
+    address, workers = dask_cli_cluster
+    common = dict(laws=["idempotent_union", "commutative_intersection", "absorption_union"],
+                  families=["primitives"], evaluators=["manifold3d", "libigl-nary"], seed=3,
+                  count=1, timeout_s=300)
+    t0 = time.perf_counter()
+    local = run_identities(IdentitySettings(out=tmp_path / "local.jsonl", **common),
+                           progress=False)
+    t_local = time.perf_counter() - t0
+
+    out = tmp_path / "dask.jsonl"
+    errors: list = []
+
+    def sweep():
+        try:
+            run_identities(IdentitySettings(out=out, executor="dask", scheduler=address, **common),
+                           progress=False)
+        except BaseException as exc:  # noqa: BLE001 - reported below
+            errors.append(exc)
+
+    th = threading.Thread(target=sweep)
+    t0 = time.perf_counter()
+    th.start()
+    killed = None
+    with Client(address, timeout="30s", set_as_default=False) as c:
+        pids = c.run(os.getpid)
+        by_pid = {p.pid: name for name, p in workers.items()}
+        while th.is_alive() and killed is None:
+            if out.exists() and out.read_text().strip():
+                busy = [a for a, keys in c.processing().items() if keys]
+                if busy:
+                    killed = by_pid[pids[busy[0]]]
+                    workers[killed].send_signal(signal.SIGKILL)
+            time.sleep(0.05)
+        th.join(timeout=800)
+    t_dask = time.perf_counter() - t0
+    assert not errors
+    key = lambda r: (r["law"], r["family"], r["seed"], r["evaluator"])  # noqa: E731
+    mine = {key(r): r["verdict"] for r in read_records(out)}
+    theirs = {key(r): r["verdict"] for r in local}
+    assert len(mine) == len(theirs) == 6
+    assert mine == theirs
+    print(f"\nidentity sweep wall time: local {t_local:.1f} s, dask {t_dask:.1f} s"
+          f" (worker killed: {killed is not None})")
