@@ -174,3 +174,35 @@ def run(fn, prog: Program, who: str, convert_phases: tuple[str, ...]):
     out["phases"] = phases
     out["counters"] = counters
     return out
+
+
+class CgalEvaluator:
+    """What the two CGAL evaluators share: one C++ call that checks, converts, evaluates and
+    converts back (mixed into :class:`harness.evaluator.Evaluator` subclasses).
+
+    Subclasses set ``name``, ``capabilities``, ``_function`` (the module function) and
+    ``_convert_phases`` (which of its phases are conversion time).
+    """
+    _function: str = ""
+    _convert_phases: tuple[str, ...] = ()
+
+    def version(self) -> str:
+        try:
+            return load_module(self.name).cgal_version()
+        except Exception:
+            return "unknown"
+
+    def check_available(self) -> None:
+        load_module(self.name)
+
+    def compute(self, prepared: "Program") -> dict:
+        """The one C++ call. Raises EvaluationError naming a refused primitive and its defect,
+        or CGAL's own failure."""
+        m = load_module(self.name)
+        return run(getattr(m, self._function), prepared, self.name, self._convert_phases)
+
+    def finish(self, computed: dict):
+        from harness.evaluator import Result
+        return Result(V=computed["V"], F=computed["F"], unbounded=bool(computed["unbounded"]),
+                      phases=computed["phases"], counters=computed["counters"], threads=1,
+                      notes="vertices rounded to nearest double once, at output")

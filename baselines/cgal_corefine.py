@@ -11,12 +11,10 @@ check times go to ``phases`` and ``counters["convert_s_inside"]``.
 """
 from __future__ import annotations
 
-from typing import Any
-
-from harness.evaluator import Capabilities, Evaluator, Result, Unsupported
+from harness.evaluator import Capabilities, Evaluator, Unsupported
 from harness.tree import Node
 
-from ._cgal_program import Program, flatten, has_complement, load_module, run
+from ._cgal_program import CgalEvaluator, Program, flatten, has_complement
 
 __all__ = ["CgalCorefine"]
 
@@ -39,7 +37,7 @@ def _without_complements(tree: Node) -> Node:
     return out
 
 
-class CgalCorefine(Evaluator):
+class CgalCorefine(CgalEvaluator, Evaluator):
     """CGAL PMP corefinement (Epeck kernel), pairwise, no complement."""
 
     name = "cgal-corefine"
@@ -47,15 +45,8 @@ class CgalCorefine(Evaluator):
                                 nonmanifold_input=False, exact=True, threads=False)
     description = ("CGAL Polygon_mesh_processing corefine_and_compute_* on Surface_mesh "
                    "(Epeck kernel): exact, pairwise; complements rewritten away")
-
-    def version(self) -> str:
-        try:
-            return load_module(_WHO).cgal_version()
-        except Exception:
-            return "unknown"
-
-    def check_available(self) -> None:
-        load_module(_WHO)
+    _function = "corefine_evaluate"
+    _convert_phases = ("check_s", "convert_in_s", "convert_out_s")
 
     def prepare(self, tree: Node, threads: int | None = None) -> Program:
         """Rewrite complements away and flatten the tree (the CGAL conversion runs in compute).
@@ -66,21 +57,3 @@ class CgalCorefine(Evaluator):
             The tree denotes an unbounded set.
         """
         return flatten(_without_complements(tree))
-
-    def compute(self, prepared: Program) -> dict[str, Any]:
-        """The one C++ call: checks, conversion in, pairwise corefinement, conversion out.
-
-        Raises
-        ------
-        EvaluationError
-            A primitive is refused (the message names it and its defect), a result would not
-            be a 2-manifold, or CGAL failed.
-        """
-        m = load_module(_WHO)
-        return run(m.corefine_evaluate, prepared, _WHO,
-                   ("check_s", "convert_in_s", "convert_out_s"))
-
-    def finish(self, computed: dict[str, Any]) -> Result:
-        return Result(V=computed["V"], F=computed["F"], unbounded=False,
-                      phases=computed["phases"], counters=computed["counters"], threads=1,
-                      notes="vertices rounded to nearest double once, at output")

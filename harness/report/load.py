@@ -87,27 +87,9 @@ def parse_case_spec(spec: str) -> tuple[str, dict[str, Any]]:
     -------
     tuple of (str, dict)
     """
-    name, _, rest = str(spec).partition(":")
-    params: dict[str, Any] = {}
-    depth, quote, cur, parts = 0, False, [], []
-    for ch in rest:
-        if ch == "'":
-            quote = not quote
-        elif not quote and ch == "(":
-            depth += 1
-        elif not quote and ch == ")":
-            depth -= 1
-        if ch == "," and depth == 0 and not quote:
-            parts.append("".join(cur))
-            cur = []
-        else:
-            cur.append(ch)
-    parts.append("".join(cur))
-    for part in parts:
-        key, eq, val = part.partition("=")
-        if eq:
-            params[key.strip()] = _convert_scalar(val.strip())
-    return name.strip(), params
+    from cases.registry import parse_spec
+    name, given = parse_spec(str(spec))
+    return name, {k: _convert_scalar(v) for k, v in given.items()}
 
 
 def _complete_run(rec: dict) -> dict:
