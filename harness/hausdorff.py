@@ -83,8 +83,32 @@ def _point_triangle_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.
     return np.linalg.norm(p - closest, axis=1)
 
 
+def split_long_triangles(V: np.ndarray, F: np.ndarray, max_edge: float,
+                         max_faces: int = 2_000_000) -> tuple[np.ndarray, np.ndarray]:
+    """The same surface with every triangle longer than ``max_edge`` bisected on its longest
+    edge (repeatedly). Distances to the surface do not change (up to the rounding of the new
+    midpoints, an ulp), but long slivers (cylinder sides, caps with holes) stop being
+    candidates of every query point."""
+    V = np.asarray(V, dtype=np.float64)
+    F = np.asarray(F, dtype=np.int64)
+    while len(F) < max_faces:
+        e = np.stack([np.linalg.norm(V[F[:, (k + 1) % 3]] - V[F[:, k]], axis=1) for k in range(3)], axis=1)
+        k = e.argmax(axis=1)
+        long = e[np.arange(len(F)), k] > max_edge
+        if not long.any():
+            break
+        T, kk = F[long], k[long]
+        i0 = T[np.arange(len(T)), kk]
+        i1 = T[np.arange(len(T)), (kk + 1) % 3]
+        i2 = T[np.arange(len(T)), (kk + 2) % 3]
+        mid = np.arange(len(V), len(V) + len(T))
+        V = np.concatenate([V, 0.5 * (V[i0] + V[i1])])
+        F = np.concatenate([F[~long], np.stack([i0, mid, i2], 1), np.stack([mid, i1, i2], 1)])
+    return V, F
+
+
 def point_mesh_distance(P: np.ndarray, V: np.ndarray, F: np.ndarray,
-                               chunk: int = 4000) -> np.ndarray:
+                        chunk: int = 4000) -> np.ndarray:
     """Unsigned distance from each point of ``P`` (#P by 3) to the surface (V, F).
 
     No candidate triangle is missed: a triangle can be closer than the current best only if
@@ -96,6 +120,9 @@ def point_mesh_distance(P: np.ndarray, V: np.ndarray, F: np.ndarray,
     from scipy.spatial import cKDTree
 
     P = np.asarray(P, dtype=np.float64).reshape(-1, 3)
+    if len(F):
+        used = V[np.unique(F)]
+        V, F = split_long_triangles(V, F, float(np.linalg.norm(np.ptp(used, axis=0))) / 200.0)
     a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
     cen = (a + b + c) / 3.0
     reach = np.max(np.stack([np.linalg.norm(x - cen, axis=1) for x in (a, b, c)]), axis=0)

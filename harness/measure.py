@@ -62,17 +62,20 @@ def output_checks(res: Result) -> dict:
             "volume": rep.volume}
 
 
-def _compare(res: Result, reference_mesh: str) -> dict:
+def compare_to_reference(mesh: str, reference_mesh: str) -> dict:
+    """Distances of a saved output mesh to the reference mesh (run in its own worker, so a
+    slow or crashing comparison never costs the measured run)."""
     from .hausdorff import hausdorff
+    V, F, ub = load_mesh(mesh)
     VR, FR, ubr = load_mesh(reference_mesh)
-    d = hausdorff(res.V, res.F, VR, FR)
-    diag = bbox_diagonal(VR) if len(VR) else bbox_diagonal(res.V)
+    d = hausdorff(V, F, VR, FR)
+    diag = bbox_diagonal(VR) if len(VR) else bbox_diagonal(V)
     vr = signed_volume(VR, FR)
-    vo = signed_volume(res.V, res.F)
+    vo = signed_volume(V, F)
     out = {"hausdorff": d, "hausdorff_rel": (d / diag) if diag > 0 else (0.0 if d == 0 else float("inf")),
            "volume_rel_diff": abs(vo - vr) / abs(vr) if vr != 0 else (0.0 if vo == 0 else float("inf")),
            "reference_unbounded": ubr}
-    if ubr != bool(res.unbounded):
+    if ubr != ub:
         out["hausdorff_note"] = "unbounded flag differs from the reference"
     return out
 
@@ -94,8 +97,7 @@ def _one_run(ev, tree, threads) -> tuple[Result, float, float, float]:
 
 
 def evaluate_job(job: dict, evaluator: str, threads: int | None = None, warmup: int = 1,
-                 warmup_skip_above_s: float = 5.0, save_mesh_path: str | None = None,
-                 reference_mesh: str | None = None) -> dict:
+                 warmup_skip_above_s: float = 5.0, save_mesh_path: str | None = None) -> dict:
     """Build, validate, warm up, time, check. Returns the measured fields of a run record."""
     rec: dict[str, Any] = {"evaluator": evaluator, "threads_requested": threads}
     try:
@@ -169,8 +171,6 @@ def evaluate_job(job: dict, evaluator: str, threads: int | None = None, warmup: 
         return _finish_defect(rec, defect, "ok", None)
     rec["status"] = "ok"
     rec["error"] = None
-    if reference_mesh and os.path.exists(reference_mesh):
-        rec.update(_compare(res, reference_mesh))
     return rec
 
 

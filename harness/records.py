@@ -52,6 +52,7 @@ RUN_FIELDS = {
     "hausdorff": "symmetric Hausdorff distance to the reference",
     "hausdorff_rel": "hausdorff / bounding-box diagonal of the reference",
     "volume_rel_diff": "|volume - reference volume| / |reference volume|",
+    "hausdorff_note": "why a run was not compared, or that its unbounded flag differs",
     "phases": "phase timings reported by the evaluator (dict, seconds)",
     "counters": "counters reported by the evaluator (dict)",
     "threads": "threads the evaluator used",

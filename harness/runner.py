@@ -141,15 +141,29 @@ class _Sweep:
         return rec
 
     # -- one isolated evaluation
-    def measure(self, t: Task, save_mesh: str | None, reference_mesh: str | None) -> dict:
+    def compare(self, mesh: str | None, reference_mesh: str) -> dict:
+        """Hausdorff distance and volume difference to the reference, in a worker of its own.
+        Only runs whose output mesh is kept are compared (``keep_meshes``)."""
+        if not mesh:
+            return {"hausdorff_note": "output mesh not kept (keep_meshes); not compared"}
+        done = self.executor.run("harness.measure:compare_to_reference",
+                                 {"mesh": mesh, "reference_mesh": reference_mesh},
+                                 timeout_s=max(300.0, self.s.timeout_s or 0.0),
+                                 mem_limit_mb=self.s.mem_limit_mb,
+                                 in_files=("mesh", "reference_mesh"))
+        out = done.isolated()
+        if out.status == "ok":
+            return out.result
+        return {"hausdorff_note": f"comparison {out.status}: {out.error}"}
+
+    def measure(self, t: Task, save_mesh: str | None) -> dict:
         kwargs = {"job": {"case": t.case_spec}, "evaluator": t.evaluator,
                   "threads": self.s.threads, "warmup": self.s.warmup,
                   "warmup_skip_above_s": _WARMUP_SKIP_ABOVE_S,
-                  "save_mesh_path": save_mesh, "reference_mesh": reference_mesh}
+                  "save_mesh_path": save_mesh}
         done = self.executor.run("harness.measure:evaluate_job", kwargs,
                                  timeout_s=self.s.timeout_s, mem_limit_mb=self.s.mem_limit_mb,
-                                 cpus=self.s.cpus, in_files=("reference_mesh",),
-                                 out_files=("save_mesh_path",))
+                                 cpus=self.s.cpus, out_files=("save_mesh_path",))
         out = done.isolated()
         if out.status == "ok":
             measured = out.result
@@ -194,7 +208,7 @@ class _Sweep:
                 in_sweep = cand in self.evaluators and self.key(t) not in self.done
                 ref_file = str(self.refs.mesh_path(case_spec))
                 self.refs.dir.mkdir(parents=True, exist_ok=True)
-                measured = self.measure(t, ref_file, None)
+                measured = self.measure(t, ref_file)
                 tried[cand] = measured.get("status")
                 if in_sweep:
                     # A legitimate run of that evaluator: record it as its first repeat.
@@ -228,9 +242,11 @@ class _Sweep:
             if bar_hook := getattr(self, "skip_hook", None):
                 bar_hook()
             return
-        measured = self.measure(t, self.mesh_path(t), ref.get("mesh"))
-        if measured.get("status") == "ok":
+        mesh = self.mesh_path(t)
+        measured = self.measure(t, mesh)
+        if measured.get("status") == "ok" and ref.get("mesh"):
             measured["reference"] = ref.get("evaluator")
+            measured.update(self.compare(mesh, ref["mesh"]))
         self.done.add(self.key(t))
         self.note_outcome(t, measured)
         on_record(self.write(t, measured))

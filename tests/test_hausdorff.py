@@ -47,4 +47,5 @@ def test_no_closest_triangle_is_missed_on_mixed_sizes():
     V, F = m.vertices, m.faces
     brute = np.array([_point_triangle_distance(np.repeat(p[None], len(F), 0), V[F[:, 0]],
                                                V[F[:, 1]], V[F[:, 2]]).min() for p in P])
-    assert np.array_equal(got, brute)
+    # long triangles are split before the search: the same surface, new midpoints rounded
+    assert np.allclose(got, brute, rtol=1e-12, atol=1e-15)
