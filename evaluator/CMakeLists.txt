@@ -18,6 +18,7 @@ set(NCSG_SOURCES
   src/csg_tree.cpp
   src/classify.cpp
   src/output.cpp
+  src/equivalent.cpp
   src/ncsg.cpp
 )
 

@@ -6,6 +6,7 @@
 #include "bvh.hpp"
 #include "classify.hpp"
 #include "csg_tree.hpp"
+#include "equivalent.hpp"
 #include "implicit_point.hpp"
 #include "intersect.hpp"
 #include "octree.hpp"
@@ -120,8 +121,11 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   std::vector<Bvh> bvhs;
   build_bvhs(soup, bvhs, threads);
   if (opt.validate) check_self_intersections(soup, bvhs, threads);
+  EquivalentMap eqm;  // equivalent / complementary operands (equivalent.cpp)
+  std::vector<std::pair<int32_t, int64_t>> eq_ops;
+  bool eq = merge_equivalent(prims, ops, soup, bvhs, threads, eqm, eq_ops);
   CsgTree tree;
-  tree.build(ops, soup.n_prims, soup.inside_out);
+  tree.build(eq ? eq_ops : ops, soup.n_prims, soup.inside_out);
   std::vector<std::pair<std::string, int64_t>> exact_by_phase;
   uint64_t last_exact = ex3 + ex2 + exi;
   auto note_exact = [&](const char* phase) {
@@ -177,6 +181,8 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
 
   auto C = [&](const char* n, int64_t v) { R.counters.push_back({n, v}); };
   for (auto& e : exact_by_phase) C(e.first.c_str(), e.second);
+  C("equivalent_operands", eqm.equivalent);
+  C("complementary_operands", eqm.complementary);
   C("primitives", soup.n_prims);
   C("input_triangles", soup.n_tris());
   C("dropped_degenerate_triangles", soup.dropped_degenerate);

@@ -1,0 +1,194 @@
+#include "equivalent.hpp"
+
+#include <gmpxx.h>
+
+#include <algorithm>
+
+#include "predicates.hpp"
+#include "validate.hpp"
+
+namespace ncsg {
+
+namespace {
+
+struct P2 {
+  mpq_class x, y;
+};
+
+P2 proj(int k, const double* p) {
+  int i = (k + 1) % 3, j = (k + 2) % 3;
+  return P2{mpq_class(p[i]), mpq_class(p[j])};
+}
+
+mpq_class cross(const P2& a, const P2& b, const P2& c) {
+  return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
+}
+
+mpq_class area2(const std::vector<P2>& poly) {
+  mpq_class s = 0;
+  for (size_t i = 0, n = poly.size(); i < n; ++i) {
+    const P2& a = poly[i];
+    const P2& b = poly[(i + 1) % n];
+    s += a.x * b.y - a.y * b.x;
+  }
+  return s;
+}
+
+// Clip the counter-clockwise convex polygon poly by the half-plane left of (a, b).
+void clip(std::vector<P2>& poly, const P2& a, const P2& b) {
+  std::vector<P2> out;
+  size_t n = poly.size();
+  if (!n) return;
+  std::vector<mpq_class> s(n);
+  for (size_t i = 0; i < n; ++i) s[i] = cross(a, b, poly[i]);
+  for (size_t i = 0; i < n; ++i) {
+    size_t j = (i + 1) % n;
+    int si = sgn(s[i]), sj = sgn(s[j]);
+    if (si >= 0) out.push_back(poly[i]);
+    if ((si > 0 && sj < 0) || (si < 0 && sj > 0)) {
+      mpq_class t = s[i] / (s[i] - s[j]);
+      out.push_back(P2{poly[i].x + t * (poly[j].x - poly[i].x), poly[i].y + t * (poly[j].y - poly[i].y)});
+    }
+  }
+  poly.swap(out);
+}
+
+Box prim_tri_box(const Soup& soup, int32_t p) {
+  Box b = Box::empty();
+  for (int32_t t = soup.prim_tbegin[p]; t < soup.prim_tbegin[p + 1]; ++t) b.add(soup.tri_box[t]);
+  return b;
+}
+
+bool box_equal(const Box& a, const Box& b) {
+  for (int k = 0; k < 3; ++k)
+    if (a.lo[k] != b.lo[k] || a.hi[k] != b.hi[k]) return false;
+  return true;
+}
+
+// Every triangle of p covered by coplanar triangles of q: 1 all same orientation, -1 all
+// opposite, 0 otherwise.
+int covered(const Soup& soup, const Bvh& bq, int32_t p) {
+  int orient = 0;
+  for (int32_t t = soup.prim_tbegin[p]; t < soup.prim_tbegin[p + 1]; ++t) {
+    const int32_t* c = soup.tv(t);
+    const double* A[3] = {soup.vp(c[0]), soup.vp(c[1]), soup.vp(c[2])};
+    int k = dominant_axis(A[0], A[1], A[2]);
+    int st = orient2d_axis(k, A[0], A[1], A[2]);
+    if (st == 0) return 0;  // not expected (zero-area triangles are dropped)
+    std::vector<P2> T = {proj(k, A[0]), proj(k, A[1]), proj(k, A[2])};
+    if (st < 0) std::swap(T[1], T[2]);
+    mpq_class total = area2(T);
+    mpq_class same = 0, opp = 0;
+    bool fail = false;
+    bq.query_box(soup.tri_box[t], [&](int32_t u) {
+      if (fail) return;
+      const int32_t* d = soup.tv(u);
+      const double* B[3] = {soup.vp(d[0]), soup.vp(d[1]), soup.vp(d[2])};
+      for (int i = 0; i < 3; ++i)
+        if (orient3d(A[0], A[1], A[2], B[i]) != 0) return;
+      int su = orient2d_axis(k, B[0], B[1], B[2]);
+      if (su == 0) return;
+      std::vector<P2> Q = {proj(k, B[0]), proj(k, B[1]), proj(k, B[2])};
+      if (su < 0) std::swap(Q[1], Q[2]);
+      std::vector<P2> poly = T;
+      for (int i = 0; i < 3 && !poly.empty(); ++i) clip(poly, Q[i], Q[(i + 1) % 3]);
+      if (poly.size() < 3) return;
+      mpq_class a = area2(poly);
+      if (sgn(a) == 0) return;
+      if (su == st) same += a; else opp += a;
+      if (sgn(same) != 0 && sgn(opp) != 0) fail = true;  // mixed orientations
+    });
+    if (fail) return 0;
+    int o;
+    if (same == total && sgn(opp) == 0) o = 1;
+    else if (opp == total && sgn(same) == 0) o = -1;
+    else return 0;
+    if (orient != 0 && o != orient) return 0;
+    orient = o;
+  }
+  return orient;
+}
+
+}  // namespace
+
+int same_surface(const Soup& soup, const std::vector<Bvh>& bvhs, int32_t p, int32_t q) {
+  if (soup.prim_tbegin[p] == soup.prim_tbegin[p + 1] || soup.prim_tbegin[q] == soup.prim_tbegin[q + 1])
+    return 0;
+  if (!box_equal(prim_tri_box(soup, p), prim_tri_box(soup, q))) return 0;
+  int a = covered(soup, bvhs[q], p);
+  if (a == 0) return 0;
+  int b = covered(soup, bvhs[p], q);
+  return a == b ? a : 0;
+}
+
+void detect_equivalent(const Soup& soup, const std::vector<Bvh>& bvhs, EquivalentMap& m) {
+  int n = soup.n_prims;
+  m.rep.resize(n);
+  m.flip.assign(n, 0);
+  for (int q = 0; q < n; ++q) m.rep[q] = q;
+  std::vector<Box> boxes(n);
+  for (int p = 0; p < n; ++p) boxes[p] = prim_tri_box(soup, p);
+  for (int q = 1; q < n; ++q) {
+    for (int p = 0; p < q; ++p) {
+      if (m.rep[p] != p) continue;
+      if (!box_equal(boxes[p], boxes[q])) continue;
+      int s = same_surface(soup, bvhs, p, q);
+      if (s == 0) continue;
+      m.rep[q] = p;
+      m.flip[q] = s < 0;
+      if (s > 0) ++m.equivalent; else ++m.complementary;
+      break;
+    }
+  }
+}
+
+void apply_equivalent(const EquivalentMap& m, std::vector<int32_t>& keep,
+                      std::vector<std::pair<int32_t, int64_t>>& ops) {
+  int n = static_cast<int>(m.rep.size());
+  std::vector<int32_t> newid(n, -1);
+  keep.clear();
+  for (int p = 0; p < n; ++p)
+    if (m.rep[p] == p) {
+      newid[p] = static_cast<int32_t>(keep.size());
+      keep.push_back(p);
+    }
+  std::vector<std::pair<int32_t, int64_t>> out;
+  out.reserve(ops.size());
+  for (auto& o : ops) {
+    if (o.first == 0 && o.second >= 0 && o.second < n) {
+      int32_t q = static_cast<int32_t>(o.second);
+      out.push_back({0, newid[m.rep[q]]});
+      if (m.flip[q]) out.push_back({4, 0});
+    } else {
+      out.push_back(o);
+    }
+  }
+  ops.swap(out);
+}
+
+}  // namespace ncsg
+
+namespace ncsg {
+
+bool merge_equivalent(const std::vector<PrimInput>& prims,
+                      const std::vector<std::pair<int32_t, int64_t>>& ops, Soup& soup,
+                      std::vector<Bvh>& bvhs, int threads, EquivalentMap& m,
+                      std::vector<std::pair<int32_t, int64_t>>& ops_out) {
+  if (soup.n_prims < 2) return false;
+  detect_equivalent(soup, bvhs, m);
+  if (!m.any()) return false;
+  std::vector<int32_t> keep;
+  ops_out = ops;
+  apply_equivalent(m, keep, ops_out);
+  std::vector<PrimInput> sub;
+  sub.reserve(keep.size());
+  for (int32_t p : keep) sub.push_back(prims[p]);
+  Soup s2;
+  build_soup(sub, s2, threads);
+  soup = std::move(s2);
+  bvhs.clear();
+  build_bvhs(soup, bvhs, threads);
+  return true;
+}
+
+}  // namespace ncsg

@@ -1,0 +1,54 @@
+// Equivalent and complementary operands (Barki et al. 2015, §6.2), detected exactly and
+// cheaply before any intersection work.
+//
+// Two primitives P, Q have the same surface iff every triangle of each is covered by the
+// exactly coplanar triangles of the other. Coverage is decided exactly by areas: the
+// coplanar triangles of a (validated, non-self-intersecting) surface have disjoint interiors,
+// so t is covered iff sum area(t ∩ q) == area(t), computed in rationals in the projection
+// dropping t's dominant axis (areas of coplanar polygons are proportional there). If every
+// overlap has the same orientation, Q denotes the same set as P (equivalent); if every
+// overlap is opposite, Q denotes P's complement. Triangulations may differ arbitrarily.
+// Only pairs with exactly equal bounding boxes are tested, and a test stops at the first
+// uncovered triangle, so general inputs pay almost nothing.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "bvh.hpp"
+#include "mesh.hpp"
+
+namespace ncsg {
+
+struct EquivalentMap {
+  // rep[q] = p <= q: q has the same surface as p (rep[q] == q: q is its own representative)
+  std::vector<int32_t> rep;
+  // flip[q]: q denotes the complement of rep[q]
+  std::vector<uint8_t> flip;
+  int64_t equivalent = 0, complementary = 0;
+  bool any() const { return equivalent + complementary > 0; }
+};
+
+void detect_equivalent(const Soup& soup, const std::vector<Bvh>& bvhs, EquivalentMap& m);
+
+// 0: not the same surface, 1: the same surface with the same orientation, -1: opposite.
+int same_surface(const Soup& soup, const std::vector<Bvh>& bvhs, int32_t p, int32_t q);
+
+// Rewrite the postfix program and the primitive list for the representatives only.
+// keep: the primitives that stay, in order; ops are rewritten in place.
+void apply_equivalent(const EquivalentMap& m, std::vector<int32_t>& keep,
+                      std::vector<std::pair<int32_t, int64_t>>& ops);
+
+}  // namespace ncsg
+
+namespace ncsg {
+
+// The whole step for the pipeline: detect, and if any primitive is equivalent or
+// complementary to an earlier one, rebuild soup and BVHs with the representatives only and
+// write the rewritten program to ops_out. Returns whether anything was merged.
+bool merge_equivalent(const std::vector<PrimInput>& prims,
+                      const std::vector<std::pair<int32_t, int64_t>>& ops, Soup& soup,
+                      std::vector<Bvh>& bvhs, int threads, EquivalentMap& m,
+                      std::vector<std::pair<int32_t, int64_t>>& ops_out);
+
+}  // namespace ncsg

@@ -1,0 +1,291 @@
+"""Generality of ncsg: the configurations of Barki et al. 2015 (§6-7, Table 5).
+
+Equivalent and complementary operands (also triangulated differently, also as separate
+primitives that the adapter does not deduplicate), disjoint / nested / multi-shell
+operands, T-junction and zero-area repair, and every harness case at small size.
+References: CGAL Nef polyhedra (exact) when built, analytic volumes for boxes.
+"""
+from __future__ import annotations
+
+import importlib.util
+
+import numpy as np
+import pytest
+
+from harness.hausdorff import hausdorff
+from harness.mesh import inspect_mesh, signed_volume
+from harness.tree import Complement, Difference, Intersection, Primitive, Union
+
+_ncsg = pytest.importorskip("evaluator._ncsg", reason="evaluator._ncsg is not built")
+
+from cases.registry import build_case  # noqa: E402
+from evaluator.adapter import OP_COMPLEMENT, OP_DIFFERENCE, OP_INTERSECTION, OP_PUSH, OP_UNION, Ncsg  # noqa: E402
+
+REL = 1e-9
+
+
+@pytest.fixture(scope="module")
+def ev():
+    e = Ncsg()
+    e.check_available()
+    return e
+
+
+@pytest.fixture(scope="module")
+def nef():
+    if importlib.util.find_spec("baselines._cgal") is None:
+        pytest.skip("baselines._cgal is not built")
+    from harness.evaluator import Unavailable
+    from harness.registry import get_evaluator
+    try:
+        n = get_evaluator("cgal-nef")
+        n.check_available()
+    except Unavailable as exc:
+        pytest.skip(str(exc))
+    return n
+
+
+# ---------------------------------------------------------------- shapes
+def box(lo=(-1, -1, -1), hi=(1, 1, 1), diag=0):
+    """Axis-aligned box; diag picks the diagonals of the face triangulations."""
+    V = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])],
+                 dtype=np.float64)
+    quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+    F = []
+    for a, b, c, d in quads:
+        if diag == 0:
+            F += [(a, b, c), (a, c, d)]
+        else:
+            F += [(a, b, d), (b, c, d)]
+    return V, np.array(F, dtype=np.int64)
+
+
+def box_fan(lo=(-1, -1, -1), hi=(1, 1, 1)):
+    """The same box with every face split into 4 triangles around its centre."""
+    V0, _ = box(lo, hi)
+    V = [tuple(v) for v in V0]
+    quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+    F = []
+    for q in quads:
+        c = len(V)
+        V.append(tuple(np.mean([V0[i] for i in q], axis=0)))
+        for i in range(4):
+            F.append((q[i], q[(i + 1) % 4], c))
+    return np.array(V, dtype=np.float64), np.array(F, dtype=np.int64)
+
+
+def uv_sphere(n=16, m=10, r=1.0, c=(0, 0, 0)):
+    th = np.pi * np.arange(1, m) / m
+    ph = 2 * np.pi * np.arange(n) / n
+    ring = np.stack([np.sin(th)[:, None] * np.cos(ph), np.sin(th)[:, None] * np.sin(ph),
+                     np.repeat(np.cos(th)[:, None], n, axis=1)], -1).reshape(-1, 3)
+    V = np.vstack([[0, 0, 1], ring, [0, 0, -1]])
+    F = []
+    j = np.arange(n)
+    jn = (j + 1) % n
+    F.append(np.stack([np.zeros(n, int), 1 + j, 1 + jn], 1))
+    for i in range(m - 2):
+        a, b = 1 + i * n, 1 + (i + 1) * n
+        F.append(np.stack([a + j, b + j, b + jn], 1))
+        F.append(np.stack([a + j, b + jn, a + jn], 1))
+    last, bot = 1 + (m - 2) * n, len(V) - 1
+    F.append(np.stack([np.full(n, bot), last + jn, last + j], 1))
+    return np.ascontiguousarray(V * r + np.asarray(c, float)), np.vstack(F).astype(np.int64)
+
+
+def flipped(VF):
+    V, F = VF
+    return V.copy(), np.ascontiguousarray(F[:, ::-1])
+
+
+def raw(meshes, ops):
+    """Call the C++ core directly: every mesh is its own primitive (no deduplication)."""
+    Vs = [np.ascontiguousarray(V, np.float64) for V, _ in meshes]
+    Fs = [np.ascontiguousarray(F, np.int64) for _, F in meshes]
+    names = [f"P{i}" for i in range(len(meshes))]
+    return _ncsg.evaluate(Vs, Fs, names, np.array(ops, dtype=np.int64).reshape(-1, 2),
+                          validate=True, threads=2)
+
+
+def closed_oriented(V, F):
+    rep = inspect_mesh(V, F)
+    assert rep.closed and rep.oriented and rep.degenerate_faces == 0, rep
+    return rep
+
+
+def same_set(V, F, V0, F0):
+    rep = closed_oriented(V, F)
+    want = signed_volume(V0, F0)
+    assert abs(rep.volume - want) <= REL * abs(want), (rep.volume, want)
+    assert hausdorff(V, F, V0, F0, n_face_samples=2000) <= 1e-9 * (1 + np.abs(V0).max())
+
+
+# ---------------------------------------------------------------- equivalent / complementary
+COPIES = {
+    "identical": lambda: (box(), box()),
+    "diagonals": lambda: (box(), box(diag=1)),
+    "fan": lambda: (box(), box_fan()),
+    "fan-diagonals": lambda: (box_fan(), box(diag=1)),
+    "sphere": lambda: (uv_sphere(), uv_sphere()),
+}
+
+
+@pytest.mark.parametrize("kind", list(COPIES))
+@pytest.mark.parametrize("op", [OP_UNION, OP_INTERSECTION])
+def test_equivalent_union_intersection(kind, op):
+    A, B = COPIES[kind]()
+    r = raw([A, B], [(OP_PUSH, 0), (OP_PUSH, 1), (op, 2)])
+    c = dict(r["counters"])
+    assert c["equivalent_operands"] == 1
+    assert not r["unbounded"]
+    same_set(r["V"], r["F"], *A)
+
+
+@pytest.mark.parametrize("kind", list(COPIES))
+def test_equivalent_difference_empty(kind):
+    A, B = COPIES[kind]()
+    for ops in ([(OP_PUSH, 0), (OP_PUSH, 1), (OP_DIFFERENCE, 2)],
+                [(OP_PUSH, 1), (OP_PUSH, 0), (OP_DIFFERENCE, 2)]):
+        r = raw([A, B], ops)
+        assert len(r["F"]) == 0 and not r["unbounded"]
+
+
+@pytest.mark.parametrize("kind", list(COPIES))
+def test_complement_of_copy(kind):
+    A, B = COPIES[kind]()
+    # A ∪ ~A' = all of space (empty mesh, unbounded); A ∩ ~A' = ∅ (empty, bounded)
+    r = raw([A, B], [(OP_PUSH, 0), (OP_PUSH, 1), (OP_COMPLEMENT, 0), (OP_UNION, 2)])
+    assert len(r["F"]) == 0 and r["unbounded"]
+    r = raw([A, B], [(OP_PUSH, 0), (OP_PUSH, 1), (OP_COMPLEMENT, 0), (OP_INTERSECTION, 2)])
+    assert len(r["F"]) == 0 and not r["unbounded"]
+
+
+@pytest.mark.parametrize("kind", list(COPIES))
+def test_complementary_operands(kind):
+    # B' = B with reversed faces: an inside-out primitive denoting ~A
+    A, B = COPIES[kind]()
+    Bf = flipped(B)
+    r = raw([A, Bf], [(OP_PUSH, 0), (OP_PUSH, 1), (OP_UNION, 2)])
+    assert dict(r["counters"])["complementary_operands"] == 1
+    assert len(r["F"]) == 0 and r["unbounded"]
+    r = raw([A, Bf], [(OP_PUSH, 0), (OP_PUSH, 1), (OP_INTERSECTION, 2)])
+    assert len(r["F"]) == 0 and not r["unbounded"]
+    # A − B' = A ∩ A = A
+    r = raw([A, Bf], [(OP_PUSH, 0), (OP_PUSH, 1), (OP_DIFFERENCE, 2)])
+    assert not r["unbounded"]
+    same_set(r["V"], r["F"], *A)
+
+
+def test_equivalent_inside_a_larger_tree():
+    # (A ∪ A') − S with S a sphere crossing the box: A' merged into A, then the usual work
+    A, B = box(), box_fan()
+    S = uv_sphere(r=0.8, c=(0.9, 0.7, 0.6))
+    r = raw([A, B, S], [(OP_PUSH, 0), (OP_PUSH, 1), (OP_UNION, 2), (OP_PUSH, 2), (OP_DIFFERENCE, 2)])
+    c = dict(r["counters"])
+    assert c["equivalent_operands"] == 1 and c["primitives"] == 2
+    r2 = raw([A, S], [(OP_PUSH, 0), (OP_PUSH, 1), (OP_DIFFERENCE, 2)])
+    closed_oriented(r["V"], r["F"])
+    assert signed_volume(r["V"], r["F"]) == pytest.approx(signed_volume(r2["V"], r2["F"]), rel=REL)
+
+
+def test_not_equivalent_when_different():
+    # same box, a vertex moved slightly: not equivalent (boxes differ), not merged
+    A = box()
+    V, F = box()
+    V = V.copy()
+    V[7] = [1.0, 1.0, 1.0 + 2.0 ** -40]
+    r = None
+    try:
+        r = raw([A, (V, F)], [(OP_PUSH, 0), (OP_PUSH, 1), (OP_UNION, 2)])
+    except ValueError as exc:  # coplanar contacts are not supported yet
+        assert "not supported yet" in str(exc)
+    if r is not None:
+        assert dict(r["counters"])["equivalent_operands"] == 0
+
+
+def test_equivalent_via_harness(ev):
+    for op in ("intersection", "union"):
+        ci = build_case(f"equivalent:model=spot,op={op}")
+        res = ev.evaluate(ci.tree, threads=2)
+        V, F = ci.tree.children[0].V, ci.tree.children[0].F
+        same_set(res.V, res.F, V, F)
+    for op, unb in (("union", True), ("intersection", False)):
+        res = ev.evaluate(build_case(f"complementary:model=spot,op={op}").tree, threads=2)
+        assert len(res.F) == 0 and res.unbounded == unb
+
+
+# ---------------------------------------------------------------- disjoint, nested, touching
+def test_disjoint_and_nested_boxes_analytic(ev):
+    A = Primitive("A", *box())
+    B = Primitive("B", *box((3, 0, 0), (4, 1, 1)))       # disjoint
+    C = Primitive("C", *box((-0.5, -0.5, -0.5), (0.25, 0.5, 0.5)))  # nested in A
+    cases = [
+        (Union(A, B), 8 + 1), (Intersection(A, B), 0), (Difference(A, B), 8),
+        (Union(A, C), 8), (Intersection(A, C), 0.75), (Difference(A, C), 8 - 0.75),
+        (Difference(C, A), 0), (Union(Difference(A, C), B), 8 - 0.75 + 1),
+    ]
+    for tree, vol in cases:
+        res = ev.evaluate(tree, threads=2)
+        rep = closed_oriented(res.V, res.F)
+        assert abs(rep.volume - vol) <= REL * max(vol, 1), (tree, rep.volume, vol)
+        assert not res.unbounded
+
+
+@pytest.mark.parametrize("spec", [
+    "hollow_sphere:op=difference", "hollow_sphere:op=union", "hollow_sphere:op=intersection",
+    "disjoint:op=union", "disjoint:op=difference", "disjoint:op=intersection",
+])
+def test_disjoint_nested_cases_vs_nef(ev, nef, spec):
+    tree = build_case(spec).tree
+    ours = ev.evaluate(tree, threads=2)
+    theirs = nef.evaluate(tree)
+    rep = closed_oriented(ours.V, ours.F)
+    assert ours.unbounded == theirs.unbounded
+    vt = signed_volume(theirs.V, theirs.F)
+    assert abs(rep.volume - vt) <= REL * abs(vt), (rep.volume, vt)
+    assert hausdorff(ours.V, ours.F, theirs.V, theirs.F, n_face_samples=2000) <= 1e-7
+
+
+# ---------------------------------------------------------------- T-junctions, zero-area facets
+@pytest.mark.parametrize("case", ["opened", "zero_area"])
+@pytest.mark.parametrize("op", ["union", "difference"])
+def test_repair_equals_closed_original(ev, case, op):
+    got = ev.evaluate(build_case(f"{case}:model=spot,op={op}").tree, threads=2)
+    ref = ev.evaluate(build_case(f"{case}:model=spot,op={op},reference=1").tree, threads=2)
+    rep = closed_oriented(got.V, got.F)
+    vr = signed_volume(ref.V, ref.F)
+    assert abs(rep.volume - vr) <= REL * abs(vr)
+    assert hausdorff(got.V, got.F, ref.V, ref.F, n_face_samples=2000) <= 1e-9
+
+
+# ---------------------------------------------------------------- every harness case, small
+SMALL = [
+    "ring_spheres:n=3", "bigcylinder:n=8", "cube_sphere_sphere:res=12",
+    "equivalent:model=spot", "equivalent:model=fandisk,op=union",
+    "complementary:model=spot", "complementary:model=cheburashka,op=intersection",
+    "pair:a=spot,b=homer", "opened:model=spot", "zero_area:model=spot",
+    "rotated_copy:model=spot", "hollow_sphere", "disjoint",
+    "cube_grid:op=intersection,shift=0", "cube_grid:op=union,shift=0",
+    "cube_grid:op=difference,shift=0", "cube_grid:op=union,shift=0,flip=1",
+]
+# non-manifold input is still reported (see test_still_unsupported)
+NONMANIFOLD = {s for s in SMALL if s.startswith("cube_grid")}
+
+
+@pytest.mark.parametrize("spec", SMALL)
+def test_cases_small(ev, spec):
+    if spec in NONMANIFOLD:
+        with pytest.raises(ValueError, match="not supported yet"):
+            ev.evaluate(build_case(spec).tree, threads=2)
+        return
+    res = ev.evaluate(build_case(spec).tree, threads=2)
+    rep = inspect_mesh(res.V, res.F)
+    assert rep.closed and rep.oriented
+
+
+# ---------------------------------------------------------------- still reported, not guessed
+def test_still_unsupported():
+    # two boxes sharing a face: coplanar contact between different primitives
+    A, B = box((0, 0, 0), (1, 1, 1)), box((1, 0, 0), (2, 1, 1))
+    with pytest.raises(ValueError, match="not supported yet"):
+        raw([A, B], [(OP_PUSH, 0), (OP_PUSH, 1), (OP_UNION, 2)])
