@@ -114,7 +114,7 @@ class Ncsg(Evaluator):
     """
     name = "ncsg"
     capabilities = Capabilities(nary=True, complement=True, unbounded_input=True,
-                                nonmanifold_input=False, exact=True, threads=True)
+                                nonmanifold_input=True, exact=True, threads=True)
     description = ("ours: adaptive octree, exact implicit-point intersections, exact "
                    "constrained tessellation, two-level grouping with flood fill and rays")
 

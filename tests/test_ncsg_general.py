@@ -265,16 +265,19 @@ SMALL = [
     "complementary:model=spot", "complementary:model=cheburashka,op=intersection",
     "pair:a=spot,b=homer", "opened:model=spot", "zero_area:model=spot",
     "rotated_copy:model=spot", "hollow_sphere", "disjoint",
+    "cube_grid", "cube_grid:pattern=edge", "cube_grid:pattern=vertex,nz=2",
     "cube_grid:op=intersection,shift=0", "cube_grid:op=union,shift=0",
     "cube_grid:op=difference,shift=0", "cube_grid:op=union,shift=0,flip=1",
+    "cube_grid:op=intersection,shift=0,flip=1",
 ]
-# non-manifold input is still reported (see test_still_unsupported)
-NONMANIFOLD = {s for s in SMALL if s.startswith("cube_grid")}
+# coplanar / degenerate contacts between different primitives are still reported
+UNSUPPORTED = {"cube_grid:op=union,shift=1", "cube_grid:op=union,shift=0.5"}
+SMALL += sorted(UNSUPPORTED)
 
 
 @pytest.mark.parametrize("spec", SMALL)
 def test_cases_small(ev, spec):
-    if spec in NONMANIFOLD:
+    if spec in UNSUPPORTED:
         with pytest.raises(ValueError, match="not supported yet"):
             ev.evaluate(build_case(spec).tree, threads=2)
         return
@@ -289,3 +292,49 @@ def test_still_unsupported():
     A, B = box((0, 0, 0), (1, 1, 1)), box((1, 0, 0), (2, 1, 1))
     with pytest.raises(ValueError, match="not supported yet"):
         raw([A, B], [(OP_PUSH, 0), (OP_PUSH, 1), (OP_UNION, 2)])
+
+
+# ---------------------------------------------------------------- non-manifold input (Barki §7)
+def test_nonmanifold_grid_alone():
+    from cases.cube_grid import occupancy, voxel_boundary
+    for pat, nz in (("checker", 1), ("edge", 1), ("vertex", 2)):
+        occ = occupancy(3, 3, nz, pat)
+        V, F = voxel_boundary(occ)
+        r = raw([(V, F)], [(OP_PUSH, 0)])
+        rep = closed_oriented(r["V"], r["F"])
+        assert rep.volume == pytest.approx(float(occ.sum()), rel=1e-12)
+        # ~grid: unbounded, the same surface reversed
+        r = raw([(V, F)], [(OP_PUSH, 0), (OP_COMPLEMENT, 0)])
+        assert r["unbounded"] and inspect_mesh(r["V"], r["F"]).volume == pytest.approx(-float(occ.sum()))
+
+
+GRID_SPHERES = [((1.03, 0.97, 0.5), 0.4123),      # through the non-manifold edge x = y = 1
+                ((1.51, 1.49, 1.0071), 0.9031),   # across the whole grid
+                ((1.013, 1.021, 1.007), 0.3311)]  # around a corner of several cubes
+GRID_OPS = {
+    "G+S": lambda G, S: Union(G, S), "G*S": lambda G, S: Intersection(G, S),
+    "G-S": lambda G, S: Difference(G, S), "S-G": lambda G, S: Difference(S, G),
+    "~G+S": lambda G, S: Union(Complement(G), S),
+}
+
+
+@pytest.mark.parametrize("pattern", ["checker", "edge", "vertex"])
+@pytest.mark.parametrize("sphere", range(len(GRID_SPHERES)))
+@pytest.mark.parametrize("expr", list(GRID_OPS))
+def test_nonmanifold_grid_with_sphere_vs_nef(ev, nef, pattern, sphere, expr):
+    # reference: CGAL Nef on the union of the separate cubes (Nef rejects the grid mesh itself)
+    from cases.cube_grid import occupancy, voxel_boundary
+    nz = 2 if pattern == "vertex" else 1
+    occ = occupancy(3, 3, nz, pattern)
+    grid = Primitive("grid", *voxel_boundary(occ))
+    cubes = Union(*[Primitive(f"c{i}{j}{k}", *box((i, j, k), (i + 1, j + 1, k + 1)))
+                    for i, j, k in zip(*np.nonzero(occ))])
+    c, rad = GRID_SPHERES[sphere]
+    S = Primitive("S", *uv_sphere(n=20, m=12, r=rad, c=c))
+    ours = ev.evaluate(GRID_OPS[expr](grid, S), threads=2)
+    theirs = nef.evaluate(GRID_OPS[expr](cubes, S))
+    rep = closed_oriented(ours.V, ours.F)
+    assert ours.unbounded == theirs.unbounded
+    vt = signed_volume(theirs.V, theirs.F)
+    assert abs(rep.volume - vt) <= REL * abs(vt), (rep.volume, vt)
+    assert hausdorff(ours.V, ours.F, theirs.V, theirs.F, n_face_samples=2000) <= 1e-9

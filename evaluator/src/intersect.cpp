@@ -75,22 +75,27 @@ void compute_intersections(const Soup& soup, const std::vector<std::pair<int32_t
     ++run_len.back();
     out.segs[ends[i].slot / 2].p[ends[i].slot % 2] = pts.size() + static_cast<int32_t>(keys.size()) - 1;
   }
-  // An edge-plane point is shared by the two faces on the edge: it ends exactly two segments
-  // (one, if the edge lost its partner face next to a dropped zero-area triangle).
-  auto edge_is_open = [&](const PointKey& k, int32_t seg) {
+  // An edge-plane point is shared by the faces on the edge: it ends exactly as many segments
+  // as the edge has faces (two on a manifold edge, more on a non-manifold one, one if the edge
+  // lost its partner face next to a dropped zero-area triangle).
+  auto faces_on_edge = [&](const PointKey& k, int32_t seg) {
     for (int32_t t : {out.segs[seg].f, out.segs[seg].g}) {
       const int32_t* v = soup.tv(t);
       for (int i = 0; i < 3; ++i) {
         int32_t a = v[i], b = v[(i + 1) % 3];
-        if (std::min(a, b) == k.a && std::max(a, b) == k.b) return soup.adj[3 * t + i] < 0;
+        if (std::min(a, b) == k.a && std::max(a, b) == k.b) {
+          int32_t s0 = 3 * t + i, n = 1;
+          for (int32_t x = soup.fan_next[s0]; x >= 0 && x != s0; x = soup.fan_next[x]) ++n;
+          return n;
+        }
       }
     }
-    return false;
+    return 2;
   };
   for (size_t i = 0; i < keys.size(); ++i) {
-    if (run_len[i] == 2) continue;
     const PointKey& k = keys[i];
-    if (run_len[i] == 1 && edge_is_open(k, run_first[i] / 2)) continue;
+    if (run_len[i] == 2 && soup.nonmanifold_edges == 0) continue;
+    if (run_len[i] == faces_on_edge(k, run_first[i] / 2)) continue;
     std::ostringstream s;
     s << "inconsistent intersection: the crossing of edge (" << k.a << ", " << k.b
       << ") with the plane of " << face_of(soup, k.c) << " ends " << run_len[i]

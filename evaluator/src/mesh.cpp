@@ -51,6 +51,8 @@ struct LFace {
 struct LocalPrim {
   std::vector<LFace> tris;     // kept (and repaired) faces
   std::vector<int32_t> adj;    // 3 per kept triangle: local neighbour*3+edge or -1
+  std::vector<int32_t> ring;   // 3 per kept triangle: next face edge around the fan, or -1
+  int64_t nonmanifold = 0;
   bool inside_out = false;
   bool repaired = false;
   int64_t dropped = 0;
@@ -127,11 +129,82 @@ void check_coords(int index, const PrimInput& p, LocalPrim& out) {
 
 struct Topo {
   int64_t boundary = 0, unpaired = 0, nonmanifold = 0;
-  std::vector<int32_t> adj;  // 3 per face: 3 * neighbour + edge, or -1
+  int64_t bad_fans = 0;  // non-manifold edges whose fan does not alternate in orientation
+  std::vector<int32_t> adj;   // 3 per face: 3 * neighbour + edge, or -1
+  std::vector<int32_t> ring;  // 3 per face: next face edge around the edge's fan, or -1
 };
 
+// Radially sort the faces around the edge (u, v) (u < v, local ids) and pair them (Barki
+// §7.1-7.2). slots: 3 * face + edge; fwd: the face uses the edge as u -> v. Exact: the
+// angle of face (.., w) around the axis v - u is compared by half-turn (orient3d against a
+// reference face, orient2d in the reference plane for the exactly coplanar cases) and then
+// by orient3d(u, v, w1, w2) (= n1 . (w2 - u), n1 = (v - u) x (w1 - u): positive when w2 is
+// less than a half-turn ahead of w1 in the positive sense about v - u).
+// Positive rotation from w moves towards the normal of a face using u -> v, so the wedge
+// behind such a face precedes it in the sorted order; it is paired with its predecessor,
+// which must use v -> u (its back faces the same wedge). Returns false if the fan does not
+// alternate (a fold or an inconsistently oriented fan).
+bool pair_fan(const double* V, const std::vector<LFace>& faces, int32_t u, int32_t v,
+              const std::vector<std::pair<int32_t, bool>>& slots, Topo& t) {
+  auto P = [&](int32_t i) { return V + 3 * static_cast<int64_t>(i); };
+  auto third = [&](int32_t slot) {
+    const LFace& f = faces[slot / 3];
+    return f.v[(slot % 3 + 2) % 3];
+  };
+  const double *pu = P(u), *pv = P(v);
+  int ref = -1;
+  for (size_t i = 0; i < slots.size() && ref < 0; ++i)
+    if (!collinear3d(pu, pv, P(third(slots[i].first)))) ref = static_cast<int>(i);
+  if (ref < 0) return false;
+  const double* w0 = P(third(slots[ref].first));
+  int k0 = dominant_axis(pu, pv, w0);
+  int s0 = orient2d_axis(k0, pu, pv, w0);
+  struct Item {
+    int32_t slot;
+    bool fwd;
+    int half;
+    const double* w;
+  };
+  std::vector<Item> it;
+  for (auto& [slot, fwd] : slots) {
+    const double* w = P(third(slot));
+    int o = orient3d(pu, pv, w0, w);
+    int h;
+    if (o > 0) h = 0;
+    else if (o < 0) h = 1;
+    else {
+      int s = orient2d_axis(k0, pu, pv, w) * s0;
+      if (s == 0) return false;  // a zero-area face (not expected here)
+      h = s > 0 ? 0 : 1;
+    }
+    it.push_back({slot, fwd, h, w});
+  }
+  std::sort(it.begin(), it.end(), [&](const Item& a, const Item& b) {
+    if (a.half != b.half) return a.half < b.half;
+    if (a.w == b.w) return a.slot < b.slot;
+    int o = orient3d(pu, pv, a.w, b.w);
+    if (o != 0) return o > 0;
+    return a.slot < b.slot;  // the same direction: a fold (reported by validation)
+  });
+  size_t m = it.size();
+  for (size_t i = 0; i < m; ++i) {
+    const Item& a = it[i];
+    const Item& n = it[(i + 1) % m];
+    t.ring[a.slot] = n.slot;
+    if (a.half == n.half && m > 1 && a.w != n.w && orient3d(pu, pv, a.w, n.w) == 0) return false;
+  }
+  for (size_t i = 0; i < m; ++i) {
+    if (!it[i].fwd) continue;
+    const Item& prev = it[(i + m - 1) % m];
+    if (prev.fwd) return false;
+    t.adj[it[i].slot] = prev.slot;
+    t.adj[prev.slot] = it[i].slot;
+  }
+  return true;
+}
+
 // Topology on indices: every undirected edge used once in each direction.
-Topo topology(const std::vector<LFace>& faces) {
+Topo topology(const std::vector<LFace>& faces, const double* V) {
   struct E {
     uint64_t key;  // (lo << 32) | hi
     int32_t slot;  // 3 * face + edge
@@ -151,6 +224,8 @@ Topo topology(const std::vector<LFace>& faces) {
   });
   Topo t;
   t.adj.assign(3 * faces.size(), -1);
+  t.ring.assign(3 * faces.size(), -1);
+  std::vector<std::pair<int32_t, bool>> fan;
   for (size_t i = 0; i < edges.size();) {
     size_t j = i;
     int nf = 0;
@@ -165,6 +240,14 @@ Topo topology(const std::vector<LFace>& faces) {
     if (total == 2 && nf == 1) {
       t.adj[edges[i].slot] = edges[i + 1].slot;
       t.adj[edges[i + 1].slot] = edges[i].slot;
+      t.ring[edges[i].slot] = edges[i + 1].slot;
+      t.ring[edges[i + 1].slot] = edges[i].slot;
+    } else if (total > 2 && nf == total - nf && V) {
+      fan.clear();
+      for (size_t x = i; x < j; ++x) fan.push_back({edges[x].slot, edges[x].fwd});
+      uint64_t key = edges[i].key;
+      if (!pair_fan(V, faces, static_cast<int32_t>(key >> 32), static_cast<int32_t>(key & 0xffffffffu), fan, t))
+        ++t.bad_fans;
     }
     i = j;
   }
@@ -319,7 +402,7 @@ void check_prim(int index, const PrimInput& p, LocalPrim& out) {
                      static_cast<int32_t>(f)});
   }
   if (faces.empty()) throw InputError(who + ": no faces (all degenerate)");
-  Topo t0 = topology(faces);
+  Topo t0 = topology(faces, p.V);
   if (!t0.boundary && t0.unpaired) {
     std::ostringstream s;
     s << who << ": inconsistently oriented, " << t0.unpaired
@@ -340,7 +423,7 @@ void check_prim(int index, const PrimInput& p, LocalPrim& out) {
   if (t0.boundary || faces.size() != before) {
     if (t0.boundary) merge_coincident(p, faces);
     close_t_junctions(p, faces);
-    t = topology(faces);
+    t = topology(faces, p.V);
     out.repaired = true;
   }
   if (t.boundary) {
@@ -354,14 +437,16 @@ void check_prim(int index, const PrimInput& p, LocalPrim& out) {
       << " edges used more often in one direction than the other";
     throw InputError(s.str());
   }
-  if (t.nonmanifold) {
+  if (t.bad_fans) {
     std::ostringstream s;
-    s << who << ": non-manifold, " << t.nonmanifold
-      << " edges used by more than two faces (not supported yet)";
+    s << who << ": self-intersecting, " << t.bad_fans
+      << " non-manifold edges whose faces fold onto each other or do not alternate in orientation";
     throw InputError(s.str());
   }
   out.tris = std::move(faces);
   out.adj = std::move(t.adj);
+  out.ring = std::move(t.ring);
+  out.nonmanifold = t.nonmanifold;
   int vs = volume_sign(p, out.tris);
   if (vs == 0) throw InputError(who + ": zero volume");
   out.inside_out = vs < 0;
@@ -391,6 +476,7 @@ void build_soup(const std::vector<PrimInput>& prims, Soup& soup, int threads) {
     soup.names.push_back(prims[i].name);
     soup.inside_out.push_back(local[i].inside_out);
     soup.dropped_degenerate += local[i].dropped;
+    soup.nonmanifold_edges += local[i].nonmanifold;
   }
   size_t nv = soup.prim_vbegin[n], nt = soup.prim_tbegin[n];
   soup.V.resize(3 * nv);
@@ -398,6 +484,7 @@ void build_soup(const std::vector<PrimInput>& prims, Soup& soup, int threads) {
   soup.tri_prim.resize(nt);
   soup.tri_orig.resize(nt);
   soup.adj.resize(3 * nt);
+  soup.fan_next.resize(3 * nt);
   soup.tri_box.resize(nt);
   soup.plane_id.resize(nt);
   soup.prim_box.resize(n);
@@ -416,6 +503,8 @@ void build_soup(const std::vector<PrimInput>& prims, Soup& soup, int threads) {
         b.add(p.V + 3 * static_cast<int64_t>(f[j]));
         int32_t a = l.adj[3 * k + j];
         soup.adj[3 * t + j] = a < 0 ? -1 : 3 * tb + a;
+        int32_t r = l.ring[3 * k + j];
+        soup.fan_next[3 * t + j] = r < 0 ? -1 : 3 * tb + r;
       }
       soup.tri_prim[t] = static_cast<int32_t>(i);
       soup.plane_id[t] = t;

@@ -57,6 +57,12 @@ struct Soup {
   // adj[3*t + i]: across edge i (= T[3t+i] -> T[3t+(i+1)%3]) the neighbouring triangle's
   // 3*t' + i', or -1 if the edge has no partner (only next to a dropped zero-area triangle).
   std::vector<int32_t> adj;
+  // fan_next[3*t + i]: the next face edge (3*t' + i') around the edge's radially sorted fan
+  // (a cycle through every face on the edge); equals adj on manifold edges. On a non-manifold
+  // edge (more than two faces, Barki §7.1) adj pairs each face with the face across the wedge
+  // of solid behind it, so adjacency stays an involution and the flood fill is unchanged.
+  std::vector<int32_t> fan_next;
+  int64_t nonmanifold_edges = 0;
   // plane_id[t]: the smallest triangle id among the triangles edge-connected to t through
   // exactly coplanar neighbours (they share one supporting plane)
   std::vector<int32_t> plane_id;

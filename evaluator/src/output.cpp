@@ -89,12 +89,15 @@ void assemble_output(const Soup& soup, const PointTable& pts, const std::vector<
     int32_t t = ft.face;
     std::array<std::vector<int32_t>, 3> need = o.need;
     for (int k = 0; k < 3; ++k) {
-      int32_t a = soup.adj[3 * t + k];
-      if (a < 0) continue;
-      int32_t ti = tess_of[a / 3];
-      if (ti < 0) continue;
-      const auto& other = fo[ti].need[a % 3];
-      need[k].insert(need[k].end(), other.begin(), other.end());
+      // every other face around the edge (one on a manifold edge, the whole radial fan on a
+      // non-manifold one), so that all of them keep the same points on it
+      const int32_t s0 = 3 * t + k;
+      for (int32_t a = soup.fan_next[s0]; a >= 0 && a != s0; a = soup.fan_next[a]) {
+        int32_t ti = tess_of[a / 3];
+        if (ti < 0) continue;
+        const auto& other = fo[ti].need[a % 3];
+        need[k].insert(need[k].end(), other.begin(), other.end());
+      }
       sort_unique(need[k]);
     }
     std::vector<int32_t> ess_pts;
