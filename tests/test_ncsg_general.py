@@ -338,3 +338,41 @@ def test_nonmanifold_grid_with_sphere_vs_nef(ev, nef, pattern, sphere, expr):
     vt = signed_volume(theirs.V, theirs.F)
     assert abs(rep.volume - vt) <= REL * abs(vt), (rep.volume, vt)
     assert hausdorff(ours.V, ours.F, theirs.V, theirs.F, n_face_samples=2000) <= 1e-9
+
+
+# ---------------------------------------------------------------- point contacts (vertex on a face)
+def _tetra_touching_top():
+    V = np.array([[0.3, 0.1, 1.0], [0.2, 0.3, 2.0], [0.9, -0.4, 2.1], [-0.5, -0.2, 2.3]])
+    F = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]], dtype=np.int64)
+    if signed_volume(V, F) < 0:
+        F = np.ascontiguousarray(F[:, ::-1])
+    return V, F
+
+
+POINT_TREES = {
+    "A+S": lambda A, S, T: Union(A, S), "A-S": lambda A, S, T: Difference(A, S),
+    "A*S": lambda A, S, T: Intersection(A, S), "A+T": lambda A, S, T: Union(A, T),
+    "T-A": lambda A, S, T: Difference(T, A), "A+S+T": lambda A, S, T: Union(A, S, T),
+    "(A+T)-S": lambda A, S, T: Difference(Union(A, T), S),
+    "~A*T": lambda A, S, T: Intersection(Complement(A), T),
+}
+
+
+@pytest.mark.parametrize("expr", list(POINT_TREES))
+def test_point_contacts_vs_nef(ev, nef, expr):
+    # S: a sphere whose pole vertex lies exactly on the box's face z = -1 (from outside);
+    # T: a tetrahedron with a vertex exactly on the face z = 1
+    A = Primitive("A", *box())
+    V, F = uv_sphere(n=16, m=10, r=0.5)
+    S = Primitive("S", V + np.array([0.1, 0.2, -1.5]), F)
+    T = Primitive("T", *_tetra_touching_top())
+    tree = POINT_TREES[expr](A, S, T)
+    ours = ev.evaluate(tree, threads=2)
+    theirs = nef.evaluate(tree)
+    assert ours.counters["point_contacts"] > 0
+    rep = closed_oriented(ours.V, ours.F)
+    assert ours.unbounded == theirs.unbounded
+    vt = signed_volume(theirs.V, theirs.F)
+    assert abs(rep.volume - vt) <= REL * max(abs(vt), 1e-300) + 1e-15, (rep.volume, vt)
+    if len(theirs.F):
+        assert hausdorff(ours.V, ours.F, theirs.V, theirs.F, n_face_samples=2000) <= 1e-9

@@ -99,8 +99,11 @@ struct OvEnd {
 };
 
 // sA: A's vertices against plane B; sB: B's vertices against plane A.
+// *point (if given) is set when the contact is a single point: the closed triangles meet in
+// exactly one point (the intervals on L touch at an end, or one triangle meets the other's
+// plane at a lone vertex), so the pair contributes no segment to either surface.
 Ov overlap(const double* const A[3], const double* const B[3], const int sA[3], const int sB[3],
-           OvEnd out[2], const char** why) {
+           OvEnd out[2], const char** why, bool* point = nullptr) {
   Iv I1, I2;
   make_iv(sA, true, I1);
   make_iv(sB, false, I2);
@@ -114,10 +117,12 @@ Ov overlap(const double* const A[3], const double* const B[3], const int sA[3], 
   if (c2 < 0) return kOvNone;
   if (c1 == 0 || c2 == 0) {
     *why = "the triangles touch at a single point";
+    if (point) *point = true;
     return kOvTouch;
   }
   if (I1.point || I2.point) {
     *why = "a vertex lies on the other surface";
+    if (point) *point = true;
     return kOvTouch;
   }
   if (I1.edge_in || I2.edge_in) {
@@ -229,8 +234,14 @@ TTResult tri_tri_csg(const Soup& soup, int32_t t1, int32_t t2) {
   }
   OvEnd e[2];
   const char* why = "";
-  Ov ov = overlap(A, B, sA, sB, e, &why);
+  bool point = false;
+  Ov ov = overlap(A, B, sA, sB, e, &why, &point);
   if (ov == kOvNone) return r;
+  if (ov == kOvTouch && point) {
+    r.kind = TTKind::Point;
+    r.why = why;
+    return r;
+  }
   if (ov == kOvTouch) {
     r.kind = TTKind::Degenerate;
     r.why = why;

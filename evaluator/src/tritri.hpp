@@ -35,6 +35,7 @@ bool shared_edge_fold_coplanar(int k, const double* u, const double* v, const do
 enum class TTKind : uint8_t {
   None,        // disjoint (closed sets)
   Segment,     // a proper segment in general position: endpoints strictly inside edges
+  Point,       // not coplanar, the closed triangles meet in exactly one point (no segment)
   Coplanar,    // coplanar and in contact
   Degenerate,  // in contact in a non-generic way (through a vertex, along an edge, touching)
 };
