@@ -156,15 +156,19 @@ TEST(tritri_general_and_degenerate) {
   // coplanar disjoint
   Soup c2 = make_soup({{{0, 0, 0, 1, 0, 0, 0, 1, 0}}, {{2, 2, 0, 3, 2, 0, 2, 3, 0}}});
   CHECK(tri_tri_csg(c2, 0, 1).kind == TTKind::None);
-  // a vertex exactly on the other triangle
+  // a vertex exactly on the other triangle (a point contact: no segment)
   Soup v = make_soup({{{0, 0, 0, 1, 0, 0, 0, 1, 0}}, {{0.25, 0.25, 0, 0.3, 0.2, 1, 0.2, 0.3, 1}}});
-  CHECK(tri_tri_csg(v, 0, 1).kind == TTKind::Degenerate);
+  CHECK(tri_tri_csg(v, 0, 1).kind == TTKind::Point);
+  // a vertex exactly on the other triangle, the triangle crossing its plane there: a curve
+  // through a vertex, still reported
+  Soup vc = make_soup({{{0, 0, 0, 1, 0, 0, 0, 1, 0}}, {{0.25, 0.25, 0, 0.3, 0.2, 1, 0.2, 0.35, -1}}});
+  CHECK(tri_tri_csg(vc, 0, 1).kind == TTKind::Degenerate);
   // sharing an edge position (different primitives), non-coplanar: touch along an edge
   Soup e = make_soup({{{0, 0, 0, 1, 0, 0, 0, 1, 0}}, {{0, 0, 0, 1, 0, 0, 0.3, 0, 1}}});
   CHECK(tri_tri_csg(e, 0, 1).kind == TTKind::Degenerate);
-  // sharing a vertex position only
+  // sharing a vertex position only (a point contact)
   Soup sv = make_soup({{{0, 0, 0, 1, 0, 0, 0, 1, 0}}, {{0, 0, 0, -1, 0, 1, 0, -1, 1}}});
-  CHECK(tri_tri_csg(sv, 0, 1).kind == TTKind::Degenerate);
+  CHECK(tri_tri_csg(sv, 0, 1).kind == TTKind::Point);
   // vertex on the other plane but outside the triangle: no contact
   Soup vo = make_soup({{{0, 0, 0, 1, 0, 0, 0, 1, 0}}, {{3, 3, 0, 3.3, 3.2, 1, 3.2, 3.3, 1}}});
   CHECK(tri_tri_csg(vo, 0, 1).kind == TTKind::None);
