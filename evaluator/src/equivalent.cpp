@@ -3,6 +3,7 @@
 #include <gmpxx.h>
 
 #include <algorithm>
+#include <array>
 
 #include "predicates.hpp"
 #include "validate.hpp"
@@ -128,16 +129,32 @@ void detect_equivalent(const Soup& soup, const std::vector<Bvh>& bvhs, Equivalen
   for (int q = 0; q < n; ++q) m.rep[q] = q;
   std::vector<Box> boxes(n);
   for (int p = 0; p < n; ++p) boxes[p] = prim_tri_box(soup, p);
-  for (int q = 1; q < n; ++q) {
-    for (int p = 0; p < q; ++p) {
-      if (m.rep[p] != p) continue;
-      if (!box_equal(boxes[p], boxes[q])) continue;
-      int s = same_surface(soup, bvhs, p, q);
-      if (s == 0) continue;
-      m.rep[q] = p;
-      m.flip[q] = s < 0;
-      if (s > 0) ++m.equivalent; else ++m.complementary;
-      break;
+  // only primitives with exactly equal boxes can have the same surface: group them by box
+  auto key = [&](int p) {
+    const Box& b = boxes[p];
+    return std::array<double, 6>{b.lo[0], b.lo[1], b.lo[2], b.hi[0], b.hi[1], b.hi[2]};
+  };
+  std::vector<int32_t> order(n);
+  for (int p = 0; p < n; ++p) order[p] = p;
+  std::sort(order.begin(), order.end(), [&](int32_t a, int32_t b) {
+    auto ka = key(a), kb = key(b);
+    return ka != kb ? ka < kb : a < b;
+  });
+  for (int i = 0, j; i < n; i = j) {
+    j = i + 1;
+    while (j < n && box_equal(boxes[order[i]], boxes[order[j]])) ++j;
+    for (int y = i + 1; y < j; ++y) {
+      int32_t q = order[y];
+      for (int x = i; x < y; ++x) {
+        int32_t p = order[x];
+        if (m.rep[p] != p) continue;
+        int s = same_surface(soup, bvhs, p, q);
+        if (s == 0) continue;
+        m.rep[q] = p;
+        m.flip[q] = s < 0;
+        if (s > 0) ++m.equivalent; else ++m.complementary;
+        break;
+      }
     }
   }
 }
