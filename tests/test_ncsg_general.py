@@ -376,3 +376,39 @@ def test_point_contacts_vs_nef(ev, nef, expr):
     assert abs(rep.volume - vt) <= REL * max(abs(vt), 1e-300) + 1e-15, (rep.volume, vt)
     if len(theirs.F):
         assert hausdorff(ours.V, ours.F, theirs.V, theirs.F, n_face_samples=2000) <= 1e-9
+
+
+# ---------------------------------------------------------------- equivalent non-manifold grids
+def _split_centroids(V, F):
+    """Every triangle split into three around its (rounded) centroid; exact for axis-aligned
+    faces (the constant coordinate stays exact, the centroid stays inside)."""
+    V = np.asarray(V, np.float64)
+    C = V[F].mean(axis=1)
+    ids = len(V) + np.arange(len(F))
+    G = np.concatenate([np.stack([F[:, 0], F[:, 1], ids], 1), np.stack([F[:, 1], F[:, 2], ids], 1),
+                        np.stack([F[:, 2], F[:, 0], ids], 1)])
+    return np.vstack([V, C]), G.astype(np.int64)
+
+
+@pytest.mark.parametrize("pattern", ["checker", "edge", "vertex"])
+def test_equivalent_grids_via_harness(ev, pattern):
+    from cases.cube_grid import occupancy, voxel_boundary
+    occ = occupancy(3, 3, 2 if pattern == "vertex" else 1, pattern)
+    V, F = voxel_boundary(occ)
+    G = Primitive("grid", V, F)
+    for W, H in (_split_centroids(V, F), (V.copy(), np.ascontiguousarray(np.roll(F, 1, axis=1)))):
+        C = Primitive("copy", W, H)
+        vol = float(occ.sum())
+        for tree, want, unb in ((Union(G, C), vol, False), (Intersection(G, C), vol, False),
+                                (Difference(G, C), 0.0, False), (Union(G, Complement(C)), 0.0, True),
+                                (Intersection(G, Complement(C)), 0.0, False)):
+            res = ev.evaluate(tree, threads=2)
+            assert res.counters["equivalent_operands"] == 1
+            rep = closed_oriented(res.V, res.F)
+            assert res.unbounded == unb
+            assert rep.volume == pytest.approx(want, rel=1e-12, abs=1e-12)
+        # the copy reversed: complementary operands
+        R = Primitive("reversed", W, np.ascontiguousarray(H[:, ::-1]))
+        res = ev.evaluate(Union(G, R), threads=2)
+        assert res.counters["complementary_operands"] == 1
+        assert res.unbounded and len(res.F) == 0
