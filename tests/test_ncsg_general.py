@@ -265,6 +265,9 @@ SMALL = [
     "complementary:model=spot", "complementary:model=cheburashka,op=intersection",
     "pair:a=spot,b=homer", "opened:model=spot", "zero_area:model=spot",
     "rotated_copy:model=spot", "hollow_sphere", "disjoint",
+    "pair:a=fandisk,b=cheburashka,op=difference", "pair:a=spot,b=spot,op=union",
+    "files:tree=(/work/shared/models/spot.obj + /work/shared/models/homer.obj)"
+    " * /work/shared/models/spot.obj",
     "cube_grid", "cube_grid:pattern=edge", "cube_grid:pattern=vertex,nz=2",
     "cube_grid:op=intersection,shift=0", "cube_grid:op=union,shift=0",
     "cube_grid:op=difference,shift=0", "cube_grid:op=union,shift=0,flip=1",
@@ -412,3 +415,14 @@ def test_equivalent_grids_via_harness(ev, pattern):
         res = ev.evaluate(Union(G, R), threads=2)
         assert res.counters["complementary_operands"] == 1
         assert res.unbounded and len(res.F) == 0
+
+
+def test_threads_bit_identical_general(ev):
+    from cases.cube_grid import occupancy, voxel_boundary
+    G = Primitive("grid", *voxel_boundary(occupancy(3, 3, 1, "checker")))
+    S = Primitive("S", *uv_sphere(n=20, m=12, r=0.4123, c=(1.03, 0.97, 0.5)))
+    A, B = Primitive("A", *box()), Primitive("B", *box_fan())
+    T = Primitive("T", *_tetra_touching_top())
+    for tree in (Difference(G, S), Union(Intersection(A, B), T)):
+        r1, r2 = ev.evaluate(tree, threads=1), ev.evaluate(tree, threads=2)
+        assert np.array_equal(r1.V, r2.V) and np.array_equal(r1.F, r2.F)
