@@ -426,3 +426,47 @@ def test_threads_bit_identical_general(ev):
     for tree in (Difference(G, S), Union(Intersection(A, B), T)):
         r1, r2 = ev.evaluate(tree, threads=1), ev.evaluate(tree, threads=2)
         assert np.array_equal(r1.V, r2.V) and np.array_equal(r1.F, r2.F)
+
+
+# ---------------------------------------------------------------- edge contacts (an edge on a face)
+def _tet(P):
+    V = np.array(P, np.float64)
+    F = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]], dtype=np.int64)
+    return (V, F) if signed_volume(V, F) > 0 else (V, np.ascontiguousarray(F[:, ::-1]))
+
+
+EDGE_TETS = {  # a tetrahedron with an edge lying exactly in the box's top face z = 1
+    "above": [[0.3, 0.1, 1.0], [-0.2, 0.4, 1.0], [0.1, 0.2, 1.7], [0.5, 0.6, 1.9]],
+    "inside": [[0.3, 0.1, 1.0], [-0.2, 0.4, 1.0], [0.1, 0.2, 0.3], [0.5, 0.6, 0.1]],
+    "across_diagonal": [[0.6, -0.3, 1.0], [-0.5, 0.4, 1.0], [0.1, 0.2, 1.7], [0.5, 0.6, 1.9]],
+    "to_box_edge": [[0.3, 0.1, 1.0], [1.0, 0.4, 1.0], [0.1, 0.2, 1.7], [0.5, 0.6, 1.9]],
+}
+
+
+@pytest.mark.parametrize("kind", list(EDGE_TETS))
+@pytest.mark.parametrize("expr", ["A+T", "A-T", "T-A", "A*T", "~A+T"])
+def test_edge_contacts_vs_nef(ev, nef, kind, expr):
+    A = Primitive("A", *box())
+    T = Primitive("T", *_tet(EDGE_TETS[kind]))
+    tree = {"A+T": Union(A, T), "A-T": Difference(A, T), "T-A": Difference(T, A),
+            "A*T": Intersection(A, T), "~A+T": Union(Complement(A), T)}[expr]
+    ours = ev.evaluate(tree, threads=2)
+    theirs = nef.evaluate(tree)
+    assert ours.counters["edge_contacts"] > 0
+    rep = closed_oriented(ours.V, ours.F)
+    assert ours.unbounded == theirs.unbounded
+    vt = signed_volume(theirs.V, theirs.F)
+    assert abs(rep.volume - vt) <= REL * max(abs(vt), 1e-12), (rep.volume, vt)
+    if len(theirs.F) and len(ours.F):
+        assert hausdorff(ours.V, ours.F, theirs.V, theirs.F, n_face_samples=2000) <= 1e-9
+    else:
+        assert len(ours.F) == len(theirs.F) == 0
+
+
+def test_edge_crossing_still_reported(ev):
+    # the tetrahedron's edge lies in the face but its faces go to both sides: a curve along an
+    # edge, still reported rather than guessed
+    A = Primitive("A", *box())
+    T = Primitive("T", *_tet([[0.3, 0.1, 1.0], [-0.2, 0.4, 1.0], [0.1, 0.2, 1.7], [0.5, 0.6, 0.3]]))
+    with pytest.raises(ValueError, match="not supported yet"):
+        ev.evaluate(Union(A, T))

@@ -61,7 +61,10 @@ void compute_intersections(const Soup& soup, const std::vector<std::pair<int32_t
     }
   }
   stats.intersecting_pairs = static_cast<int64_t>(out.segs.size());
-  for (const TTResult& r : res) stats.point_contacts += r.kind == TTKind::Point;
+  for (const TTResult& r : res) {
+    stats.point_contacts += r.kind == TTKind::Point;
+    stats.edge_contacts += r.kind == TTKind::EdgeTouch;
+  }
   std::sort(ends.begin(), ends.end(), [](const EndRef& x, const EndRef& y) {
     return x.key == y.key ? x.slot < y.slot : x.key < y.key;
   });

@@ -39,6 +39,7 @@ struct IntersectStats {
   int64_t intersected_faces = 0;
   int64_t crossings = 0;
   int64_t point_contacts = 0;  // non-coplanar pairs meeting in a single point (no segment)
+  int64_t edge_contacts = 0;   // non-coplanar pairs touching along an edge (no segment)
 };
 
 void compute_intersections(const Soup& soup, const std::vector<std::pair<int32_t, int32_t>>& pairs,

@@ -195,6 +195,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   C("intersection_points", pts.size() - pts.n_input());
   C("crossing_points", ist.crossings);
   C("point_contacts", ist.point_contacts);
+  C("edge_contacts", ist.edge_contacts);
   C("sub_triangles", subtris);
   C("inter_primitive_groups", cst.inter_groups);
   C("primitives_without_overlap", cst.inactive_prims);

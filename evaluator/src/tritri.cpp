@@ -156,6 +156,43 @@ bool all_same_strict(const int s[3]) {
   return (s[0] > 0 && s[1] > 0 && s[2] > 0) || (s[0] < 0 && s[1] < 0 && s[2] < 0);
 }
 
+int zeros(const int s[3]) { return (s[0] == 0) + (s[1] == 0) + (s[2] == 0); }
+
+// Triangle x (corners ix, X) has an edge in the plane of triangle y (corners Y) and y has no
+// vertex on x's plane: the contact is (part of) that edge. The surfaces only touch there
+// (no label changes on either side) iff every face around the edge in x's primitive has its
+// third vertex strictly on the same side of y's plane: x's surface is then locally on one
+// side of y's plane, and y's plane (y's surface near the contact, or, where the contact
+// reaches y's boundary, a pair handled on its own) is on one side of it.
+bool edge_fan_one_side(const Soup& soup, int32_t x, const int32_t* ix, const int sX[3],
+                       const double* const Y[3]) {
+  int k = -1;
+  for (int i = 0; i < 3; ++i)
+    if (sX[i] == 0 && sX[(i + 1) % 3] == 0) k = i;
+  if (k < 0) return false;
+  int s3 = sX[(k + 2) % 3];
+  if (s3 == 0) return false;
+  int32_t s0 = 3 * x + k;
+  if (static_cast<size_t>(s0) >= soup.fan_next.size()) return false;
+  int n = 0;
+  for (int32_t e = soup.fan_next[s0]; e != s0; e = soup.fan_next[e]) {
+    if (e < 0) return false;
+    int32_t w = soup.T[3 * (e / 3) + (e % 3 + 2) % 3];
+    if (orient3d(Y[0], Y[1], Y[2], soup.vp(w)) != s3) return false;
+    if (++n > 1 << 20) return false;
+  }
+  return n > 0;
+}
+
+bool edge_touch_only(const Soup& soup, int32_t t1, int32_t t2, const int32_t* ia, const int32_t* ib,
+                     const double* const A[3], const double* const B[3], const int sA[3],
+                     const int sB[3]) {
+  int za = zeros(sA), zb = zeros(sB);
+  if (za == 2 && zb == 0) return edge_fan_one_side(soup, t1, ia, sA, B);
+  if (zb == 2 && za == 0) return edge_fan_one_side(soup, t2, ib, sB, A);
+  return false;
+}
+
 }  // namespace
 
 bool tri_tri_intersect_closed(const double* a0, const double* a1, const double* a2,
@@ -240,6 +277,11 @@ TTResult tri_tri_csg(const Soup& soup, int32_t t1, int32_t t2) {
   if (ov == kOvTouch && point) {
     r.kind = TTKind::Point;
     r.why = why;
+    return r;
+  }
+  if (ov == kOvTouch && edge_touch_only(soup, t1, t2, ia, ib, A, B, sA, sB)) {
+    r.kind = TTKind::EdgeTouch;
+    r.why = "the triangles touch along an edge";
     return r;
   }
   if (ov == kOvTouch) {

@@ -36,6 +36,8 @@ enum class TTKind : uint8_t {
   None,        // disjoint (closed sets)
   Segment,     // a proper segment in general position: endpoints strictly inside edges
   Point,       // not coplanar, the closed triangles meet in exactly one point (no segment)
+  EdgeTouch,   // not coplanar, an edge of one lies in the other's plane, and the surfaces
+               // only touch there (all faces around that edge on one side): no segment
   Coplanar,    // coplanar and in contact
   Degenerate,  // in contact in a non-generic way (through a vertex, along an edge, touching)
 };
