@@ -470,3 +470,50 @@ def test_edge_crossing_still_reported(ev):
     T = Primitive("T", *_tet([[0.3, 0.1, 1.0], [-0.2, 0.4, 1.0], [0.1, 0.2, 1.7], [0.5, 0.6, 0.3]]))
     with pytest.raises(ValueError, match="not supported yet"):
         ev.evaluate(Union(A, T))
+
+
+# ---------------------------------------------------------------- boxes touching along an edge / at a corner
+TOUCHING_BOXES = {
+    "edge": lambda: box((1, 1, 0), (2, 2, 1)),
+    "part_of_edge": lambda: box((1, 1, 0.5), (2, 2, 1.5)),
+    "edge_fan_triangulated": lambda: box_fan((1, 1, 0.25), (2, 2, 0.75)),
+    "edge_other_diagonals": lambda: box((1, 1, 0), (2, 2, 1), diag=1),
+    "corner": lambda: box((1, 1, 1), (2, 2, 2)),
+}
+
+
+@pytest.mark.parametrize("kind", list(TOUCHING_BOXES))
+@pytest.mark.parametrize("expr", ["A+B", "A-B", "A*B", "~A+B", "B-A"])
+def test_boxes_touching_along_edge_or_corner(ev, nef, kind, expr):
+    A = Primitive("A", *box((0, 0, 0), (1, 1, 1)))
+    B = Primitive("B", *TOUCHING_BOXES[kind]())
+    tree = {"A+B": Union(A, B), "A-B": Difference(A, B), "A*B": Intersection(A, B),
+            "~A+B": Union(Complement(A), B), "B-A": Difference(B, A)}[expr]
+    ours = ev.evaluate(tree, threads=2)
+    theirs = nef.evaluate(tree)
+    rep = closed_oriented(ours.V, ours.F)
+    assert ours.unbounded == theirs.unbounded
+    vt = signed_volume(theirs.V, theirs.F)
+    assert abs(rep.volume - vt) <= REL * max(abs(vt), 1e-12), (rep.volume, vt)
+    # analytic: the boxes' interiors are disjoint
+    vb = abs(signed_volume(B.V, B.F))
+    want = {"A+B": 1 + vb, "A-B": 1.0, "A*B": 0.0, "~A+B": -1.0, "B-A": vb}[expr]
+    assert rep.volume == pytest.approx(want, rel=1e-12, abs=1e-12)
+
+
+def test_separate_checker_cubes_union_is_the_grid(ev):
+    from cases.cube_grid import occupancy
+    occ = occupancy(3, 3, 1, "checker")
+    cubes = [Primitive(f"c{i}{j}{k}", *box((i, j, k), (i + 1, j + 1, k + 1)))
+             for i, j, k in zip(*np.nonzero(occ))]
+    res = ev.evaluate(Union(*cubes), threads=2)
+    rep = closed_oriented(res.V, res.F)
+    assert rep.volume == pytest.approx(float(occ.sum()), rel=1e-12)
+    assert res.counters["edge_contacts"] > 0
+
+
+def test_boxes_sharing_a_face_still_reported(ev):
+    A = Primitive("A", *box((0, 0, 0), (1, 1, 1)))
+    B = Primitive("B", *box((1, 0, 0), (2, 1, 1)))
+    with pytest.raises(ValueError, match="not supported yet"):
+        ev.evaluate(Union(A, B))

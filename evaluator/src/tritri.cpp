@@ -1,6 +1,8 @@
 #include "tritri.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <vector>
 
 #include "predicates.hpp"
 
@@ -184,12 +186,124 @@ bool edge_fan_one_side(const Soup& soup, int32_t x, const int32_t* ix, const int
   return n > 0;
 }
 
+// Edge k1 of triangle t1 and edge k2 of triangle t2 (different primitives) lie on one line
+// and overlap in a segment. The surfaces only touch along it iff, with the faces of both fans
+// sorted radially about the line (exactly, as in mesh.cpp's pair_fan), no two directions
+// coincide and each primitive's faces are consecutive: then each surface lies, near the
+// line, inside one wedge of the other.
+bool collinear_fans_touch(const Soup& soup, int32_t t1, int k1, int32_t t2, int k2) {
+  const double* pu = soup.vp(soup.T[3 * t1 + k1]);
+  const double* pv = soup.vp(soup.T[3 * t1 + (k1 + 1) % 3]);
+  struct Item {
+    int prim, half;
+    const double* w;
+  };
+  std::vector<Item> it;
+  for (int side = 0; side < 2; ++side) {
+    int32_t s0 = side == 0 ? 3 * t1 + k1 : 3 * t2 + k2;
+    if (static_cast<size_t>(s0) >= soup.fan_next.size()) return false;
+    int32_t e = s0;
+    int n = 0;
+    do {
+      if (e < 0 || ++n > 1 << 20) return false;
+      it.push_back({side, 0, soup.vp(soup.T[3 * (e / 3) + (e % 3 + 2) % 3])});
+      e = soup.fan_next[e];
+    } while (e != s0);
+  }
+  const double* w0 = it[0].w;
+  int k0 = dominant_axis(pu, pv, w0);
+  int s0 = orient2d_axis(k0, pu, pv, w0);
+  if (s0 == 0) return false;
+  for (Item& x : it) {
+    int o = orient3d(pu, pv, w0, x.w);
+    if (o != 0) x.half = o > 0 ? 0 : 1;
+    else {
+      int q = orient2d_axis(k0, pu, pv, x.w) * s0;
+      if (q == 0) return false;
+      x.half = q > 0 ? 0 : 1;
+    }
+  }
+  bool tie = false;
+  std::sort(it.begin(), it.end(), [&](const Item& a, const Item& b) {
+    if (a.half != b.half) return a.half < b.half;
+    if (a.w == b.w) return a.prim < b.prim;
+    int o = orient3d(pu, pv, a.w, b.w);
+    if (o != 0) return o > 0;
+    return a.prim < b.prim;
+  });
+  size_t m = it.size();
+  int runs = 0;
+  for (size_t i = 0; i < m; ++i) {
+    const Item& a = it[i];
+    const Item& b = it[(i + 1) % m];
+    if (a.half == b.half && (a.w == b.w || orient3d(pu, pv, a.w, b.w) == 0)) tie = true;
+    if (a.prim != b.prim) ++runs;
+  }
+  return !tie && runs == 2;
+}
+
+// The edge of triangle t (signs s of its corners against the other plane) lying in the other
+// plane, or -1.
+int edge_in_plane(const int s[3]) {
+  for (int i = 0; i < 3; ++i)
+    if (s[i] == 0 && s[(i + 1) % 3] == 0 && s[(i + 2) % 3] != 0) return i;
+  return -1;
+}
+
 bool edge_touch_only(const Soup& soup, int32_t t1, int32_t t2, const int32_t* ia, const int32_t* ib,
                      const double* const A[3], const double* const B[3], const int sA[3],
                      const int sB[3]) {
   int za = zeros(sA), zb = zeros(sB);
   if (za == 2 && zb == 0) return edge_fan_one_side(soup, t1, ia, sA, B);
   if (zb == 2 && za == 0) return edge_fan_one_side(soup, t2, ib, sB, A);
+  if (za == 2 && zb == 2) {
+    // both edges on the line of the two planes, overlapping in a segment (point contacts
+    // were decided before)
+    int k1 = edge_in_plane(sA), k2 = edge_in_plane(sB);
+    if (k1 < 0 || k2 < 0) return false;
+    return collinear_fans_touch(soup, t1, k1, t2, k2);
+  }
+  return false;
+}
+
+// Coplanar triangles in contact: do their interiors overlap? (Separating axes: closed convex
+// polygons with disjoint interiors are separated by the line of an edge of one of them.)
+bool coplanar_interiors_overlap(int k, const double* const A[3], const double* const B[3]) {
+  for (int side = 0; side < 2; ++side) {
+    const double* const* P = side == 0 ? A : B;
+    const double* const* Q = side == 0 ? B : A;
+    int sp = orient2d_axis(k, P[0], P[1], P[2]);
+    for (int i = 0; i < 3; ++i) {
+      bool sep = true;
+      for (int j = 0; j < 3 && sep; ++j)
+        if (orient2d_axis(k, P[i], P[(i + 1) % 3], Q[j]) * sp > 0) sep = false;
+      if (sep) return false;
+    }
+  }
+  return true;
+}
+
+// Coplanar triangles touching without overlapping interiors: along a segment (an edge of each
+// on one line, overlapping in more than a point; returns those edges) or at a point (false).
+bool coplanar_contact_edges(int k, const double* const A[3], const double* const B[3], int& ka,
+                            int& kb) {
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      const double *a0 = A[i], *a1 = A[(i + 1) % 3], *b0 = B[j], *b1 = B[(j + 1) % 3];
+      if (orient2d_axis(k, a0, a1, b0) != 0 || orient2d_axis(k, a0, a1, b1) != 0) continue;
+      // collinear: overlap in more than a point? compare along the dominant coordinate of the
+      // line (exact comparisons of input coordinates)
+      int i2 = (k + 1) % 3, j2 = (k + 2) % 3;
+      int c = std::fabs(a1[i2] - a0[i2]) >= std::fabs(a1[j2] - a0[j2]) ? i2 : j2;
+      if (a0[c] == a1[c]) c = c == i2 ? j2 : i2;
+      double alo = std::min(a0[c], a1[c]), ahi = std::max(a0[c], a1[c]);
+      double blo = std::min(b0[c], b1[c]), bhi = std::max(b0[c], b1[c]);
+      if (std::max(alo, blo) < std::min(ahi, bhi)) {
+        ka = i;
+        kb = j;
+        return true;
+      }
+    }
   return false;
 }
 
@@ -263,7 +377,24 @@ TTResult tri_tri_csg(const Soup& soup, int32_t t1, int32_t t2) {
   plane_signs(A, B, sB);
   if (all_same_strict(sB)) return r;
   if (sB[0] == 0 && sB[1] == 0 && sB[2] == 0) {
-    if (tri_tri_2d(dominant_axis(A[0], A[1], A[2]), A, B)) {
+    int k = dominant_axis(A[0], A[1], A[2]);
+    if (tri_tri_2d(k, A, B)) {
+      if (!coplanar_interiors_overlap(k, A, B)) {
+        int ka, kb;
+        if (!coplanar_contact_edges(k, A, B, ka, kb)) {
+          r.kind = TTKind::Point;
+          r.why = "coplanar faces touching at a point";
+          return r;
+        }
+        if (collinear_fans_touch(soup, t1, ka, t2, kb)) {
+          r.kind = TTKind::EdgeTouch;
+          r.why = "coplanar faces touching along an edge";
+          return r;
+        }
+        r.kind = TTKind::Degenerate;
+        r.why = "coplanar faces meeting along an edge, the surfaces crossing there";
+        return r;
+      }
       r.kind = TTKind::Coplanar;
       r.why = "coplanar overlapping faces";
     }
