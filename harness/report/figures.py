@@ -128,10 +128,8 @@ def _grouped_bars(ctx: Context, out_dir: Path, name: str, key: str, ylabel: str,
                         va="bottom", fontsize=7, color=color_of(col), fontweight="bold")
         all_vals += med
         if med:
-            ax.bar(pos, med, width, yerr=[lo, hi], color=color_of(col), label=col, capsize=2,
+            ax.bar(pos, med, width, yerr=[lo, hi], color=color_of(col), capsize=2,
                    edgecolor="black", linewidth=0.4)
-        else:
-            ax.bar([], [], width, color=color_of(col), label=col)
     if _spans_decades(all_vals):
         ax.set_yscale("log")
     ax.set_xticks(x)
@@ -139,7 +137,10 @@ def _grouped_bars(ctx: Context, out_dir: Path, name: str, key: str, ylabel: str,
     ax.set_ylabel(ylabel)
     ax.set_title(title)
     ax.grid(True, axis="y", which="both", alpha=0.3)
-    ax.legend(fontsize=8, ncol=min(3, len(cols)))
+    # Proxy handles: an evaluator with no bar (every repeat failed) keeps its colour too.
+    from matplotlib.patches import Patch
+    ax.legend(handles=[Patch(facecolor=color_of(c), edgecolor="black", linewidth=0.4, label=c)
+                       for c in cols], fontsize=8, ncol=min(3, len(cols)))
     png, pdf = _save(fig, out_dir, name)
     return Figure(name, title, caption, png, pdf)
 
