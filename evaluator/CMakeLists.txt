@@ -19,6 +19,7 @@ set(NCSG_SOURCES
   src/classify.cpp
   src/output.cpp
   src/ncsg.cpp
+  src/trim.cpp
 )
 
 add_library(ncsg_core STATIC ${NCSG_SOURCES})

@@ -164,7 +164,7 @@ class PrimClassifier {
     std::vector<int32_t> S;
     // (the atom ids of intersected faces themselves are unused: their sub-triangles are atoms)
     for (int32_t i = 0; i < nf_; ++i)
-      if (atom_base_[i] >= 0) group_of_[i] = kUnusedAtom;
+      if (atom_base_[i] >= 0 || (*in_.dead)[tb_ + i]) group_of_[i] = kUnusedAtom;
     for (int32_t seed = 0; seed < natoms_; ++seed) {
       if (group_of_[seed] >= 0 || group_of_[seed] == kUnusedAtom) continue;
       LoosePoint o;
@@ -196,7 +196,10 @@ class PrimClassifier {
     // write the decisions
     for (int32_t i = 0; i < nf_; ++i) {
       int32_t t = tb_ + i;
-      if (atom_base_[i] < 0) {
+      if (atom_base_[i] < 0 && (*in_.dead)[t]) {
+        out_.face_decision[t] = kDiscard;
+        ++st_.faces_trimmed_early;
+      } else if (atom_base_[i] < 0) {
         int8_t d = groups_[group_of_[i]].dec;
         out_.face_decision[t] = d;
         if (d == kDiscard) ++st_.faces_trimmed_early;
@@ -311,6 +314,7 @@ class PrimClassifier {
       int32_t a = soup_.adj[3 * t + k];
       if (a < 0) return;
       int32_t t2 = a / 3, k2 = a % 3, i2 = t2 - tb_;
+      if ((*in_.dead)[t2]) return;  // trimmed: labels are not tracked there
       if (atom_base_[i2] < 0) {
         emit(i2, -1);
         return;

@@ -31,6 +31,7 @@ struct ClassifyInput {
   const std::vector<int32_t>* nb_list;
   const std::vector<int32_t>* tess_of;    // per triangle: index into tess, or -1
   const std::vector<FaceTess>* tess;
+  const std::vector<uint8_t>* dead;       // per triangle: discarded whole (trim.hpp), not flooded
 };
 
 struct ClassifyOutput {

@@ -20,6 +20,7 @@ bool CsgTree::node_value(int32_t n, int32_t count, bool first) const {
 void CsgTree::build(const std::vector<std::pair<int32_t, int64_t>>& ops, int n_prims,
                     const std::vector<uint8_t>& inside_out) {
   nodes_.clear();
+  sub_lo_.clear();
   prim_leaves_.assign(n_prims, {});
   leaf_far_.assign(inside_out.begin(), inside_out.end());
   std::vector<int32_t> stack;
@@ -31,6 +32,8 @@ void CsgTree::build(const std::vector<std::pair<int32_t, int64_t>>& ops, int n_p
       node.prim = static_cast<int32_t>(arg);
       prim_leaves_[arg].push_back(id);
       nodes_.push_back(node);
+      sub_lo_.resize(nodes_.size(), -1);
+      sub_lo_[id] = id;
       stack.push_back(id);
       continue;
     }
@@ -42,6 +45,8 @@ void CsgTree::build(const std::vector<std::pair<int32_t, int64_t>>& ops, int n_p
       throw InputError("CSG tree: operation with a wrong number of operands");
     node.nchild = static_cast<int32_t>(k);
     nodes_.push_back(node);
+    sub_lo_.resize(nodes_.size(), -1);
+    sub_lo_[id] = sub_lo_[stack[stack.size() - k]];
     for (int64_t i = 0; i < k; ++i) {
       int32_t c = stack[stack.size() - k + i];
       nodes_[c].parent = id;
@@ -68,6 +73,39 @@ void CsgTree::build(const std::vector<std::pair<int32_t, int64_t>>& ops, int n_p
       else far_count_[x.parent] += far_[i];
     }
   }
+}
+
+int32_t CsgTree::forced_ancestor(int32_t prim, bool enclosed) const {
+  if (prim_leaves_[prim].size() != 1) return -1;
+  int32_t n = prim_leaves_[prim][0];
+  bool v = enclosed != static_cast<bool>(leaf_far_[prim]);
+  int32_t top = -1;
+  while (nodes_[n].parent >= 0) {
+    const CsgNode& c = nodes_[n];
+    int32_t p = c.parent;
+    bool forced;
+    switch (nodes_[p].op) {
+      case CsgOp::Union: forced = v; break;                     // a true operand: true
+      case CsgOp::Intersection: forced = !v; v = false; break;  // a false operand: false
+      case CsgOp::Difference:
+        forced = c.first_child ? !v : v;  // first false, or a subtracted one true: false
+        v = false;
+        break;
+      case CsgOp::Complement: forced = true; v = !v; break;
+      default: forced = false;
+    }
+    if (!forced) break;
+    top = p;
+    n = p;
+  }
+  return top;
+}
+
+bool CsgTree::leaves_under(int32_t prim, int32_t node) const {
+  if (node < 0 || prim_leaves_[prim].empty()) return false;
+  for (int32_t l : prim_leaves_[prim])
+    if (l < sub_lo_[node] || l > node) return false;
+  return true;
 }
 
 namespace {

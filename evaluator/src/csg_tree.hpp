@@ -40,6 +40,14 @@ class CsgTree {
   const std::vector<int32_t>& leaves_of(int32_t prim) const { return prim_leaves_[prim]; }
   bool uses(int32_t prim) const { return !prim_leaves_[prim].empty(); }
 
+  // Trimming (Sheng §6.1): the highest node whose value is fixed when primitive `prim` (used at
+  // exactly one leaf) encloses (`enclosed`) or does not enclose the point; -1 if not even its
+  // parent is fixed (or prim has several leaves). Every primitive all of whose leaves lie in
+  // that node's subtree is irrelevant wherever prim's label is that value.
+  int32_t forced_ancestor(int32_t prim, bool enclosed) const;
+  // all leaves of prim lie in the subtree of node (postfix range [lo, node])
+  bool leaves_under(int32_t prim, int32_t node) const;
+
  private:
   std::vector<CsgNode> nodes_;
   std::vector<uint8_t> far_;          // node value with every leaf far
@@ -48,6 +56,7 @@ class CsgTree {
   std::vector<std::vector<int32_t>> prim_leaves_;
   std::vector<uint8_t> leaf_far_;     // per primitive
   int32_t root_ = -1;
+  std::vector<int32_t> sub_lo_;       // postfix: the subtree of node i is [sub_lo_[i], i]
   bool node_value(int32_t n, int32_t count, bool first) const;
 };
 

@@ -20,7 +20,7 @@ std::string face_of(const Soup& s, int32_t t) {
 
 void compute_intersections(const Soup& soup, const std::vector<std::pair<int32_t, int32_t>>& pairs,
                            PointTable& pts, Intersections& out, IntersectStats& stats,
-                           int threads) {
+                           int threads, const std::vector<uint8_t>* trimmed) {
   const int32_t nt = soup.n_tris();
   stats.candidate_pairs = static_cast<int64_t>(pairs.size());
   std::vector<TTResult> res(pairs.size());
@@ -82,7 +82,10 @@ void compute_intersections(const Soup& soup, const std::vector<std::pair<int32_t
       const int32_t* v = soup.tv(t);
       for (int i = 0; i < 3; ++i) {
         int32_t a = v[i], b = v[(i + 1) % 3];
-        if (std::min(a, b) == k.a && std::max(a, b) == k.b) return soup.adj[3 * t + i] < 0;
+        if (std::min(a, b) == k.a && std::max(a, b) == k.b) {
+          int32_t o = soup.adj[3 * t + i];  // (or its pair with k.c was trimmed: trim.hpp)
+          return o < 0 || (trimmed && (*trimmed)[o / 3] && (*trimmed)[k.c]);
+        }
       }
     }
     return false;
@@ -182,6 +185,9 @@ void compute_intersections(const Soup& soup, const std::vector<std::pair<int32_t
     j = i;
     while (j < cr.size() && cr[j].key == cr[i].key) ++j;
     if (j - i != 3) {
+      const PointKey& k = cr[i].key;  // (found on one face only: the other two trimmed, trim.hpp)
+      int32_t f = cr[i].face, o1 = k.a == f ? k.b : k.a, o2 = k.c == f ? k.b : k.c;
+      if (j - i == 1 && trimmed && (*trimmed)[o1] && (*trimmed)[o2] && !(*trimmed)[f]) continue;
       std::ostringstream s;
       s << "inconsistent intersection: the crossing of the planes of " << face_of(soup, cr[i].key.a)
         << ", " << face_of(soup, cr[i].key.b) << " and " << face_of(soup, cr[i].key.c)

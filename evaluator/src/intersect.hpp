@@ -42,6 +42,6 @@ struct IntersectStats {
 
 void compute_intersections(const Soup& soup, const std::vector<std::pair<int32_t, int32_t>>& pairs,
                            PointTable& pts, Intersections& out, IntersectStats& stats,
-                           int threads);
+                           int threads, const std::vector<uint8_t>* trimmed = nullptr);
 
 }  // namespace ncsg

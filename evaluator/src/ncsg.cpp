@@ -14,6 +14,7 @@
 #include "pipeline.hpp"
 #include "predicates.hpp"
 #include "tessellate.hpp"
+#include "trim.hpp"
 #include "validate.hpp"
 
 namespace ncsg {
@@ -37,13 +38,19 @@ class Clock {
 };
 
 void tessellate_intersected(const Soup& soup, const PointTable& pts, const Intersections& isx,
+                            const std::vector<uint8_t>& dead,
                             std::vector<int32_t>& tess_of, std::vector<FaceTess>& tess,
                             int threads) {
   tess_of.assign(soup.n_tris(), -1);
-  tess.assign(isx.intersected.size(), FaceTess());
-  for (size_t i = 0; i < isx.intersected.size(); ++i) tess_of[isx.intersected[i]] = static_cast<int32_t>(i);
+  // dead faces (trim.hpp) are discarded whole: not tessellated
+  std::vector<int32_t> faces;
+  faces.reserve(isx.intersected.size());
+  for (int32_t t : isx.intersected)
+    if (!dead[t]) faces.push_back(t);
+  tess.assign(faces.size(), FaceTess());
+  for (size_t i = 0; i < faces.size(); ++i) tess_of[faces[i]] = static_cast<int32_t>(i);
   parallel_for(static_cast<int64_t>(tess.size()), threads, [&](int64_t fi) {
-    int32_t t = isx.intersected[fi];
+    int32_t t = faces[fi];
     FaceTess& ft = tess[fi];
     ft.face = t;
     const int32_t* c = soup.tv(t);
@@ -141,11 +148,20 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   R.phases.push_back({"octree", clk.lap()});
   note_exact("octree");
 
+  // trim (Sheng §6.1): dead triangles, pairs of two dead triangles dropped
+  std::vector<uint8_t> dead;
+  TrimStats tst;
+  int64_t all_pairs = static_cast<int64_t>(pairs.size());
+  if (opt.trim) trim_candidate_pairs(soup, tree, bvhs, nb_begin, nb_list, pairs, dead, tst, threads);
+  else dead.assign(soup.n_tris(), 0);
+  R.phases.push_back({"trim", clk.lap()});
+  note_exact("trim");
+
   // intersect
   PointTable pts(&soup);
   Intersections isx;
   IntersectStats ist;
-  compute_intersections(soup, pairs, pts, isx, ist, threads);
+  compute_intersections(soup, pairs, pts, isx, ist, threads, &dead);
   pairs.clear();
   pairs.shrink_to_fit();
   R.phases.push_back({"intersection", clk.lap()});
@@ -154,14 +170,14 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   // tessellate
   std::vector<int32_t> tess_of;
   std::vector<FaceTess> tess;
-  tessellate_intersected(soup, pts, isx, tess_of, tess, threads);
+  tessellate_intersected(soup, pts, isx, dead, tess_of, tess, threads);
   int64_t subtris = 0;
   for (auto& t : tess) subtris += static_cast<int64_t>(t.tris.size());
   R.phases.push_back({"tessellate", clk.lap()});
   note_exact("tessellate");
 
   // classify
-  ClassifyInput cin{&soup, &pts, &tree, &bvhs, &active, &nb_begin, &nb_list, &tess_of, &tess};
+  ClassifyInput cin{&soup, &pts, &tree, &bvhs, &active, &nb_begin, &nb_list, &tess_of, &tess, &dead};
   ClassifyOutput cls;
   ClassifyStats cst;
   classify(cin, cls, cst, threads);
@@ -183,6 +199,11 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   C("octree_cells", ost.cells);
   C("critical_cells", ost.critical_cells);
   C("octree_max_depth", ost.max_depth);
+  C("box_pairs", all_pairs);
+  C("dead_triangles", tst.dead_triangles);
+  C("trimmed_pairs", tst.trimmed_pairs);
+  C("trim_rays", tst.label_rays);
+  C("trim_prim_pairs", tst.killer_pairs);
   C("candidate_pairs", ist.candidate_pairs);
   C("intersecting_pairs", ist.intersecting_pairs);
   C("intersected_faces", ist.intersected_faces);

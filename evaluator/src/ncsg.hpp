@@ -20,6 +20,7 @@ namespace ncsg {
 struct EvalOptions {
   bool validate = true;  // the self-intersection check (the cheap checks always run)
   int threads = 0;       // 0: all cores
+  bool trim = true;      // CSG-tree trimming of candidate pairs (trim.hpp)
 };
 
 struct EvalResult {

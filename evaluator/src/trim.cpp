@@ -1,0 +1,182 @@
+#include "trim.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "parallel.hpp"
+#include "predicates.hpp"
+
+namespace ncsg {
+
+namespace {
+
+void ray_dir(int i, double d[3]) {
+  double z = 1.0 - 2.0 * std::fmod(0.6180339887498949 * (i + 1) + 0.3141592, 1.0);
+  double th = 2.399963229728653 * (i + 1) + 0.5772;
+  double r = std::sqrt(std::max(0.0, 1.0 - z * z));
+  d[0] = r * std::cos(th);
+  d[1] = r * std::sin(th);
+  d[2] = z;
+}
+
+// Parity of the crossings of Q's surface by a ray from input point v, which lies on no
+// triangle of Q. Exact orient3d on input points only; directions through an edge or a
+// vertex of Q, or lying in a triangle's plane, are rejected.
+int enclosed(const Soup& soup, const Bvh& bvh, const double* v, double reach, double slack) {
+  for (int attempt = 0; attempt < 64; ++attempt) {
+    double d[3], q[3];
+    ray_dir(attempt, d);
+    for (int k = 0; k < 3; ++k) q[k] = v[k] + reach * d[k];
+    int parity = 0;
+    bool retry = false;
+    bvh.query_segment(v, q, slack, [&](int32_t t) {
+      if (retry) return;
+      const int32_t* c = soup.tv(t);
+      const double *a = soup.vp(c[0]), *b = soup.vp(c[1]), *cc = soup.vp(c[2]);
+      int sq = orient3d(a, b, cc, q);
+      if (sq == 0) {
+        retry = true;
+        return;
+      }
+      int so = orient3d(a, b, cc, v);
+      if (so == 0 || so == sq) return;  // (v is in the plane but off the triangle)
+      int e1 = orient3d(v, q, a, b), e2 = orient3d(v, q, b, cc), e3 = orient3d(v, q, cc, a);
+      if ((e1 > 0 && e2 > 0 && e3 > 0) || (e1 < 0 && e2 < 0 && e3 < 0)) {
+        parity ^= 1;
+        return;
+      }
+      bool pos = e1 > 0 || e2 > 0 || e3 > 0, neg = e1 < 0 || e2 < 0 || e3 < 0;
+      if (pos && neg) return;
+      retry = true;
+    });
+    if (!retry) return parity;
+  }
+  throw InternalError("trimming: no ray direction avoids every edge and vertex");
+}
+
+}  // namespace
+
+void trim_candidate_pairs(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bvhs,
+                          const std::vector<int32_t>& nb_begin, const std::vector<int32_t>& nb_list,
+                          std::vector<std::pair<int32_t, int32_t>>& pairs,
+                          std::vector<uint8_t>& dead, TrimStats& stats, int threads) {
+  const int np = soup.n_prims;
+  const int32_t nt = soup.n_tris();
+  dead.assign(nt, 0);
+  if (pairs.empty()) return;
+  // which (Q, label) fix a node above all leaves of P
+  std::vector<int32_t> anc[2];
+  for (int e = 0; e < 2; ++e) {
+    anc[e].assign(np, -1);
+    for (int q = 0; q < np; ++q) anc[e][q] = tree.forced_ancestor(q, e == 1);
+  }
+  // partner primitives of every triangle (CSR, sorted, unique)
+  std::vector<int32_t> pbeg(nt + 1, 0);
+  for (auto& pr : pairs) {
+    ++pbeg[pr.first + 1];
+    ++pbeg[pr.second + 1];
+  }
+  for (int32_t t = 0; t < nt; ++t) pbeg[t + 1] += pbeg[t];
+  std::vector<int32_t> plist(pbeg[nt]);
+  {
+    std::vector<int32_t> fill(pbeg.begin(), pbeg.end() - 1);
+    for (auto& pr : pairs) {
+      plist[fill[pr.first]++] = soup.tri_prim[pr.second];
+      plist[fill[pr.second]++] = soup.tri_prim[pr.first];
+    }
+  }
+  std::vector<int32_t> pend(nt);
+  parallel_for(nt, threads, [&](int64_t t) {
+    auto b = plist.begin() + pbeg[t], e = plist.begin() + pbeg[t + 1];
+    std::sort(b, e);
+    pend[t] = static_cast<int32_t>(std::unique(b, e) - plist.begin());
+  }, 256);
+  auto has_partner = [&](int32_t t, int32_t q) {
+    return std::binary_search(plist.begin() + pbeg[t], plist.begin() + pend[t], q);
+  };
+
+  Box world = Box::empty();
+  for (int p = 0; p < np; ++p) world.add(soup.prim_box[p]);
+  double diag = 0, amax = 0;
+  for (int k = 0; k < 3; ++k) {
+    diag += (world.hi[k] - world.lo[k]) * (world.hi[k] - world.lo[k]);
+    amax = std::max(amax, std::max(std::fabs(world.lo[k]), std::fabs(world.hi[k])));
+  }
+  diag = std::sqrt(diag);
+  const double reach = 4.0 * diag + 1.0;
+  const double slack = 1e-9 * (diag + amax) + 1e-300;
+
+  std::vector<TrimStats> local(np);
+  parallel_for(np, threads, [&](int64_t pp) {
+    const int32_t P = static_cast<int32_t>(pp);
+    const int32_t tb = soup.prim_tbegin[P], nf = soup.prim_tbegin[P + 1] - tb;
+    if (nb_begin[P] == nb_begin[P + 1]) return;
+    TrimStats& st = local[P];
+    std::vector<int32_t> stamp(nf, -1), comp(nf, -1), cand, stack, members;
+    std::vector<int8_t> lab;
+    int32_t round = 0;
+    for (int32_t i = nb_begin[P]; i < nb_begin[P + 1]; ++i) {
+      const int32_t Q = nb_list[i];
+      if (Q == P) continue;
+      int kill = -1;  // label of Q that makes P irrelevant
+      for (int e = 0; e < 2; ++e)
+        if (anc[e][Q] >= 0 && tree.leaves_under(P, anc[e][Q])) kill = e;
+      if (kill < 0) continue;
+      ++st.killer_pairs;
+      const Box& qb = soup.prim_box[Q];
+      cand.clear();
+      bvhs[P].query_box(qb, [&](int32_t t) { cand.push_back(t); });
+      ++round;
+      for (int32_t t : cand) stamp[t - tb] = round;  // in Q's box
+      if (kill == 0) {
+        // triangles outside Q's box are outside Q: dead
+        for (int32_t j = 0; j < nf; ++j)
+          if (stamp[j] != round) dead[tb + j] = 1;
+      }
+      // components of in-box triangles without a Q partner
+      for (int32_t t0 : cand) {
+        int32_t j0 = t0 - tb;
+        if (comp[j0] == round || has_partner(t0, Q)) continue;
+        comp[j0] = round;
+        stack.assign(1, t0);
+        members.clear();
+        int label = -1;
+        while (!stack.empty()) {
+          int32_t t = stack.back();
+          stack.pop_back();
+          members.push_back(t);
+          for (int k = 0; k < 3; ++k) {
+            int32_t a = soup.adj[3 * t + k];
+            if (a < 0) continue;
+            int32_t u = a / 3, ju = u - tb;
+            if (stamp[ju] != round) {
+              label = 0;  // a neighbour outside Q's box: outside Q
+              continue;
+            }
+            if (comp[ju] == round || has_partner(u, Q)) continue;
+            comp[ju] = round;
+            stack.push_back(u);
+          }
+        }
+        if (label < 0) {
+          ++st.label_rays;
+          label = enclosed(soup, bvhs[Q], soup.vp(soup.tv(members[0])[0]), reach, slack);
+        }
+        if (label == kill)
+          for (int32_t t : members) dead[t] = 1;
+      }
+    }
+  });
+  for (auto& l : local) {
+    stats.label_rays += l.label_rays;
+    stats.killer_pairs += l.killer_pairs;
+  }
+  for (int32_t t = 0; t < nt; ++t) stats.dead_triangles += dead[t];
+  size_t w = 0;
+  for (size_t r = 0; r < pairs.size(); ++r)
+    if (!(dead[pairs[r].first] && dead[pairs[r].second])) pairs[w++] = pairs[r];
+  stats.trimmed_pairs = static_cast<int64_t>(pairs.size() - w);
+  pairs.resize(w);
+}
+
+}  // namespace ncsg

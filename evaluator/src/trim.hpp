@@ -1,0 +1,42 @@
+// CSG-tree trimming before the intersection work (Sheng §6.1, CSGlist / Fig. 9), per triangle.
+//
+// For a triangle t of primitive P and another primitive Q such that t's closed box meets no
+// box of a triangle of Q (no candidate pair with Q: the octree's pairs are exactly the
+// overlapping boxes), all of t lies on one side of Q's surface. Its label with respect to Q is
+// found for whole components of such triangles at once: P's triangles that meet no Q box and
+// share an edge have the same label, so one exact point-in-Q test (ray parity from an input
+// vertex, exact orient3d only) or a triangle outside Q's box labels a component. When that
+// label fixes a node of the CSG tree above every leaf of P (CsgTree::forced_ancestor), the
+// membership does not depend on P anywhere on t: t is *dead* (every part of it is discarded).
+//
+// A candidate pair of two dead triangles is dropped: its segment would only be tessellated to
+// be discarded. Dead triangles are not tessellated and the flood fill never enters them, so the
+// labels w.r.t. primitives whose segments were dropped are not tracked there (Sheng's trimmed
+// trees); every live triangle keeps all its segments (a pair with one live triangle is kept),
+// so the labels propagated over live triangles stay exact. No epsilon: boxes only filter.
+#pragma once
+
+#include <cstdint>
+#include <utility>
+#include <vector>
+
+#include "bvh.hpp"
+#include "csg_tree.hpp"
+#include "mesh.hpp"
+
+namespace ncsg {
+
+struct TrimStats {
+  int64_t dead_triangles = 0;
+  int64_t trimmed_pairs = 0;
+  int64_t label_rays = 0;
+  int64_t killer_pairs = 0;  // (P, Q) pairs examined
+};
+
+// dead: per triangle (output); pairs: sorted candidate pairs, filtered in place.
+void trim_candidate_pairs(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bvhs,
+                          const std::vector<int32_t>& nb_begin, const std::vector<int32_t>& nb_list,
+                          std::vector<std::pair<int32_t, int32_t>>& pairs,
+                          std::vector<uint8_t>& dead, TrimStats& stats, int threads);
+
+}  // namespace ncsg
