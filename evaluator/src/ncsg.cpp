@@ -139,23 +139,35 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   R.phases.push_back({"validate", clk.lap()});
   note_exact("validate");
 
-  // octree
+  // broad phase: candidate pairs (overlapping triangle boxes of different primitives) and
+  // CSG-tree trimming (Sheng §6.1, trim.hpp): dead triangles; pairs of two dead ones dropped
   std::vector<int32_t> nb_begin, nb_list;
   std::vector<uint8_t> active;
   primitive_overlaps(soup, nb_begin, nb_list, active);
   OctreeStats ost;
-  auto pairs = octree_candidate_pairs(soup, active, ost, threads);
-  R.phases.push_back({"octree", clk.lap()});
-  note_exact("octree");
-
-  // trim (Sheng §6.1): dead triangles, pairs of two dead triangles dropped
   std::vector<uint8_t> dead;
   TrimStats tst;
-  int64_t all_pairs = static_cast<int64_t>(pairs.size());
-  if (opt.trim) trim_candidate_pairs(soup, tree, bvhs, nb_begin, nb_list, pairs, dead, tst, threads);
-  else dead.assign(soup.n_tris(), 0);
-  R.phases.push_back({"trim", clk.lap()});
-  note_exact("trim");
+  int64_t all_pairs = 0;
+  std::vector<std::pair<int32_t, int32_t>> pairs;
+  if (opt.octree) {
+    pairs = octree_candidate_pairs(soup, active, ost, threads);
+    all_pairs = static_cast<int64_t>(pairs.size());
+    R.phases.push_back({"octree", clk.lap()});
+    note_exact("octree");
+    if (opt.trim) trim_candidate_pairs(soup, tree, bvhs, nb_begin, nb_list, pairs, dead, tst, threads);
+    else dead.assign(soup.n_tris(), 0);
+    R.phases.push_back({"trim", clk.lap()});
+    note_exact("trim");
+  } else {
+    // (phase "octree" keeps Sheng's name for phase 1; the broad phase is a BVH dual traversal)
+    double trim_s = 0;
+    pairs = trimmed_box_pairs(soup, tree, bvhs, nb_begin, nb_list, dead, tst, all_pairs, opt.trim,
+                              threads, trim_s);
+    double both = clk.lap();
+    R.phases.push_back({"octree", both - trim_s});
+    R.phases.push_back({"trim", trim_s});
+    note_exact("octree");
+  }
 
   // intersect
   PointTable pts(&soup);

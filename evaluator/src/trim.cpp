@@ -1,6 +1,7 @@
 #include "trim.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 #include "parallel.hpp"
@@ -54,6 +55,109 @@ int enclosed(const Soup& soup, const Bvh& bvh, const double* v, double reach, do
   throw InternalError("trimming: no ray direction avoids every edge and vertex");
 }
 
+struct TrimCtx {
+  const Soup& soup;
+  const CsgTree& tree;
+  const std::vector<Bvh>& bvhs;
+  const std::vector<int32_t>& nb_begin;
+  const std::vector<int32_t>& nb_list;
+  std::vector<int32_t> anc[2];
+  double reach = 0, slack = 0;
+
+  TrimCtx(const Soup& s, const CsgTree& t, const std::vector<Bvh>& b, const std::vector<int32_t>& nbb,
+          const std::vector<int32_t>& nbl)
+      : soup(s), tree(t), bvhs(b), nb_begin(nbb), nb_list(nbl) {
+    const int np = soup.n_prims;
+    for (int e = 0; e < 2; ++e) {
+      anc[e].assign(np, -1);
+      for (int q = 0; q < np; ++q) anc[e][q] = tree.forced_ancestor(q, e == 1);
+    }
+    Box world = Box::empty();
+    for (int p = 0; p < np; ++p) world.add(soup.prim_box[p]);
+    double diag = 0, amax = 0;
+    for (int k = 0; k < 3; ++k) {
+      diag += (world.hi[k] - world.lo[k]) * (world.hi[k] - world.lo[k]);
+      amax = std::max(amax, std::max(std::fabs(world.lo[k]), std::fabs(world.hi[k])));
+    }
+    diag = std::sqrt(diag);
+    reach = 4.0 * diag + 1.0;
+    slack = 1e-9 * (diag + amax) + 1e-300;
+  }
+
+  // Marks the dead triangles of P. mark_partners(Q, hasq, round) sets hasq[t - tb] = round for
+  // every triangle t of P whose box meets the box of a triangle of Q.
+  template <class MarkPartners>
+  void mark_dead(int32_t P, std::vector<uint8_t>& dead, TrimStats& st, MarkPartners&& mark_partners) const {
+    const int32_t tb = soup.prim_tbegin[P], nf = soup.prim_tbegin[P + 1] - tb;
+    if (nb_begin[P] == nb_begin[P + 1]) return;
+    std::vector<int32_t> stamp(nf, -1), comp(nf, -1), hasq(nf, -1), cand, stack, members;
+    int32_t round = 0;
+    for (int32_t i = nb_begin[P]; i < nb_begin[P + 1]; ++i) {
+      const int32_t Q = nb_list[i];
+      if (Q == P) continue;
+      int kill = -1;  // the label w.r.t. Q that makes P irrelevant
+      for (int e = 0; e < 2; ++e)
+        if (anc[e][Q] >= 0 && tree.leaves_under(P, anc[e][Q])) kill = e;
+      if (kill < 0) continue;
+      ++st.killer_pairs;
+      const Box& qb = soup.prim_box[Q];
+      cand.clear();
+      bvhs[P].query_box(qb, [&](int32_t t) { cand.push_back(t); });
+      ++round;
+      for (int32_t t : cand) stamp[t - tb] = round;  // in Q's box
+      if (kill == 0) {
+        // triangles outside Q's box are outside Q: dead
+        for (int32_t j = 0; j < nf; ++j)
+          if (stamp[j] != round) dead[tb + j] = 1;
+      }
+      mark_partners(Q, cand, hasq, round);
+      // components of in-box triangles without a Q partner
+      for (int32_t t0 : cand) {
+        int32_t j0 = t0 - tb;
+        if (comp[j0] == round || hasq[j0] == round) continue;
+        comp[j0] = round;
+        stack.assign(1, t0);
+        members.clear();
+        int label = -1;
+        while (!stack.empty()) {
+          int32_t t = stack.back();
+          stack.pop_back();
+          members.push_back(t);
+          for (int k = 0; k < 3; ++k) {
+            int32_t a = soup.adj[3 * t + k];
+            if (a < 0) continue;
+            int32_t u = a / 3, ju = u - tb;
+            if (stamp[ju] != round) {
+              label = 0;  // a neighbour outside Q's box: outside Q
+              continue;
+            }
+            if (comp[ju] == round || hasq[ju] == round) continue;
+            comp[ju] = round;
+            stack.push_back(u);
+          }
+        }
+        if (label < 0) {
+          bool all_dead = true;  // nothing to learn
+          for (int32_t t : members) all_dead = all_dead && dead[t];
+          if (all_dead) continue;
+          ++st.label_rays;
+          label = enclosed(soup, bvhs[Q], soup.vp(soup.tv(members[0])[0]), reach, slack);
+        }
+        if (label == kill)
+          for (int32_t t : members) dead[t] = 1;
+      }
+    }
+  }
+};
+
+void sum_stats(const std::vector<TrimStats>& local, const std::vector<uint8_t>& dead, TrimStats& stats) {
+  for (auto& l : local) {
+    stats.label_rays += l.label_rays;
+    stats.killer_pairs += l.killer_pairs;
+  }
+  for (uint8_t d : dead) stats.dead_triangles += d;
+}
+
 }  // namespace
 
 void trim_candidate_pairs(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bvhs,
@@ -64,12 +168,7 @@ void trim_candidate_pairs(const Soup& soup, const CsgTree& tree, const std::vect
   const int32_t nt = soup.n_tris();
   dead.assign(nt, 0);
   if (pairs.empty()) return;
-  // which (Q, label) fix a node above all leaves of P
-  std::vector<int32_t> anc[2];
-  for (int e = 0; e < 2; ++e) {
-    anc[e].assign(np, -1);
-    for (int q = 0; q < np; ++q) anc[e][q] = tree.forced_ancestor(q, e == 1);
-  }
+  TrimCtx ctx(soup, tree, bvhs, nb_begin, nb_list);
   // partner primitives of every triangle (CSR, sorted, unique)
   std::vector<int32_t> pbeg(nt + 1, 0);
   for (auto& pr : pairs) {
@@ -91,92 +190,74 @@ void trim_candidate_pairs(const Soup& soup, const CsgTree& tree, const std::vect
     std::sort(b, e);
     pend[t] = static_cast<int32_t>(std::unique(b, e) - plist.begin());
   }, 256);
-  auto has_partner = [&](int32_t t, int32_t q) {
-    return std::binary_search(plist.begin() + pbeg[t], plist.begin() + pend[t], q);
-  };
-
-  Box world = Box::empty();
-  for (int p = 0; p < np; ++p) world.add(soup.prim_box[p]);
-  double diag = 0, amax = 0;
-  for (int k = 0; k < 3; ++k) {
-    diag += (world.hi[k] - world.lo[k]) * (world.hi[k] - world.lo[k]);
-    amax = std::max(amax, std::max(std::fabs(world.lo[k]), std::fabs(world.hi[k])));
-  }
-  diag = std::sqrt(diag);
-  const double reach = 4.0 * diag + 1.0;
-  const double slack = 1e-9 * (diag + amax) + 1e-300;
-
   std::vector<TrimStats> local(np);
   parallel_for(np, threads, [&](int64_t pp) {
-    const int32_t P = static_cast<int32_t>(pp);
-    const int32_t tb = soup.prim_tbegin[P], nf = soup.prim_tbegin[P + 1] - tb;
-    if (nb_begin[P] == nb_begin[P + 1]) return;
-    TrimStats& st = local[P];
-    std::vector<int32_t> stamp(nf, -1), comp(nf, -1), cand, stack, members;
-    std::vector<int8_t> lab;
-    int32_t round = 0;
-    for (int32_t i = nb_begin[P]; i < nb_begin[P + 1]; ++i) {
-      const int32_t Q = nb_list[i];
-      if (Q == P) continue;
-      int kill = -1;  // label of Q that makes P irrelevant
-      for (int e = 0; e < 2; ++e)
-        if (anc[e][Q] >= 0 && tree.leaves_under(P, anc[e][Q])) kill = e;
-      if (kill < 0) continue;
-      ++st.killer_pairs;
-      const Box& qb = soup.prim_box[Q];
-      cand.clear();
-      bvhs[P].query_box(qb, [&](int32_t t) { cand.push_back(t); });
-      ++round;
-      for (int32_t t : cand) stamp[t - tb] = round;  // in Q's box
-      if (kill == 0) {
-        // triangles outside Q's box are outside Q: dead
-        for (int32_t j = 0; j < nf; ++j)
-          if (stamp[j] != round) dead[tb + j] = 1;
-      }
-      // components of in-box triangles without a Q partner
-      for (int32_t t0 : cand) {
-        int32_t j0 = t0 - tb;
-        if (comp[j0] == round || has_partner(t0, Q)) continue;
-        comp[j0] = round;
-        stack.assign(1, t0);
-        members.clear();
-        int label = -1;
-        while (!stack.empty()) {
-          int32_t t = stack.back();
-          stack.pop_back();
-          members.push_back(t);
-          for (int k = 0; k < 3; ++k) {
-            int32_t a = soup.adj[3 * t + k];
-            if (a < 0) continue;
-            int32_t u = a / 3, ju = u - tb;
-            if (stamp[ju] != round) {
-              label = 0;  // a neighbour outside Q's box: outside Q
-              continue;
-            }
-            if (comp[ju] == round || has_partner(u, Q)) continue;
-            comp[ju] = round;
-            stack.push_back(u);
-          }
-        }
-        if (label < 0) {
-          ++st.label_rays;
-          label = enclosed(soup, bvhs[Q], soup.vp(soup.tv(members[0])[0]), reach, slack);
-        }
-        if (label == kill)
-          for (int32_t t : members) dead[t] = 1;
-      }
-    }
+    const int32_t P = static_cast<int32_t>(pp), tb = soup.prim_tbegin[P];
+    ctx.mark_dead(P, dead, local[P], [&](int32_t Q, const std::vector<int32_t>& cand,
+                                         std::vector<int32_t>& hasq, int32_t round) {
+      for (int32_t t : cand)
+        if (std::binary_search(plist.begin() + pbeg[t], plist.begin() + pend[t], Q)) hasq[t - tb] = round;
+    });
   });
-  for (auto& l : local) {
-    stats.label_rays += l.label_rays;
-    stats.killer_pairs += l.killer_pairs;
-  }
-  for (int32_t t = 0; t < nt; ++t) stats.dead_triangles += dead[t];
+  sum_stats(local, dead, stats);
   size_t w = 0;
   for (size_t r = 0; r < pairs.size(); ++r)
     if (!(dead[pairs[r].first] && dead[pairs[r].second])) pairs[w++] = pairs[r];
   stats.trimmed_pairs = static_cast<int64_t>(pairs.size() - w);
   pairs.resize(w);
+}
+
+std::vector<std::pair<int32_t, int32_t>> trimmed_box_pairs(
+    const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bvhs,
+    const std::vector<int32_t>& nb_begin, const std::vector<int32_t>& nb_list,
+    std::vector<uint8_t>& dead, TrimStats& stats, int64_t& box_pairs, bool trim, int threads,
+    double& trim_seconds) {
+  const int np = soup.n_prims;
+  auto t0 = std::chrono::steady_clock::now();
+  dead.assign(soup.n_tris(), 0);
+  TrimCtx ctx(soup, tree, bvhs, nb_begin, nb_list);
+  std::vector<TrimStats> local(np);
+  if (trim)
+    parallel_for(np, threads, [&](int64_t pp) {
+      const int32_t P = static_cast<int32_t>(pp), tb = soup.prim_tbegin[P];
+      ctx.mark_dead(P, dead, local[P], [&](int32_t Q, const std::vector<int32_t>& cand,
+                                           std::vector<int32_t>& hasq, int32_t round) {
+        bvhs[P].cross_pairs(bvhs[Q], soup.tri_box, [&](int32_t x, int32_t) { hasq[x - tb] = round; });
+      });
+    });
+  sum_stats(local, dead, stats);
+  trim_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  // the pairs (t < u) of overlapping boxes of triangles of different primitives, except those
+  // of two dead triangles; per primitive P those with u in a later primitive, sorted
+  std::vector<std::vector<std::pair<int32_t, int32_t>>> per(np);
+  std::vector<int64_t> all(np, 0);
+  parallel_for(np, threads, [&](int64_t pp) {
+    const int32_t P = static_cast<int32_t>(pp);
+    auto& out = per[P];
+    for (int32_t i = nb_begin[P]; i < nb_begin[P + 1]; ++i) {
+      const int32_t Q = nb_list[i];
+      if (Q <= P) continue;
+      bvhs[P].cross_pairs(bvhs[Q], soup.tri_box, [&](int32_t x, int32_t y) {
+        ++all[P];
+        if (!(dead[x] && dead[y])) out.push_back({x, y});
+      });
+    }
+    std::sort(out.begin(), out.end());
+  });
+  size_t total = 0;
+  box_pairs = 0;
+  for (int p = 0; p < np; ++p) {
+    total += per[p].size();
+    box_pairs += all[p];
+  }
+  std::vector<std::pair<int32_t, int32_t>> pairs;
+  pairs.reserve(total);
+  for (auto& v : per) {
+    pairs.insert(pairs.end(), v.begin(), v.end());
+    std::vector<std::pair<int32_t, int32_t>>().swap(v);
+  }
+  stats.trimmed_pairs = box_pairs - static_cast<int64_t>(total);
+  return pairs;
 }
 
 }  // namespace ncsg

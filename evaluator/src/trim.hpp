@@ -39,4 +39,14 @@ void trim_candidate_pairs(const Soup& soup, const CsgTree& tree, const std::vect
                           std::vector<std::pair<int32_t, int32_t>>& pairs,
                           std::vector<uint8_t>& dead, TrimStats& stats, int threads);
 
+// The same without the octree: the overlapping triangle boxes of every pair of primitives by a
+// dual traversal of their BVHs (exactly the octree's candidate pairs), the dead triangles
+// marked first so pairs of two dead triangles are never listed. Sorted; box_pairs counts all;
+// trim_seconds: the time spent marking the dead triangles.
+std::vector<std::pair<int32_t, int32_t>> trimmed_box_pairs(
+    const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bvhs,
+    const std::vector<int32_t>& nb_begin, const std::vector<int32_t>& nb_list,
+    std::vector<uint8_t>& dead, TrimStats& stats, int64_t& box_pairs, bool trim, int threads,
+    double& trim_seconds);
+
 }  // namespace ncsg
