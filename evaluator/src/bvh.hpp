@@ -43,6 +43,26 @@ class Bvh {
     }
   }
 
+  // Some item's box (boxes indexed by item id) meets the closed box b.
+  bool any_overlap(const std::vector<Box>& boxes, const Box& b) const {
+    if (nodes_.empty()) return false;
+    int32_t stack[128];
+    int sp = 0;
+    stack[sp++] = 0;
+    while (sp) {
+      const Node& n = nodes_[stack[--sp]];
+      if (!n.box.overlaps(b)) continue;
+      if (n.count) {
+        for (int32_t i = 0; i < n.count; ++i)
+          if (boxes[items_[n.first + i]].overlaps(b)) return true;
+      } else {
+        stack[sp++] = n.first;
+        stack[sp++] = n.first + 1;
+      }
+    }
+    return false;
+  }
+
   // Calls fn(item) for every item whose box (grown by `slack`) meets the segment p-q.
   template <class F>
   void query_segment(const double* p, const double* q, double slack, F&& fn) const {

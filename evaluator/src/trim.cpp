@@ -102,7 +102,9 @@ struct TrimCtx {
       ++st.killer_pairs;
       const Box& qb = soup.prim_box[Q];
       cand.clear();
-      bvhs[P].query_box(qb, [&](int32_t t) { cand.push_back(t); });
+      bvhs[P].query_box(qb, [&](int32_t t) {
+        if (soup.tri_box[t].overlaps(qb)) cand.push_back(t);
+      });
       ++round;
       for (int32_t t : cand) stamp[t - tb] = round;  // in Q's box
       if (kill == 0) {
@@ -222,7 +224,9 @@ std::vector<std::pair<int32_t, int32_t>> trimmed_box_pairs(
       const int32_t P = static_cast<int32_t>(pp), tb = soup.prim_tbegin[P];
       ctx.mark_dead(P, dead, local[P], [&](int32_t Q, const std::vector<int32_t>& cand,
                                            std::vector<int32_t>& hasq, int32_t round) {
-        bvhs[P].cross_pairs(bvhs[Q], soup.tri_box, [&](int32_t x, int32_t) { hasq[x - tb] = round; });
+        // an already dead triangle is treated as blocked (smaller components: still exact)
+        for (int32_t t : cand)
+          if (dead[t] || bvhs[Q].any_overlap(soup.tri_box, soup.tri_box[t])) hasq[t - tb] = round;
       });
     });
   sum_stats(local, dead, stats);
@@ -237,12 +241,28 @@ std::vector<std::pair<int32_t, int32_t>> trimmed_box_pairs(
     for (int32_t i = nb_begin[P]; i < nb_begin[P + 1]; ++i) {
       const int32_t Q = nb_list[i];
       if (Q <= P) continue;
-      bvhs[P].cross_pairs(bvhs[Q], soup.tri_box, [&](int32_t x, int32_t y) {
-        ++all[P];
-        if (!(dead[x] && dead[y])) out.push_back({x, y});
+      if (!trim) {
+        bvhs[P].cross_pairs(bvhs[Q], soup.tri_box, [&](int32_t x, int32_t y) { out.push_back({x, y}); });
+        continue;
+      }
+      // (x live, any y) and (x dead, y live): never enumerates the dead-dead pairs
+      // (query_box reports the items of every leaf it reaches: boxes are checked here)
+      const auto& tbox = soup.tri_box;
+      bvhs[P].query_box(soup.prim_box[Q], [&](int32_t x) {
+        if (!dead[x])
+          bvhs[Q].query_box(tbox[x], [&](int32_t y) {
+            if (tbox[x].overlaps(tbox[y])) out.push_back({x, y});
+          });
+      });
+      bvhs[Q].query_box(soup.prim_box[P], [&](int32_t y) {
+        if (!dead[y])
+          bvhs[P].query_box(tbox[y], [&](int32_t x) {
+            if (dead[x] && tbox[x].overlaps(tbox[y])) out.push_back({x, y});
+          });
       });
     }
     std::sort(out.begin(), out.end());
+    all[P] = static_cast<int64_t>(out.size());
   });
   size_t total = 0;
   box_pairs = 0;
@@ -256,7 +276,7 @@ std::vector<std::pair<int32_t, int32_t>> trimmed_box_pairs(
     pairs.insert(pairs.end(), v.begin(), v.end());
     std::vector<std::pair<int32_t, int32_t>>().swap(v);
   }
-  stats.trimmed_pairs = box_pairs - static_cast<int64_t>(total);
+  stats.trimmed_pairs = 0;  // (not enumerated: box_pairs counts the listed pairs only)
   return pairs;
 }
 
