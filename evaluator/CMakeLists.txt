@@ -34,6 +34,10 @@ nanobind_add_module(_ncsg NB_STATIC src/bindings.cpp)
 target_link_libraries(_ncsg PRIVATE ncsg_core)
 csgbench_python_module(_ncsg evaluator)
 
+nanobind_add_module(_ncsg_bench NB_STATIC src/bench_bindings.cpp)
+target_link_libraries(_ncsg_bench PRIVATE ncsg_core)
+csgbench_python_module(_ncsg_bench evaluator)
+
 # C++ unit tests
 foreach(t predicates tessellate)
   add_executable(ncsg_test_${t} tests/test_${t}.cpp)
