@@ -180,9 +180,8 @@ class PrimClassifier {
           check_flip(cd.parent, group_of_[cd.atom], cd.q);
           continue;
         }
-        std::vector<int32_t> lab;
-        toggled(cd.parent, cd.q, lab);
-        int32_t g2 = new_group(lab.data(), static_cast<int>(lab.size()));
+        toggled(cd.parent, cd.q, lab_);
+        int32_t g2 = new_group(lab_.data(), static_cast<int>(lab_.size()));
         flood(cd.atom, g2);
       }
     }
@@ -229,6 +228,7 @@ class PrimClassifier {
   std::vector<int32_t> pool_;
   std::deque<Cand> cands_;
   std::vector<int32_t> stack_;
+  std::vector<int32_t> lab_, flip_;  // scratch (no allocation per group)
 
   int8_t decide(const int32_t* S, int n) const {
     bool front = in_.tree->eval(S, n, P_, false);
@@ -263,8 +263,8 @@ class PrimClassifier {
     if (!done) out.push_back(q);
   }
 
-  void check_flip(int32_t g, int32_t h, int32_t q) const {
-    std::vector<int32_t> t;
+  void check_flip(int32_t g, int32_t h, int32_t q) {
+    std::vector<int32_t>& t = flip_;
     toggled(g, q, t);
     const Group& y = groups_[h];
     bool ok = static_cast<int32_t>(t.size()) == y.le - y.lb &&
