@@ -183,6 +183,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   std::vector<int32_t> tess_of;
   std::vector<FaceTess> tess;
   tessellate_intersected(soup, pts, isx, dead, tess_of, tess, threads);
+  isx = Intersections();  // (not needed later: lower peak memory)
   int64_t subtris = 0;
   for (auto& t : tess) subtris += static_cast<int64_t>(t.tris.size());
   R.phases.push_back({"tessellate", clk.lap()});
