@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
 
 #include "bvh.hpp"
 #include "classify.hpp"
@@ -22,6 +25,18 @@ namespace ncsg {
 const char* version_string() { return "ncsg 0.1 (exact; general position)"; }
 
 namespace {
+
+// The process's peak resident set so far (kB; Linux /proc, else 0): memory per phase.
+int64_t peak_rss_kb() {
+  FILE* f = std::fopen("/proc/self/status", "r");
+  if (!f) return 0;
+  char line[256];
+  int64_t kb = 0;
+  while (std::fgets(line, sizeof line, f))
+    if (std::strncmp(line, "VmHWM:", 6) == 0) kb = std::atoll(line + 6);
+  std::fclose(f);
+  return kb;
+}
 
 class Clock {
  public:
@@ -131,7 +146,9 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   tree.build(ops, soup.n_prims, soup.inside_out);
   std::vector<std::pair<std::string, int64_t>> exact_by_phase;
   uint64_t last_exact = ex3 + ex2 + exi;
+  std::vector<std::pair<std::string, int64_t>> rss_by_phase;
   auto note_exact = [&](const char* phase) {
+    rss_by_phase.push_back({std::string("peak_rss_kb_after_") + phase, peak_rss_kb()});
     uint64_t now = pc.orient3d_exact.load() + pc.orient2d_exact.load() + pc.implicit_exact.load();
     exact_by_phase.push_back({std::string("exact_in_") + phase, static_cast<int64_t>(now - last_exact)});
     last_exact = now;
@@ -206,6 +223,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
 
   auto C = [&](const char* n, int64_t v) { R.counters.push_back({n, v}); };
   for (auto& e : exact_by_phase) C(e.first.c_str(), e.second);
+  for (auto& e : rss_by_phase) C(e.first.c_str(), e.second);
   C("primitives", soup.n_prims);
   C("input_triangles", soup.n_tris());
   C("dropped_degenerate_triangles", soup.dropped_degenerate);
