@@ -20,6 +20,7 @@ set(NCSG_SOURCES
   src/output.cpp
   src/equivalent.cpp
   src/ncsg.cpp
+  src/trim.cpp
 )
 
 add_library(ncsg_core STATIC ${NCSG_SOURCES})
@@ -33,6 +34,10 @@ target_compile_options(ncsg_core PRIVATE -Wall -Wextra -Wno-sign-compare -Wno-un
 nanobind_add_module(_ncsg NB_STATIC src/bindings.cpp)
 target_link_libraries(_ncsg PRIVATE ncsg_core)
 csgbench_python_module(_ncsg evaluator)
+
+nanobind_add_module(_ncsg_bench NB_STATIC src/bench_bindings.cpp)
+target_link_libraries(_ncsg_bench PRIVATE ncsg_core)
+csgbench_python_module(_ncsg_bench evaluator)
 
 # C++ unit tests
 foreach(t predicates tessellate)

@@ -164,7 +164,7 @@ class PrimClassifier {
     std::vector<int32_t> S;
     // (the atom ids of intersected faces themselves are unused: their sub-triangles are atoms)
     for (int32_t i = 0; i < nf_; ++i)
-      if (atom_base_[i] >= 0) group_of_[i] = kUnusedAtom;
+      if (atom_base_[i] >= 0 || (*in_.dead)[tb_ + i]) group_of_[i] = kUnusedAtom;
     for (int32_t seed = 0; seed < natoms_; ++seed) {
       if (group_of_[seed] >= 0 || group_of_[seed] == kUnusedAtom) continue;
       LoosePoint o;
@@ -180,9 +180,8 @@ class PrimClassifier {
           check_flip(cd.parent, group_of_[cd.atom], cd.q);
           continue;
         }
-        std::vector<int32_t> lab;
-        toggled(cd.parent, cd.q, lab);
-        int32_t g2 = new_group(lab.data(), static_cast<int>(lab.size()));
+        toggled(cd.parent, cd.q, lab_);
+        int32_t g2 = new_group(lab_.data(), static_cast<int>(lab_.size()));
         flood(cd.atom, g2);
       }
     }
@@ -196,7 +195,10 @@ class PrimClassifier {
     // write the decisions
     for (int32_t i = 0; i < nf_; ++i) {
       int32_t t = tb_ + i;
-      if (atom_base_[i] < 0) {
+      if (atom_base_[i] < 0 && (*in_.dead)[t]) {
+        out_.face_decision[t] = kDiscard;
+        ++st_.faces_trimmed_early;
+      } else if (atom_base_[i] < 0) {
         int8_t d = groups_[group_of_[i]].dec;
         out_.face_decision[t] = d;
         if (d == kDiscard) ++st_.faces_trimmed_early;
@@ -226,6 +228,7 @@ class PrimClassifier {
   std::vector<int32_t> pool_;
   std::deque<Cand> cands_;
   std::vector<int32_t> stack_;
+  std::vector<int32_t> lab_, flip_;  // scratch (no allocation per group)
 
   int8_t decide(const int32_t* S, int n) const {
     bool front = in_.tree->eval(S, n, P_, false);
@@ -260,8 +263,8 @@ class PrimClassifier {
     if (!done) out.push_back(q);
   }
 
-  void check_flip(int32_t g, int32_t h, int32_t q) const {
-    std::vector<int32_t> t;
+  void check_flip(int32_t g, int32_t h, int32_t q) {
+    std::vector<int32_t>& t = flip_;
     toggled(g, q, t);
     const Group& y = groups_[h];
     bool ok = static_cast<int32_t>(t.size()) == y.le - y.lb &&
@@ -311,6 +314,7 @@ class PrimClassifier {
       int32_t a = soup_.adj[3 * t + k];
       if (a < 0) return;
       int32_t t2 = a / 3, k2 = a % 3, i2 = t2 - tb_;
+      if ((*in_.dead)[t2]) return;  // trimmed: labels are not tracked there
       if (atom_base_[i2] < 0) {
         emit(i2, -1);
         return;

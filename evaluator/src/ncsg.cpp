@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
 
 #include "bvh.hpp"
 #include "classify.hpp"
@@ -15,6 +18,7 @@
 #include "pipeline.hpp"
 #include "predicates.hpp"
 #include "tessellate.hpp"
+#include "trim.hpp"
 #include "validate.hpp"
 
 namespace ncsg {
@@ -22,6 +26,18 @@ namespace ncsg {
 const char* version_string() { return "ncsg 0.1 (exact; general position)"; }
 
 namespace {
+
+// The process's peak resident set so far (kB; Linux /proc, else 0): memory per phase.
+int64_t peak_rss_kb() {
+  FILE* f = std::fopen("/proc/self/status", "r");
+  if (!f) return 0;
+  char line[256];
+  int64_t kb = 0;
+  while (std::fgets(line, sizeof line, f))
+    if (std::strncmp(line, "VmHWM:", 6) == 0) kb = std::atoll(line + 6);
+  std::fclose(f);
+  return kb;
+}
 
 class Clock {
  public:
@@ -38,13 +54,19 @@ class Clock {
 };
 
 void tessellate_intersected(const Soup& soup, const PointTable& pts, const Intersections& isx,
+                            const std::vector<uint8_t>& dead,
                             std::vector<int32_t>& tess_of, std::vector<FaceTess>& tess,
                             int threads) {
   tess_of.assign(soup.n_tris(), -1);
-  tess.assign(isx.intersected.size(), FaceTess());
-  for (size_t i = 0; i < isx.intersected.size(); ++i) tess_of[isx.intersected[i]] = static_cast<int32_t>(i);
+  // dead faces (trim.hpp) are discarded whole: not tessellated
+  std::vector<int32_t> faces;
+  faces.reserve(isx.intersected.size());
+  for (int32_t t : isx.intersected)
+    if (!dead[t]) faces.push_back(t);
+  tess.assign(faces.size(), FaceTess());
+  for (size_t i = 0; i < faces.size(); ++i) tess_of[faces[i]] = static_cast<int32_t>(i);
   parallel_for(static_cast<int64_t>(tess.size()), threads, [&](int64_t fi) {
-    int32_t t = isx.intersected[fi];
+    int32_t t = faces[fi];
     FaceTess& ft = tess[fi];
     ft.face = t;
     const int32_t* c = soup.tv(t);
@@ -128,7 +150,9 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   tree.build(eq ? eq_ops : ops, soup.n_prims, soup.inside_out);
   std::vector<std::pair<std::string, int64_t>> exact_by_phase;
   uint64_t last_exact = ex3 + ex2 + exi;
+  std::vector<std::pair<std::string, int64_t>> rss_by_phase;
   auto note_exact = [&](const char* phase) {
+    rss_by_phase.push_back({std::string("peak_rss_kb_after_") + phase, peak_rss_kb()});
     uint64_t now = pc.orient3d_exact.load() + pc.orient2d_exact.load() + pc.implicit_exact.load();
     exact_by_phase.push_back({std::string("exact_in_") + phase, static_cast<int64_t>(now - last_exact)});
     last_exact = now;
@@ -136,20 +160,41 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   R.phases.push_back({"validate", clk.lap()});
   note_exact("validate");
 
-  // octree
+  // broad phase: candidate pairs (overlapping triangle boxes of different primitives) and
+  // CSG-tree trimming (Sheng §6.1, trim.hpp): dead triangles; pairs of two dead ones dropped
   std::vector<int32_t> nb_begin, nb_list;
   std::vector<uint8_t> active;
   primitive_overlaps(soup, nb_begin, nb_list, active);
   OctreeStats ost;
-  auto pairs = octree_candidate_pairs(soup, active, ost, threads);
-  R.phases.push_back({"octree", clk.lap()});
-  note_exact("octree");
+  std::vector<uint8_t> dead;
+  TrimStats tst;
+  int64_t all_pairs = 0;
+  std::vector<std::pair<int32_t, int32_t>> pairs;
+  if (opt.octree) {
+    pairs = octree_candidate_pairs(soup, active, ost, threads);
+    all_pairs = static_cast<int64_t>(pairs.size());
+    R.phases.push_back({"octree", clk.lap()});
+    note_exact("octree");
+    if (opt.trim) trim_candidate_pairs(soup, tree, bvhs, nb_begin, nb_list, pairs, dead, tst, threads);
+    else dead.assign(soup.n_tris(), 0);
+    R.phases.push_back({"trim", clk.lap()});
+    note_exact("trim");
+  } else {
+    // (phase "octree" keeps Sheng's name for phase 1; the broad phase is a BVH dual traversal)
+    double trim_s = 0;
+    pairs = trimmed_box_pairs(soup, tree, bvhs, nb_begin, nb_list, dead, tst, all_pairs, opt.trim,
+                              threads, trim_s);
+    double both = clk.lap();
+    R.phases.push_back({"octree", both - trim_s});
+    R.phases.push_back({"trim", trim_s});
+    note_exact("octree");
+  }
 
   // intersect
   PointTable pts(&soup);
   Intersections isx;
   IntersectStats ist;
-  compute_intersections(soup, pairs, pts, isx, ist, threads);
+  compute_intersections(soup, pairs, pts, isx, ist, threads, &dead);
   pairs.clear();
   pairs.shrink_to_fit();
   R.phases.push_back({"intersection", clk.lap()});
@@ -158,14 +203,15 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   // tessellate
   std::vector<int32_t> tess_of;
   std::vector<FaceTess> tess;
-  tessellate_intersected(soup, pts, isx, tess_of, tess, threads);
+  tessellate_intersected(soup, pts, isx, dead, tess_of, tess, threads);
+  isx = Intersections();  // (not needed later: lower peak memory)
   int64_t subtris = 0;
   for (auto& t : tess) subtris += static_cast<int64_t>(t.tris.size());
   R.phases.push_back({"tessellate", clk.lap()});
   note_exact("tessellate");
 
   // classify
-  ClassifyInput cin{&soup, &pts, &tree, &bvhs, &active, &nb_begin, &nb_list, &tess_of, &tess};
+  ClassifyInput cin{&soup, &pts, &tree, &bvhs, &active, &nb_begin, &nb_list, &tess_of, &tess, &dead};
   ClassifyOutput cls;
   ClassifyStats cst;
   classify(cin, cls, cst, threads);
@@ -181,6 +227,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
 
   auto C = [&](const char* n, int64_t v) { R.counters.push_back({n, v}); };
   for (auto& e : exact_by_phase) C(e.first.c_str(), e.second);
+  for (auto& e : rss_by_phase) C(e.first.c_str(), e.second);
   C("equivalent_operands", eqm.equivalent);
   C("complementary_operands", eqm.complementary);
   C("primitives", soup.n_prims);
@@ -189,6 +236,11 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   C("octree_cells", ost.cells);
   C("critical_cells", ost.critical_cells);
   C("octree_max_depth", ost.max_depth);
+  C("box_pairs", all_pairs);
+  C("dead_triangles", tst.dead_triangles);
+  C("trimmed_pairs", tst.trimmed_pairs);
+  C("trim_rays", tst.label_rays);
+  C("trim_prim_pairs", tst.killer_pairs);
   C("candidate_pairs", ist.candidate_pairs);
   C("intersecting_pairs", ist.intersecting_pairs);
   C("intersected_faces", ist.intersected_faces);

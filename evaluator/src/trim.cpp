@@ -1,0 +1,283 @@
+#include "trim.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "parallel.hpp"
+#include "predicates.hpp"
+
+namespace ncsg {
+
+namespace {
+
+void ray_dir(int i, double d[3]) {
+  double z = 1.0 - 2.0 * std::fmod(0.6180339887498949 * (i + 1) + 0.3141592, 1.0);
+  double th = 2.399963229728653 * (i + 1) + 0.5772;
+  double r = std::sqrt(std::max(0.0, 1.0 - z * z));
+  d[0] = r * std::cos(th);
+  d[1] = r * std::sin(th);
+  d[2] = z;
+}
+
+// Parity of the crossings of Q's surface by a ray from input point v, which lies on no
+// triangle of Q. Exact orient3d on input points only; directions through an edge or a
+// vertex of Q, or lying in a triangle's plane, are rejected.
+int enclosed(const Soup& soup, const Bvh& bvh, const double* v, double reach, double slack) {
+  for (int attempt = 0; attempt < 64; ++attempt) {
+    double d[3], q[3];
+    ray_dir(attempt, d);
+    for (int k = 0; k < 3; ++k) q[k] = v[k] + reach * d[k];
+    int parity = 0;
+    bool retry = false;
+    bvh.query_segment(v, q, slack, [&](int32_t t) {
+      if (retry) return;
+      const int32_t* c = soup.tv(t);
+      const double *a = soup.vp(c[0]), *b = soup.vp(c[1]), *cc = soup.vp(c[2]);
+      int sq = orient3d(a, b, cc, q);
+      if (sq == 0) {
+        retry = true;
+        return;
+      }
+      int so = orient3d(a, b, cc, v);
+      if (so == 0 || so == sq) return;  // (v is in the plane but off the triangle)
+      int e1 = orient3d(v, q, a, b), e2 = orient3d(v, q, b, cc), e3 = orient3d(v, q, cc, a);
+      if ((e1 > 0 && e2 > 0 && e3 > 0) || (e1 < 0 && e2 < 0 && e3 < 0)) {
+        parity ^= 1;
+        return;
+      }
+      bool pos = e1 > 0 || e2 > 0 || e3 > 0, neg = e1 < 0 || e2 < 0 || e3 < 0;
+      if (pos && neg) return;
+      retry = true;
+    });
+    if (!retry) return parity;
+  }
+  throw InternalError("trimming: no ray direction avoids every edge and vertex");
+}
+
+struct TrimCtx {
+  const Soup& soup;
+  const CsgTree& tree;
+  const std::vector<Bvh>& bvhs;
+  const std::vector<int32_t>& nb_begin;
+  const std::vector<int32_t>& nb_list;
+  std::vector<int32_t> anc[2];
+  double reach = 0, slack = 0;
+
+  TrimCtx(const Soup& s, const CsgTree& t, const std::vector<Bvh>& b, const std::vector<int32_t>& nbb,
+          const std::vector<int32_t>& nbl)
+      : soup(s), tree(t), bvhs(b), nb_begin(nbb), nb_list(nbl) {
+    const int np = soup.n_prims;
+    for (int e = 0; e < 2; ++e) {
+      anc[e].assign(np, -1);
+      for (int q = 0; q < np; ++q) anc[e][q] = tree.forced_ancestor(q, e == 1);
+    }
+    Box world = Box::empty();
+    for (int p = 0; p < np; ++p) world.add(soup.prim_box[p]);
+    double diag = 0, amax = 0;
+    for (int k = 0; k < 3; ++k) {
+      diag += (world.hi[k] - world.lo[k]) * (world.hi[k] - world.lo[k]);
+      amax = std::max(amax, std::max(std::fabs(world.lo[k]), std::fabs(world.hi[k])));
+    }
+    diag = std::sqrt(diag);
+    reach = 4.0 * diag + 1.0;
+    slack = 1e-9 * (diag + amax) + 1e-300;
+  }
+
+  // Marks the dead triangles of P. mark_partners(Q, hasq, round) sets hasq[t - tb] = round for
+  // every triangle t of P whose box meets the box of a triangle of Q.
+  template <class MarkPartners>
+  void mark_dead(int32_t P, std::vector<uint8_t>& dead, TrimStats& st, MarkPartners&& mark_partners) const {
+    const int32_t tb = soup.prim_tbegin[P], nf = soup.prim_tbegin[P + 1] - tb;
+    if (nb_begin[P] == nb_begin[P + 1]) return;
+    std::vector<int32_t> stamp(nf, -1), comp(nf, -1), hasq(nf, -1), cand, stack, members;
+    int32_t round = 0;
+    for (int32_t i = nb_begin[P]; i < nb_begin[P + 1]; ++i) {
+      const int32_t Q = nb_list[i];
+      if (Q == P) continue;
+      int kill = -1;  // the label w.r.t. Q that makes P irrelevant
+      for (int e = 0; e < 2; ++e)
+        if (anc[e][Q] >= 0 && tree.leaves_under(P, anc[e][Q])) kill = e;
+      if (kill < 0) continue;
+      ++st.killer_pairs;
+      const Box& qb = soup.prim_box[Q];
+      cand.clear();
+      bvhs[P].query_box(qb, [&](int32_t t) {
+        if (soup.tri_box[t].overlaps(qb)) cand.push_back(t);
+      });
+      ++round;
+      for (int32_t t : cand) stamp[t - tb] = round;  // in Q's box
+      if (kill == 0) {
+        // triangles outside Q's box are outside Q: dead
+        for (int32_t j = 0; j < nf; ++j)
+          if (stamp[j] != round) dead[tb + j] = 1;
+      }
+      mark_partners(Q, cand, hasq, round);
+      // components of in-box triangles without a Q partner
+      for (int32_t t0 : cand) {
+        int32_t j0 = t0 - tb;
+        if (comp[j0] == round || hasq[j0] == round) continue;
+        comp[j0] = round;
+        stack.assign(1, t0);
+        members.clear();
+        int label = -1;
+        while (!stack.empty()) {
+          int32_t t = stack.back();
+          stack.pop_back();
+          members.push_back(t);
+          for (int k = 0; k < 3; ++k) {
+            int32_t a = soup.adj[3 * t + k];
+            if (a < 0) continue;
+            int32_t u = a / 3, ju = u - tb;
+            if (stamp[ju] != round) {
+              label = 0;  // a neighbour outside Q's box: outside Q
+              continue;
+            }
+            if (comp[ju] == round || hasq[ju] == round) continue;
+            comp[ju] = round;
+            stack.push_back(u);
+          }
+        }
+        if (label < 0) {
+          bool all_dead = true;  // nothing to learn
+          for (int32_t t : members) all_dead = all_dead && dead[t];
+          if (all_dead) continue;
+          ++st.label_rays;
+          label = enclosed(soup, bvhs[Q], soup.vp(soup.tv(members[0])[0]), reach, slack);
+        }
+        if (label == kill)
+          for (int32_t t : members) dead[t] = 1;
+      }
+    }
+  }
+};
+
+void sum_stats(const std::vector<TrimStats>& local, const std::vector<uint8_t>& dead, TrimStats& stats) {
+  for (auto& l : local) {
+    stats.label_rays += l.label_rays;
+    stats.killer_pairs += l.killer_pairs;
+  }
+  for (uint8_t d : dead) stats.dead_triangles += d;
+}
+
+}  // namespace
+
+void trim_candidate_pairs(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bvhs,
+                          const std::vector<int32_t>& nb_begin, const std::vector<int32_t>& nb_list,
+                          std::vector<std::pair<int32_t, int32_t>>& pairs,
+                          std::vector<uint8_t>& dead, TrimStats& stats, int threads) {
+  const int np = soup.n_prims;
+  const int32_t nt = soup.n_tris();
+  dead.assign(nt, 0);
+  if (pairs.empty()) return;
+  TrimCtx ctx(soup, tree, bvhs, nb_begin, nb_list);
+  // partner primitives of every triangle (CSR, sorted, unique)
+  std::vector<int32_t> pbeg(nt + 1, 0);
+  for (auto& pr : pairs) {
+    ++pbeg[pr.first + 1];
+    ++pbeg[pr.second + 1];
+  }
+  for (int32_t t = 0; t < nt; ++t) pbeg[t + 1] += pbeg[t];
+  std::vector<int32_t> plist(pbeg[nt]);
+  {
+    std::vector<int32_t> fill(pbeg.begin(), pbeg.end() - 1);
+    for (auto& pr : pairs) {
+      plist[fill[pr.first]++] = soup.tri_prim[pr.second];
+      plist[fill[pr.second]++] = soup.tri_prim[pr.first];
+    }
+  }
+  std::vector<int32_t> pend(nt);
+  parallel_for(nt, threads, [&](int64_t t) {
+    auto b = plist.begin() + pbeg[t], e = plist.begin() + pbeg[t + 1];
+    std::sort(b, e);
+    pend[t] = static_cast<int32_t>(std::unique(b, e) - plist.begin());
+  }, 256);
+  std::vector<TrimStats> local(np);
+  parallel_for(np, threads, [&](int64_t pp) {
+    const int32_t P = static_cast<int32_t>(pp), tb = soup.prim_tbegin[P];
+    ctx.mark_dead(P, dead, local[P], [&](int32_t Q, const std::vector<int32_t>& cand,
+                                         std::vector<int32_t>& hasq, int32_t round) {
+      for (int32_t t : cand)
+        if (std::binary_search(plist.begin() + pbeg[t], plist.begin() + pend[t], Q)) hasq[t - tb] = round;
+    });
+  });
+  sum_stats(local, dead, stats);
+  size_t w = 0;
+  for (size_t r = 0; r < pairs.size(); ++r)
+    if (!(dead[pairs[r].first] && dead[pairs[r].second])) pairs[w++] = pairs[r];
+  stats.trimmed_pairs = static_cast<int64_t>(pairs.size() - w);
+  pairs.resize(w);
+}
+
+std::vector<std::pair<int32_t, int32_t>> trimmed_box_pairs(
+    const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bvhs,
+    const std::vector<int32_t>& nb_begin, const std::vector<int32_t>& nb_list,
+    std::vector<uint8_t>& dead, TrimStats& stats, int64_t& box_pairs, bool trim, int threads,
+    double& trim_seconds) {
+  const int np = soup.n_prims;
+  auto t0 = std::chrono::steady_clock::now();
+  dead.assign(soup.n_tris(), 0);
+  TrimCtx ctx(soup, tree, bvhs, nb_begin, nb_list);
+  std::vector<TrimStats> local(np);
+  if (trim)
+    parallel_for(np, threads, [&](int64_t pp) {
+      const int32_t P = static_cast<int32_t>(pp), tb = soup.prim_tbegin[P];
+      ctx.mark_dead(P, dead, local[P], [&](int32_t Q, const std::vector<int32_t>& cand,
+                                           std::vector<int32_t>& hasq, int32_t round) {
+        // an already dead triangle is treated as blocked (smaller components: still exact)
+        for (int32_t t : cand)
+          if (dead[t] || bvhs[Q].any_overlap(soup.tri_box, soup.tri_box[t])) hasq[t - tb] = round;
+      });
+    });
+  sum_stats(local, dead, stats);
+  trim_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  // the pairs (t < u) of overlapping boxes of triangles of different primitives, except those
+  // of two dead triangles; per primitive P those with u in a later primitive, sorted
+  std::vector<std::vector<std::pair<int32_t, int32_t>>> per(np);
+  std::vector<int64_t> all(np, 0);
+  parallel_for(np, threads, [&](int64_t pp) {
+    const int32_t P = static_cast<int32_t>(pp);
+    auto& out = per[P];
+    for (int32_t i = nb_begin[P]; i < nb_begin[P + 1]; ++i) {
+      const int32_t Q = nb_list[i];
+      if (Q <= P) continue;
+      if (!trim) {
+        bvhs[P].cross_pairs(bvhs[Q], soup.tri_box, [&](int32_t x, int32_t y) { out.push_back({x, y}); });
+        continue;
+      }
+      // (x live, any y) and (x dead, y live): never enumerates the dead-dead pairs
+      // (query_box reports the items of every leaf it reaches: boxes are checked here)
+      const auto& tbox = soup.tri_box;
+      bvhs[P].query_box(soup.prim_box[Q], [&](int32_t x) {
+        if (!dead[x])
+          bvhs[Q].query_box(tbox[x], [&](int32_t y) {
+            if (tbox[x].overlaps(tbox[y])) out.push_back({x, y});
+          });
+      });
+      bvhs[Q].query_box(soup.prim_box[P], [&](int32_t y) {
+        if (!dead[y])
+          bvhs[P].query_box(tbox[y], [&](int32_t x) {
+            if (dead[x] && tbox[x].overlaps(tbox[y])) out.push_back({x, y});
+          });
+      });
+    }
+    std::sort(out.begin(), out.end());
+    all[P] = static_cast<int64_t>(out.size());
+  });
+  size_t total = 0;
+  box_pairs = 0;
+  for (int p = 0; p < np; ++p) {
+    total += per[p].size();
+    box_pairs += all[p];
+  }
+  std::vector<std::pair<int32_t, int32_t>> pairs;
+  pairs.reserve(total);
+  for (auto& v : per) {
+    pairs.insert(pairs.end(), v.begin(), v.end());
+    std::vector<std::pair<int32_t, int32_t>>().swap(v);
+  }
+  stats.trimmed_pairs = 0;  // (not enumerated: box_pairs counts the listed pairs only)
+  return pairs;
+}
+
+}  // namespace ncsg
