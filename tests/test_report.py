@@ -21,6 +21,11 @@ from harness.report import build_report
 
 DATA = Path(__file__).with_name("data")
 SAMPLE = DATA / "sample_results.jsonl"
+# A really recorded run (csgbench run on three small cases with every evaluator, a hanging
+# and a crashing one, and a small identity sweep); the sample above is hand-made to exercise
+# every mark.
+RECORDED = [DATA / "recorded" / "recorded_results.jsonl", DATA / "recorded" / "identities.jsonl"]
+SOURCES = {"sample": [SAMPLE], "recorded": RECORDED}
 
 TABLES = [
     "sheng_table1", "sheng_table1_published", "sheng_table1_ratios",
@@ -96,15 +101,20 @@ def assert_cell(text: str, recs: list[dict], get, what: str) -> None:
 
 # ---------------------------------------------------------------------------------------
 
-@pytest.fixture(scope="module")
-def records() -> list[dict]:
-    return read_jsonl(SAMPLE)
+@pytest.fixture(scope="module", params=list(SOURCES))
+def source(request) -> str:
+    return request.param
 
 
 @pytest.fixture(scope="module")
-def report(tmp_path_factory):
-    out = tmp_path_factory.mktemp("report")
-    written = build_report([SAMPLE], out, commands=[COMMAND])
+def records(source) -> list[dict]:
+    return [r for p in SOURCES[source] for r in read_jsonl(p)]
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory, source):
+    out = tmp_path_factory.mktemp(f"report-{source}")
+    written = build_report(SOURCES[source], out, commands=[COMMAND])
     return out, written
 
 
@@ -123,13 +133,13 @@ def test_every_expected_file_is_written(report):
     assert all(p.exists() for p in written.values())
 
 
-def test_a_thumbnail_per_kept_mesh_and_missing_ones_noted(report, records):
+def test_a_thumbnail_per_kept_mesh_and_missing_ones_noted(report, records, source):
     out, _ = report
     kept, missing = set(), set()
     for (spec, ev), recs in run_groups(records).items():
         paths = [r["mesh_path"] for r in recs if r.get("mesh_path")]
         if paths:
-            (kept if (SAMPLE.parent / paths[0]).exists() else missing).add((spec, ev))
+            (kept if (SOURCES[source][0].parent / paths[0]).exists() else missing).add((spec, ev))
     pngs = list((out / "thumbnails").glob("*.png"))
     assert kept and len(pngs) == len(kept)
     text = (out / "report.md").read_text(encoding="utf-8")
@@ -146,7 +156,8 @@ def test_a_thumbnail_per_kept_mesh_and_missing_ones_noted(report, records):
     ("barki_table2", "Case", "wall_s", " (s)"),
     ("barki_table4", "Case", "hausdorff", ""),
 ])
-def test_table_numbers_are_the_medians_of_the_records(report, records, table, spec_col, key, suffix):
+def test_table_numbers_are_the_medians_of_the_records(report, records, source, table, spec_col,
+                                                     key, suffix):
     out, _ = report
     groups = run_groups(records)
     evaluators = sorted({ev for _, ev in groups})
@@ -155,6 +166,8 @@ def test_table_numbers_are_the_medians_of_the_records(report, records, table, sp
     checked = 0
     for row in rows:
         spec = row[spec_col]
+        if not spec:  # a published row with no matching case here
+            continue
         for ev in evaluators:
             cell = row[f"{ev}{suffix}"]
             recs = groups.get((spec, ev))
@@ -163,20 +176,22 @@ def test_table_numbers_are_the_medians_of_the_records(report, records, table, sp
                 continue
             assert_cell(cell, recs, lambda r: r.get(key), f"{table} {spec} {ev}")
             checked += 1
-    assert checked
+    # the recorded run has no real-model pair: its Barki tables say so instead of a number
+    assert checked or (source == "recorded" and table.startswith("barki"))
 
 
 def test_ncsg_phases_are_the_medians_of_the_records(report, records):
     out, _ = report
     groups = run_groups(records)
     _, rows = read_md_table(out / "tables" / "sheng_table1.md")
-    phases = {"ncsg 1: octree (s)": ("octree",), "ncsg 2: intersection (s)": ("intersect",),
-              "ncsg 3: classification (s)": ("classify", "tessellate")}
+    from harness.report.sheng import PHASE_GROUPS
+    phases = {f"ncsg {i + 1}: {name} (s)": keys for i, (name, keys) in enumerate(PHASE_GROUPS)}
     for row in rows:
         recs = groups[(row["Scene"], "ncsg")]
         for header, keys in phases.items():
             assert_cell(row[header], recs,
-                        lambda r: sum(r["phases"][k] for k in keys) if r.get("phases") else None,
+                        lambda r: sum(r["phases"][k] for k in keys if k in r["phases"])
+                        if r.get("phases") else None,
                         f"phase {header} of {row['Scene']}")
 
 
@@ -212,7 +227,9 @@ def test_the_sample_exercises_every_mark(report):
     assert "| TLE |" in sheng2 and "(TLE 1/3)" in sheng2
 
 
-def test_ratios_here_are_ratios_of_the_medians(report, records):
+def test_ratios_here_are_ratios_of_the_medians(report, records, source):
+    if source == "recorded":
+        pytest.skip("the recorded run has none of the papers' scenes to compare")
     out, _ = report
     groups = run_groups(records)
     _, rows = read_md_table(out / "tables" / "sheng_table2_ratios.md")
@@ -249,7 +266,9 @@ def test_identity_pass_rates_count_the_verdicts(report, records):
             assert cell.startswith("unsupported"), cell
 
 
-def test_topology_table_follows_the_evidence(report):
+def test_topology_table_follows_the_evidence(report, source):
+    if source == "recorded":
+        pytest.skip("the recorded run has no Table 5 family")
     out, _ = report
     _, rows = read_md_table(out / "tables" / "barki_table5.md")
     by_row = {r["Topology"]: r for r in rows}
@@ -364,7 +383,9 @@ def test_report_builds_from_an_empty_file(tmp_path):
     assert all(p.exists() for p in written.values())
 
 
-def test_thread_variants_get_their_own_columns(tmp_path, records):
+def test_thread_variants_get_their_own_columns(tmp_path, records, source):
+    if source == "recorded":
+        pytest.skip("built on the sample's cube_sphere_sphere records")
     base = [r for r in records if r.get("case_spec") == "cube_sphere_sphere" and r["evaluator"] == "ncsg"]
     recs = []
     for t in (1, 2):
