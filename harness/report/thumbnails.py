@@ -22,7 +22,7 @@ from .context import Context  # noqa: E402
 
 __all__ = ["Thumbnail", "load_mesh", "render_mesh", "build_thumbnails", "MAX_DRAWN_FACES"]
 
-MAX_DRAWN_FACES = 6000
+MAX_DRAWN_FACES = 15000
 _ELEV, _AZIM = 22.0, -58.0
 _FRONT = np.array([0.62, 0.72, 0.86])        # bounded result
 _FRONT_UNBOUNDED = np.array([0.75, 0.65, 0.88])  # unbounded result (its complement's boundary)
@@ -77,9 +77,18 @@ def render_mesh(V: np.ndarray, F: np.ndarray, unbounded: bool, out_png: Path, ti
         note = "empty mesh"
     else:
         if len(F) > MAX_DRAWN_FACES:
+            # Draw a sample of the faces that face the eye: on a correct closed surface the
+            # others are hidden anyway, and sampled-out front faces would otherwise let the
+            # back faces show through in red as if the result were inside-out.
+            t = V[F]
+            n = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]) * (-1.0 if unbounded else 1.0)
+            front = np.flatnonzero(n @ _eye() >= 0)
+            pool = front if len(front) else np.arange(len(F))
             rng = np.random.default_rng(0)
-            F = F[np.sort(rng.choice(len(F), MAX_DRAWN_FACES, replace=False))]
-            note = f"drawn: {MAX_DRAWN_FACES} of the faces"
+            if len(pool) > MAX_DRAWN_FACES:
+                pool = np.sort(rng.choice(pool, MAX_DRAWN_FACES, replace=False))
+            F = F[pool]
+            note = f"drawn: {len(F)} of the {len(t)} faces (front-facing)"
         tri = V[F]
         normals = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
         lengths = np.linalg.norm(normals, axis=1, keepdims=True)
