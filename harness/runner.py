@@ -23,6 +23,7 @@ from .machine import git_commit, library_versions, machine_info
 from .records import RUN_FIELDS, append_record, read_records, run_key
 from .reference import REFERENCE_ORDER, ReferenceStore, case_slug
 from .registry import evaluator_names
+from .selection import split_names
 
 __all__ = ["RunSettings", "Task", "run_sweep", "canonical_case_spec", "expand_evaluators"]
 
@@ -70,14 +71,10 @@ def canonical_case_spec(spec: str) -> str:
 
 def expand_evaluators(names: Iterable[str]) -> list[str]:
     out: list[str] = []
-    for n in names:
-        for part in n.split(","):
-            part = part.strip()
-            if not part:
-                continue
-            for m in (evaluator_names() if part == "all" else [part]):
-                if m not in out:
-                    out.append(m)
+    for part in split_names(names):
+        for m in (evaluator_names() if part == "all" else [part]):
+            if m not in out:
+                out.append(m)
     return out
 
 

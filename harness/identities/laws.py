@@ -14,6 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable, Mapping
 
+from harness.selection import split_names
 from harness.tree import Complement, Intersection, Node, Union
 
 __all__ = ["Law", "LAWS", "law_ids", "select_laws", "E3", "EMPTY", "CONSTANTS"]
@@ -132,20 +133,15 @@ def select_laws(spec: str | list[str] | None) -> list[str]:
     """
     if spec is None:
         return law_ids()
-    parts = [spec] if isinstance(spec, str) else list(spec)
     want: set[str] = set()
-    for part in parts:
-        for name in str(part).split(","):
-            name = name.strip()
-            if not name:
-                continue
-            if name == "all":
-                want |= set(LAWS)
-            elif name in LAWS:
-                want.add(name)
-            elif any(law.group == name for law in _ALL):
-                want |= {law.id for law in _ALL if law.group == name}
-            else:
-                raise KeyError(f"unknown law {name!r}; known: {', '.join(LAWS)} (or a group: "
-                               f"{', '.join(dict.fromkeys(law.group for law in _ALL))}, or all)")
+    for name in split_names(spec):
+        if name == "all":
+            want |= set(LAWS)
+        elif name in LAWS:
+            want.add(name)
+        elif any(law.group == name for law in _ALL):
+            want |= {law.id for law in _ALL if law.group == name}
+        else:
+            raise KeyError(f"unknown law {name!r}; known: {', '.join(LAWS)} (or a group: "
+                           f"{', '.join(dict.fromkeys(law.group for law in _ALL))}, or all)")
     return [i for i in LAWS if i in want]

@@ -56,6 +56,7 @@ from typing import Callable
 
 import numpy as np
 
+from harness.selection import split_names
 from harness.mesh import inspect_mesh
 from harness.tree import Complement, Node, Primitive
 
@@ -244,19 +245,14 @@ def select_families(spec: str | list[str] | None) -> list[str]:
     """Family names from ``"all"``, ``"a,b"`` or a list of such strings (registry order)."""
     if spec is None:
         return family_names()
-    parts = [spec] if isinstance(spec, str) else list(spec)
     want: set[str] = set()
-    for part in parts:
-        for name in str(part).split(","):
-            name = name.strip()
-            if not name:
-                continue
-            if name == "all":
-                want |= set(FAMILIES)
-            elif name in FAMILIES:
-                want.add(name)
-            else:
-                raise KeyError(f"unknown family {name!r}; known: {', '.join(FAMILIES)} (or all)")
+    for name in split_names(spec):
+        if name == "all":
+            want |= set(FAMILIES)
+        elif name in FAMILIES:
+            want.add(name)
+        else:
+            raise KeyError(f"unknown family {name!r}; known: {', '.join(FAMILIES)} (or all)")
     return [f for f in FAMILIES if f in want]
 
 
