@@ -163,6 +163,23 @@ def _comparable(records):
     return out
 
 
+def _kill_a_busy_worker_mid_sweep(th, out, c, workers):
+    """While the sweep thread ``th`` runs: once a record is in ``out``, SIGKILL a Dask worker
+    that is running a task. Returns the killed worker's name (None if the sweep ended first)."""
+    pids = c.run(os.getpid)
+    by_pid = {p.pid: name for name, p in workers.items()}
+    while th.is_alive():
+        if out.exists() and out.read_text().strip():
+            busy = [a for a, keys in c.processing().items() if keys]
+            if busy:
+                killed = by_pid[pids[busy[0]]]
+                workers[killed].send_signal(signal.SIGKILL)
+                workers[killed].wait(timeout=30)
+                return killed
+        time.sleep(0.05)
+    return None
+
+
 # --- tests
 
 @pytest.mark.slow
@@ -194,19 +211,9 @@ def test_dask_sweep_gives_the_local_records_and_survives_a_dead_worker(tmp_path,
     t0 = time.perf_counter()
     th = threading.Thread(target=sweep)
     th.start()
-    killed = None
     with Client(address, timeout="30s", set_as_default=False) as c:
         pids = c.run(os.getpid)
-        by_pid = {p.pid: name for name, p in workers.items()}
-        # mid-sweep: once a record is in, kill a worker that is running a task
-        while th.is_alive() and killed is None:
-            if out.exists() and out.read_text().strip():
-                busy = [a for a, keys in c.processing().items() if keys]
-                if busy:
-                    killed = by_pid[pids[busy[0]]]
-                    workers[killed].send_signal(signal.SIGKILL)
-                    workers[killed].wait(timeout=30)
-            time.sleep(0.05)
+        killed = _kill_a_busy_worker_mid_sweep(th, out, c, workers)
         th.join(timeout=500)
         t_dask = time.perf_counter() - t0
         remaining = c.scheduler_info(n_workers=-1)["workers"]
@@ -334,17 +341,8 @@ def test_identity_sweep_on_dask_matches_local_and_survives_a_dead_worker(tmp_pat
     th = threading.Thread(target=sweep)
     t0 = time.perf_counter()
     th.start()
-    killed = None
     with Client(address, timeout="30s", set_as_default=False) as c:
-        pids = c.run(os.getpid)
-        by_pid = {p.pid: name for name, p in workers.items()}
-        while th.is_alive() and killed is None:
-            if out.exists() and out.read_text().strip():
-                busy = [a for a, keys in c.processing().items() if keys]
-                if busy:
-                    killed = by_pid[pids[busy[0]]]
-                    workers[killed].send_signal(signal.SIGKILL)
-            time.sleep(0.05)
+        killed = _kill_a_busy_worker_mid_sweep(th, out, c, workers)
         th.join(timeout=800)
     t_dask = time.perf_counter() - t0
     assert not errors
