@@ -64,7 +64,7 @@ bench-full:
 	$(MAKE) bench FULL=1
 
 identities: setup
-	$(VENV)/bin/csgbench identities --count $(or $(COUNT),5) --seed $(or $(SEED),1) --evaluator all --jobs 2 --out $(IDENTITIES) --resume
+	$(VENV)/bin/csgbench identities --count $(or $(COUNT),30) --seed $(or $(SEED),1) --evaluator all --jobs 2 --out $(IDENTITIES) --resume
 	$(VENV)/bin/csgbench report $(wildcard $(RESULTS)) $(IDENTITIES) --out reports
 
 report: setup

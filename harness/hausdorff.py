@@ -122,7 +122,13 @@ def point_mesh_distance(P: np.ndarray, V: np.ndarray, F: np.ndarray,
     P = np.asarray(P, dtype=np.float64).reshape(-1, 3)
     if len(F):
         used = V[np.unique(F)]
-        V, F = split_long_triangles(V, F, float(np.linalg.norm(np.ptp(used, axis=0))) / 200.0)
+        # Only triangles much longer than the mesh's typical edge are split: those are the
+        # ones that would be candidates of every query point. A uniformly coarse mesh has
+        # few triangles, so its queries are cheap without splitting.
+        edges = np.linalg.norm(V[F] - V[np.roll(F, 1, axis=1)], axis=2)
+        typical = float(np.median(edges)) if edges.size else 0.0
+        diag = float(np.linalg.norm(np.ptp(used, axis=0)))
+        V, F = split_long_triangles(V, F, max(diag / 200.0, 4.0 * typical))
     a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
     cen = (a + b + c) / 3.0
     reach = np.max(np.stack([np.linalg.norm(x - cen, axis=1) for x in (a, b, c)]), axis=0)

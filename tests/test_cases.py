@@ -504,3 +504,29 @@ def test_rotated_copy_and_components():
     assert_valid_primitive(parts) and assert_valid_primitive(bar)
     Vd, Fd = disjoint_components([shapes.box(), shapes.box((2, 2, 2), (3, 3, 3))])
     assert len(Fd) == 24 and inspect_mesh(Vd, Fd).closed
+
+
+# ---------------------------------------------------------------- decimated models
+def test_decimation_keeps_a_valid_operand_and_is_cached(tmp_path):
+    pytest.importorskip("pymeshlab")
+    from cases import shapes
+    from cases.decimate import decimated_model
+    from harness.mesh import inspect_mesh
+    V, F = shapes.uv_sphere((0, 0, 0), 1.0, 48, 24)
+    src = tmp_path / "ball.obj"
+    src.write_text("".join(f"v {x:.17g} {y:.17g} {z:.17g}\n" for x, y, z in V)
+                   + "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in F))
+    V2, F2 = decimated_model(src, 300, tmp_path / "cache")
+    rep = inspect_mesh(V2, F2)
+    assert rep.closed and rep.oriented and rep.volume > 3.0 and len(F2) <= 310
+    assert len(list((tmp_path / "cache").glob("*.npz"))) == 1
+    V3, F3 = decimated_model(src, 300, tmp_path / "cache")   # from the cache
+    assert np.array_equal(V2, V3) and np.array_equal(F2, F3)
+
+
+def test_decimation_refuses_an_open_result():
+    from cases.decimate import DecimationError, check_operand
+    from cases import shapes
+    V, F = shapes.box((0, 0, 0), (1, 1, 1))
+    with pytest.raises(DecimationError, match="not closed"):
+        check_operand(V, F[:-1])

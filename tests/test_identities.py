@@ -131,6 +131,33 @@ def test_families_have_their_topology():
     assert FAMILIES["non_manifold"].topology == "non_manifoldness"
 
 
+def test_coplanar_family_has_exactly_coplanar_faces():
+    for seed in range(1, 11):
+        ops = generate("coplanar", seed).operands
+        P, Q = ops["P"], ops["Q"]
+        # an exactly shared face plane: a coordinate value that is a face of both boxes
+        planes = lambda o: {(k, v) for k in range(3)  # noqa: E731
+                            for v in (o.V[:, k].min(), o.V[:, k].max())}
+        assert planes(P) & planes(Q), seed
+        for op in ops.values():
+            rep = inspect_mesh(op.V, op.F)
+            assert rep.closed and rep.oriented and rep.volume > 0
+
+
+def test_count_deals_cases_round_robin_over_the_families():
+    from harness.identities.sweep import plan_cases
+    from harness.identities.operands import select_families
+    fams = select_families(["coplanar", "primitives", "non_manifold"])  # canonical order
+    assert sorted(fams) == ["coplanar", "non_manifold", "primitives"]
+    cases = plan_cases(IdentitySettings(out=Path("x.jsonl"), families=fams, seed=5, count=7))
+    a, b, c = fams
+    assert cases == [(a, 5), (b, 5), (c, 5), (a, 6), (b, 6), (c, 6), (a, 7)]
+    # one case of a larger sweep is exactly --family F --seed S --count 1
+    one = plan_cases(IdentitySettings(out=Path("x.jsonl"), families=["coplanar"], seed=6,
+                                      count=1))
+    assert one == [("coplanar", 6)]
+
+
 def test_nonmanifold_vertex_count():
     from cases import shapes
     from cases.cube_grid import occupancy, voxel_boundary
@@ -303,6 +330,35 @@ def test_wrong_evaluators_fail_the_checks_they_should(tmp_path):
     for r in _by(new, evaluator="tests.bad_evaluators:Crash"):
         assert r["verdict"] == "error" and "SIGSEGV" in r["reason"]
     assert len(list(read_records(out))) == len(new)
+
+
+@pytest.mark.slow
+def test_batched_and_unbatched_sweeps_give_the_same_verdicts(tmp_path):
+    if not _available("libigl-nary"):
+        pytest.skip("libigl-nary unavailable")
+    kw = dict(evaluators=["ncsg", "libigl-nary"], families=["primitives", "unbounded"],
+              count=2, laws=["idempotent_union", "complement_union", "de_morgan_union",
+                             "absorption_intersection"])
+    a, _ = _sweep(tmp_path, "batched", **kw)
+    b, _ = _sweep(tmp_path, "unbatched", batch=False, **kw)
+    key = lambda r: (r["law"], r["family"], r["seed"], r["evaluator"])  # noqa: E731
+    assert len(a) == len(b) == 2 * 2 * 4
+    assert {key(r): r["verdict"] for r in a} == {key(r): r["verdict"] for r in b}
+    assert all(r.get("batch") == 4 for r in a) and not any("batch" in r for r in b)
+    for ra in a:
+        (rb,) = [r for r in b if key(r) == key(ra)]
+        assert ra["lhs_tris"] == rb["lhs_tris"] and ra["rhs_tris"] == rb["rhs_tris"]
+
+
+@pytest.mark.slow
+def test_a_hanging_batch_is_judged_again_verdict_by_verdict(tmp_path):
+    new, out = _sweep(tmp_path, evaluators=["tests.bad_evaluators:Hang"],
+                      laws=["idempotent_union", "commutative_union"], timeout_s=3.0)
+    assert len(new) == 2
+    for r in new:
+        assert r["verdict"] == "error" and "time limit" in r["reason"], r["reason"]
+        assert "batch" not in r
+    assert len(list(read_records(out))) == 2
 
 
 @pytest.mark.slow

@@ -15,8 +15,11 @@ _HELP = ("Boolean-identity sweep (Barki 2015 Table 3): both sides of each law, o
 def add_parser(subparsers) -> argparse.ArgumentParser:
     """Register ``identities`` on the CLI's subparsers."""
     p = subparsers.add_parser("identities", help=_HELP, description=_HELP)
-    p.add_argument("--count", type=int, default=20, help="operand sets per family (seeds)")
-    p.add_argument("--seed", type=int, default=1, help="first seed (seeds seed..seed+count-1)")
+    p.add_argument("--count", type=int, default=28,
+                   help="operand sets (cases) in all, dealt round-robin over the families: "
+                        "case i is family i mod k with seed SEED + i div k (default 28: two "
+                        "per family of all 14)")
+    p.add_argument("--seed", type=int, default=1, help="first seed of every family")
     p.add_argument("--laws", default="all", help="law ids, comma-separated, a group "
                    "(de_morgan), or all (default)")
     p.add_argument("--family", default="all", help="operand families, comma-separated, or "
@@ -41,11 +44,16 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--cumulative-baseline", default="libigl-nary",
                    help="exact evaluator computing the cumulative family's first Booleans")
     p.add_argument("--max-model-faces", type=int, default=20000,
-                   help="largest real model drawn by the model families")
+                   help="largest real model drawn by the model families (full resolution, "
+                        "or decimated to 1000 / 3000 faces when at most this)")
     p.add_argument("--samples", type=int, default=2000,
                    help="random surface samples per mesh for the Hausdorff distance")
     p.add_argument("--keep-work", action="store_true",
                    help="keep <out stem>.work/ (operands, trees, side results) after the sweep")
+    p.add_argument("--no-batch", action="store_true",
+                   help="one worker per side and per comparison, instead of one worker per "
+                        "(family, seed, evaluator) batch (slower; a batch that dies is judged "
+                        "again this way anyway)")
     p.add_argument("--list", action="store_true", help="list the laws and families and exit")
     p.set_defaults(fn=cmd_identities)
     return p
@@ -88,7 +96,7 @@ def cmd_identities(args) -> int:
         mem_limit_mb=args.mem_limit, jobs=args.jobs, resume=args.resume,
         executor=args.executor, scheduler=args.scheduler,
         cumulative_baseline=args.cumulative_baseline, max_model_faces=args.max_model_faces,
-        samples=args.samples, keep_work=args.keep_work)
+        samples=args.samples, keep_work=args.keep_work, batch=not args.no_batch)
     try:
         new = run_identities(settings, progress=not args.no_progress)
     except (RuntimeError, ValueError) as exc:  # e.g. --executor dask without a scheduler

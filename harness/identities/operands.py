@@ -205,7 +205,8 @@ class GenContext:
     """What a generator may need besides its random state.
 
     models_dir : folder of the real models (``None``: :func:`cases.models.models_dir`).
-    max_model_faces : models larger than this are not drawn (time on 2 cores).
+    max_model_faces : models larger than this are not drawn at full resolution, nor
+        decimated to more faces than this (time on 2 cores).
     cumulative_evaluator : the exact baseline computing the cumulative family's first Booleans.
     scratch : a folder for the cumulative family's worker files.
     """
@@ -345,8 +346,13 @@ def _snap(V: np.ndarray, step: float = 2.0 ** -24) -> np.ndarray:
 
 
 # ---------------------------------------------------------------- models
+#: the lower resolutions every model is also drawn at (decimated, checked; cases.decimate)
+DECIMATED_FACES = (1000, 3000)
+
+
 @functools.lru_cache(maxsize=8)
-def _model_pool_cached(folder: str, max_faces: int, stamp: tuple) -> tuple[tuple[str, str], ...]:
+def _model_pool_cached(folder: str, max_faces: int,
+                       stamp: tuple) -> tuple[tuple[str, str, int | None], ...]:
     from cases.models import MESH_EXTENSIONS, read_mesh_file
     out = []
     for f in sorted(Path(folder).iterdir()):
@@ -358,12 +364,17 @@ def _model_pool_cached(folder: str, max_faces: int, stamp: tuple) -> tuple[tuple
             continue
         rep = inspect_mesh(V, F)
         if len(F) <= max_faces and rep.closed and rep.oriented:
-            out.append((f.name, str(f)))
+            out.append((f.name, str(f), None))
+        out.extend((f.name, str(f), n) for n in DECIMATED_FACES
+                   if n < len(F) and n <= max_faces)
     return tuple(out)
 
 
-def model_pool(ctx: GenContext) -> list[tuple[str, str]]:
-    """``(file name, path)`` of the closed, oriented models of at most ``max_model_faces``."""
+def model_pool(ctx: GenContext) -> list[tuple[str, str, int | None]]:
+    """``(file name, path, faces)`` of the models that may be drawn: each closed, oriented
+    model of at most ``max_model_faces`` at full resolution (``faces`` None), and every model
+    decimated to each of :data:`DECIMATED_FACES` up to ``max_model_faces`` (used only if the
+    decimated mesh is valid, see :func:`_model_mesh`)."""
     from cases.models import models_dir
     folder = Path(ctx.models_dir) if ctx.models_dir else models_dir()
     if not folder.is_dir():
@@ -372,27 +383,61 @@ def model_pool(ctx: GenContext) -> list[tuple[str, str]]:
     return list(_model_pool_cached(str(folder), int(ctx.max_model_faces), stamp))
 
 
-def _model_mesh(path: str) -> tuple[np.ndarray, np.ndarray, list[str]]:
+def _model_mesh(entry: tuple[str, str, int | None],
+                ctx: GenContext | None = None) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """A pool entry's mesh, normalized; :class:`cases.decimate.DecimationError` if the
+    decimated mesh is not valid."""
     from cases import shapes
     from cases.models import normalize, read_mesh_file
-    V, F = read_mesh_file(path)
+    name, path, faces = entry
     notes = []
+    if faces is None:
+        V, F = read_mesh_file(path)
+        _check_full_resolution(path, os.stat(path).st_mtime)
+    else:
+        from cases.decimate import decimated_model
+        cache = Path(ctx.scratch) / "decimated" if ctx is not None and ctx.scratch else None
+        V, F = decimated_model(path, faces, cache)
+        notes.append(f"{name} decimated to {len(F)} faces")
     if inspect_mesh(V, F).volume < 0:
         F = shapes.flip(F)
-        notes.append(f"{Path(path).name} is inside-out; flipped to face outward")
+        notes.append(f"{name} is inside-out; flipped to face outward")
     return normalize(V, 2.0), F, notes
+
+
+@functools.lru_cache(maxsize=32)
+def _check_full_resolution(path: str, mtime: float) -> None:
+    """A full-resolution model must be a valid operand too (cow.obj intersects itself)."""
+    from cases.decimate import check_operand
+    from cases.models import read_mesh_file
+    check_operand(*read_mesh_file(path))
+
+
+def _draw_model(rng, ctx: GenContext, pool) -> tuple[tuple, np.ndarray, np.ndarray, list[str]]:
+    """A random pool entry with a valid mesh: the drawn one, else the next valid one."""
+    from cases.decimate import DecimationError
+    start = int(rng.integers(len(pool)))
+    for k in range(len(pool)):
+        entry = pool[(start + k) % len(pool)]
+        try:
+            V, F, notes = _model_mesh(entry, ctx)
+        except DecimationError:
+            continue
+        return entry, V, F, notes
+    raise OperandSkip("no model of the pool gives a valid operand")
 
 
 def _model_operand(rng, name: str, ctx: GenContext, pool=None) -> Operand:
     pool = model_pool(ctx) if pool is None else pool
     if not pool:
         from cases.models import models_dir
-        raise OperandSkip(f"no closed model of at most {ctx.max_model_faces} faces in "
-                          f"{ctx.models_dir or models_dir()} (set CSGBENCH_MODELS)")
-    fname, path = pool[int(rng.integers(len(pool)))]
-    V, F, notes = _model_mesh(path)
+        raise OperandSkip(f"no closed model in {ctx.models_dir or models_dir()} "
+                          f"(set CSGBENCH_MODELS)")
+    (fname, _, faces), V, F, notes = _draw_model(rng, ctx, pool)
     W, tf = _rigid(rng, V, spread=0.25, scale_range=None)
-    return Operand(name, W, F, f"model:{fname}", {"model": fname, "size": 2.0}, tf, None, notes)
+    return Operand(name, W, F, f"model:{fname}",
+                   {"model": fname, "size": 2.0, "faces": int(len(F)),
+                    "decimated_to": faces}, tf, None, notes)
 
 
 # ---------------------------------------------------------------- other operand kinds
@@ -508,15 +553,16 @@ def _gen_inside_out(rng, ctx):
 def _gen_rotated(rng, ctx):
     from cases.degenerate import rotated_copy
     from cases.models import SHAPES, normalize
-    pool = [("shape", n) for n in SHAPES if n != "box"] + [("model", p) for p in model_pool(ctx)]
-    src, what = pool[int(rng.integers(len(pool)))]
+    models = model_pool(ctx)
+    shapes_ = [n for n in SHAPES if n != "box"]
+    k = int(rng.integers(len(shapes_) + len(models)))
     notes = []
-    if src == "shape":
-        V, F = SHAPES[what]()
-        V, kind = normalize(V, 2.0), f"shape:{what}"
+    if k < len(shapes_):
+        V, F = SHAPES[shapes_[k]]()
+        V, kind = normalize(V, 2.0), f"shape:{shapes_[k]}"
     else:
-        V, F, notes = _model_mesh(what[1])
-        kind = f"model:{what[0]}"
+        (fname, _, _), V, F, notes = _draw_model(rng, ctx, models)
+        kind = f"model:{fname}"
     out = [Operand("P", V, F, kind, {}, None, None, notes)]
     for n in ("Q", "R"):
         angle = round(float(rng.uniform(0.2, 3.0)), 6)
@@ -622,6 +668,78 @@ def _gen_non_manifold(rng, ctx):
             g.V, g.transform = _rigid(rng, g.V, spread=0.4, scale_range=(0.6, 1.0))
         out.append(g)
     return out
+
+
+_COPLANAR_LAYOUTS = ("shared_face", "partial_face", "inside_flush", "overlap_flush",
+                     "edge_contact")
+
+
+def _dyadic_box(rng, name: str, lo, hi, layout: str) -> Operand:
+    """An axis-aligned box on the 1/8 grid, each side an n by n grid (n = 1, 2 or 3), so
+    coincident faces of two boxes are exactly coplanar but usually triangulated differently."""
+    from cases import shapes
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    n = int(rng.integers(1, 4))
+    V, F = shapes.box_subdivided(lo, hi, n)
+    return Operand(name, np.ascontiguousarray(V), F, "box",
+                   {"lo": lo.tolist(), "hi": hi.tolist(), "n": n, "layout": layout}, None)
+
+
+@_family("coplanar", "axis-aligned boxes on a 1/8 grid meeting in exactly coplanar faces: "
+         "Q shares a whole face of P from outside, part of a face, lies inside P flush with "
+         "1-3 of its faces, overlaps P flush with a face plane, or touches it along an edge; "
+         "R flush with a face plane of P or Q, or a random primitive; differently "
+         "triangulated faces; each operand flipped (complement node) with probability 0.2")
+def _gen_coplanar(rng, ctx):
+    g = lambda a, b: float(rng.integers(int(a * 8), int(b * 8) + 1)) / 8.0  # noqa: E731
+    lo = np.array([g(-1.0, -0.5) for _ in range(3)])
+    hi = np.array([g(0.25, 1.0) for _ in range(3)])
+    P = _dyadic_box(rng, "P", lo, hi, "base")
+    layout = str(rng.choice(list(_COPLANAR_LAYOUTS)))
+    ax = int(rng.integers(3))
+    qlo, qhi = lo.copy(), hi.copy()
+    if layout == "shared_face":         # the same face from the other side: opposite faces
+        qlo[ax], qhi[ax] = hi[ax], hi[ax] + g(0.25, 0.75)
+    elif layout == "partial_face":      # touching from outside, shifted in the face plane
+        qlo[ax], qhi[ax] = hi[ax], hi[ax] + g(0.25, 0.75)
+        for k in range(3):
+            if k != ax:
+                d = g(0.125, 0.5) * (1 if rng.random() < 0.5 else -1)
+                qlo[k], qhi[k] = lo[k] + d, hi[k] + d
+    elif layout == "inside_flush":      # inside P, flush with 1-3 faces: same-side faces
+        for k in range(3):
+            qlo[k] = lo[k] if rng.random() < 0.5 else lo[k] + g(0.125, 0.25)
+            qhi[k] = hi[k] if rng.random() < 0.5 else hi[k] - g(0.125, 0.25)
+        if np.allclose(qlo, lo) and np.allclose(qhi, hi):
+            qhi[ax] = hi[ax] - 0.125
+    elif layout == "overlap_flush":     # overlapping P, one face plane in common
+        qlo[ax], qhi[ax] = lo[ax] + g(0.125, 0.25), hi[ax] + g(0.25, 0.5)
+        k = (ax + 1) % 3
+        qlo[k], qhi[k] = lo[k] + g(0.125, 0.25), hi[k]
+    else:                               # edge contact: diagonal neighbour along one axis
+        k = (ax + 1) % 3
+        qlo[ax], qhi[ax] = hi[ax], hi[ax] + g(0.25, 0.5)
+        qlo[k], qhi[k] = hi[k], hi[k] + g(0.25, 0.5)
+    Q = _dyadic_box(rng, "Q", qlo, qhi, layout)
+    if rng.random() < 0.6:              # R flush with a face plane of P or Q
+        base_lo, base_hi = (lo, hi) if rng.random() < 0.5 else (qlo, qhi)
+        rlo = np.minimum(base_lo, base_hi) + np.array([g(-0.25, 0.25) for _ in range(3)])
+        rhi = rlo + np.array([g(0.25, 0.75) for _ in range(3)])
+        k = int(rng.integers(3))
+        if rng.random() < 0.5:
+            rlo[k] = base_lo[k]
+            rhi[k] = max(rhi[k], rlo[k] + 0.25)
+        else:
+            rhi[k] = base_hi[k]
+            rlo[k] = min(rlo[k], rhi[k] - 0.25)
+        R = _dyadic_box(rng, "R", rlo, rhi, "flush")
+    else:
+        R = _placed(rng, "R")
+    ops = [P, Q, R]
+    for op in ops:
+        if rng.random() < 0.2:
+            _flip(op, "node")
+    return ops
 
 
 @_family("combinatorially_open", "primitives (coordinates snapped to 2^-24) with vertices "

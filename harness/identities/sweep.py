@@ -74,6 +74,9 @@ class IdentitySettings:
     max_model_faces: int = 20000
     samples: int = 2000
     keep_work: bool = False
+    #: judge the verdicts of one (family, seed, evaluator) in one worker (see .batch);
+    #: False gives every side and every comparison its own worker
+    batch: bool = True
 
 
 def identity_key(rec: dict) -> tuple:
@@ -168,9 +171,12 @@ def _side(tree, family: str, seed: int, evaluator: str, config: dict) -> dict:
         d.mkdir(parents=True, exist_ok=True)
         kwargs = {"job": {"tree_file": tree_path}, "evaluator": evaluator, "threads": None,
                   "warmup": 0, "save_mesh_path": str(mesh_path)}
-        out = run_isolated("harness.measure:evaluate_job", kwargs,
-                           timeout_s=config.get("timeout_s"),
-                           mem_limit_mb=config.get("mem_limit_mb"))
+        if config.get("in_process"):  # inside a batch worker (see .batch): already isolated
+            out = _call_here("harness.measure:evaluate_job", kwargs)
+        else:
+            out = run_isolated("harness.measure:evaluate_job", kwargs,
+                               timeout_s=config.get("timeout_s"),
+                               mem_limit_mb=config.get("mem_limit_mb"))
         res = {"tree_file": tree_path, "tree": text, "iso_status": out.status,
                "iso_error": out.error, "measured": out.result,
                "mesh": str(mesh_path) if mesh_path.exists() else None,
@@ -182,8 +188,28 @@ def _side(tree, family: str, seed: int, evaluator: str, config: dict) -> dict:
         return res
 
 
+def _call_here(call: str, kwargs: dict):
+    """Call ``module:function`` in this process, with :func:`run_isolated`'s outcome type."""
+    import importlib
+    from harness.isolation import IsolatedOutcome
+    mod, fn = call.split(":")
+    t0 = time.perf_counter()
+    try:
+        result = getattr(importlib.import_module(mod), fn)(**kwargs)
+    except MemoryError:
+        return IsolatedOutcome("mle", error="MemoryError", elapsed_s=time.perf_counter() - t0)
+    except Exception as exc:  # noqa: BLE001 - what a worker would report as a failure
+        return IsolatedOutcome("fail", error=f"{type(exc).__name__}: {exc}",
+                               elapsed_s=time.perf_counter() - t0)
+    return IsolatedOutcome("ok", result=result, elapsed_s=time.perf_counter() - t0)
+
+
 def _compare_in_worker(config: dict) -> Callable[[str, str], dict]:
     def compare(lhs_mesh: str, rhs_mesh: str) -> dict:
+        if config.get("in_process"):
+            from .verdict import compare_meshes
+            return compare_meshes(lhs_mesh=lhs_mesh, rhs_mesh=rhs_mesh, tol=config["tol"],
+                                  samples=int(config.get("samples", 2000)))
         out = run_isolated("harness.identities.verdict:compare_meshes",
                            {"lhs_mesh": lhs_mesh, "rhs_mesh": rhs_mesh, "tol": config["tol"],
                             "samples": int(config.get("samples", 2000))},
@@ -417,10 +443,18 @@ def _config(settings: IdentitySettings, caps: dict) -> dict:
 def plan_tasks(settings: IdentitySettings, evaluators: list[str]) -> list[dict]:
     """Tasks ordered so that one operand set's tasks run together (the cache stays warm)."""
     laws = select_laws(settings.laws)
-    fams = select_families(settings.families)
-    seeds = range(int(settings.seed), int(settings.seed) + int(settings.count))
     return [{"law": law, "family": f, "seed": s, "evaluator": e}
-            for s in seeds for f in fams for e in evaluators for law in laws]
+            for f, s in plan_cases(settings) for e in evaluators for law in laws]
+
+
+def plan_cases(settings: IdentitySettings) -> list[tuple[str, int]]:
+    """The ``count`` operand sets ``(family, seed)`` of a sweep, dealt round-robin over the
+    families: case ``i`` is family ``i mod k`` with seed ``seed + i div k``. So every family
+    gets its share of any count, and ``--family F --seed S --count 1`` is exactly case
+    ``(F, S)`` of a larger sweep."""
+    fams = select_families(settings.families)
+    return [(fams[i % len(fams)], int(settings.seed) + i // len(fams))
+            for i in range(int(settings.count))]
 
 
 def run_identities(settings: IdentitySettings, progress: bool = True,
@@ -477,14 +511,19 @@ def run_identities(settings: IdentitySettings, progress: bool = True,
 
     if settings.executor == "dask":
         _run_dask(todo, config, settings.scheduler, record)
-    elif settings.jobs <= 1:
-        for t in todo:
-            record(run_identity_task(t, config))
     else:
-        with ThreadPoolExecutor(max_workers=settings.jobs) as pool:
-            futs = [pool.submit(run_identity_task, t, config) for t in todo]
-            for f in as_completed(futs):
-                record(f.result())
+        from .batch import group_tasks, run_batch
+        batches = group_tasks(todo) if settings.batch else [[t] for t in todo]
+        if settings.jobs <= 1:
+            for b in batches:
+                for rec in run_batch(b, config):
+                    record(rec)
+        else:
+            with ThreadPoolExecutor(max_workers=settings.jobs) as pool:
+                futs = [pool.submit(run_batch, b, config) for b in batches]
+                for f in as_completed(futs):
+                    for rec in f.result():
+                        record(rec)
     if bar is not None:
         bar.close()
     if not settings.keep_work and work.exists():

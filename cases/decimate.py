@@ -1,0 +1,117 @@
+"""Real models at lower resolutions: quadric edge-collapse decimation (pymeshlab), checked.
+
+The identity sweeps need real geometry in thousands of cases; at full resolution (13K–97K
+faces) a single CGAL Nef side takes minutes, so the sweeps also draw each model decimated to
+a few thousand faces. A decimated mesh is only used when it is still closed, consistently
+oriented and free of self-intersections (decided exactly by ncsg's validation), so it stays
+inside the class of inputs the laws are about. Results are cached on disk (``cache_dir``),
+keyed by the source file's content and the target, because a sweep's batch workers are
+separate processes and decimating the horse takes seconds.
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+import uuid
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["decimate", "decimated_model", "check_operand", "DecimationError"]
+
+
+class DecimationError(ValueError):
+    """The decimated mesh is not a valid operand (open, misoriented, self-intersecting)."""
+
+
+def decimate(V: np.ndarray, F: np.ndarray, target_faces: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(V, F)`` decimated to about ``target_faces`` triangles, topology preserved.
+
+    Parameters
+    ----------
+    V : (#V, 3) float array
+    F : (#F, 3) int array
+    target_faces : int
+
+    Raises
+    ------
+    DecimationError
+        pymeshlab is missing, or the result is not closed and oriented, or it intersects
+        itself.
+    """
+    try:
+        import pymeshlab
+    except ImportError as exc:
+        raise DecimationError(f"pymeshlab is not installed: {exc}") from exc
+    ms = pymeshlab.MeshSet()
+    ms.add_mesh(pymeshlab.Mesh(np.asarray(V, np.float64), np.asarray(F, np.int32)))
+    ms.meshing_decimation_quadric_edge_collapse(
+        targetfacenum=int(target_faces), preservenormal=True, preservetopology=True,
+        qualitythr=0.5, optimalplacement=True, planarquadric=True)
+    ms.meshing_remove_unreferenced_vertices()
+    m = ms.current_mesh()
+    V2 = np.ascontiguousarray(m.vertex_matrix(), dtype=np.float64)
+    F2 = np.ascontiguousarray(m.face_matrix(), dtype=np.int64)
+    check_operand(V2, F2)
+    return V2, F2
+
+
+def check_operand(V: np.ndarray, F: np.ndarray) -> None:
+    """Raise :class:`DecimationError` unless the mesh is closed, oriented and (if ncsg is
+    built) free of self-intersections."""
+    from harness.mesh import inspect_mesh
+    rep = inspect_mesh(V, F)
+    if not (rep.closed and rep.oriented):
+        raise DecimationError(f"decimated mesh not closed and oriented "
+                              f"({rep.boundary_edges} boundary edges)")
+    try:  # exact self-intersection test; skipped when ncsg is not built
+        from evaluator.adapter import Ncsg
+        from harness.tree import Primitive
+        ev = Ncsg()
+        ev.check_available()
+    except Exception:  # noqa: BLE001 - no exact checker here: trust closed and oriented
+        return
+    try:
+        ev.evaluate(Primitive("decimated", V, F))
+    except ValueError as exc:
+        raise DecimationError(f"decimated mesh rejected: {exc}") from exc
+
+
+def decimated_model(path: str | os.PathLike, target_faces: int,
+                    cache_dir: str | os.PathLike | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The model file at ``path`` decimated to ``target_faces`` (cached in ``cache_dir``).
+
+    A failed check is cached too (as the error text), so it is not retried by every worker.
+    """
+    from cases.models import read_mesh_file
+    path = Path(path)
+    key = hashlib.sha1(path.read_bytes()).hexdigest()[:16]
+    cached = None
+    if cache_dir is not None:
+        cached = Path(cache_dir) / f"{path.stem}.{key}.{int(target_faces)}.npz"
+        if cached.exists():
+            try:
+                with np.load(cached) as z:
+                    if "error" in z:
+                        raise DecimationError(str(z["error"]))
+                    return z["V"], z["F"]
+            except (OSError, ValueError, KeyError) as exc:
+                if isinstance(exc, DecimationError):
+                    raise
+    V, F = read_mesh_file(path)
+    try:
+        out = decimate(V, F, target_faces)
+    except DecimationError as exc:
+        _save(cached, error=np.array(str(exc)))
+        raise
+    _save(cached, V=out[0], F=out[1])
+    return out
+
+
+def _save(cached: Path | None, **arrays) -> None:
+    if cached is None:
+        return
+    cached.parent.mkdir(parents=True, exist_ok=True)
+    tmp = cached.with_name(f".{cached.stem}.{uuid.uuid4().hex[:6]}.npz")
+    np.savez(tmp, **arrays)
+    os.replace(tmp, cached)
