@@ -11,6 +11,7 @@ from .registry import Case, CaseInstance, register
 @register
 class Equivalent(Case):
     name = "equivalent"
+    has_exact_result = True   # P itself: runs are checked triangle for triangle
     description = ("Barki 2015 Table 2: P ∩ P or P ∪ P with two separate primitives P and "
                    "P_copy holding identical meshes; the result is P itself. model is a file "
                    f"of the models folder or a generated shape ({', '.join(SHAPES)}).")
@@ -24,4 +25,5 @@ class Equivalent(Case):
         p = Primitive("P", V, F)
         q = Primitive("P_copy", V.copy(), F.copy())
         tree = Intersection(p, q) if op == "intersection" else Union(p, q)
-        return CaseInstance(self.name, {}, tree, self.description, warnings)
+        return CaseInstance(self.name, {}, tree, self.description, warnings,
+                            exact_result=(V, F))

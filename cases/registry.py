@@ -32,6 +32,9 @@ class CaseInstance:
     tree: Node
     description: str = ""
     warnings: list[str] = field(default_factory=list)
+    #: the known exact result ``(V, F)``, when the case has one (P op P is P itself): runs
+    #: are then checked against it triangle for triangle (``exact_match`` in the record)
+    exact_result: tuple | None = None
 
     @property
     def spec(self) -> str:
@@ -61,6 +64,9 @@ class Case:
     name: str = "?"
     description: str = ""
     params: dict[str, tuple[Any, Callable[[str], Any], str]] = {}
+    #: whether built instances carry ``exact_result`` (so the runner builds the case in the
+    #: parent to check each output against it; other cases are only built in workers)
+    has_exact_result: bool = False
 
     def build(self, **params: Any) -> CaseInstance:
         raise NotImplementedError
@@ -136,6 +142,12 @@ def _fmt(v: Any) -> str:
     if isinstance(v, float) and v.is_integer():
         return repr(v)
     return str(v)
+
+
+def case_has_exact_result(spec: str) -> bool:
+    """Whether the case of ``spec`` knows its exact result (see :attr:`Case.has_exact_result`)."""
+    name, _ = parse_spec(spec)
+    return bool(name in CASES and CASES[name].has_exact_result)
 
 
 def build_case(spec: str) -> CaseInstance:

@@ -121,8 +121,9 @@ def cmd_run(args) -> int:
 def cmd_bench(args) -> int:
     from .runner import run_sweep
     from .suites import SUITES
-    suite = SUITES["full" if args.full else "default"]
-    print(f"csgbench bench ({'full' if args.full else 'default'}): {suite.description}")
+    name = args.suite or ("full" if args.full else "default")
+    suite = SUITES[name]
+    print(f"csgbench bench ({name}): {suite.description}")
     recs = run_sweep(list(suite.cases), args.evaluator or ["all"], _settings(args, suite),
                      progress=not args.no_progress)
     _print_summary(recs)
@@ -154,7 +155,11 @@ def main(argv: list[str] | None = None) -> int:
     p.set_defaults(fn=cmd_run)
 
     p = sub.add_parser("bench", help="the default benchmark suite (--full: the papers' scale)")
-    p.add_argument("--full", action="store_true")
+    p.add_argument("--full", action="store_true", help="the papers' scale (--suite full)")
+    from .suites import SUITES
+    p.add_argument("--suite", choices=sorted(SUITES), default=None,
+                   help="a named suite: " + "; ".join(f"{k}: {v.description}"
+                                                     for k, v in SUITES.items()))
     _add_run_options(p)
     p.set_defaults(fn=cmd_bench)
 

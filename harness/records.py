@@ -59,6 +59,9 @@ RUN_FIELDS = {
     "cpus": "CPUs the worker process could run on (list)",
     "timeout_s": "per-run time limit", "mem_limit_mb": "per-run memory cap",
     "mesh_path": "output mesh file (relative to the results file), if kept",
+    "exact_match": "output is exactly the case's known result, triangle for triangle with "
+                   "bit-identical vertices (cases that have one, e.g. P ∩ P = P); else null",
+    "exact_match_detail": "why exact_match is what it is",
     "machine": "dict: host, cpu, n_cpus, mem_gb, os, python",
     "host": "host name that ran it",
     "worker": "Dask worker address that ran it (dask executor only)",

@@ -216,6 +216,7 @@ class _Sweep:
                     if measured.get("status") == "ok":
                         measured.update(reference=cand, hausdorff=0.0, hausdorff_rel=0.0,
                                         volume_rel_diff=0.0)
+                        measured.update(exact_result_check(case_spec, mine or ref_file))
                     self.done.add(self.key(t))
                     self.note_outcome(t, measured)
                     on_record(self.write(t, measured))
@@ -244,6 +245,8 @@ class _Sweep:
         if measured.get("status") == "ok" and ref.get("mesh"):
             measured["reference"] = ref.get("evaluator")
             measured.update(self.compare(mesh, ref["mesh"]))
+        if measured.get("status") == "ok":
+            measured.update(exact_result_check(t.case_spec, mesh))
         self.done.add(self.key(t))
         self.note_outcome(t, measured)
         on_record(self.write(t, measured))
@@ -251,6 +254,31 @@ class _Sweep:
     def note_outcome(self, t: Task, measured: dict) -> None:
         if measured.get("status") in _SETTLED:
             self.settled[(t.case_spec, t.evaluator)] = measured["status"]
+
+
+def exact_result_check(case_spec: str, mesh: str | None) -> dict:
+    """``exact_match`` (and ``exact_match_detail``) of a run whose case knows its exact result
+    (P ∩ P is P): the saved output compared with it triangle for triangle; ``{}`` for other
+    cases. Done here in the parent: it only reads files and builds a small case."""
+    from cases.registry import build_case, case_has_exact_result
+    try:
+        if not case_has_exact_result(case_spec):
+            return {}
+    except ValueError:
+        return {}
+    if not mesh or not os.path.exists(mesh):
+        return {"exact_match": None, "exact_match_detail": "output mesh not kept"}
+    from .exact_match import same_triangles
+    from .treeio import load_mesh
+    try:
+        V, F = build_case(case_spec).exact_result
+        W, G, unbounded = load_mesh(mesh)
+    except Exception as exc:  # noqa: BLE001 - a missing model, an unreadable file
+        return {"exact_match": None, "exact_match_detail": f"not checked: {exc}"}
+    if unbounded:
+        return {"exact_match": False, "exact_match_detail": "the output is unbounded"}
+    ok, why = same_triangles(W, G, V, F)
+    return {"exact_match": ok, "exact_match_detail": why}
 
 
 _WARMUP_SKIP_ABOVE_S = 5.0

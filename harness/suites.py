@@ -39,4 +39,11 @@ SUITES = {
                   for m in ("spot", "homer", "fandisk", "cheburashka", "cow", "horse")),
         repeat=3, timeout_s=2000.0, mem_limit_mb=16000.0,
         description="the papers' scale: Ring with 100..800 spheres, TLE at 2,000 s as in Sheng et al."),
+    "barki-table2": Suite(
+        cases=tuple(f"equivalent:model={m},op=intersection"
+                    for m in ("spot", "homer", "fandisk", "cheburashka", "horse", "cow",
+                              "stanford-bunny")),
+        repeat=3, timeout_s=600.0, mem_limit_mb=16000.0, repeat_budget_s=120.0,
+        description="Barki Table 2: P ∩ P for every real model (P and an identical copy as two "
+                    "primitives); each output checked against P triangle for triangle"),
 }

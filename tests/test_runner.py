@@ -122,3 +122,24 @@ def test_repeat_budget_stops_further_repeats(tmp_path):
     recs = run_sweep([CASE], ["manifold3d"], _settings(out, repeat=3, repeat_budget_s=0.0),
                      progress=False)
     assert [r["repeat"] for r in recs] == [0]
+
+
+def test_equivalent_runs_are_checked_against_p_triangle_for_triangle(tmp_path):
+    """Barki Table 2: P ∩ P must be P itself; a result moved by 1e-6 is not."""
+    out = tmp_path / "eq.jsonl"
+    evs = ["ncsg", "tests.wrong_evaluators:ShiftIntersection"]
+    run_sweep(["equivalent:model=icosphere,op=intersection"], evs,
+              _settings(out, repeat=1), progress=False)
+    by = {r["evaluator"]: r for r in read_records(out)}
+    assert by["ncsg"]["status"] == "ok"
+    assert by["ncsg"]["exact_match"] is True, by["ncsg"]["exact_match_detail"]
+    wrong = by["tests.wrong_evaluators:ShiftIntersection"]
+    assert wrong["status"] == "ok" and wrong["exact_match"] is False
+    assert "differ" in wrong["exact_match_detail"]
+
+
+def test_cases_without_a_known_result_get_no_exact_check(tmp_path):
+    out = tmp_path / "r.jsonl"
+    run_sweep([CASE], ["manifold3d"], _settings(out, repeat=1), progress=False)
+    (r,) = read_records(out)
+    assert r["exact_match"] is None and r["exact_match_detail"] is None

@@ -105,6 +105,40 @@ def _table2_ours(ctx: Context) -> Table:
                  empty_note="no equivalent records in the results")
 
 
+def _exact_cell(cell) -> str:
+    """Whether the runs of a cell returned P itself: ``= P``, ``≠ P (why)``, or the marks of
+    a run that did not finish (``TLE``...), ``not checked`` when no output mesh was kept."""
+    if not cell.records:
+        return NOT_RUN
+    checked = [r for r in cell.ok if r.get("exact_match") is not None]
+    if not checked:
+        if not cell.ok:
+            return cell.text("wall_s", lambda v: "")
+        why = next((r.get("exact_match_detail") for r in cell.ok
+                    if r.get("exact_match_detail")), "")
+        return f"not checked{f' ({why})' if why else ''}"
+    bad = [r for r in checked if not r["exact_match"]]
+    if bad:
+        return f"≠ P ({bad[0].get('exact_match_detail', '')})"
+    return "= P"
+
+
+def _table2_exact(ctx: Context) -> Table:
+    rows = []
+    for ref in _equivalent_cases(ctx):
+        rows.append([str(ref.param("model", "")), str(ref.param("op", "")), ref.spec]
+                    + [_exact_cell(ctx.cell(ref.spec, col)) for col in ctx.columns])
+    return Table(name="barki_table2_exact",
+                 title="Barki Table 2 — does P op P return P itself? (triangle for triangle, "
+                       "bit-identical vertices)",
+                 columns=["Operand", "Op", "Case"] + list(ctx.columns), rows=rows,
+                 notes=["= P: every checked run's output is exactly P's triangles (any vertex "
+                        "numbering and face order); ≠ P: how many differ (a Hausdorff distance "
+                        "of 0 would not show one rounded coordinate). Only runs whose mesh was "
+                        "kept are checked.", MARK_LEGEND],
+                 empty_note="no equivalent records in the results")
+
+
 def _reference_of(ctx: Context, spec: str) -> str:
     refs = []
     for col in ctx.columns:
@@ -245,6 +279,7 @@ def barki_tables(ctx: Context) -> list[Table]:
                      "barki2015_table1", lambda prow: f"{prow['p']}, {prow['q']}",
                      lambda ref: barki_pair_row(*_pair_of(ref)) if ref.case == "pair" else None),
         _table2_ours(ctx),
+        _table2_exact(ctx),
         render_published("barki_table2_published", "barki2015_table2",
                          "Barki Table 2 (published) — equivalent operands, time (s)", "barki2015",
                          notes=["NO failed."]),
