@@ -16,7 +16,7 @@ APT_BUILD := g++ cmake libcgal-dev libgmp-dev libmpfr-dev libboost-dev libeigen3
 # Only the tests need these: LaTeX to compile the report's tables, Chromium to load its page.
 APT_TEST := texlive-latex-base texlive-latex-recommended chromium
 
-.PHONY: all setup build bench bench-full identities report microbench test test-py test-cpp clean distclean
+.PHONY: all setup build bench bench-full table2 identities report microbench test test-py test-cpp clean distclean
 
 all: bench
 
@@ -62,6 +62,11 @@ bench: setup
 
 bench-full:
 	$(MAKE) bench FULL=1
+
+# Barki Table 2: P ∩ P for every real model, each output checked against P exactly.
+table2: setup
+	$(VENV)/bin/csgbench bench --suite barki-table2 --jobs 1 --out $(RESULTS) --resume
+	$(VENV)/bin/csgbench report $(RESULTS) $(wildcard $(IDENTITIES)) --out reports
 
 identities: setup
 	$(VENV)/bin/csgbench identities --count $(or $(COUNT),30) --seed $(or $(SEED),1) --evaluator all --jobs 2 --out $(IDENTITIES) --resume
