@@ -18,10 +18,16 @@ class Equivalent(Case):
     params = {
         "model": ("spot", str, f"model name (file or stem) or shape: {', '.join(SHAPES)}"),
         "op": ("intersection", choice("intersection", "union"), "intersection or union"),
+        "subdiv": (0, int, "midpoint subdivisions of the model (each one: 4x the faces)"),
     }
 
-    def build(self, model: str = "spot", op: str = "intersection") -> CaseInstance:
+    def build(self, model: str = "spot", op: str = "intersection", subdiv: int = 0) -> CaseInstance:
+        if not 0 <= subdiv <= 3:
+            raise ValueError("equivalent: subdiv must be 0..3")
         V, F, warnings = operand_mesh(model)
+        if subdiv:
+            from .subdivide import subdivide_midpoint
+            V, F = subdivide_midpoint(V, F, subdiv)
         p = Primitive("P", V, F)
         q = Primitive("P_copy", V.copy(), F.copy())
         tree = Intersection(p, q) if op == "intersection" else Union(p, q)

@@ -41,14 +41,21 @@ class Pair(Case):
         "seed": (0, int, "seed of b's rotation and offset direction"),
         "offset": (0.05, float, "distance between the two centres, as a fraction of size"),
         "size": (1.0, float, "bounding-box diagonal of both models"),
+        "subdiv": (0, int, "midpoint subdivisions of both models (each one: 4x the faces)"),
     }
 
     def build(self, a: str = "cheburashka", b: str = "fandisk", op: str = "union", seed: int = 0,
-              offset: float = 0.05, size: float = 1.0) -> CaseInstance:
+              offset: float = 0.05, size: float = 1.0, subdiv: int = 0) -> CaseInstance:
         if not size > 0:
             raise ValueError("pair: size must be > 0")
+        if not 0 <= subdiv <= 3:
+            raise ValueError("pair: subdiv must be 0..3")
         Va, Fa, wa = operand_mesh(a)
         Vb, Fb, wb = operand_mesh(b)
+        if subdiv:
+            from .subdivide import subdivide_midpoint
+            Va, Fa = subdivide_midpoint(Va, Fa, subdiv)
+            Vb, Fb = subdivide_midpoint(Vb, Fb, subdiv)
         Va, Vb = place_pair(Va, Vb, np.random.default_rng(seed), offset, size)
         # names: the model names if they differ, else a and b
         na, nb = ("a", "b") if a == b else (a, b)

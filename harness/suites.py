@@ -33,6 +33,9 @@ SUITES = {
             "bigcylinder:n=28", "cube_sphere_sphere",
             "pair:a=cheburashka,b=fandisk,op=union", "pair:a=cheburashka,b=fandisk,op=intersection",
             "pair:a=homer,b=spot,op=union", "pair:a=homer,b=spot,op=intersection",
+            # the ~100K-face pair of the performance targets, from two clean models
+            "pair:a=cheburashka,b=fandisk,op=union,subdiv=1",
+            "equivalent:model=cheburashka,op=intersection,subdiv=1",
             # horse and cow self-intersect: recorded to show what each evaluator does with that
             "pair:a=horse,b=cow,op=union",
         ) + tuple(f"equivalent:model={m},op=intersection"

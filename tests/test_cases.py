@@ -530,3 +530,22 @@ def test_decimation_refuses_an_open_result():
     V, F = shapes.box((0, 0, 0), (1, 1, 1))
     with pytest.raises(DecimationError, match="not closed"):
         check_operand(V, F[:-1])
+
+
+def test_midpoint_subdivision_keeps_the_surface():
+    from cases.subdivide import subdivide_midpoint
+    from harness.mesh import inspect_mesh
+    V, F = shapes.icosphere((0, 0, 0), 1.0, 2)
+    V2, F2 = subdivide_midpoint(V, F, 2)
+    assert len(F2) == 16 * len(F)
+    a, b = inspect_mesh(V, F), inspect_mesh(V2, F2)
+    assert b.closed and b.oriented and abs(b.volume - a.volume) <= 1e-12 * a.volume
+    assert np.array_equal(V2[:len(V)], V)          # old vertices kept, bit for bit
+
+
+def test_pair_and_equivalent_take_subdivisions():
+    inst = build_case("equivalent:model=icosphere,subdiv=1")
+    V, F = inst.exact_result
+    assert len(F) == 4 * len(shapes.icosphere((0, 0, 0), 1.0, 3)[1])
+    with pytest.raises(ValueError, match="subdiv"):
+        build_case("pair:a=sphere,b=torus,subdiv=7")
