@@ -33,7 +33,7 @@ TABLES = [
     "sheng_table3", "sheng_table3_published", "sheng_table3_ratios",
     "sheng_memory", "sheng_memory_published",
     "barki_table1", "barki_table1_published", "barki_table1_ratios",
-    "barki_table2", "barki_table2_published", "barki_table2_ratios",
+    "barki_table2", "barki_table2_exact", "barki_table2_published", "barki_table2_ratios",
     "barki_table4", "barki_table4_published",
     "barki_table5", "barki_table5_published", "barki_table5_comparison",
     "identity_laws", "identity_families", "summary",
@@ -408,3 +408,25 @@ def test_a_run_with_no_ok_repeat_never_shows_a_number(tmp_path, records):
     for header, cell in rows[0].items():
         if header.endswith("(s)"):
             assert cell == "TLE", (header, cell)
+
+
+def test_barki_table2_exact_column_says_whether_p_came_back(tmp_path):
+    """Cells from ``exact_match``: = P, ≠ P with the count, not checked, or the run's mark."""
+    base = {"kind": "run", "case": "equivalent", "case_spec": "equivalent:model=spot,op=intersection",
+            "params": {"model": "spot", "op": "intersection"}, "repeat": 0, "wall_s": 0.5}
+    recs = [dict(base, evaluator="ncsg", status="ok", exact_match=True,
+                 exact_match_detail="all 5856 triangles identical"),
+            dict(base, evaluator="manifold3d", status="ok", exact_match=False,
+                 exact_match_detail="12 of 5856 triangles differ"),
+            dict(base, evaluator="libigl", status="ok", exact_match=None,
+                 exact_match_detail="output mesh not kept"),
+            dict(base, evaluator="cgal-nef", status="tle", wall_s=None, error="time limit")]
+    src = tmp_path / "eq.jsonl"
+    src.write_text("".join(json.dumps(r) + "\n" for r in recs))
+    build_report([src], tmp_path / "rep")
+    cols, rows = read_md_table(tmp_path / "rep" / "tables" / "barki_table2_exact.md")
+    (row,) = rows
+    assert row["ncsg"] == "= P"
+    assert row["manifold3d"].startswith("≠ P") and "12 of 5856" in row["manifold3d"]
+    assert row["libigl"].startswith("not checked")
+    assert "TLE" in row["cgal-nef"]
