@@ -139,13 +139,23 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
 
   // validate
   Soup soup;
+  // (sub-phase times of the validation, microseconds: counters validate_us_*)
+  Clock vclk;
+  std::vector<std::pair<std::string, int64_t>> vsub;
+  auto vlap = [&](const char* n) {
+    vsub.push_back({std::string("validate_us_") + n, static_cast<int64_t>(1e6 * vclk.lap())});
+  };
   build_soup(prims, soup, threads);
+  vlap("soup");
   std::vector<Bvh> bvhs;
   build_bvhs(soup, bvhs, threads);
+  vlap("bvh");
   if (opt.validate) check_self_intersections(soup, bvhs, threads);
+  vlap("self_intersection");
   EquivalentMap eqm;  // equivalent / complementary operands (equivalent.cpp)
   std::vector<std::pair<int32_t, int64_t>> eq_ops;
   bool eq = merge_equivalent(prims, ops, soup, bvhs, threads, eqm, eq_ops);
+  vlap("equivalent");
   CsgTree tree;
   tree.build(eq ? eq_ops : ops, soup.n_prims, soup.inside_out);
   std::vector<std::pair<std::string, int64_t>> exact_by_phase;
@@ -227,6 +237,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
 
   auto C = [&](const char* n, int64_t v) { R.counters.push_back({n, v}); };
   for (auto& e : exact_by_phase) C(e.first.c_str(), e.second);
+  for (auto& e : vsub) C(e.first.c_str(), e.second);
   for (auto& e : rss_by_phase) C(e.first.c_str(), e.second);
   C("equivalent_operands", eqm.equivalent);
   C("complementary_operands", eqm.complementary);

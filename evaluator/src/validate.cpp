@@ -19,8 +19,162 @@ void build_bvhs(const Soup& soup, std::vector<Bvh>& bvhs, int threads) {
 
 namespace {
 
-// Do triangles x and y of the same primitive intersect improperly?
-bool bad_pair(const Soup& s, int32_t x, int32_t y) {
+// Quadrant (0..3) of the direction x - v in the projection dropping coordinate k, half-open
+// ([0, pi/2) is 0, ...), mirrored when flip; -1 when x projects onto v. Exact (comparisons).
+int quadrant(int k, const double* v, const double* x, bool flip) {
+  int i = (k + 1) % 3, j = (k + 2) % 3;
+  int dx = (x[i] > v[i]) - (x[i] < v[i]), dy = (x[j] > v[j]) - (x[j] < v[j]);
+  if (flip) dy = -dy;
+  if (dx > 0 && dy >= 0) return 0;
+  if (dx <= 0 && dy > 0) return 1;
+  if (dx < 0 && dy <= 0) return 2;
+  if (dx >= 0 && dy < 0) return 3;
+  return -1;
+}
+
+// Per vertex of primitive p: is its umbrella (the triangles around it) certified to be a
+// height field over one coordinate plane? Then two of its triangles sharing only that vertex
+// meet only there, with no predicate per pair. Certificate: the triangles around v form one
+// cycle through the adjacency (every incident triangle), each projects (dropping coordinate
+// k) to a triangle of one strict orientation (orient2d, non-degenerate: the filter decides),
+// and the projected wedges at v wind exactly once around it (counted exactly by half-open
+// quadrants: a wedge of angle in (0, pi) crosses 0, 1 or 2 quadrant boundaries, so its step is
+// (q_end - q_start) mod 4; the steps sum to 4 times the winding number). Wedges of positive
+// angle winding once tile the plane, so non-consecutive ones (the triangles sharing only v)
+// meet only at v's projection, and a non-degenerate projection is injective on a triangle.
+void certify_umbrellas(const Soup& s, int32_t p, std::vector<uint8_t>& cert) {
+  const int32_t vb = s.prim_vbegin[p], nv = s.prim_vbegin[p + 1] - vb;
+  const int32_t tb = s.prim_tbegin[p], te = s.prim_tbegin[p + 1];
+  cert.assign(nv, 0);
+  std::vector<int32_t> deg(nv, 0), first(nv, -1);
+  for (int32_t t = tb; t < te; ++t)
+    for (int c = 0; c < 3; ++c) {
+      int32_t v = s.T[3 * t + c] - vb;
+      if (deg[v]++ == 0) first[v] = 3 * t + c;  // slot: triangle and corner
+    }
+  std::vector<std::pair<int32_t, int32_t>> wedges;  // (x, y) of (v, x, y), in cycle order
+  for (int32_t lv = 0; lv < nv; ++lv) {
+    if (deg[lv] < 3) continue;
+    const int32_t v = vb + lv;
+    wedges.clear();
+    int32_t t = first[lv] / 3, c = first[lv] % 3;
+    const int32_t t0 = t;
+    bool ok = true;
+    for (int32_t step = 0; step < deg[lv]; ++step) {
+      int32_t x = s.T[3 * t + (c + 1) % 3], y = s.T[3 * t + (c + 2) % 3];
+      if (!wedges.empty() && wedges.back().second != x) {
+        ok = false;
+        break;
+      }
+      wedges.push_back({x, y});
+      int32_t a = s.adj[3 * t + (c + 2) % 3];  // across edge y -> v
+      if (a < 0) {
+        ok = false;
+        break;
+      }
+      t = a / 3;
+      c = -1;
+      for (int k = 0; k < 3; ++k)
+        if (s.T[3 * t + k] == v) c = k;
+      if (c < 0) {
+        ok = false;
+        break;
+      }
+    }
+    if (!ok || t != t0 || static_cast<int32_t>(wedges.size()) != deg[lv] ||
+        wedges.back().second != wedges.front().first)
+      continue;
+    const double* pv = s.vp(v);
+    int k0 = dominant_axis(pv, s.vp(wedges[0].first), s.vp(wedges[0].second));
+    for (int kk = 0; kk < 3 && !cert[lv]; ++kk) {
+      int k = (k0 + kk) % 3;
+      int sgn = 0;
+      bool good = true;
+      for (auto& w : wedges) {
+        int o = orient2d_axis(k, pv, s.vp(w.first), s.vp(w.second));
+        if (o == 0 || (sgn != 0 && o != sgn)) {
+          good = false;
+          break;
+        }
+        sgn = o;
+      }
+      if (!good) continue;
+      int total = 0;
+      for (auto& w : wedges) {
+        int qa = quadrant(k, pv, s.vp(w.first), sgn < 0), qb = quadrant(k, pv, s.vp(w.second), sgn < 0);
+        if (qa < 0 || qb < 0) {
+          good = false;
+          break;
+        }
+        total += (qb - qa + 4) % 4;
+      }
+      if (good && total == 4) cert[lv] = 1;
+    }
+  }
+}
+
+// Closed segments p1p2 and q1q2 in the projection dropping k meet; q1 == q2 (a point) is
+// allowed, and both points (same_point below) are compared directly (orient2d on repeated
+// points is an exact zero that costs the exact stage).
+bool segs_meet_2d(int k, const double* p1, const double* p2, const double* q1, const double* q2) {
+  auto within = [&](const double* p, const double* a, const double* b) {
+    for (int c = 0; c < 3; ++c)
+      if (c != k && !(std::min(a[c], b[c]) <= p[c] && p[c] <= std::max(a[c], b[c]))) return false;
+    return true;
+  };
+  int d3 = orient2d_axis(k, p1, p2, q1);
+  if (q1 == q2) return d3 == 0 && within(q1, p1, p2);
+  int d4 = orient2d_axis(k, p1, p2, q2);
+  int d1 = orient2d_axis(k, q1, q2, p1), d2 = orient2d_axis(k, q1, q2, p2);
+  if (d1 * d2 < 0 && d3 * d4 < 0) return true;
+  return (d1 == 0 && within(p1, q1, q2)) || (d2 == 0 && within(p2, q1, q2)) ||
+         (d3 == 0 && within(q1, p1, p2)) || (d4 == 0 && within(q2, p1, p2));
+}
+
+// Triangles x and y sharing no vertex whose boxes only touch: some coordinate k has
+// hi_k of one = lo_k of the other = c. Their intersection then lies in the plane x_k = c,
+// where each triangle is the hull of its vertices with x_k == c exactly (a vertex, an edge or
+// all of it), so it is decided in 2D on those (comparisons, orient2d on input points).
+// Returns -1 when the boxes overlap with positive extent in every coordinate.
+int touching_boxes_meet(const Soup& s, int32_t x, int32_t y) {
+  const Box &bx = s.tri_box[x], &by = s.tri_box[y];
+  for (int k = 0; k < 3; ++k) {
+    double c;
+    if (bx.hi[k] == by.lo[k]) c = bx.hi[k];
+    else if (by.hi[k] == bx.lo[k]) c = by.hi[k];
+    else continue;
+    const double* A[3];
+    const double* B[3];
+    int na = 0, nb = 0;
+    for (int i = 0; i < 3; ++i) {
+      const double* p = s.vp(s.tv(x)[i]);
+      const double* q = s.vp(s.tv(y)[i]);
+      if (p[k] == c) A[na++] = p;
+      if (q[k] == c) B[nb++] = q;
+    }
+    if (na < nb) {
+      std::swap(A, B);
+      std::swap(na, nb);
+    }
+    if (na == 3 && nb == 1) {  // a point in a triangle lying in the plane
+      int o = orient2d_axis(k, A[0], A[1], A[2]);
+      for (int i = 0; i < 3; ++i)
+        if (orient2d_axis(k, A[i], A[(i + 1) % 3], B[0]) * o < 0) return 0;
+      return 1;
+    }
+    if (na == 3)
+      return nb == 3 ? tri_tri_intersect_coplanar(k, A[0], A[1], A[2], B[0], B[1], B[2])
+                     : seg_tri_intersect_coplanar(k, B[0], B[nb - 1], A[0], A[1], A[2]);
+    if (na == 1)  // two points
+      return A[0][0] == B[0][0] && A[0][1] == B[0][1] && A[0][2] == B[0][2];
+    return segs_meet_2d(k, A[0], A[na - 1], B[0], B[nb - 1]);
+  }
+  return -1;
+}
+
+// Do triangles x and y of the same primitive intersect improperly? cert: certify_umbrellas
+// of their primitive (local vertex ids from vb).
+bool bad_pair(const Soup& s, int32_t x, int32_t y, const std::vector<uint8_t>& cert, int32_t vb) {
   const int32_t* a = s.tv(x);
   const int32_t* b = s.tv(y);
   int shared = 0, ia = -1, ib = -1;
@@ -31,10 +185,24 @@ bool bad_pair(const Soup& s, int32_t x, int32_t y) {
         ia = i;
         ib = j;
       }
+  if (shared == 1 && cert[a[ia] - vb]) return false;  // meet only at the shared vertex
   // exactly coplanar (certified by the plane classes): straight to the 2D tests
   bool coplanar = s.plane_id[x] == s.plane_id[y];
+  if (shared == 2 && !coplanar) {
+    // partners across their shared edge were compared by the plane classes' exact orient3d
+    // (mesh.cpp): different classes, not coplanar, so no fold
+    for (int e = 0; e < 3; ++e) {
+      int32_t u = a[e], w = a[(e + 1) % 3];
+      if ((u == b[0] || u == b[1] || u == b[2]) && (w == b[0] || w == b[1] || w == b[2])) {
+        int32_t n = s.adj[3 * x + e];
+        if (n >= 0 && n / 3 == y) return false;
+      }
+    }
+  }
   int k = coplanar ? dominant_axis(s.vp(a[0]), s.vp(a[1]), s.vp(a[2])) : 0;
   if (shared == 0) {
+    int touch = touching_boxes_meet(s, x, y);
+    if (touch >= 0) return touch != 0;
     if (coplanar)
       return tri_tri_intersect_coplanar(k, s.vp(a[0]), s.vp(a[1]), s.vp(a[2]), s.vp(b[0]),
                                         s.vp(b[1]), s.vp(b[2]));
@@ -71,9 +239,12 @@ bool bad_pair(const Soup& s, int32_t x, int32_t y) {
 void check_self_intersections(const Soup& soup, const std::vector<Bvh>& bvhs, int threads) {
   parallel_for(soup.n_prims, threads, [&](int64_t p) {
     int32_t fx = -1, fy = -1;
+    std::vector<uint8_t> cert;
+    certify_umbrellas(soup, static_cast<int32_t>(p), cert);
+    const int32_t vb = soup.prim_vbegin[p];
     bvhs[p].self_pairs(soup.tri_box, [&](int32_t x, int32_t y) {
       if (fx >= 0) return;
-      if (bad_pair(soup, x, y)) {
+      if (bad_pair(soup, x, y, cert, vb)) {
         fx = x;
         fy = y;
       }
