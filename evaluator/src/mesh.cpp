@@ -454,6 +454,26 @@ void check_prim(int index, const PrimInput& p, LocalPrim& out) {
 
 }  // namespace
 
+// Four points certainly coplanar by comparisons alone: for some coordinate k their
+// projections dropping k take at most two distinct positions (they then lie in a plane
+// parallel to axis k, e.g. a vertical rectangle, or all share x_k: a flat cap). Saves the
+// exact stage of orient3d, which an exact zero always reaches.
+static bool axis_coplanar(const double* a, const double* b, const double* c, const double* d) {
+  const double* P[4] = {a, b, c, d};
+  for (int k = 0; k < 3; ++k) {
+    int i = (k + 1) % 3, j = (k + 2) % 3;
+    const double* q = nullptr;  // a second distinct projection
+    bool ok = true;
+    for (int n = 1; n < 4 && ok; ++n) {
+      if (P[n][i] == a[i] && P[n][j] == a[j]) continue;
+      if (!q) q = P[n];
+      else ok = P[n][i] == q[i] && P[n][j] == q[j];
+    }
+    if (ok) return true;
+  }
+  return false;
+}
+
 void build_soup(const std::vector<PrimInput>& prims, Soup& soup, int threads) {
   int n = static_cast<int>(prims.size());
   std::vector<LocalPrim> local(n);
@@ -531,7 +551,9 @@ void build_soup(const std::vector<PrimInput>& prims, Soup& soup, int threads) {
         int32_t u = a / 3;
         const int32_t* v = soup.tv(t);
         int32_t w2 = soup.T[3 * u + (a % 3 + 2) % 3];
-        if (orient3d(soup.vp(v[0]), soup.vp(v[1]), soup.vp(v[2]), soup.vp(w2)) != 0) continue;
+        if (!axis_coplanar(soup.vp(v[0]), soup.vp(v[1]), soup.vp(v[2]), soup.vp(w2)) &&
+            orient3d(soup.vp(v[0]), soup.vp(v[1]), soup.vp(v[2]), soup.vp(w2)) != 0)
+          continue;
         int32_t ra = find(t), rb = find(u);
         if (ra != rb) soup.plane_id[std::max(ra, rb)] = std::min(ra, rb);
       }

@@ -90,8 +90,15 @@ void certify_umbrellas(const Soup& s, int32_t p, std::vector<uint8_t>& cert) {
       int k = (k0 + kk) % 3;
       int sgn = 0;
       bool good = true;
+      int i2 = (k + 1) % 3, j2 = (k + 2) % 3;
+      auto same2 = [&](const double* p, const double* q) { return p[i2] == q[i2] && p[j2] == q[j2]; };
       for (auto& w : wedges) {
-        int o = orient2d_axis(k, pv, s.vp(w.first), s.vp(w.second));
+        const double *px = s.vp(w.first), *py = s.vp(w.second);
+        if (same2(pv, px) || same2(pv, py) || same2(px, py)) {  // degenerate projection
+          good = false;
+          break;
+        }
+        int o = orient2d_axis(k, pv, px, py);
         if (o == 0 || (sgn != 0 && o != sgn)) {
           good = false;
           break;
@@ -131,45 +138,69 @@ bool segs_meet_2d(int k, const double* p1, const double* p2, const double* q1, c
          (d3 == 0 && within(q1, p1, p2)) || (d4 == 0 && within(q2, p1, p2));
 }
 
-// Triangles x and y sharing no vertex whose boxes only touch: some coordinate k has
-// hi_k of one = lo_k of the other = c. Their intersection then lies in the plane x_k = c,
-// where each triangle is the hull of its vertices with x_k == c exactly (a vertex, an edge or
-// all of it), so it is decided in 2D on those (comparisons, orient2d on input points).
+// Triangles x and y sharing no vertex whose boxes only touch: for the coordinates k in a set
+// K, hi_k of one = lo_k of the other = c_k. Their intersection then lies in the planes
+// x_k = c_k, where each triangle is the hull of its vertices on all of them (within its box a
+// convex combination reaches x_k = c_k only on such vertices): a vertex, an edge or all of
+// it, decided on those (comparisons; orient2d on input points when K is one coordinate).
 // Returns -1 when the boxes overlap with positive extent in every coordinate.
 int touching_boxes_meet(const Soup& s, int32_t x, int32_t y) {
   const Box &bx = s.tri_box[x], &by = s.tri_box[y];
+  double c[3] = {0, 0, 0};
+  bool on[3];
+  int nk = 0, k1 = -1;
   for (int k = 0; k < 3; ++k) {
-    double c;
-    if (bx.hi[k] == by.lo[k]) c = bx.hi[k];
-    else if (by.hi[k] == bx.lo[k]) c = by.hi[k];
-    else continue;
-    const double* A[3];
-    const double* B[3];
-    int na = 0, nb = 0;
-    for (int i = 0; i < 3; ++i) {
-      const double* p = s.vp(s.tv(x)[i]);
-      const double* q = s.vp(s.tv(y)[i]);
-      if (p[k] == c) A[na++] = p;
-      if (q[k] == c) B[nb++] = q;
+    on[k] = true;
+    if (bx.hi[k] == by.lo[k]) c[k] = bx.hi[k];
+    else if (by.hi[k] == bx.lo[k]) c[k] = by.hi[k];
+    else on[k] = false;
+    if (on[k]) {
+      ++nk;
+      k1 = k;
     }
-    if (na < nb) {
-      std::swap(A, B);
-      std::swap(na, nb);
-    }
-    if (na == 3 && nb == 1) {  // a point in a triangle lying in the plane
-      int o = orient2d_axis(k, A[0], A[1], A[2]);
-      for (int i = 0; i < 3; ++i)
-        if (orient2d_axis(k, A[i], A[(i + 1) % 3], B[0]) * o < 0) return 0;
-      return 1;
-    }
-    if (na == 3)
-      return nb == 3 ? tri_tri_intersect_coplanar(k, A[0], A[1], A[2], B[0], B[1], B[2])
-                     : seg_tri_intersect_coplanar(k, B[0], B[nb - 1], A[0], A[1], A[2]);
-    if (na == 1)  // two points
-      return A[0][0] == B[0][0] && A[0][1] == B[0][1] && A[0][2] == B[0][2];
-    return segs_meet_2d(k, A[0], A[na - 1], B[0], B[nb - 1]);
   }
-  return -1;
+  if (nk == 0) return -1;
+  const double* A[3];
+  const double* B[3];
+  int na = 0, nb = 0;
+  auto in_planes = [&](const double* p) {
+    for (int k = 0; k < 3; ++k)
+      if (on[k] && p[k] != c[k]) return false;
+    return true;
+  };
+  for (int i = 0; i < 3; ++i) {
+    const double* p = s.vp(s.tv(x)[i]);
+    const double* q = s.vp(s.tv(y)[i]);
+    if (in_planes(p)) A[na++] = p;
+    if (in_planes(q)) B[nb++] = q;
+  }
+  if (na == 0 || nb == 0) return 0;
+  if (nk == 3) return 1;  // both reach the one common corner of the boxes
+  if (nk == 2) {
+    // on one axis-parallel line: overlap of the coordinate intervals along it
+    int m = !on[0] ? 0 : !on[1] ? 1 : 2;
+    double alo = A[0][m], ahi = A[0][m], blo = B[0][m], bhi = B[0][m];
+    for (int i = 1; i < na; ++i) alo = std::min(alo, A[i][m]), ahi = std::max(ahi, A[i][m]);
+    for (int i = 1; i < nb; ++i) blo = std::min(blo, B[i][m]), bhi = std::max(bhi, B[i][m]);
+    return std::max(alo, blo) <= std::min(ahi, bhi);
+  }
+  const int k = k1;
+  if (na < nb) {
+    std::swap(A, B);
+    std::swap(na, nb);
+  }
+  if (na == 3 && nb == 1) {  // a point in a triangle lying in the plane
+    int o = orient2d_axis(k, A[0], A[1], A[2]);
+    for (int i = 0; i < 3; ++i)
+      if (orient2d_axis(k, A[i], A[(i + 1) % 3], B[0]) * o < 0) return 0;
+    return 1;
+  }
+  if (na == 3)
+    return nb == 3 ? tri_tri_intersect_coplanar(k, A[0], A[1], A[2], B[0], B[1], B[2])
+                   : seg_tri_intersect_coplanar(k, B[0], B[nb - 1], A[0], A[1], A[2]);
+  if (na == 1)  // two points
+    return A[0][0] == B[0][0] && A[0][1] == B[0][1] && A[0][2] == B[0][2];
+  return segs_meet_2d(k, A[0], A[na - 1], B[0], B[nb - 1]);
 }
 
 // Do triangles x and y of the same primitive intersect improperly? cert: certify_umbrellas
