@@ -21,6 +21,7 @@ set(NCSG_SOURCES
   src/equivalent.cpp
   src/ncsg.cpp
   src/trim.cpp
+  src/general.cpp
 )
 
 add_library(ncsg_core STATIC ${NCSG_SOURCES})

@@ -428,14 +428,17 @@ def test_zero_area_slivers_and_t_junctions_are_repaired(ev):
     assert "primitive 1 'holed'" in msg and "not closed" in msg
 
 
-def test_degenerate_configurations_are_reported(ev):
-    # coplanar faces: two axis-aligned boxes sharing the plane z = 1
+def test_degenerate_configurations_take_the_general_path(ev):
+    # coplanar faces: two axis-aligned boxes sharing the plane z = 1 (once reported as not
+    # supported; now evaluated exactly by the general path, tests/test_ncsg_coplanar.py)
     V, F = box()
     A = Primitive("a", V, F)
     B = Primitive("b", V * np.array([0.5, 0.5, 1.0]) + np.array([0.31, 0.27, 0.0]), F)
-    msg = _err(ev, Union(A, B))
-    assert "not supported yet" in msg
-    assert "coplanar" in msg or "degenerate" in msg
+    res = ev.evaluate(Union(A, B))
+    assert res.counters["general_path"] == 1
+    rep = inspect_mesh(res.V, res.F)
+    assert rep.closed and rep.oriented
+    assert abs(rep.volume - 8.0) <= 1e-12
 
 
 # ---------------------------------------------------------------- determinism, plumbing

@@ -273,28 +273,25 @@ SMALL = [
     "cube_grid:op=difference,shift=0", "cube_grid:op=union,shift=0,flip=1",
     "cube_grid:op=intersection,shift=0,flip=1",
 ]
-# coplanar / degenerate contacts between different primitives are still reported
-UNSUPPORTED = {"cube_grid:op=union,shift=1", "cube_grid:op=union,shift=0.5"}
-SMALL += sorted(UNSUPPORTED)
+# coplanar / degenerate contacts between different primitives: the general path
+# (compared with CGAL Nef in tests/test_ncsg_coplanar.py)
+SMALL += ["cube_grid:op=union,shift=0.5", "cube_grid:op=union,shift=1"]
 
 
 @pytest.mark.parametrize("spec", SMALL)
 def test_cases_small(ev, spec):
-    if spec in UNSUPPORTED:
-        with pytest.raises(ValueError, match="not supported yet"):
-            ev.evaluate(build_case(spec).tree, threads=2)
-        return
     res = ev.evaluate(build_case(spec).tree, threads=2)
     rep = inspect_mesh(res.V, res.F)
     assert rep.closed and rep.oriented
 
 
-# ---------------------------------------------------------------- still reported, not guessed
-def test_still_unsupported():
-    # two boxes sharing a face: coplanar contact between different primitives
+# ---------------------------------------------------------------- once reported, now evaluated
+def test_boxes_sharing_a_face_raw():
+    # two boxes sharing a face: coplanar contact between different primitives (general path)
     A, B = box((0, 0, 0), (1, 1, 1)), box((1, 0, 0), (2, 1, 1))
-    with pytest.raises(ValueError, match="not supported yet"):
-        raw([A, B], [(OP_PUSH, 0), (OP_PUSH, 1), (OP_UNION, 2)])
+    r = raw([A, B], [(OP_PUSH, 0), (OP_PUSH, 1), (OP_UNION, 2)])
+    assert dict(r["counters"])["general_path"] == 1
+    assert closed_oriented(r["V"], r["F"]).volume == pytest.approx(2.0, rel=1e-15)
 
 
 # ---------------------------------------------------------------- non-manifold input (Barki §7)
@@ -463,13 +460,20 @@ def test_edge_contacts_vs_nef(ev, nef, kind, expr):
         assert len(ours.F) == len(theirs.F) == 0
 
 
-def test_edge_crossing_still_reported(ev):
-    # the tetrahedron's edge lies in the face but its faces go to both sides: a curve along an
-    # edge, still reported rather than guessed
+@pytest.mark.parametrize("expr", ["A+T", "A*T", "A-T", "T-A"])
+def test_edge_crossing_vs_nef(ev, nef, expr):
+    # the tetrahedron's edge lies in the face and its faces go to both sides: a curve along an
+    # edge (once reported; now the general path)
     A = Primitive("A", *box())
     T = Primitive("T", *_tet([[0.3, 0.1, 1.0], [-0.2, 0.4, 1.0], [0.1, 0.2, 1.7], [0.5, 0.6, 0.3]]))
-    with pytest.raises(ValueError, match="not supported yet"):
-        ev.evaluate(Union(A, T))
+    tree = {"A+T": Union(A, T), "A*T": Intersection(A, T), "A-T": Difference(A, T),
+            "T-A": Difference(T, A)}[expr]
+    got, ref = ev.evaluate(tree), nef.evaluate(tree)
+    assert got.counters["general_path"] == 1
+    rep = closed_oriented(got.V, got.F)
+    vr = signed_volume(ref.V, ref.F)
+    assert abs(rep.volume - vr) <= REL * abs(vr)
+    assert hausdorff(got.V, got.F, ref.V, ref.F, n_face_samples=2000) <= 1e-9
 
 
 # ---------------------------------------------------------------- boxes touching along an edge / at a corner
@@ -512,8 +516,8 @@ def test_separate_checker_cubes_union_is_the_grid(ev):
     assert res.counters["edge_contacts"] > 0
 
 
-def test_boxes_sharing_a_face_still_reported(ev):
+def test_boxes_sharing_a_face(ev):
     A = Primitive("A", *box((0, 0, 0), (1, 1, 1)))
     B = Primitive("B", *box((1, 0, 0), (2, 1, 1)))
-    with pytest.raises(ValueError, match="not supported yet"):
-        ev.evaluate(Union(A, B))
+    res = ev.evaluate(Union(A, B))
+    assert closed_oriented(res.V, res.F).volume == pytest.approx(2.0, rel=1e-15)

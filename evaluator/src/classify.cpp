@@ -49,10 +49,19 @@ struct Ctx {
 
 enum ShootResult { kShootOk, kShootBadOrigin };
 
+// Coplanar contacts (general path): the origin lies on a face of P with corners `face`; a
+// primitive Q with a coplanar triangle containing the origin is reported in `cop` with
+// whether that triangle has the same orientation as the face, instead of a bad origin.
+struct CopQuery {
+  const int32_t* face = nullptr;
+  std::vector<std::pair<int32_t, bool>> cop;
+};
+
 ShootResult shoot(const Ctx& c, int32_t P, LoosePoint& o, const MakeExact& mk,
-                  std::vector<int32_t>& S, ClassifyStats& st) {
+                  std::vector<int32_t>& S, ClassifyStats& st, CopQuery* cq = nullptr) {
   const Soup& soup = *c.in.soup;
   S.clear();
+  if (cq) cq->cop.clear();
   Box ob;
   if (!quotient_box(o.iv, ob)) {
     if (!o.has_exact) mk(o);
@@ -79,8 +88,9 @@ ShootResult shoot(const Ctx& c, int32_t P, LoosePoint& o, const MakeExact& mk,
     for (int k = 0; k < 3; ++k) q[k] = oa[k] + c.reach * d[k];
     bool retry = false, bad = false;
     S.clear();
+    if (cq) cq->cop.clear();
     for (int32_t Q : cand) {
-      int parity = 0;
+      int parity = 0, on = -1;
       (*c.in.bvhs)[Q].query_segment(oa, q, c.slack, [&](int32_t t) {
         if (retry || bad) return;
         const int32_t* v = soup.tv(t);
@@ -92,8 +102,19 @@ ShootResult shoot(const Ctx& c, int32_t P, LoosePoint& o, const MakeExact& mk,
           int s = orient2d_axis(k, a, b, cc);
           int e1 = orient2d_loose(k, a, b, o, mk) * s, e2 = orient2d_loose(k, b, cc, o, mk) * s,
               e3 = orient2d_loose(k, cc, a, o, mk) * s;
-          if (e1 >= 0 && e2 >= 0 && e3 >= 0) bad = true;  // the origin is on Q's surface
-          else if (sq == 0) retry = true;
+          if (e1 >= 0 && e2 >= 0 && e3 >= 0) {  // the origin is on Q's surface
+            const int32_t* f = cq ? cq->face : nullptr;
+            if (f && orient3d(a, b, cc, soup.vp(f[0])) == 0 && orient3d(a, b, cc, soup.vp(f[1])) == 0 &&
+                orient3d(a, b, cc, soup.vp(f[2])) == 0) {
+              int same = orient2d_axis(k, soup.vp(f[0]), soup.vp(f[1]), soup.vp(f[2])) * s > 0;
+              if (on >= 0 && on != same) bad = true;
+              on = same;
+            } else {
+              bad = true;
+            }
+          } else if (sq == 0) {
+            retry = true;
+          }
           return;
         }
         if (sq == 0) {
@@ -113,7 +134,8 @@ ShootResult shoot(const Ctx& c, int32_t P, LoosePoint& o, const MakeExact& mk,
       });
       if (bad) return kShootBadOrigin;
       if (retry) break;
-      if (parity) S.push_back(Q);
+      if (on >= 0) cq->cop.push_back({Q, on == 1});
+      else if (parity) S.push_back(Q);
     }
     if (!retry) {
       ++st.rays;
@@ -136,7 +158,8 @@ class PrimClassifier {
   PrimClassifier(const Ctx& c, int32_t P, ClassifyOutput& out, ClassifyStats& st)
       : c_(c), in_(c.in), soup_(*c.in.soup), P_(P), out_(out), st_(st) {}
 
-  void run() {
+  // The primitive's range and atoms; false (decisions written) if it meets no other primitive.
+  bool setup() {
     tb_ = soup_.prim_tbegin[P_];
     int32_t te = soup_.prim_tbegin[P_ + 1];
     nf_ = te - tb_;
@@ -147,7 +170,7 @@ class PrimClassifier {
       int8_t d = decide(nullptr, 0);
       for (int32_t t = tb_; t < te; ++t) out_.face_decision[t] = d;
       if (d == kDiscard) st_.faces_trimmed_early += nf_;
-      return;
+      return false;
     }
     atom_base_.assign(nf_, -1);
     natoms_ = nf_;
@@ -160,6 +183,11 @@ class PrimClassifier {
         atom_face_.insert(atom_face_.end(), n, i);
       }
     }
+    return true;
+  }
+
+  void run() {
+    if (!setup()) return;
     group_of_.assign(natoms_, -1);
     std::vector<int32_t> S;
     // (the atom ids of intersected faces themselves are unused: their sub-triangles are atoms)
@@ -212,10 +240,100 @@ class PrimClassifier {
     st_.intra_groups += static_cast<int64_t>(groups_.size());
   }
 
+  // The general path (general.cpp): every intersection segment and every face edge of an
+  // intersected face is a barrier; each group (connected across plain edges of a sub-face
+  // tessellation, or across edges between non-intersected faces) gets its labels by its own
+  // ray, with the primitives on whose surface it lies (coplanar faces) labelled by
+  // orientation. The decision takes the points just in front of and just behind the atom:
+  // a coplanar primitive with the same orientation is outside in front and inside behind,
+  // one with the opposite orientation the reverse. Of coincident kept atoms only the one of
+  // the lowest primitive is kept.
+  void run_general() {
+    if (!setup()) return;
+    std::vector<int8_t> dec(natoms_, -1);
+    for (int32_t i = 0; i < nf_; ++i)
+      if (atom_base_[i] >= 0) dec[i] = kDiscard;  // unused ids
+    std::vector<int32_t> comp, S;
+    CopQuery cq;
+    for (int32_t seed = 0; seed < natoms_; ++seed) {
+      if (dec[seed] >= 0) continue;
+      comp.clear();
+      comp.push_back(seed);
+      dec[seed] = kDiscard;  // visited
+      for (size_t h = 0; h < comp.size(); ++h) {
+        int32_t x = comp[h];
+        auto visit = [&](int32_t y) {
+          if (dec[y] < 0) {
+            dec[y] = kDiscard;
+            comp.push_back(y);
+          }
+        };
+        if (x < nf_) {
+          for (int k = 0; k < 3; ++k) {
+            int32_t a = soup_.adj[3 * (tb_ + x) + k];
+            if (a >= 0 && atom_base_[a / 3 - tb_] < 0) visit(a / 3 - tb_);
+          }
+        } else {
+          int32_t i = face_of_atom(x);
+          const SubTri& st = (*in_.tess)[(*in_.tess_of)[tb_ + i]].tris[x - atom_base_[i]];
+          for (int e = 0; e < 3; ++e)
+            if (st.tag[e] == kTagPlain) visit(atom_base_[i] + st.nb[e]);
+        }
+      }
+      bool ok = false;
+      for (size_t h = 0; h < comp.size() && h < 16 && !ok; ++h) {
+        int32_t x = comp[h];
+        LoosePoint o;
+        MakeExact mk;
+        origin(x, o, mk);
+        cq.face = soup_.tv(tb_ + (x < nf_ ? x : face_of_atom(x)));
+        ok = shoot(c_, P_, o, mk, S, st_, &cq) == kShootOk;
+      }
+      if (!ok) {
+        std::ostringstream s;
+        s << soup_.who(P_) << ": could not classify a part of its surface (no sample point "
+             "avoids the other surfaces); not supported yet";
+        throw UnsupportedError(s.str());
+      }
+      ++st_.intra_groups;
+      int8_t d = decide_general(S, cq.cop);
+      for (int32_t x : comp) dec[x] = d;
+    }
+    for (int32_t i = 0; i < nf_; ++i) {
+      int32_t t = tb_ + i;
+      if (atom_base_[i] < 0) {
+        out_.face_decision[t] = dec[i];
+      } else {
+        int32_t tix = (*in_.tess_of)[t];
+        auto& sd = out_.sub_decision[tix];
+        sd.assign(dec.begin() + atom_base_[i], dec.begin() + atom_base_[i] + (*in_.tess)[tix].tris.size());
+      }
+    }
+  }
+
  private:
   struct Cand {
     int32_t atom, parent, q;
   };
+
+  int8_t decide_general(const std::vector<int32_t>& S, const std::vector<std::pair<int32_t, bool>>& cop) {
+    if (cop.empty()) return decide(S.data(), static_cast<int>(S.size()));
+    std::vector<int32_t> fr = S, bh = S;
+    for (auto [q, same] : cop) {
+      bool io = soup_.inside_out[q];
+      // Q's set lies behind its faces: with the same orientation it is outside in front
+      if (!same != io) fr.push_back(q);
+      if (same != io) bh.push_back(q);
+    }
+    std::sort(fr.begin(), fr.end());
+    std::sort(bh.begin(), bh.end());
+    bool front = in_.tree->eval(fr.data(), static_cast<int>(fr.size()), P_, false);
+    bool behind = in_.tree->eval(bh.data(), static_cast<int>(bh.size()), P_, true);
+    if (front == behind) return kDiscard;
+    for (auto [q, same] : cop)
+      if (q < P_) return kDiscard;  // the coincident copy of the lowest primitive is kept
+    return behind ? kKeep : kFlip;
+  }
   const Ctx& c_;
   const ClassifyInput& in_;
   const Soup& soup_;
@@ -366,7 +484,9 @@ class PrimClassifier {
 
 }  // namespace
 
-void classify(const ClassifyInput& in, ClassifyOutput& out, ClassifyStats& stats, int threads) {
+namespace {
+
+Ctx make_ctx(const ClassifyInput& in) {
   const Soup& soup = *in.soup;
   Ctx c{in, Box::empty(), 0, 0};
   for (int p = 0; p < soup.n_prims; ++p) c.world.add(soup.prim_box[p]);
@@ -378,12 +498,20 @@ void classify(const ClassifyInput& in, ClassifyOutput& out, ClassifyStats& stats
   diag = std::sqrt(diag);
   c.reach = 4.0 * diag + 1.0;
   c.slack = 1e-9 * (diag + amax) + 1e-300;
+  return c;
+}
+
+void run_classify(const ClassifyInput& in, ClassifyOutput& out, ClassifyStats& stats, int threads,
+                  bool general) {
+  const Soup& soup = *in.soup;
+  Ctx c = make_ctx(in);
   out.face_decision.assign(soup.n_tris(), kDiscard);
   out.sub_decision.assign(in.tess->size(), {});
   std::vector<ClassifyStats> local(soup.n_prims);
   parallel_for(soup.n_prims, threads, [&](int64_t p) {
     PrimClassifier pc(c, static_cast<int32_t>(p), out, local[p]);
-    pc.run();
+    if (general) pc.run_general();
+    else pc.run();
   });
   for (const auto& l : local) {
     stats.inter_groups += l.inter_groups;
@@ -393,6 +521,17 @@ void classify(const ClassifyInput& in, ClassifyOutput& out, ClassifyStats& stats
     stats.ray_retries += l.ray_retries;
     stats.faces_trimmed_early += l.faces_trimmed_early;
   }
+}
+
+}  // namespace
+
+void classify(const ClassifyInput& in, ClassifyOutput& out, ClassifyStats& stats, int threads) {
+  run_classify(in, out, stats, threads, false);
+}
+
+void classify_general(const ClassifyInput& in, ClassifyOutput& out, ClassifyStats& stats,
+                      int threads) {
+  run_classify(in, out, stats, threads, true);
 }
 
 }  // namespace ncsg

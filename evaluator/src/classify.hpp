@@ -40,5 +40,9 @@ struct ClassifyOutput {
 };
 
 void classify(const ClassifyInput& in, ClassifyOutput& out, ClassifyStats& stats, int threads);
+// The general path (general.cpp; see PrimClassifier::run_general): no label propagation
+// across segments or face edges of intersected faces, coplanar faces labelled by orientation.
+void classify_general(const ClassifyInput& in, ClassifyOutput& out, ClassifyStats& stats,
+                      int threads);
 
 }  // namespace ncsg

@@ -21,27 +21,43 @@ void PointTable::reset(const Soup* soup) {
   iv_.clear();
   approx_.clear();
   box_.clear();
+  xplanes_.clear();
   soup_ = soup;
   n_input_ = soup ? soup->n_verts() : 0;
 }
 
-template <class T>
-static HP<T> raw_point(const Soup& s, const PointKey& k) {
-  if (k.kind == static_cast<uint8_t>(PKind::LPI)) {
-    const int32_t* t = s.tv(k.c);
-    return hp_lpi<T>(s.vp(k.a), s.vp(k.b), s.vp(t[0]), s.vp(t[1]), s.vp(t[2]));
+int32_t PointTable::add_plane(const double* p, const double* q, const double* r) {
+  xplanes_.push_back({p[0], p[1], p[2], q[0], q[1], q[2], r[0], r[1], r[2]});
+  return soup_->n_tris() + static_cast<int32_t>(xplanes_.size()) - 1;
+}
+
+void PointTable::plane_points(int32_t pl, const double* out[3]) const {
+  if (pl < soup_->n_tris()) {
+    const int32_t* t = soup_->tv(pl);
+    for (int k = 0; k < 3; ++k) out[k] = soup_->vp(t[k]);
+    return;
   }
-  const int32_t* t1 = s.tv(k.a);
-  const int32_t* t2 = s.tv(k.b);
-  const int32_t* t3 = s.tv(k.c);
-  const double* P1[3] = {s.vp(t1[0]), s.vp(t1[1]), s.vp(t1[2])};
-  const double* P2[3] = {s.vp(t2[0]), s.vp(t2[1]), s.vp(t2[2])};
-  const double* P3[3] = {s.vp(t3[0]), s.vp(t3[1]), s.vp(t3[2])};
+  const auto& x = xplanes_[pl - soup_->n_tris()];
+  for (int k = 0; k < 3; ++k) out[k] = &x[3 * k];
+}
+
+template <class T>
+static HP<T> raw_point(const PointTable& pt, const PointKey& k) {
+  const Soup& s = pt.soup();
+  if (k.kind == static_cast<uint8_t>(PKind::LPI)) {
+    const double* t[3];
+    pt.plane_points(k.c, t);
+    return hp_lpi<T>(s.vp(k.a), s.vp(k.b), t[0], t[1], t[2]);
+  }
+  const double *P1[3], *P2[3], *P3[3];
+  pt.plane_points(k.a, P1);
+  pt.plane_points(k.b, P2);
+  pt.plane_points(k.c, P3);
   return hp_tpi<T>(P1, P2, P3);
 }
 
 HP<Exact> PointTable::compute_exact(const PointKey& k) const {
-  HP<Exact> r = raw_point<Exact>(*soup_, k);
+  HP<Exact> r = raw_point<Exact>(*this, k);
   int sw = sign_of(r.v[3]);
   if (sw == 0) throw InternalError("implicit point at infinity");
   if (sw < 0) hp_negate(r);
@@ -85,9 +101,9 @@ void exact_approx(const HP<Exact>& p, double out[3]) {
 
 void PointTable::init_point(size_t i) {
   const PointKey& k = keys_[i];
-  HP<Interval> iv = raw_point<Interval>(*soup_, k);
+  HP<Interval> iv = raw_point<Interval>(*this, k);
   int sw = sign_of(iv.v[3]);
-  if (sw == kUncertain) sw = sign_of(raw_point<Exact>(*soup_, k).v[3]);
+  if (sw == kUncertain) sw = sign_of(raw_point<Exact>(*this, k).v[3]);
   if (sw == 0) throw InternalError("implicit point at infinity");
   if (sw < 0) hp_negate(iv);
   iv_[i] = iv;
@@ -215,6 +231,25 @@ bool same_point(const PointTable& pts, int32_t p, int32_t q) {
   for (int k = 0; k < 3; ++k)
     if (sign_of(P.v[k] * Q.v[3] - Q.v[k] * P.v[3]) != 0) return false;
   return true;
+}
+
+int compare_coord(const PointTable& pts, int k, int32_t p, int32_t q) {
+  if (p == q) return 0;
+  Box a = pts.box_any(p), b = pts.box_any(q);
+  if (a.hi[k] < b.lo[k]) return -1;
+  if (b.hi[k] < a.lo[k]) return 1;
+  if (pts.is_input(p) && pts.is_input(q)) {
+    double x = pts.soup().vp(p)[k], y = pts.soup().vp(q)[k];
+    return x < y ? -1 : (x > y ? 1 : 0);
+  }
+  HP<Interval> P = pts.ival(p), Q = pts.ival(q);
+  int r = sign_of(P.v[k] * Q.v[3] - Q.v[k] * P.v[3]);
+  if (r != kUncertain) return r;
+  predicate_counters().implicit_exact.fetch_add(1, std::memory_order_relaxed);
+  HP<Exact> t1, t2;
+  const HP<Exact>& X = pts.exact(p, t1);
+  const HP<Exact>& Y = pts.exact(q, t2);
+  return sign_of(X.v[k] * Y.v[3] - Y.v[k] * X.v[3]);
 }
 
 int side_of_plane_loose(const double* a, const double* b, const double* c, LoosePoint& P,

@@ -12,6 +12,10 @@
 //   TPI    -- three-plane intersection: the supporting planes of triangles t1 < t2 < t3
 //             (two intersection segments crossing inside a face, Sheng Fig. 13);
 //   Centroid -- of three points (a ray origin strictly inside a sub-triangle).
+// Plane ids (LPI's c, TPI's a, b, c): a triangle id, or n_tris + i for the i-th extra plane
+// of the table (PointTable::add_plane: three exact points, e.g. a plane through an edge of a
+// coplanar triangle and a point off their common plane -- the crossing of two coplanar edges
+// is the LPI of one edge with such a plane through the other).
 // Point ids: [0, n_input) are the input vertices (global vertex ids), then implicit points.
 #pragma once
 
@@ -170,7 +174,13 @@ class PointTable {
 
   const Soup& soup() const { return *soup_; }
 
+  // An extra plane through three points (copied; not collinear): its plane id.
+  int32_t add_plane(const double* p, const double* q, const double* r);
+  // The three points defining plane id `pl` (a triangle id or an extra plane).
+  void plane_points(int32_t pl, const double* out[3]) const;
+
  private:
+  std::vector<std::array<double, 9>> xplanes_;
   const Soup* soup_;
   int32_t n_input_ = 0;
   std::vector<PointKey> keys_;
@@ -200,6 +210,8 @@ int side_of_plane(const PointTable& pts, int32_t t, int32_t id);
 int orient2d_points(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r);
 // Exact equality of two points.
 bool same_point(const PointTable& pts, int32_t p, int32_t q);
+// Sign of coordinate k of p minus that of q.
+int compare_coord(const PointTable& pts, int k, int32_t p, int32_t q);
 
 // A free-standing implicit point (ray origins): its interval and exact coordinates.
 struct LoosePoint {

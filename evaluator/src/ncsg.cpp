@@ -10,6 +10,7 @@
 #include "classify.hpp"
 #include "csg_tree.hpp"
 #include "equivalent.hpp"
+#include "general.hpp"
 #include "implicit_point.hpp"
 #include "intersect.hpp"
 #include "octree.hpp"
@@ -190,40 +191,67 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
     note_exact("octree");
   }
 
-  // intersect
+  // The ordinary pipeline (general position, with the contacts tritri.cpp handles); a
+  // configuration it does not handle (UnsupportedError) is evaluated again by the general
+  // path (general.hpp), from the untrimmed candidate pairs.
   PointTable pts(&soup);
   Intersections isx;
   IntersectStats ist;
-  compute_intersections(soup, pairs, pts, isx, ist, threads, &dead);
-  pairs.clear();
-  pairs.shrink_to_fit();
-  R.phases.push_back({"intersection", clk.lap()});
-  note_exact("intersection");
-
-  // tessellate
   std::vector<int32_t> tess_of;
   std::vector<FaceTess> tess;
-  tessellate_intersected(soup, pts, isx, dead, tess_of, tess, threads);
-  isx = Intersections();  // (not needed later: lower peak memory)
   int64_t subtris = 0;
-  for (auto& t : tess) subtris += static_cast<int64_t>(t.tris.size());
-  R.phases.push_back({"tessellate", clk.lap()});
-  note_exact("tessellate");
-
-  // classify
-  ClassifyInput cin{&soup, &pts, &tree, &bvhs, &active, &nb_begin, &nb_list, &tess_of, &tess, &dead};
-  ClassifyOutput cls;
   ClassifyStats cst;
-  classify(cin, cls, cst, threads);
-  R.unbounded = tree.eval_far();
-  R.phases.push_back({"classification", clk.lap()});
-  note_exact("classification");
-
-  // output
   OutputStats os;
-  assemble_output(soup, pts, tess_of, tess, cls, R.V, R.F, os, threads);
-  R.phases.push_back({"output", clk.lap()});
-  note_exact("output");
+  GeneralStats gst;
+  std::string general_reason;
+  try {
+    // intersect
+    compute_intersections(soup, pairs, pts, isx, ist, threads, &dead);
+    pairs.clear();
+    pairs.shrink_to_fit();
+    R.phases.push_back({"intersection", clk.lap()});
+    note_exact("intersection");
+
+    // tessellate
+    tessellate_intersected(soup, pts, isx, dead, tess_of, tess, threads);
+    isx = Intersections();  // (not needed later: lower peak memory)
+    for (auto& t : tess) subtris += static_cast<int64_t>(t.tris.size());
+    R.phases.push_back({"tessellate", clk.lap()});
+    note_exact("tessellate");
+
+    // classify
+    ClassifyInput cin{&soup, &pts, &tree, &bvhs, &active, &nb_begin, &nb_list, &tess_of, &tess, &dead};
+    ClassifyOutput cls;
+    classify(cin, cls, cst, threads);
+    R.unbounded = tree.eval_far();
+    R.phases.push_back({"classification", clk.lap()});
+    note_exact("classification");
+
+    // output
+    assemble_output(soup, pts, tess_of, tess, cls, R.V, R.F, os, threads);
+    R.phases.push_back({"output", clk.lap()});
+    note_exact("output");
+
+  } catch (const UnsupportedError& e) {
+    general_reason = e.what();
+    R.V.clear();
+    R.F.clear();
+    pts.reset(nullptr);
+    isx = Intersections();
+    tess.clear();
+    std::vector<uint8_t> no_dead;
+    TrimStats no_trim;
+    int64_t np = 0;
+    double ts = 0;
+    auto gpairs = trimmed_box_pairs(soup, tree, bvhs, nb_begin, nb_list, no_dead, no_trim, np,
+                                    false, threads, ts);
+    evaluate_general(soup, bvhs, tree, gpairs, active, nb_begin, nb_list, threads, R.V, R.F, gst);
+    R.unbounded = tree.eval_far();
+    os.out_triangles = static_cast<int64_t>(R.F.size() / 3);
+    os.out_vertices = static_cast<int64_t>(R.V.size() / 3);
+    R.phases.push_back({"general", clk.lap()});
+    note_exact("general");
+  }
 
   auto C = [&](const char* n, int64_t v) { R.counters.push_back({n, v}); };
   for (auto& e : exact_by_phase) C(e.first.c_str(), e.second);
@@ -260,6 +288,16 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   C("retessellated_faces", os.retessellated_faces);
   C("output_triangles", os.out_triangles);
   C("output_vertices", os.out_vertices);
+  C("general_path", general_reason.empty() ? 0 : 1);
+  C("general_segments", gst.segments);
+  C("general_coplanar_pieces", gst.coplanar_pieces);
+  C("general_points", gst.points);
+  C("general_merged_points", gst.merged_points);
+  C("general_crossings", gst.crossings);
+  C("general_touched_faces", gst.touched_faces);
+  C("general_groups", gst.groups);
+  C("general_rays", gst.rays);
+  C("general_tjunction_splits", gst.tjunction_splits);
   C("exact_orient3d", static_cast<int64_t>(pc.orient3d_exact.load() - ex3));
   C("exact_orient2d", static_cast<int64_t>(pc.orient2d_exact.load() - ex2));
   C("exact_implicit", static_cast<int64_t>(pc.implicit_exact.load() - exi));

@@ -184,18 +184,7 @@ void assemble_output(const Soup& soup, const PointTable& pts, const std::vector<
   }, 8);
 
   // 4. assembly, in triangle order
-  std::vector<int32_t> vmap(pts.size(), -1);
-  V.clear();
-  F.clear();
-  auto vid = [&](int32_t p) -> int64_t {
-    if (vmap[p] < 0) {
-      vmap[p] = static_cast<int32_t>(V.size() / 3);
-      double a[3];
-      pts.approx(p, a);
-      V.insert(V.end(), a, a + 3);
-    }
-    return vmap[p];
-  };
+  VertexWriter vw(pts, V, F);
   for (int32_t t = 0; t < soup.n_tris(); ++t) {
     int32_t ti = tess_of[t];
     if (ti < 0) {
@@ -203,15 +192,14 @@ void assemble_output(const Soup& soup, const PointTable& pts, const std::vector<
       if (d == kDiscard) continue;
       const int32_t* v = soup.tv(t);
       int32_t w[3] = {v[0], d == kKeep ? v[1] : v[2], d == kKeep ? v[2] : v[1]};
-      for (int k = 0; k < 3; ++k) F.push_back(vid(w[k]));
+      vw.tri(w[0], w[1], w[2]);
       continue;
     }
     const FaceOut& o = fo[ti];
     stats.essential_pieces += static_cast<int64_t>(o.ess.size());
     stats.pseudo_pieces += o.pseudo;
     stats.retessellated_faces += o.retess;
-    for (const auto& tr : o.tris)
-      for (int k = 0; k < 3; ++k) F.push_back(vid(tr[k]));
+    for (const auto& tr : o.tris) vw.tri(tr[0], tr[1], tr[2]);
   }
   stats.out_triangles = static_cast<int64_t>(F.size() / 3);
   stats.out_vertices = static_cast<int64_t>(V.size() / 3);

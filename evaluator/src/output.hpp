@@ -26,6 +26,36 @@ struct OutputStats {
   int64_t pseudo_pieces = 0;         // segment pieces dropped (pseudo-intersections)
 };
 
+// Output vertices in order of first use: point ids -> indices into V (rounded once).
+class VertexWriter {
+ public:
+  VertexWriter(const PointTable& pts, std::vector<double>& V, std::vector<int64_t>& F)
+      : pts_(pts), V_(V), F_(F), vmap_(pts.size(), -1) {
+    V.clear();
+    F.clear();
+  }
+  int64_t vid(int32_t p) {
+    if (vmap_[p] < 0) {
+      vmap_[p] = static_cast<int32_t>(V_.size() / 3);
+      double a[3];
+      pts_.approx(p, a);
+      V_.insert(V_.end(), a, a + 3);
+    }
+    return vmap_[p];
+  }
+  void tri(int32_t a, int32_t b, int32_t c) {
+    F_.push_back(vid(a));
+    F_.push_back(vid(b));
+    F_.push_back(vid(c));
+  }
+
+ private:
+  const PointTable& pts_;
+  std::vector<double>& V_;
+  std::vector<int64_t>& F_;
+  std::vector<int32_t> vmap_;
+};
+
 void assemble_output(const Soup& soup, const PointTable& pts, const std::vector<int32_t>& tess_of,
                      const std::vector<FaceTess>& tess, const ClassifyOutput& cls,
                      std::vector<double>& V, std::vector<int64_t>& F, OutputStats& stats,

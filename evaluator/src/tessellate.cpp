@@ -17,7 +17,8 @@ class Cdt {
     bool dead = false;
   };
 
-  Cdt(const PointTable& pts, int axis) : pts_(pts), axis_(axis) {}
+  Cdt(const PointTable& pts, int axis, bool permissive = false)
+      : pts_(pts), axis_(axis), permissive_(permissive) {}
 
   void init(const int32_t c[3]) {
     for (int k = 0; k < 3; ++k) {
@@ -99,6 +100,7 @@ class Cdt {
  private:
   const PointTable& pts_;
   int axis_;
+  bool permissive_ = false;
   int sign_ = 1;
   std::vector<Tri> tris_;
   std::vector<int32_t> pid_;       // local vertex -> point id
@@ -331,6 +333,7 @@ class Cdt {
   void mark_edge(int32_t t, int k, int32_t tag) {
     Tri& x = tris_[t];
     int32_t old = x.tag[k];
+    if (permissive_ && (is_boundary_tag(old) || old >= 0)) return;
     if (is_boundary_tag(old))
       throw UnsupportedError("degenerate configuration: an intersection segment runs along a face edge; not supported yet");
     if (old >= 0 && old != tag)
@@ -511,7 +514,7 @@ class Cdt {
 }  // namespace
 
 void tessellate_face(const PointTable& pts, const TessInput& in, std::vector<SubTri>& out) {
-  Cdt cdt(pts, in.axis);
+  Cdt cdt(pts, in.axis, in.permissive);
   cdt.init(in.corner);
   for (size_t i = 0; i < in.points.size(); ++i) {
     int32_t pid = in.points[i];

@@ -58,6 +58,9 @@ struct TessInput {
     int32_t tag;   // >= 0: a constraint (e.g. the primitive whose surface it follows)
   };
   std::vector<Con> cons;
+  // Constraints may overlap each other (collinear pieces of several primitives: the edge keeps
+  // the first tag) and run along the face's boundary (the boundary tag is kept).
+  bool permissive = false;
 };
 
 // A sub-triangle, oriented like the face. Edge i is v[i] -> v[(i+1)%3]; nb[i] is the

@@ -365,17 +365,39 @@ bool shared_edge_fold_coplanar(int k, const double* u, const double* v, const do
   return orient2d_axis(k, u, v, w1) * orient2d_axis(k, u, v, w2) > 0;
 }
 
+namespace {
+
+// The corners of triangles t1, t2 and each one's corner signs against the other's plane;
+// false if one lies strictly on one side of the other's plane (disjoint).
+struct PairSetup {
+  const int32_t *ia, *ib;
+  const double *A[3], *B[3];
+  int sA[3], sB[3];
+  bool init(const Soup& soup, int32_t t1, int32_t t2) {
+    ia = soup.tv(t1);
+    ib = soup.tv(t2);
+    for (int k = 0; k < 3; ++k) {
+      A[k] = soup.vp(ia[k]);
+      B[k] = soup.vp(ib[k]);
+    }
+    plane_signs(B, A, sA);
+    if (all_same_strict(sA)) return false;
+    plane_signs(A, B, sB);
+    return !all_same_strict(sB);
+  }
+};
+
+}  // namespace
+
 TTResult tri_tri_csg(const Soup& soup, int32_t t1, int32_t t2) {
   TTResult r;
-  const int32_t* ia = soup.tv(t1);
-  const int32_t* ib = soup.tv(t2);
-  const double* A[3] = {soup.vp(ia[0]), soup.vp(ia[1]), soup.vp(ia[2])};
-  const double* B[3] = {soup.vp(ib[0]), soup.vp(ib[1]), soup.vp(ib[2])};
-  int sA[3], sB[3];
-  plane_signs(B, A, sA);
-  if (all_same_strict(sA)) return r;
-  plane_signs(A, B, sB);
-  if (all_same_strict(sB)) return r;
+  PairSetup ps;
+  if (!ps.init(soup, t1, t2)) return r;
+  const int32_t *ia = ps.ia, *ib = ps.ib;
+  const double* const* A = ps.A;
+  const double* const* B = ps.B;
+  const int* sA = ps.sA;
+  const int* sB = ps.sB;
   if (sB[0] == 0 && sB[1] == 0 && sB[2] == 0) {
     int k = dominant_axis(A[0], A[1], A[2]);
     if (tri_tri_2d(k, A, B)) {
@@ -427,6 +449,116 @@ TTResult tri_tri_csg(const Soup& soup, int32_t t1, int32_t t2) {
     r.end[k] = TTEnd{std::min(u, v), std::max(u, v), e[k].from_first};
   }
   return r;
+}
+
+namespace {
+
+GEnd end_of(const int32_t* idx, const End& e, int32_t other) {
+  if (e.vertex >= 0) return GEnd{0, idx[e.vertex], 0, 0, 0, 0};
+  int32_t u = idx[e.a], v = idx[e.b];
+  return GEnd{1, std::min(u, v), std::max(u, v), other, 0, 0};
+}
+
+// The dominant coordinate (of the two kept by projection k) of the segment p-q: exact
+// comparisons of input coordinates along it order collinear points.
+int line_coord(int k, const double* p, const double* q) {
+  int i = (k + 1) % 3, j = (k + 2) % 3;
+  int c = std::fabs(q[i] - p[i]) >= std::fabs(q[j] - p[j]) ? i : j;
+  if (p[c] == q[c]) c = c == i ? j : i;
+  return c;
+}
+
+// The part of edge (ip, iq) of triangle B (input vertex ids) inside the closed coplanar
+// triangle A (vertex ids ia, projection axis k, B's extra-plane axis kb): false if it has no
+// positive length.
+bool clip_edge(const Soup& soup, int k, const int32_t* ia, int32_t ip, int32_t iq, int kb,
+               GEnd& e0, GEnd& e1) {
+  const double* A[3] = {soup.vp(ia[0]), soup.vp(ia[1]), soup.vp(ia[2])};
+  const double *p = soup.vp(ip), *q = soup.vp(iq);
+  int sa = orient2d_axis(k, A[0], A[1], A[2]);
+  int op[3], oq[3];
+  for (int i = 0; i < 3; ++i) {
+    op[i] = orient2d_axis(k, A[i], A[(i + 1) % 3], p) * sa;
+    oq[i] = orient2d_axis(k, A[i], A[(i + 1) % 3], q) * sa;
+  }
+  int c = line_coord(k, p, q);
+  auto input = [](int32_t v) { return GEnd{0, v, 0, 0, 0, 0}; };
+  for (int i = 0; i < 3; ++i)
+    if (op[i] == 0 && oq[i] == 0) {  // along the line of A's edge i: overlap of the segments
+      int32_t u = ia[i], w = ia[(i + 1) % 3];
+      int32_t lo1 = soup.vp(ip)[c] <= soup.vp(iq)[c] ? ip : iq, hi1 = lo1 == ip ? iq : ip;
+      int32_t lo2 = soup.vp(u)[c] <= soup.vp(w)[c] ? u : w, hi2 = lo2 == u ? w : u;
+      int32_t lo = soup.vp(lo1)[c] >= soup.vp(lo2)[c] ? lo1 : lo2;
+      int32_t hi = soup.vp(hi1)[c] <= soup.vp(hi2)[c] ? hi1 : hi2;
+      if (!(soup.vp(lo)[c] < soup.vp(hi)[c])) return false;
+      e0 = input(lo);
+      e1 = input(hi);
+      return true;
+    }
+  GEnd cand[6];
+  int n = 0;
+  if (op[0] >= 0 && op[1] >= 0 && op[2] >= 0) cand[n++] = input(ip);
+  if (oq[0] >= 0 && oq[1] >= 0 && oq[2] >= 0) cand[n++] = input(iq);
+  double lo = std::min(p[c], q[c]), hi = std::max(p[c], q[c]);
+  int ol[3];
+  for (int j = 0; j < 3; ++j) {
+    ol[j] = orient2d_axis(k, p, q, A[j]);
+    if (ol[j] == 0 && lo < A[j][c] && A[j][c] < hi) cand[n++] = input(ia[j]);
+  }
+  for (int i = 0; i < 3; ++i)
+    if (op[i] * oq[i] < 0 && ol[i] * ol[(i + 1) % 3] < 0) {
+      int32_t u = ia[i], w = ia[(i + 1) % 3];
+      cand[n++] = GEnd{2, std::min(u, w), std::max(u, w), std::min(ip, iq), std::max(ip, iq), kb};
+    }
+  if (n < 2) return false;
+  if (n > 2) throw InternalError("coplanar clipping: more than two boundary points");
+  e0 = cand[0];
+  e1 = cand[1];
+  return true;
+}
+
+}  // namespace
+
+int tri_tri_general(const Soup& soup, int32_t t1, int32_t t2, GSeg out[8]) {
+  PairSetup ps;
+  if (!ps.init(soup, t1, t2)) return 0;
+  const int32_t *ia = ps.ia, *ib = ps.ib;
+  const double* const* A = ps.A;
+  const double* const* B = ps.B;
+  const int* sA = ps.sA;
+  const int* sB = ps.sB;
+  int n = 0;
+  if (sB[0] == 0 && sB[1] == 0 && sB[2] == 0) {
+    int k = dominant_axis(A[0], A[1], A[2]);
+    if (!tri_tri_2d(k, A, B)) return 0;
+    for (int side = 0; side < 2; ++side) {
+      const int32_t* ix = side == 0 ? ia : ib;  // the face the pieces lie on
+      const int32_t* iy = side == 0 ? ib : ia;  // the triangle whose edges are clipped
+      int32_t face = side == 0 ? t1 : t2;
+      int ky = dominant_axis(soup.vp(iy[0]), soup.vp(iy[1]), soup.vp(iy[2]));
+      for (int j = 0; j < 3; ++j) {
+        int32_t u = iy[j], w = iy[(j + 1) % 3];
+        GEnd e0, e1;
+        if (!clip_edge(soup, k, ix, u, w, ky, e0, e1)) continue;
+        out[n++] = GSeg{face, e0, e1, GCut{-1, std::min(u, w), std::max(u, w), ky}};
+      }
+    }
+    return n;
+  }
+  Iv I1, I2;
+  make_iv(sA, true, I1);
+  make_iv(sB, false, I2);
+  if (I1.point || I2.point) return 0;
+  auto cmp = [&](const End& x, const End& y) {
+    return orient3d(A[x.a], A[x.b], B[y.a], B[y.b]) * sdiff(sB, y.a, y.b) * sdiff(sA, x.a, x.b);
+  };
+  if (cmp(I1.hi, I2.lo) >= 0) return 0;
+  if (cmp(I1.lo, I2.hi) <= 0) return 0;
+  GEnd lo = cmp(I1.lo, I2.lo) > 0 ? end_of(ib, I2.lo, t1) : end_of(ia, I1.lo, t2);
+  GEnd hi = cmp(I1.hi, I2.hi) > 0 ? end_of(ia, I1.hi, t2) : end_of(ib, I2.hi, t1);
+  out[n++] = GSeg{t1, lo, hi, GCut{t2, 0, 0, 0}};
+  out[n++] = GSeg{t2, lo, hi, GCut{t1, 0, 0, 0}};
+  return n;
 }
 
 }  // namespace ncsg

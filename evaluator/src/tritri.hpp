@@ -58,4 +58,28 @@ struct TTResult {
 // Intersection of triangles t1 and t2 of the soup (of different primitives).
 TTResult tri_tri_csg(const Soup& soup, int32_t t1, int32_t t2);
 
+// ---- the general path (general.cpp): no configuration is excluded.
+// A point: kind 0 the input vertex a; kind 1 the crossing of edge (a < b) with the plane of
+// triangle c; kind 2 the crossing of edge (a < b) with the extra plane through the edge
+// (c < d) and the point c + delta e_k (k a coordinate axis not parallel to the edge's face):
+// the crossing of two coplanar edges.
+struct GEnd {
+  uint8_t kind;
+  int32_t a, b, c, d, k;
+};
+// The plane cutting a segment out of its face: triangle tri's plane (tri >= 0), or the extra
+// plane through edge (c < d) with axis k.
+struct GCut {
+  int32_t tri, c, d, k;
+};
+struct GSeg {
+  int32_t face;  // the segment lies on this triangle (closed)
+  GEnd p, q;     // distinct points
+  GCut cut;
+};
+// The pieces of positive length of the intersection of the closed triangles t1, t2 (of
+// different primitives), on each of them. Not coplanar: the common segment, on both faces.
+// Coplanar: the parts of each one's edges inside the other (closed). Returns the count.
+int tri_tri_general(const Soup& soup, int32_t t1, int32_t t2, GSeg out[8]);
+
 }  // namespace ncsg

@@ -1,0 +1,358 @@
+#include "general.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <map>
+#include <numeric>
+#include <sstream>
+#include <tuple>
+
+#include "classify.hpp"
+#include "implicit_point.hpp"
+#include "output.hpp"
+#include "parallel.hpp"
+#include "pipeline.hpp"
+#include "predicates.hpp"
+#include "tessellate.hpp"
+#include "tritri.hpp"
+
+namespace ncsg {
+
+namespace {
+
+struct FSeg {
+  int32_t face, p, q, cut;  // point ids, cutting plane id
+};
+
+// Exact point identity: canon[id] = the smallest id with exactly the same coordinates.
+std::vector<int32_t> merge_equal_points(const PointTable& pts, int64_t& merged) {
+  const int32_t n = pts.size();
+  std::vector<Box> box(n);
+  for (int32_t i = 0; i < n; ++i) box[i] = pts.box_any(i);
+  std::vector<int32_t> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](int32_t a, int32_t b) {
+    return box[a].lo[0] != box[b].lo[0] ? box[a].lo[0] < box[b].lo[0] : a < b;
+  });
+  std::vector<int32_t> parent(n);
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](int32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  for (int32_t i = 0; i < n; ++i) {
+    int32_t a = order[i];
+    for (int32_t j = i + 1; j < n && box[order[j]].lo[0] <= box[a].hi[0]; ++j) {
+      int32_t b = order[j];
+      if (!box[a].overlaps(box[b])) continue;
+      int32_t ra = find(a), rb = find(b);
+      if (ra == rb || !same_point(pts, a, b)) continue;
+      if (ra < rb) parent[rb] = ra;
+      else parent[ra] = rb;
+    }
+  }
+  std::vector<int32_t> canon(n);
+  merged = 0;
+  for (int32_t i = 0; i < n; ++i) {
+    canon[i] = find(i);
+    merged += canon[i] != i;
+  }
+  return canon;
+}
+
+// p lies on the line of edge e of face (corner ids c), in projection k
+bool on_edge_line(const PointTable& pts, int k, const int32_t* c, int e, int32_t p) {
+  return orient2d_points(pts, k, c[e], c[(e + 1) % 3], p) == 0;
+}
+
+// r lies strictly inside the segment p-q (3D, exact)
+bool inside_segment(const PointTable& pts, int32_t p, int32_t q, int32_t r) {
+  for (int k = 0; k < 3; ++k)
+    if (orient2d_points(pts, k, p, q, r) != 0) return false;
+  for (int k = 0; k < 3; ++k) {
+    int s = compare_coord(pts, k, p, q);
+    if (s != 0) return compare_coord(pts, k, p, r) == s && compare_coord(pts, k, r, q) == s;
+  }
+  return false;
+}
+
+std::string face_name(const Soup& s, int32_t t) {
+  std::ostringstream o;
+  o << s.who(s.tri_prim[t]) << " (face " << s.tri_orig[t] << ")";
+  return o.str();
+}
+
+}  // namespace
+
+void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgTree& tree,
+                      const std::vector<std::pair<int32_t, int32_t>>& pairs,
+                      const std::vector<uint8_t>& active, const std::vector<int32_t>& nb_begin,
+                      const std::vector<int32_t>& nb_list, int threads, std::vector<double>& V,
+                      std::vector<int64_t>& F, GeneralStats& st) {
+  const int32_t nt = soup.n_tris();
+  PointTable pts(&soup);
+
+  // 1. the pieces of every pair's closed intersection
+  std::vector<std::vector<GSeg>> res(pairs.size());
+  parallel_for(static_cast<int64_t>(pairs.size()), threads, [&](int64_t i) {
+    GSeg g[8];
+    int n = tri_tri_general(soup, pairs[i].first, pairs[i].second, g);
+    if (n) res[i].assign(g, g + n);
+  }, 64);
+
+  // 2. extra planes (through an edge, off its face's plane) and the implicit points
+  std::map<std::tuple<int32_t, int32_t, int32_t>, int32_t> xplane;
+  auto plane_id = [&](int32_t c, int32_t d, int32_t k, int32_t face) {
+    auto key = std::make_tuple(c, d, k);
+    auto it = xplane.find(key);
+    if (it != xplane.end()) return it->second;
+    double r[3] = {soup.vp(c)[0], soup.vp(c)[1], soup.vp(c)[2]};
+    r[k] += std::fabs(r[k]) >= 1.0 ? std::fabs(r[k]) : 1.0;
+    const int32_t* f = soup.tv(face);
+    if (orient3d(soup.vp(f[0]), soup.vp(f[1]), soup.vp(f[2]), r) == 0) {
+      std::ostringstream s;
+      s << "coplanar contact on " << face_name(soup, face)
+        << ": no exact auxiliary plane through an edge; not supported yet";
+      throw UnsupportedError(s.str());
+    }
+    int32_t id = pts.add_plane(soup.vp(c), soup.vp(d), r);
+    xplane.emplace(key, id);
+    return id;
+  };
+  struct RawSeg {
+    int32_t face;
+    PointKey p, q;
+    int32_t cut;
+  };
+  std::vector<RawSeg> raw;
+  std::vector<PointKey> keys;
+  auto to_key = [&](const GEnd& e, int32_t face) {
+    if (e.kind == 0) return PointKey{static_cast<uint8_t>(PKind::Input), e.a, 0, 0};
+    int32_t pl = e.kind == 1 ? e.c : plane_id(e.c, e.d, e.k, face);
+    PointKey k{static_cast<uint8_t>(PKind::LPI), e.a, e.b, pl};
+    keys.push_back(k);
+    return k;
+  };
+  for (const auto& r : res)
+    for (const GSeg& g : r) {
+      RawSeg x;
+      x.face = g.face;
+      x.p = to_key(g.p, g.face);
+      x.q = to_key(g.q, g.face);
+      x.cut = g.cut.tri >= 0 ? g.cut.tri : plane_id(g.cut.c, g.cut.d, g.cut.k, g.face);
+      st.coplanar_pieces += g.cut.tri < 0;
+      raw.push_back(x);
+    }
+  res.clear();
+  std::sort(keys.begin(), keys.end());
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  int32_t first = pts.append(keys, threads);
+  auto id_of = [&](const PointKey& k) {
+    if (k.kind == static_cast<uint8_t>(PKind::Input)) return k.a;
+    return first + static_cast<int32_t>(std::lower_bound(keys.begin(), keys.end(), k) - keys.begin());
+  };
+  std::vector<FSeg> segs;
+  segs.reserve(raw.size());
+  for (const RawSeg& r : raw) segs.push_back({r.face, id_of(r.p), id_of(r.q), r.cut});
+  raw.clear();
+  st.segments = static_cast<int64_t>(segs.size());
+  std::sort(segs.begin(), segs.end(), [](const FSeg& a, const FSeg& b) {
+    return std::tie(a.face, a.p, a.q, a.cut) < std::tie(b.face, b.p, b.q, b.cut);
+  });
+  int64_t merged = 0;
+  std::vector<int32_t> canon = merge_equal_points(pts, merged);
+
+  // 3. per face: segments (canonical endpoints) and their crossings
+  std::vector<int32_t> faces;
+  std::vector<int32_t> fbeg;
+  for (size_t i = 0; i < segs.size(); ++i) {
+    if (i == 0 || segs[i].face != segs[i - 1].face) {
+      faces.push_back(segs[i].face);
+      fbeg.push_back(static_cast<int32_t>(i));
+    }
+  }
+  fbeg.push_back(static_cast<int32_t>(segs.size()));
+  st.touched_faces = static_cast<int64_t>(faces.size());
+  std::vector<int> axis(faces.size());
+  std::vector<std::vector<PointKey>> fcross(faces.size());
+  parallel_for(static_cast<int64_t>(faces.size()), threads, [&](int64_t fi) {
+    int32_t f = faces[fi];
+    const int32_t* c = soup.tv(f);
+    int k = dominant_axis(soup.vp(c[0]), soup.vp(c[1]), soup.vp(c[2]));
+    axis[fi] = k;
+    std::vector<FSeg> ss;
+    for (int32_t i = fbeg[fi]; i < fbeg[fi + 1]; ++i) {
+      FSeg s = segs[i];
+      s.p = canon[s.p];
+      s.q = canon[s.q];
+      if (s.p == s.q) continue;
+      if (s.p > s.q) std::swap(s.p, s.q);
+      ss.push_back(s);
+    }
+    std::vector<Box> bx(ss.size());
+    for (size_t i = 0; i < ss.size(); ++i) {
+      bx[i] = pts.box_any(ss[i].p);
+      bx[i].add(pts.box_any(ss[i].q));
+    }
+    for (size_t i = 0; i < ss.size(); ++i)
+      for (size_t j = i + 1; j < ss.size(); ++j) {
+        const FSeg &a = ss[i], &b = ss[j];
+        if (a.p == b.p || a.p == b.q || a.q == b.p || a.q == b.q) continue;
+        if (a.cut == b.cut || !bx[i].overlaps(bx[j])) continue;
+        int o1 = orient2d_points(pts, k, a.p, a.q, b.p), o2 = orient2d_points(pts, k, a.p, a.q, b.q);
+        if (o1 * o2 >= 0) continue;
+        int o3 = orient2d_points(pts, k, b.p, b.q, a.p), o4 = orient2d_points(pts, k, b.p, b.q, a.q);
+        if (o3 * o4 >= 0) continue;
+        int32_t t3[3] = {f, a.cut, b.cut};
+        std::sort(t3, t3 + 3);
+        fcross[fi].push_back(PointKey{static_cast<uint8_t>(PKind::TPI), t3[0], t3[1], t3[2]});
+      }
+  }, 8);
+  std::vector<PointKey> tkeys;
+  for (const auto& v : fcross) tkeys.insert(tkeys.end(), v.begin(), v.end());
+  std::sort(tkeys.begin(), tkeys.end());
+  tkeys.erase(std::unique(tkeys.begin(), tkeys.end()), tkeys.end());
+  int32_t tfirst = pts.append(tkeys, threads);
+  st.crossings = static_cast<int64_t>(tkeys.size());
+  st.points = pts.size() - pts.n_input();
+  canon = merge_equal_points(pts, merged);
+  st.merged_points = merged;
+
+  // 4. tessellation of every touched face
+  std::vector<int32_t> tess_of(nt, -1);
+  std::vector<FaceTess> tess(faces.size());
+  for (size_t i = 0; i < faces.size(); ++i) tess_of[faces[i]] = static_cast<int32_t>(i);
+  parallel_for(static_cast<int64_t>(faces.size()), threads, [&](int64_t fi) {
+    int32_t f = faces[fi];
+    const int32_t* c = soup.tv(f);
+    int k = axis[fi];
+    auto local = [&](int32_t id) {
+      id = canon[id];
+      for (int e = 0; e < 3; ++e)
+        if (canon[c[e]] == id) return c[e];
+      return id;
+    };
+    TessInput in;
+    in.axis = k;
+    in.permissive = true;
+    for (int e = 0; e < 3; ++e) in.corner[e] = c[e];
+    for (int32_t i = fbeg[fi]; i < fbeg[fi + 1]; ++i) {
+      int32_t a = local(segs[i].p), b = local(segs[i].q);
+      if (a == b) continue;
+      in.points.push_back(a);
+      in.points.push_back(b);
+      bool boundary = false;
+      for (int e = 0; e < 3 && !boundary; ++e)
+        boundary = on_edge_line(pts, k, c, e, a) && on_edge_line(pts, k, c, e, b);
+      if (!boundary) in.cons.push_back({std::min(a, b), std::max(a, b), 0});
+    }
+    for (const PointKey& key : fcross[fi])
+      in.points.push_back(local(tfirst + static_cast<int32_t>(
+                                             std::lower_bound(tkeys.begin(), tkeys.end(), key) - tkeys.begin())));
+    std::sort(in.points.begin(), in.points.end());
+    in.points.erase(std::unique(in.points.begin(), in.points.end()), in.points.end());
+    std::sort(in.cons.begin(), in.cons.end(), [](const TessInput::Con& x, const TessInput::Con& y) {
+      return std::tie(x.a, x.b) < std::tie(y.a, y.b);
+    });
+    in.cons.erase(std::unique(in.cons.begin(), in.cons.end(),
+                              [](const TessInput::Con& x, const TessInput::Con& y) {
+                                return x.a == y.a && x.b == y.b;
+                              }),
+                  in.cons.end());
+    FaceTess& ft = tess[fi];
+    ft.face = f;
+    ft.axis = k;
+    tessellate_face(pts, in, ft.tris);
+  }, 4);
+  fcross.clear();
+
+  // 5. classification
+  std::vector<uint8_t> dead(nt, 0);
+  ClassifyInput cin{&soup, &pts, &tree, &bvhs, &active, &nb_begin, &nb_list, &tess_of, &tess, &dead};
+  ClassifyOutput cls;
+  ClassifyStats cst;
+  classify_general(cin, cls, cst, threads);
+  st.groups = cst.intra_groups;
+  st.rays = cst.rays;
+
+  // 6. output triangles (canonical point ids), T-junctions split
+  struct OT {
+    int32_t v[3];
+    int axis;
+  };
+  std::vector<OT> out;
+  for (int32_t t = 0; t < nt; ++t) {
+    int32_t ti = tess_of[t];
+    if (ti < 0) {
+      int8_t d = cls.face_decision[t];
+      if (d == kDiscard) continue;
+      const int32_t* v = soup.tv(t);
+      int k = dominant_axis(soup.vp(v[0]), soup.vp(v[1]), soup.vp(v[2]));
+      out.push_back({{canon[v[0]], canon[d == kKeep ? v[1] : v[2]], canon[d == kKeep ? v[2] : v[1]]}, k});
+      continue;
+    }
+    const FaceTess& ft = tess[ti];
+    const auto& dec = cls.sub_decision[ti];
+    for (size_t j = 0; j < ft.tris.size(); ++j) {
+      int8_t d = dec[j];
+      if (d == kDiscard) continue;
+      const int32_t* v = ft.tris[j].v;
+      out.push_back({{canon[v[0]], canon[d == kKeep ? v[1] : v[2]], canon[d == kKeep ? v[2] : v[1]]}, ft.axis});
+    }
+  }
+  std::vector<int32_t> used;
+  for (const OT& o : out) used.insert(used.end(), o.v, o.v + 3);
+  std::sort(used.begin(), used.end());
+  used.erase(std::unique(used.begin(), used.end()), used.end());
+  std::vector<Box> ubox(used.size());
+  double wmax = 0;
+  for (size_t i = 0; i < used.size(); ++i) {
+    ubox[i] = pts.box_any(used[i]);
+    wmax = std::max(wmax, ubox[i].hi[0] - ubox[i].lo[0]);
+  }
+  std::vector<int32_t> byx(used.size());
+  std::iota(byx.begin(), byx.end(), 0);
+  std::sort(byx.begin(), byx.end(), [&](int32_t a, int32_t b) { return ubox[a].lo[0] < ubox[b].lo[0]; });
+  std::vector<double> xs(byx.size());
+  for (size_t i = 0; i < byx.size(); ++i) xs[i] = ubox[byx[i]].lo[0];
+  std::vector<std::vector<std::array<int32_t, 3>>> split(out.size());
+  std::vector<int64_t> nsplit(out.size(), 0);
+  parallel_for(static_cast<int64_t>(out.size()), threads, [&](int64_t oi) {
+    const OT& o = out[oi];
+    std::vector<int32_t> on;
+    for (int e = 0; e < 3; ++e) {
+      int32_t p = o.v[e], q = o.v[(e + 1) % 3];
+      Box eb = pts.box_any(p);
+      eb.add(pts.box_any(q));
+      auto it = std::lower_bound(xs.begin(), xs.end(), eb.lo[0] - wmax);
+      for (size_t i = it - xs.begin(); i < xs.size() && xs[i] <= eb.hi[0]; ++i) {
+        int32_t r = used[byx[i]];
+        if (r == p || r == q || !ubox[byx[i]].overlaps(eb)) continue;
+        if (inside_segment(pts, p, q, r)) on.push_back(r);
+      }
+    }
+    if (on.empty()) return;
+    nsplit[oi] = 1;
+    TessInput in;
+    in.axis = o.axis;
+    for (int e = 0; e < 3; ++e) in.corner[e] = o.v[e];
+    std::sort(on.begin(), on.end());
+    on.erase(std::unique(on.begin(), on.end()), on.end());
+    in.points = on;
+    std::vector<SubTri> sub;
+    tessellate_face(pts, in, sub);
+    for (const SubTri& s : sub) split[oi].push_back({s.v[0], s.v[1], s.v[2]});
+  }, 16);
+  VertexWriter vw(pts, V, F);
+  for (size_t oi = 0; oi < out.size(); ++oi) {
+    st.tjunction_splits += nsplit[oi];
+    if (!nsplit[oi]) {
+      vw.tri(out[oi].v[0], out[oi].v[1], out[oi].v[2]);
+      continue;
+    }
+    for (const auto& tr : split[oi]) vw.tri(tr[0], tr[1], tr[2]);
+  }
+}
+
+}  // namespace ncsg

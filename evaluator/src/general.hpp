@@ -1,0 +1,48 @@
+// The general path: evaluation without general-position assumptions, used when the ordinary
+// pipeline meets a configuration it does not handle (coplanar faces of different primitives
+// overlapping, intersection curves through vertices or along edges, coincident intersection
+// points). Every decision stays exact.
+//
+//  * Intersections: every candidate pair's closed intersection, as pieces of positive length
+//    (tri_tri_general): for non-coplanar faces the common segment (endpoints input vertices
+//    or edge-plane points), for coplanar ones the parts of each one's edges inside the other
+//    (endpoints input vertices, or crossings of two coplanar edges: the LPI of one edge with
+//    an extra plane through the other edge and a point off the common plane).
+//  * Point identity: all points (input vertices of all primitives included) with exactly equal
+//    coordinates are one point (the smallest id), whatever their construction.
+//  * Crossings of segments inside a face: three-plane points of the face's plane and the two
+//    segments' cutting planes (triangle or extra planes), merged the same way.
+//  * Tessellation of every touched face (exact CDT, overlapping and boundary constraints
+//    allowed), classification by classify_general, output with coincident copies once and
+//    T-junctions split exactly (a point lying inside an output edge splits it).
+#pragma once
+
+#include <cstdint>
+#include <utility>
+#include <vector>
+
+#include "bvh.hpp"
+#include "csg_tree.hpp"
+#include "mesh.hpp"
+
+namespace ncsg {
+
+struct GeneralStats {
+  int64_t segments = 0;         // pieces from the pair tests (on faces)
+  int64_t coplanar_pieces = 0;  // of them from coplanar pairs
+  int64_t points = 0;           // implicit points constructed
+  int64_t merged_points = 0;    // points equal to another (ids merged)
+  int64_t crossings = 0;        // crossing points inside faces
+  int64_t touched_faces = 0;
+  int64_t groups = 0;
+  int64_t rays = 0;
+  int64_t tjunction_splits = 0;  // output triangles split at points inside their edges
+};
+
+void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgTree& tree,
+                      const std::vector<std::pair<int32_t, int32_t>>& pairs,
+                      const std::vector<uint8_t>& active, const std::vector<int32_t>& nb_begin,
+                      const std::vector<int32_t>& nb_list, int threads, std::vector<double>& V,
+                      std::vector<int64_t>& F, GeneralStats& st);
+
+}  // namespace ncsg
