@@ -282,6 +282,13 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     int axis;
   };
   std::vector<OT> out;
+  // pseudo-intersections dropped as in the ordinary output (the points it keeps on face
+  // edges may differ between neighbours here; the T-junction split below makes them agree)
+  std::vector<std::vector<std::array<int32_t, 3>>> ftris;
+  OutputStats ost;
+  prune_faces(soup, pts, tess_of, tess, cls, ftris, ost, threads);
+  st.pseudo_pieces = ost.pseudo_pieces;
+  st.retessellated_faces = ost.retessellated_faces;
   for (int32_t t = 0; t < nt; ++t) {
     int32_t ti = tess_of[t];
     if (ti < 0) {
@@ -292,14 +299,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
       out.push_back({{canon[v[0]], canon[d == kKeep ? v[1] : v[2]], canon[d == kKeep ? v[2] : v[1]]}, k});
       continue;
     }
-    const FaceTess& ft = tess[ti];
-    const auto& dec = cls.sub_decision[ti];
-    for (size_t j = 0; j < ft.tris.size(); ++j) {
-      int8_t d = dec[j];
-      if (d == kDiscard) continue;
-      const int32_t* v = ft.tris[j].v;
-      out.push_back({{canon[v[0]], canon[d == kKeep ? v[1] : v[2]], canon[d == kKeep ? v[2] : v[1]]}, ft.axis});
-    }
+    for (const auto& v : ftris[ti]) out.push_back({{canon[v[0]], canon[v[1]], canon[v[2]]}, tess[ti].axis});
   }
   std::vector<int32_t> used;
   for (const OT& o : out) used.insert(used.end(), o.v, o.v + 3);

@@ -13,8 +13,9 @@
 //  * Crossings of segments inside a face: three-plane points of the face's plane and the two
 //    segments' cutting planes (triangle or extra planes), merged the same way.
 //  * Tessellation of every touched face (exact CDT, overlapping and boundary constraints
-//    allowed), classification by classify_general, output with coincident copies once and
-//    T-junctions split exactly (a point lying inside an output edge splits it).
+//    allowed), classification by classify_general, output with coincident copies once,
+//    pseudo-intersections dropped (prune_faces) and T-junctions split exactly (a point lying
+//    inside an output edge splits it).
 #pragma once
 
 #include <cstdint>
@@ -36,7 +37,9 @@ struct GeneralStats {
   int64_t touched_faces = 0;
   int64_t groups = 0;
   int64_t rays = 0;
-  int64_t tjunction_splits = 0;  // output triangles split at points inside their edges
+  int64_t tjunction_splits = 0;
+  int64_t pseudo_pieces = 0;
+  int64_t retessellated_faces = 0;  // output triangles split at points inside their edges
 };
 
 void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgTree& tree,

@@ -298,6 +298,8 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   C("general_groups", gst.groups);
   C("general_rays", gst.rays);
   C("general_tjunction_splits", gst.tjunction_splits);
+  C("general_pseudo_pieces", gst.pseudo_pieces);
+  C("general_retessellated_faces", gst.retessellated_faces);
   C("exact_orient3d", static_cast<int64_t>(pc.orient3d_exact.load() - ex3));
   C("exact_orient2d", static_cast<int64_t>(pc.orient2d_exact.load() - ex2));
   C("exact_implicit", static_cast<int64_t>(pc.implicit_exact.load() - exi));

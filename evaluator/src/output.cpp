@@ -48,10 +48,10 @@ void sort_unique(std::vector<int32_t>& v) {
 
 }  // namespace
 
-void assemble_output(const Soup& soup, const PointTable& pts, const std::vector<int32_t>& tess_of,
-                     const std::vector<FaceTess>& tess, const ClassifyOutput& cls,
-                     std::vector<double>& V, std::vector<int64_t>& F, OutputStats& stats,
-                     int threads) {
+void prune_faces(const Soup& soup, const PointTable& pts, const std::vector<int32_t>& tess_of,
+                 const std::vector<FaceTess>& tess, const ClassifyOutput& cls,
+                 std::vector<std::vector<std::array<int32_t, 3>>>& tris, OutputStats& stats,
+                 int threads) {
   const int64_t nfaces = static_cast<int64_t>(tess.size());
   std::vector<FaceOut> fo(nfaces);
   // 1. essential pieces and the points each face needs on its edges
@@ -183,6 +183,22 @@ void assemble_output(const Soup& soup, const PointTable& pts, const std::vector<
     }
   }, 8);
 
+  tris.assign(nfaces, {});
+  for (int64_t fi = 0; fi < nfaces; ++fi) {
+    FaceOut& o = fo[fi];
+    stats.essential_pieces += static_cast<int64_t>(o.ess.size());
+    stats.pseudo_pieces += o.pseudo;
+    stats.retessellated_faces += o.retess;
+    tris[fi].swap(o.tris);
+  }
+}
+
+void assemble_output(const Soup& soup, const PointTable& pts, const std::vector<int32_t>& tess_of,
+                     const std::vector<FaceTess>& tess, const ClassifyOutput& cls,
+                     std::vector<double>& V, std::vector<int64_t>& F, OutputStats& stats,
+                     int threads) {
+  std::vector<std::vector<std::array<int32_t, 3>>> ftris;
+  prune_faces(soup, pts, tess_of, tess, cls, ftris, stats, threads);
   // 4. assembly, in triangle order
   VertexWriter vw(pts, V, F);
   for (int32_t t = 0; t < soup.n_tris(); ++t) {
@@ -195,11 +211,7 @@ void assemble_output(const Soup& soup, const PointTable& pts, const std::vector<
       vw.tri(w[0], w[1], w[2]);
       continue;
     }
-    const FaceOut& o = fo[ti];
-    stats.essential_pieces += static_cast<int64_t>(o.ess.size());
-    stats.pseudo_pieces += o.pseudo;
-    stats.retessellated_faces += o.retess;
-    for (const auto& tr : o.tris) vw.tri(tr[0], tr[1], tr[2]);
+    for (const auto& tr : ftris[ti]) vw.tri(tr[0], tr[1], tr[2]);
   }
   stats.out_triangles = static_cast<int64_t>(F.size() / 3);
   stats.out_vertices = static_cast<int64_t>(V.size() / 3);

@@ -8,6 +8,7 @@
 // and rounded to doubles, once.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -55,6 +56,13 @@ class VertexWriter {
   std::vector<int64_t>& F_;
   std::vector<int32_t> vmap_;
 };
+
+// Steps 1-3 (essential pieces, needed points, second tessellation where pseudo pieces are
+// left): the output triangles of every tessellated face (point ids, oriented).
+void prune_faces(const Soup& soup, const PointTable& pts, const std::vector<int32_t>& tess_of,
+                 const std::vector<FaceTess>& tess, const ClassifyOutput& cls,
+                 std::vector<std::vector<std::array<int32_t, 3>>>& tris, OutputStats& stats,
+                 int threads);
 
 void assemble_output(const Soup& soup, const PointTable& pts, const std::vector<int32_t>& tess_of,
                      const std::vector<FaceTess>& tess, const ClassifyOutput& cls,

@@ -1,0 +1,283 @@
+"""ncsg's general path: coplanar faces of different primitives and other degenerate contacts.
+
+Boxes sharing whole faces or parts of faces (same or opposite orientation), boxes inside
+boxes sharing 1-3 faces, three boxes sharing face planes, cube grids against copies
+translated by half a cell or a whole cell, copies retriangulated differently on the shared
+faces, and complements of all of these. Coordinates are dyadic, so the coplanarity is exact.
+Reference: CGAL Nef polyhedra (exact): volume, Hausdorff distance, closed and oriented.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from harness.hausdorff import hausdorff
+from harness.mesh import inspect_mesh, signed_volume
+from harness.tree import Complement, Difference, Intersection, Primitive, Union
+
+pytest.importorskip("evaluator._ncsg", reason="evaluator._ncsg is not built")
+
+from tests.test_ncsg_general import box, box_fan, ev, nef  # noqa: E402,F401  (fixtures)
+
+REL = 1e-9
+
+
+def area(V, F):
+    V = np.asarray(V, float)
+    F = np.asarray(F, np.int64)
+    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    return 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1).sum()
+
+
+def same_result(got, ref, haus):
+    """Closed, oriented, same volume and surface area (a wall left inside, or a face missing,
+    changes the area; a wrong side changes the volume); Hausdorff distance where asked (slow)."""
+    assert got.unbounded == ref.unbounded
+    if len(ref.F) == 0:
+        assert len(got.F) == 0
+        return
+    rep = inspect_mesh(got.V, got.F)
+    assert rep.closed and rep.oriented and rep.degenerate_faces == 0, rep
+    vr = signed_volume(ref.V, ref.F)
+    assert abs(rep.volume - vr) <= REL * max(1.0, abs(vr)), (rep.volume, vr)
+    ar = area(ref.V, ref.F)
+    assert abs(area(got.V, got.F) - ar) <= REL * max(1.0, ar), (area(got.V, got.F), ar)
+    if haus:
+        scale = 1 + max(np.abs(ref.V).max(), np.abs(got.V).max())
+        assert hausdorff(got.V, got.F, ref.V, ref.F, n_face_samples=2000) <= 1e-9 * scale
+
+
+def check(ev, nef, tree, general=True, ref_tree=None, haus=False):
+    got = ev.evaluate(tree, threads=2)
+    ref = nef.evaluate(ref_tree if ref_tree is not None else tree)
+    if general:
+        assert got.counters["general_path"] == 1
+    same_result(got, ref, haus)
+    return got
+
+
+def P(name, VF):
+    return Primitive(name, *VF)
+
+
+OPS = {
+    "A+B": lambda A, B: Union(A, B),
+    "A*B": lambda A, B: Intersection(A, B),
+    "A-B": lambda A, B: Difference(A, B),
+    "B-A": lambda A, B: Difference(B, A),
+    "~(A+B)": lambda A, B: Complement(Union(A, B)),
+    "~A+B": lambda A, B: Union(Complement(A), B),
+    "A*~B": lambda A, B: Intersection(A, Complement(B)),
+}
+# the same sets written without complements where CGAL Nef reports an inconsistent polyhedron
+REF_OPS = {"A*~B": lambda A, B: Difference(A, B)}
+
+UNIT = ((0, 0, 0), (1, 1, 1))
+PAIRS = {
+    # whole face shared, touching from opposite sides
+    "face": lambda: box((1, 0, 0), (2, 1, 1)),
+    "face_other_diagonals": lambda: box((1, 0, 0), (2, 1, 1), diag=1),
+    "face_fan": lambda: box_fan((1, 0, 0), (2, 1, 1)),
+    # part of a face
+    "part_of_face": lambda: box((1, 0.25, 0.25), (2, 0.75, 0.75)),
+    "face_straddling": lambda: box((1, 0.5, 0.5), (2, 1.5, 1.5)),
+    "face_strip": lambda: box((1, -0.5, 0.25), (2, 1.5, 0.75)),
+    # inside, sharing 1, 2, 3 faces (same orientation)
+    "inside_1_face": lambda: box((0, 0.25, 0.25), (0.5, 0.75, 0.75)),
+    "inside_2_faces": lambda: box((0, 0, 0.25), (0.5, 0.5, 0.75)),
+    "inside_3_faces": lambda: box((0, 0, 0), (0.5, 0.5, 0.5)),
+    "inside_5_faces": lambda: box((0, 0, 0), (0.5, 1, 1), diag=1),
+    # overlapping with shared face planes
+    "overlap_shared_planes": lambda: box((0.5, 0, 0), (1.5, 1, 1)),
+    "overlap_two_planes": lambda: box((0.5, 0.5, 0), (1.5, 1.5, 1), diag=1),
+    # a taller copy triangulated differently on the five faces it shares
+    "taller_retriangulated": lambda: box((0, 0, 0), (1, 1, 1.5), diag=1),
+    "taller_fan": lambda: box_fan((0, 0, 0), (1, 1, 1.5)),
+}
+
+
+@pytest.mark.parametrize("kind", list(PAIRS))
+@pytest.mark.parametrize("expr", list(OPS))
+def test_two_boxes_coplanar_vs_nef(ev, nef, kind, expr):
+    A = P("A", box(*UNIT))
+    B = P("B", PAIRS[kind]())
+    ref = REF_OPS[expr](A, B) if expr in REF_OPS else None
+    check(ev, nef, OPS[expr](A, B), ref_tree=ref, haus=expr in ("A+B", "A-B"))
+
+
+def test_touching_from_opposite_sides(ev, nef):
+    A, B = P("A", box(*UNIT)), P("B", box((1, 0, 0), (2, 1, 1)))
+    got = check(ev, nef, Union(A, B))
+    assert inspect_mesh(got.V, got.F).volume == pytest.approx(2.0, rel=1e-15)
+    # no wall left inside the union: every output vertex is on the boundary of [0,2]x[0,1]^2
+    assert len(ev.evaluate(Intersection(A, B)).F) == 0
+
+
+def test_box_minus_box_sharing_a_face_is_one_box(ev, nef):
+    A, B = P("A", box((0, 0, 0), (2, 1, 1))), P("B", box((1, 0, 0), (2, 1, 1), diag=1))
+    got = check(ev, nef, Difference(A, B))
+    assert inspect_mesh(got.V, got.F).volume == pytest.approx(1.0, rel=1e-15)
+
+
+THREE = {
+    "A+B+C": lambda A, B, C: Union(A, B, C),
+    "A*B*C": lambda A, B, C: Intersection(A, B, C),
+    "(A+B)-C": lambda A, B, C: Difference(Union(A, B), C),
+    "(A-B)+C": lambda A, B, C: Union(Difference(A, B), C),
+    "A-(B+C)": lambda A, B, C: Difference(A, Union(B, C)),
+    "~(A*B)+C": lambda A, B, C: Union(Complement(Intersection(A, B)), C),
+}
+
+
+@pytest.mark.parametrize("expr", list(THREE))
+@pytest.mark.parametrize("layout", ["one_plane", "stacked", "side_by_side"])
+def test_three_boxes_sharing_a_face_plane_vs_nef(ev, nef, expr, layout):
+    if layout == "one_plane":   # all three bottoms on z = 0, overlapping in x/y
+        boxes = [box((0, 0, 0), (1, 1, 1)), box((0.5, 0.25, 0), (1.5, 1.25, 0.5), diag=1),
+                 box_fan((0.25, -0.25, 0), (0.75, 0.75, 2))]
+    elif layout == "stacked":   # B on top of A, C through both sharing the side planes
+        boxes = [box((0, 0, 0), (1, 1, 1)), box((0, 0, 1), (1, 1, 2), diag=1),
+                 box((0, 0.25, 0.5), (0.5, 0.75, 1.5))]
+    else:                       # three boxes in a row, each touching the next
+        boxes = [box((0, 0, 0), (1, 1, 1)), box((1, 0, 0), (2, 1, 1), diag=1),
+                 box((2, 0, 0), (3, 1, 1))]
+    A, B, C = (P(n, b) for n, b in zip("ABC", boxes))
+    check(ev, nef, THREE[expr](A, B, C))
+
+
+# ---------------------------------------------------------------- cube grids, translated copies
+def _grid(pattern, shift, axis):
+    from cases.cube_grid import AXES, occupancy, voxel_boundary
+    nz = 2 if pattern == "vertex" else 1
+    occ = occupancy(3, 3, nz, pattern)
+    t = shift * np.asarray(AXES[axis])
+    G = Primitive("grid", *voxel_boundary(occ))
+    Gc = Primitive("grid_copy", *voxel_boundary(occ, origin=t))
+    cells = list(zip(*np.nonzero(occ)))
+    cubes = Union(*[Primitive(f"c{i}{j}{k}", *box((i, j, k), (i + 1, j + 1, k + 1)))
+                    for i, j, k in cells])
+    cubes_c = Union(*[Primitive(f"d{i}{j}{k}", *box(np.add((i, j, k), t), np.add((i + 1, j + 1, k + 1), t)))
+                      for i, j, k in cells])
+    return G, Gc, cubes, cubes_c
+
+
+GRID_OPS = {
+    "union": Union, "intersection": Intersection, "difference": Difference,
+    "flip_union": lambda a, b: Union(a, Complement(b)),
+    "flip_intersection": lambda a, b: Intersection(a, Complement(b)),
+}
+
+
+@pytest.mark.parametrize("op", list(GRID_OPS))
+@pytest.mark.parametrize("shift,axis", [(0.5, "x"), (1.0, "x"), (0.5, "xy"), (1.0, "y"), (0.5, "xyz")])
+@pytest.mark.parametrize("pattern", ["checker", "edge"])
+def test_cube_grid_translated_copy_vs_nef(ev, nef, op, shift, axis, pattern):
+    G, Gc, cubes, cubes_c = _grid(pattern, shift, axis)
+    ours = ev.evaluate(GRID_OPS[op](G, Gc), threads=2)
+    ref = nef.evaluate(GRID_OPS[op](cubes, cubes_c))
+    same_result(ours, ref, haus=op == "union" and pattern == "checker")
+
+
+def test_cube_grid_cases(ev):
+    from cases.registry import build_case
+    for spec, vol in [("cube_grid:op=union,shift=1", 10.0), ("cube_grid:op=intersection,shift=1", 0.0),
+                      ("cube_grid:op=difference,shift=1", 5.0), ("cube_grid:op=union,shift=0.5", 7.5)]:
+        res = ev.evaluate(build_case(spec).tree, threads=2)
+        assert res.counters["general_path"] == 1
+        if vol == 0:
+            assert len(res.F) == 0
+            continue
+        rep = inspect_mesh(res.V, res.F)
+        assert rep.closed and rep.oriented
+        assert rep.volume == pytest.approx(vol, rel=1e-12), spec
+
+
+# ---------------------------------------------------------------- plumbing
+def test_general_path_threads_bit_identical(ev):
+    A, B = P("A", box(*UNIT)), P("B", box((0.5, 0.5, 0), (1.5, 1.5, 1), diag=1))
+    r1 = ev.evaluate(Union(A, B), threads=1)
+    r2 = ev.evaluate(Union(A, B), threads=2)
+    assert np.array_equal(r1.V, r2.V) and np.array_equal(r1.F, r2.F)
+
+
+def test_general_position_input_keeps_the_ordinary_path(ev):
+    A, B = P("A", box(*UNIT)), P("B", box((0.5, 0.375, 0.625), (1.5, 1.375, 1.625)))
+    res = ev.evaluate(Union(A, B))
+    assert res.counters["general_path"] == 0
+
+
+def test_bad_input_still_reported(ev):
+    V, F = box(*UNIT)
+    with pytest.raises(ValueError, match="primitive 1 'open'"):
+        ev.evaluate(Union(P("A", box((1, 0, 0), (2, 1, 1))), Primitive("open", V, F[:-1])))
+
+
+# ---------------------------------------------------------------- inside-out operands
+@pytest.mark.parametrize("kind", ["face", "inside_5_faces", "overlap_two_planes"])
+@pytest.mark.parametrize("expr", ["A+Bf", "A*Bf", "Bf-A"])
+def test_inside_out_coplanar_vs_nef(ev, nef, kind, expr):
+    from tests.test_ncsg_general import flipped
+    Bb = PAIRS[kind]()
+    A, B, Bf = P("A", box(*UNIT)), P("B", Bb), P("Bf", flipped(Bb))
+    ours = {"A+Bf": Union(A, Bf), "A*Bf": Intersection(A, Bf), "Bf-A": Difference(Bf, A)}[expr]
+    ref = {"A+Bf": Union(A, Complement(B)), "A*Bf": Difference(A, B),
+           "Bf-A": Complement(Union(A, B))}[expr]
+    check(ev, nef, ours, ref_tree=ref)
+
+
+# ---------------------------------------------------------------- curves through vertices, along edges
+def _octahedron(c, r):
+    c = np.asarray(c, float)
+    V = np.array([c + d for d in ([r, 0, 0], [-r, 0, 0], [0, r, 0], [0, -r, 0], [0, 0, r], [0, 0, -r])])
+    F = np.array([[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4], [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]],
+                 dtype=np.int64)
+    return V, F
+
+
+def _diamond_prism(c, r, z0, z1):
+    """A box rotated by 45 degrees about z (square cross-section with corners on the axes)."""
+    cx, cy = c
+    ring = [(cx + r, cy), (cx, cy + r), (cx - r, cy), (cx, cy - r)]
+    V = np.array([(x, y, z0) for x, y in ring] + [(x, y, z1) for x, y in ring], float)
+    F = [(0, 2, 1), (0, 3, 2), (4, 5, 6), (4, 6, 7)]
+    for i in range(4):
+        j = (i + 1) % 4
+        F += [(i, j, 4 + j), (i, 4 + j, 4 + i)]
+    return V, np.array(F, dtype=np.int64)
+
+
+DEGENERATE = {
+    # an octahedron vertex exactly on the top face, its edges crossing it: a curve through a vertex
+    "vertex_on_face": lambda: _octahedron((0.5, 0.5, 1.25), 0.25),
+    # an octahedron vertex exactly on an edge of the box
+    "vertex_on_edge": lambda: _octahedron((0.5, 1.25, 1.0), 0.25),
+    # a rotated box whose vertical edges lie in the faces x = 1 and y = 1: curves along edges
+    "edges_in_faces": lambda: _diamond_prism((1.0, 1.0), 0.5, 0.25, 0.75),
+    # a rotated box with a vertical edge on the box's vertical edge x = y = 1
+    "edge_on_edge": lambda: _diamond_prism((1.5, 1.5), 0.5, 0.25, 1.5),
+}
+
+
+@pytest.mark.parametrize("kind", list(DEGENERATE))
+@pytest.mark.parametrize("expr", ["A+B", "A*B", "A-B", "B-A"])
+def test_degenerate_curves_vs_nef(ev, nef, kind, expr):
+    A, B = P("A", box(*UNIT)), P("B", DEGENERATE[kind]())
+    check(ev, nef, OPS[expr](A, B), general=False, haus=expr == "A-B")
+
+
+# ---------------------------------------------------------------- almost the same surface
+def _moved_copy(diag):
+    """The unit box retriangulated (diag) with one corner moved outwards by 2^-40: it shares
+    most of its faces with the box exactly, so equivalent.cpp does not merge it."""
+    V, F = box(*UNIT, diag=diag)
+    V = V.copy()
+    V[7] = [1.0, 1.0, 1.0 + 2.0 ** -40]
+    return V, F
+
+
+@pytest.mark.parametrize("diag", [0, 1])
+@pytest.mark.parametrize("expr", ["A+B", "A*B", "A-B", "B-A", "~A+B"])
+def test_almost_equal_copy_vs_nef(ev, nef, diag, expr):
+    A, B = P("A", box(*UNIT)), P("B", _moved_copy(diag))
+    got = check(ev, nef, OPS[expr](A, B))
+    assert got.counters["equivalent_operands"] == 0
