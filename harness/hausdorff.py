@@ -36,51 +36,57 @@ def sample_surface(V: np.ndarray, F: np.ndarray, n_face_samples: int, seed: int 
     return np.concatenate(pts)
 
 
-def _point_triangle_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """Distance from each point p[i] to triangle (a[i], b[i], c[i]) (vectorised, by regions)."""
-    ab, ac, ap = b - a, c - a, p - a
-    d1 = np.einsum("ij,ij->i", ab, ap)
-    d2 = np.einsum("ij,ij->i", ac, ap)
-    bp = p - b
-    d3 = np.einsum("ij,ij->i", ab, bp)
-    d4 = np.einsum("ij,ij->i", ac, bp)
-    cp = p - c
-    d5 = np.einsum("ij,ij->i", ab, cp)
-    d6 = np.einsum("ij,ij->i", ac, cp)
-    va = d3 * d6 - d5 * d4
-    vb = d5 * d2 - d1 * d6
-    vc = d1 * d4 - d3 * d2
-    closest = np.empty_like(p)
-    done = np.zeros(len(p), dtype=bool)
-
-    def put(mask, value):
-        nonlocal done
-        m = mask & ~done
-        closest[m] = value[m] if value.ndim == 2 else value
-        done |= m
-
-    put((d1 <= 0) & (d2 <= 0), a)
-    put((d3 >= 0) & (d4 <= d3), b)
+def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distance from each p[i] to the segment [a[i], b[i]] (a zero-length one: to a[i])."""
+    ab, ap = b - a, p - a
+    den = np.einsum("ij,ij->i", ab, ab)
     with np.errstate(divide="ignore", invalid="ignore"):
-        v = d1 / (d1 - d3)
-        put((vc <= 0) & (d1 >= 0) & (d3 <= 0), a + v[:, None] * ab)
-        put((d6 >= 0) & (d5 <= d6), c)
-        w = d2 / (d2 - d6)
-        put((vb <= 0) & (d2 >= 0) & (d6 <= 0), a + w[:, None] * ac)
-        w2 = (d4 - d3) / ((d4 - d3) + (d5 - d6))
-        put((va <= 0) & ((d4 - d3) >= 0) & ((d5 - d6) >= 0), b + w2[:, None] * (c - b))
-        denom = va + vb + vc
-        vv, ww = vb / denom, vc / denom
-        inner = a + vv[:, None] * ab + ww[:, None] * ac
-    rest = ~done
-    closest[rest] = inner[rest]
-    # Degenerate triangles (zero area) can leave NaN: fall back to the nearest corner.
-    bad = ~np.isfinite(closest).all(axis=1)
-    if bad.any():
-        corners = np.stack([a[bad], b[bad], c[bad]], axis=1)
-        d = np.linalg.norm(corners - p[bad][:, None, :], axis=2)
-        closest[bad] = corners[np.arange(bad.sum()), d.argmin(axis=1)]
-    return np.linalg.norm(p - closest, axis=1)
+        t = np.where(den > 0, np.einsum("ij,ij->i", ap, ab) / den, 0.0)
+    t = np.clip(t, 0.0, 1.0)
+    return np.linalg.norm(ap - t[:, None] * ab, axis=1)
+
+
+def _plane_and_inside(pa, pb, pc, n, nn):
+    """Distance to the plane and whether the point projects inside, from the corners
+    relative to the point and the normal ``n`` (length ``nn``)."""
+    s1 = np.einsum("ij,ij->i", np.cross(pa, pb), n)
+    s2 = np.einsum("ij,ij->i", np.cross(pb, pc), n)
+    s3 = np.einsum("ij,ij->i", np.cross(pc, pa), n)
+    inside = (s1 >= 0) & (s2 >= 0) & (s3 >= 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        plane = (np.abs(np.einsum("ij,ij->i", n, pa)) / nn).astype(np.float64)
+    return plane, inside
+
+
+def _point_triangle_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """Distance from each point p[i] to triangle (a[i], b[i], c[i]) (vectorised).
+
+    The nearest of the three edges, or the distance to the plane when the point projects
+    inside the triangle. Unlike the closest-point-by-regions formulas (products of dot
+    products that cancel), every term here stays accurate for needles and slivers, which
+    exact evaluators produce: a region formula put a point lying on a sliver's plane 1.8e-9
+    away from it (about 1e-9 of the box), a false identity failure.
+    """
+    d = np.minimum(np.minimum(_segment_distance(p, a, b), _segment_distance(p, b, c)),
+                   _segment_distance(p, c, a))
+    # The normal of a sliver is the small difference of large products, so rows whose
+    # normal is short against its edges (needles, slivers) are redone in extended precision
+    # (64-bit products): their direction stays accurate where doubles lose it.
+    pa, pb, pc = a - p, b - p, c - p
+    e1, e2 = pb - pa, pc - pa
+    n = np.cross(e1, e2)
+    nn = np.linalg.norm(n, axis=1)
+    thin = nn < 1e-3 * np.linalg.norm(e1, axis=1) * np.linalg.norm(e2, axis=1)
+    plane, inside = _plane_and_inside(pa, pb, pc, n, nn)
+    if thin.any():
+        L = np.longdouble
+        qa, qb, qc = a[thin].astype(L) - p[thin], b[thin].astype(L) - p[thin], c[thin].astype(L) - p[thin]
+        m = np.cross(qb - qa, qc - qa)
+        plane[thin], inside[thin] = _plane_and_inside(qa, qb, qc, m,
+                                                      np.sqrt(np.einsum("ij,ij->i", m, m)))
+    inside &= nn > 0
+    d[inside] = np.minimum(d[inside], plane[inside])
+    return d
 
 
 def split_long_triangles(V: np.ndarray, F: np.ndarray, max_edge: float,

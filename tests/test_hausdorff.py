@@ -49,3 +49,31 @@ def test_no_closest_triangle_is_missed_on_mixed_sizes():
                                                V[F[:, 1]], V[F[:, 2]]).min() for p in P])
     # long triangles are split before the search: the same surface, new midpoints rounded
     assert np.allclose(got, brute, rtol=1e-12, atol=1e-15)
+
+
+def test_points_on_slivers_are_on_the_surface():
+    """Exact evaluators output slivers (nearly collinear corners): points on them must be at
+    distance ~0, not at the error of cancelling products (1e-9 of the box, a false fail)."""
+    from harness.hausdorff import _point_triangle_distance
+    rng = np.random.default_rng(3)
+    n = 5000
+    a, c = rng.normal(size=(n, 3)), rng.normal(size=(n, 3))
+    b = a + (c - a) * rng.random(n)[:, None] + rng.normal(size=(n, 3)) * 1e-8
+    u, v = rng.random(n), rng.random(n)
+    flip = u + v > 1
+    u[flip], v[flip] = 1 - u[flip], 1 - v[flip]
+    q = a + u[:, None] * (b - a) + v[:, None] * (c - a)
+    assert _point_triangle_distance(q, a, b, c).max() < 1e-9
+    # and off the surface the distance is the exact one (a point above a plain triangle)
+    A, B, C = np.array([[0.0, 0, 0]]), np.array([[1.0, 0, 0]]), np.array([[0.0, 1, 0]])
+    assert _point_triangle_distance(np.array([[0.25, 0.25, 2.0]]), A, B, C)[0] == 2.0
+    assert np.isclose(_point_triangle_distance(np.array([[2.0, 0, 0]]), A, B, C)[0], 1.0)
+
+
+def test_two_triangulations_of_a_face_with_a_near_collinear_point_coincide():
+    from harness.hausdorff import hausdorff
+    # a quad split two ways, one corner almost on the diagonal's line: a sliver either way
+    V = np.array([[0.0, 0, 0], [1.0, 0, 0], [2.0, 1e-9, 0], [1.0, 1.0, 0]])
+    F1 = np.array([[0, 1, 2], [0, 2, 3]])
+    F2 = np.array([[0, 1, 3], [1, 2, 3]])
+    assert hausdorff(V, F1, V, F2, n_face_samples=4000) < 1e-15

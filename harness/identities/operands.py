@@ -350,23 +350,51 @@ def _snap(V: np.ndarray, step: float = 2.0 ** -24) -> np.ndarray:
 DECIMATED_FACES = (1000, 3000)
 
 
+def _model_summary(f: Path, scratch: str | None) -> tuple[int, bool] | None:
+    """``(faces, closed and oriented)`` of a model file, or None if unreadable; kept in
+    ``<scratch>/models/`` by name, size and mtime, because every batch worker of a sweep is a
+    new process and reading the large models (the horse, the bunny) takes seconds."""
+    from cases.models import read_mesh_file
+    st = f.stat()
+    cache = (Path(scratch) / "models" / f"{f.name}.{st.st_size}.{int(st.st_mtime_ns)}.json"
+             if scratch else None)
+    if cache is not None and cache.exists():
+        try:
+            d = json.loads(cache.read_text())
+            return None if d.get("unreadable") else (int(d["faces"]), bool(d["ok"]))
+        except (ValueError, KeyError, OSError):
+            pass
+    try:
+        V, F = read_mesh_file(f)
+        rep = inspect_mesh(V, F)
+        out = (int(len(F)), bool(rep.closed and rep.oriented))
+        d = {"faces": out[0], "ok": out[1]}
+    except ValueError:
+        out, d = None, {"unreadable": True}
+    if cache is not None:
+        cache.parent.mkdir(parents=True, exist_ok=True)
+        tmp = cache.with_name(f".{cache.name}.{os.getpid()}.tmp")
+        tmp.write_text(json.dumps(d))
+        os.replace(tmp, cache)
+    return out
+
+
 @functools.lru_cache(maxsize=8)
-def _model_pool_cached(folder: str, max_faces: int,
-                       stamp: tuple) -> tuple[tuple[str, str, int | None], ...]:
-    from cases.models import MESH_EXTENSIONS, read_mesh_file
+def _model_pool_cached(folder: str, max_faces: int, stamp: tuple,
+                       scratch: str | None = None) -> tuple[tuple[str, str, int | None], ...]:
+    from cases.models import MESH_EXTENSIONS
     out = []
     for f in sorted(Path(folder).iterdir()):
         if f.suffix.lower() not in MESH_EXTENSIONS:
             continue
-        try:
-            V, F = read_mesh_file(f)
-        except ValueError:
+        summary = _model_summary(f, scratch)
+        if summary is None:
             continue
-        rep = inspect_mesh(V, F)
-        if len(F) <= max_faces and rep.closed and rep.oriented:
+        faces, ok = summary
+        if faces <= max_faces and ok:
             out.append((f.name, str(f), None))
         out.extend((f.name, str(f), n) for n in DECIMATED_FACES
-                   if n < len(F) and n <= max_faces)
+                   if n < faces and n <= max_faces)
     return tuple(out)
 
 
@@ -380,7 +408,7 @@ def model_pool(ctx: GenContext) -> list[tuple[str, str, int | None]]:
     if not folder.is_dir():
         return []
     stamp = tuple((f.name, f.stat().st_mtime) for f in sorted(folder.iterdir()))
-    return list(_model_pool_cached(str(folder), int(ctx.max_model_faces), stamp))
+    return list(_model_pool_cached(str(folder), int(ctx.max_model_faces), stamp, ctx.scratch))
 
 
 def _model_mesh(entry: tuple[str, str, int | None],

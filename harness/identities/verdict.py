@@ -239,7 +239,8 @@ def compare_meshes(lhs_mesh: str, rhs_mesh: str, tol: float = 1e-9,
         ``hausdorff`` (symmetric, sampled, double precision: :func:`harness.hausdorff.hausdorff`),
         ``bbox_diagonal`` (of both meshes' used vertices together), ``hausdorff_rel``,
         ``volume_lhs``, ``volume_rhs``, ``volume_rel_diff`` (``|vl - vr| / max(|vl|, |vr|)``),
-        ``identical`` (same arrays), ``within_tol``.
+        ``identical`` (the same oriented triangles, bit for bit, in any order; then the
+        distance is 0 without sampling), ``within_tol``.
     """
     from harness.hausdorff import hausdorff
     from harness.mesh import bbox_diagonal, signed_volume
@@ -249,6 +250,11 @@ def compare_meshes(lhs_mesh: str, rhs_mesh: str, tol: float = 1e-9,
     VR, FR, _ = load_mesh(rhs_mesh)
     identical = (VL.shape == VR.shape and FL.shape == FR.shape and np.array_equal(VL, VR)
                  and np.array_equal(FL, FR))
+    if not identical and len(FL) == len(FR):
+        # the same oriented triangles, bit for bit, in any order and numbering: the same
+        # surface exactly, so the distance is 0 without sampling (common for exact evaluators)
+        from harness.exact_match import same_triangles
+        identical = same_triangles(VL, FL, VR, FR)[0]
     used = [V[np.unique(F)] for V, F in ((VL, FL), (VR, FR)) if len(F)]
     diag = bbox_diagonal(np.concatenate(used)) if used else 0.0
     vl, vr = signed_volume(VL, FL), signed_volume(VR, FR)
