@@ -18,7 +18,16 @@ from harness.tree import Complement, Difference, Intersection, Primitive, Union
 
 _ncsg = pytest.importorskip("evaluator._ncsg", reason="evaluator._ncsg is not built")
 
-from cases.registry import build_case  # noqa: E402
+from cases.registry import Skip  # noqa: E402
+from cases.registry import build_case as _build_case  # noqa: E402
+
+
+def build_case(spec: str):
+    """The case, or a skip with the reason when its model is not in the models folder."""
+    try:
+        return _build_case(spec)
+    except Skip as exc:
+        pytest.skip(str(exc))
 from evaluator.adapter import OP_COMPLEMENT, OP_DIFFERENCE, OP_INTERSECTION, OP_PUSH, OP_UNION, Ncsg  # noqa: E402
 
 REL = 1e-9
