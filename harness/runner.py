@@ -8,6 +8,7 @@ when that baseline is itself part of the sweep, its first repeat *is* the refere
 from __future__ import annotations
 
 import datetime as _dt
+import functools
 import logging
 import os
 import shutil
@@ -256,11 +257,19 @@ class _Sweep:
             self.settled[(t.case_spec, t.evaluator)] = measured["status"]
 
 
+@functools.lru_cache(maxsize=4)
+def _exact_result(case_spec: str) -> tuple:
+    """The known result of a case, built once per sweep (every repeat and evaluator of the
+    case is checked against it; building loads the model)."""
+    from cases.registry import build_case
+    return build_case(case_spec).exact_result
+
+
 def exact_result_check(case_spec: str, mesh: str | None) -> dict:
     """``exact_match`` (and ``exact_match_detail``) of a run whose case knows its exact result
     (P ∩ P is P): the saved output compared with it triangle for triangle; ``{}`` for other
     cases. Done here in the parent: it only reads files and builds a small case."""
-    from cases.registry import build_case, case_has_exact_result
+    from cases.registry import case_has_exact_result
     try:
         if not case_has_exact_result(case_spec):
             return {}
@@ -271,7 +280,7 @@ def exact_result_check(case_spec: str, mesh: str | None) -> dict:
     from .exact_match import same_triangles
     from .treeio import load_mesh
     try:
-        V, F = build_case(case_spec).exact_result
+        V, F = _exact_result(case_spec)
         W, G, unbounded = load_mesh(mesh)
     except Exception as exc:  # noqa: BLE001 - a missing model, an unreadable file
         return {"exact_match": None, "exact_match_detail": f"not checked: {exc}"}

@@ -8,6 +8,7 @@
 
 #include <chrono>
 
+#include "bind_inputs.hpp"
 #include "bvh.hpp"
 #include "csg_tree.hpp"
 #include "mesh.hpp"
@@ -20,9 +21,9 @@
 namespace nb = nanobind;
 using namespace nb::literals;
 
-using VArr = nb::ndarray<const double, nb::shape<-1, 3>, nb::c_contig, nb::device::cpu>;
-using FArr = nb::ndarray<const int64_t, nb::shape<-1, 3>, nb::c_contig, nb::device::cpu>;
-using OpArr = nb::ndarray<const int64_t, nb::shape<-1, 2>, nb::c_contig, nb::device::cpu>;
+using ncsg_bind::FArr;
+using ncsg_bind::OpArr;
+using ncsg_bind::VArr;
 using QArr = nb::ndarray<const double, nb::shape<-1, 4, 3>, nb::c_contig, nb::device::cpu>;
 
 namespace {
@@ -60,14 +61,7 @@ struct Scene {
 };
 
 void load(const std::vector<VArr>& Vs, const std::vector<FArr>& Fs, const OpArr& ops, Scene& s) {
-  std::vector<ncsg::PrimInput> prims(Vs.size());
-  for (size_t i = 0; i < Vs.size(); ++i) {
-    prims[i].V = Vs[i].data();
-    prims[i].nv = static_cast<int64_t>(Vs[i].shape(0));
-    prims[i].F = Fs[i].data();
-    prims[i].nf = static_cast<int64_t>(Fs[i].shape(0));
-    prims[i].name = "p" + std::to_string(i);
-  }
+  std::vector<ncsg::PrimInput> prims = ncsg_bind::prim_inputs(Vs, Fs);
   std::vector<std::pair<int32_t, int64_t>> prog(ops.shape(0));
   for (size_t i = 0; i < prog.size(); ++i) prog[i] = {static_cast<int32_t>(ops(i, 0)), ops(i, 1)};
   ncsg::build_soup(prims, s.soup, 1);

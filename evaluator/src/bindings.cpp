@@ -4,14 +4,14 @@
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/vector.h>
 
+#include "bind_inputs.hpp"
 #include "ncsg.hpp"
 
 namespace nb = nanobind;
 using namespace nb::literals;
-
-using VArr = nb::ndarray<const double, nb::shape<-1, 3>, nb::c_contig, nb::device::cpu>;
-using FArr = nb::ndarray<const int64_t, nb::shape<-1, 3>, nb::c_contig, nb::device::cpu>;
-using OpArr = nb::ndarray<const int64_t, nb::shape<-1, 2>, nb::c_contig, nb::device::cpu>;
+using ncsg_bind::FArr;
+using ncsg_bind::OpArr;
+using ncsg_bind::VArr;
 
 template <class T>
 static nb::ndarray<nb::numpy, T, nb::shape<-1, 3>> to_numpy(std::vector<T>&& v) {
@@ -24,16 +24,7 @@ static nb::ndarray<nb::numpy, T, nb::shape<-1, 3>> to_numpy(std::vector<T>&& v) 
 static nb::dict evaluate(const std::vector<VArr>& Vs, const std::vector<FArr>& Fs,
                          const std::vector<std::string>& names, const OpArr& ops, bool validate,
                          int threads, bool trim, bool octree) {
-  if (Vs.size() != Fs.size() || Vs.size() != names.size())
-    throw std::invalid_argument("evaluate: V, F and names must have the same length");
-  std::vector<ncsg::PrimInput> prims(Vs.size());
-  for (size_t i = 0; i < Vs.size(); ++i) {
-    prims[i].V = Vs[i].data();
-    prims[i].nv = static_cast<int64_t>(Vs[i].shape(0));
-    prims[i].F = Fs[i].data();
-    prims[i].nf = static_cast<int64_t>(Fs[i].shape(0));
-    prims[i].name = names[i];
-  }
+  std::vector<ncsg::PrimInput> prims = ncsg_bind::prim_inputs(Vs, Fs, &names);
   std::vector<std::pair<int32_t, int64_t>> prog(ops.shape(0));
   for (size_t i = 0; i < prog.size(); ++i) {
     int64_t op = ops(i, 0);

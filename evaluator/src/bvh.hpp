@@ -27,59 +27,43 @@ class Bvh {
   // Calls fn(item) for every item whose box meets the closed box b.
   template <class F>
   void query_box(const Box& b, F&& fn) const {
-    if (nodes_.empty()) return;
-    int32_t stack[128];
-    int sp = 0;
-    stack[sp++] = 0;
-    while (sp) {
-      const Node& n = nodes_[stack[--sp]];
-      if (!n.box.overlaps(b)) continue;
-      if (n.count) {
-        for (int32_t i = 0; i < n.count; ++i) fn(items_[n.first + i]);
-      } else {
-        stack[sp++] = n.first;
-        stack[sp++] = n.first + 1;
-      }
-    }
+    walk([&](const Box& nb) { return nb.overlaps(b); },
+         [&](int32_t item) { fn(item); return false; });
   }
 
   // Some item's box (boxes indexed by item id) meets the closed box b.
   bool any_overlap(const std::vector<Box>& boxes, const Box& b) const {
+    return walk([&](const Box& nb) { return nb.overlaps(b); },
+                [&](int32_t item) { return boxes[item].overlaps(b); });
+  }
+
+  // Calls fn(item) for every item whose box (grown by `slack`) meets the segment p-q.
+  template <class F>
+  void query_segment(const double* p, const double* q, double slack, F&& fn) const {
+    walk([&](const Box& nb) { return segment_meets_box(p, q, nb, slack); },
+         [&](int32_t item) { fn(item); return false; });
+  }
+
+  // Depth-first over the nodes whose box passes enter(box); leaf(item) is called for the
+  // items of those leaves and stops the walk by returning true (the result then is true).
+  template <class Enter, class Leaf>
+  bool walk(Enter&& enter, Leaf&& leaf) const {
     if (nodes_.empty()) return false;
     int32_t stack[128];
     int sp = 0;
     stack[sp++] = 0;
     while (sp) {
       const Node& n = nodes_[stack[--sp]];
-      if (!n.box.overlaps(b)) continue;
+      if (!enter(n.box)) continue;
       if (n.count) {
         for (int32_t i = 0; i < n.count; ++i)
-          if (boxes[items_[n.first + i]].overlaps(b)) return true;
+          if (leaf(items_[n.first + i])) return true;
       } else {
         stack[sp++] = n.first;
         stack[sp++] = n.first + 1;
       }
     }
     return false;
-  }
-
-  // Calls fn(item) for every item whose box (grown by `slack`) meets the segment p-q.
-  template <class F>
-  void query_segment(const double* p, const double* q, double slack, F&& fn) const {
-    if (nodes_.empty()) return;
-    int32_t stack[128];
-    int sp = 0;
-    stack[sp++] = 0;
-    while (sp) {
-      const Node& n = nodes_[stack[--sp]];
-      if (!segment_meets_box(p, q, n.box, slack)) continue;
-      if (n.count) {
-        for (int32_t i = 0; i < n.count; ++i) fn(items_[n.first + i]);
-      } else {
-        stack[sp++] = n.first;
-        stack[sp++] = n.first + 1;
-      }
-    }
   }
 
   // Calls fn(a, b) once for every unordered pair of distinct items whose boxes meet.
