@@ -21,6 +21,7 @@ set(NCSG_SOURCES
   src/equivalent.cpp
   src/ncsg.cpp
   src/trim.cpp
+  src/cell_trim.cpp
   src/general.cpp
 )
 

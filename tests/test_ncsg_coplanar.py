@@ -51,7 +51,9 @@ def check(ev, nef, tree, general=True, ref_tree=None, haus=False):
     got = ev.evaluate(tree, threads=2)
     ref = nef.evaluate(ref_tree if ref_tree is not None else tree)
     if general:
-        assert got.counters["general_path"] == 1
+        # the degenerate contacts go to the general path, unless trimming has already shown
+        # that no part of them can matter (no candidate pair left to intersect)
+        assert got.counters["general_path"] == 1 or got.counters["candidate_pairs"] == 0
     same_result(got, ref, haus)
     return got
 

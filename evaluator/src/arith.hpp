@@ -91,7 +91,8 @@ inline int sign_of(const Interval& a) {
 
 // ----------------------------------------------------------------- Exact (dyadic)
 
-// m * 2^e with an arbitrary-precision integer m.
+// m * 2^e with an arbitrary-precision integer m. The operations write into their result
+// directly (no temporaries: the exact stage is allocation-bound).
 struct Exact {
   mpz_class m;
   long e = 0;
@@ -100,34 +101,63 @@ struct Exact {
   explicit Exact(double d) {
     if (d == 0) return;
     int ex;
-    double f = std::frexp(d, &ex);                 // d = f * 2^ex, 0.5 <= |f| < 1
-    long mant = static_cast<long>(std::ldexp(f, 53));  // exact: 53-bit integer
-    m = mant;
-    e = static_cast<long>(ex) - 53;
+    double f = std::frexp(d, &ex);                      // d = f * 2^ex, 0.5 <= |f| < 1
+    long long mant = static_cast<long long>(std::ldexp(f, 53));  // exact: 53-bit integer
+    int tz = __builtin_ctzll(static_cast<unsigned long long>(mant < 0 ? -mant : mant));
+    m = static_cast<long>(mant >> tz);                  // (fewer bits in every product)
+    e = static_cast<long>(ex) - 53 + tz;
   }
 };
 
-inline void align_shift(mpz_class& out, const mpz_class& in, long shift) {
-  mpz_mul_2exp(out.get_mpz_t(), in.get_mpz_t(), static_cast<mp_bitcnt_t>(shift));
+// r = a + sign * b (r may alias neither a nor b)
+inline void exact_add(Exact& r, const Exact& a, const Exact& b, bool subtract) {
+  mpz_ptr rm = r.m.get_mpz_t();
+  mpz_srcptr am = a.m.get_mpz_t(), bm = b.m.get_mpz_t();
+  auto addsub = [&](mpz_ptr out, mpz_srcptr x, mpz_srcptr y) {
+    if (subtract) mpz_sub(out, x, y);
+    else mpz_add(out, x, y);
+  };
+  if (a.e == b.e) {
+    addsub(rm, am, bm);
+    r.e = a.e;
+  } else if (a.e > b.e) {
+    mpz_mul_2exp(rm, am, static_cast<mp_bitcnt_t>(a.e - b.e));
+    addsub(rm, rm, bm);
+    r.e = b.e;
+  } else {
+    mpz_mul_2exp(rm, bm, static_cast<mp_bitcnt_t>(b.e - a.e));
+    if (subtract) mpz_sub(rm, am, rm);
+    else mpz_add(rm, am, rm);
+    r.e = a.e;
+  }
 }
 
 inline Exact operator+(const Exact& a, const Exact& b) {
   if (sgn(a.m) == 0) return b;
   if (sgn(b.m) == 0) return a;
-  if (a.e == b.e) return Exact(a.m + b.m, a.e);
-  mpz_class t;
-  if (a.e > b.e) {
-    align_shift(t, a.m, a.e - b.e);
-    return Exact(t + b.m, b.e);
-  }
-  align_shift(t, b.m, b.e - a.e);
-  return Exact(a.m + t, a.e);
+  Exact r;
+  exact_add(r, a, b, false);
+  return r;
 }
-inline Exact operator-(const Exact& a) { return Exact(-a.m, a.e); }
-inline Exact operator-(const Exact& a, const Exact& b) { return a + (-b); }
+inline Exact operator-(const Exact& a) {
+  Exact r;
+  mpz_neg(r.m.get_mpz_t(), a.m.get_mpz_t());
+  r.e = a.e;
+  return r;
+}
+inline Exact operator-(const Exact& a, const Exact& b) {
+  if (sgn(b.m) == 0) return a;
+  if (sgn(a.m) == 0) return -b;
+  Exact r;
+  exact_add(r, a, b, true);
+  return r;
+}
 inline Exact operator*(const Exact& a, const Exact& b) {
-  if (sgn(a.m) == 0 || sgn(b.m) == 0) return Exact();
-  return Exact(a.m * b.m, a.e + b.e);
+  Exact r;
+  if (sgn(a.m) == 0 || sgn(b.m) == 0) return r;
+  mpz_mul(r.m.get_mpz_t(), a.m.get_mpz_t(), b.m.get_mpz_t());
+  r.e = a.e + b.e;
+  return r;
 }
 inline Exact& operator+=(Exact& a, const Exact& b) { return a = a + b; }
 inline Exact& operator-=(Exact& a, const Exact& b) { return a = a - b; }

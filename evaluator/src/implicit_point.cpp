@@ -199,6 +199,14 @@ int side_of_plane(const PointTable& pts, int32_t t, int32_t id) {
 }
 
 int orient2d_points(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r) {
+  int sg = orient2d_points_filtered(pts, k, p, q, r);
+  if (sg != kUncertain) return sg;
+  predicate_counters().implicit_exact.fetch_add(1, std::memory_order_relaxed);
+  HP<Exact> t1, t2, t3;
+  return sign_of(orient2d_h_expr(k, pts.exact(p, t1), pts.exact(q, t2), pts.exact(r, t3)));
+}
+
+int orient2d_points_filtered(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r) {
   if (pts.is_input(p) && pts.is_input(q) && pts.is_input(r)) {
     const Soup& s = pts.soup();
     return orient2d_axis(k, s.vp(p), s.vp(q), s.vp(r));
@@ -214,11 +222,7 @@ int orient2d_points(const PointTable& pts, int k, int32_t p, int32_t q, int32_t 
     int s0 = sign_of(d);
     if (s0 != kUncertain) return s0;
   }
-  int sg = sign_of(orient2d_h_expr(k, pts.ival(p), pts.ival(q), pts.ival(r)));
-  if (sg != kUncertain) return sg;
-  predicate_counters().implicit_exact.fetch_add(1, std::memory_order_relaxed);
-  HP<Exact> t1, t2, t3;
-  return sign_of(orient2d_h_expr(k, pts.exact(p, t1), pts.exact(q, t2), pts.exact(r, t3)));
+  return sign_of(orient2d_h_expr(k, pts.ival(p), pts.ival(q), pts.ival(r)));
 }
 
 bool same_point(const PointTable& pts, int32_t p, int32_t q) {

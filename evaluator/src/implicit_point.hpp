@@ -208,6 +208,8 @@ void exact_approx(const HP<Exact>& p, double out[3]);
 int side_of_plane(const PointTable& pts, int32_t t, int32_t id);
 // orient2d of three points projected along axis k.
 int orient2d_points(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r);
+// The same from the floating-point filters only: kUncertain where they cannot decide.
+int orient2d_points_filtered(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r);
 // Exact equality of two points.
 bool same_point(const PointTable& pts, int32_t p, int32_t q);
 // Sign of coordinate k of p minus that of q.

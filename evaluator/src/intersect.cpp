@@ -23,24 +23,30 @@ void compute_intersections(const Soup& soup, const std::vector<std::pair<int32_t
                            int threads, const std::vector<uint8_t>* trimmed) {
   const int32_t nt = soup.n_tris();
   stats.candidate_pairs = static_cast<int64_t>(pairs.size());
-  std::vector<TTResult> res(pairs.size());
-  parallel_for(static_cast<int64_t>(pairs.size()), threads, [&](int64_t i) {
-    auto [a, b] = pairs[i];
-    TTResult r = tri_tri_csg(soup, a, b);
-    if (r.kind == TTKind::Coplanar) {
-      std::ostringstream s;
-      s << "coplanar overlapping faces between " << face_of(soup, a) << " and " << face_of(soup, b)
-        << ": not supported yet";
-      throw UnsupportedError(s.str());
+  // Only the pairs that meet are kept (most candidate pairs do not): per chunk of pairs, in
+  // pair order, so the result does not depend on the threads.
+  constexpr int64_t kChunk = 4096;
+  const int64_t npairs = static_cast<int64_t>(pairs.size());
+  std::vector<std::vector<std::pair<int64_t, TTResult>>> met((npairs + kChunk - 1) / kChunk);
+  parallel_for(static_cast<int64_t>(met.size()), threads, [&](int64_t c) {
+    for (int64_t i = c * kChunk; i < std::min(npairs, (c + 1) * kChunk); ++i) {
+      auto [a, b] = pairs[i];
+      TTResult r = tri_tri_csg(soup, a, b);
+      if (r.kind == TTKind::Coplanar) {
+        std::ostringstream s;
+        s << "coplanar overlapping faces between " << face_of(soup, a) << " and " << face_of(soup, b)
+          << ": not supported yet";
+        throw UnsupportedError(s.str());
+      }
+      if (r.kind == TTKind::Degenerate) {
+        std::ostringstream s;
+        s << "degenerate intersection between " << face_of(soup, a) << " and " << face_of(soup, b)
+          << ": " << r.why << "; not supported yet";
+        throw UnsupportedError(s.str());
+      }
+      if (r.kind != TTKind::None) met[c].push_back({i, r});
     }
-    if (r.kind == TTKind::Degenerate) {
-      std::ostringstream s;
-      s << "degenerate intersection between " << face_of(soup, a) << " and " << face_of(soup, b)
-        << ": " << r.why << "; not supported yet";
-      throw UnsupportedError(s.str());
-    }
-    res[i] = r;
-  }, 64);
+  });
 
   // segments, in pair order
   out.segs.clear();
@@ -49,22 +55,22 @@ void compute_intersections(const Soup& soup, const std::vector<std::pair<int32_t
     int32_t slot;  // 2 * segment + end
   };
   std::vector<EndRef> ends;
-  for (size_t i = 0; i < pairs.size(); ++i) {
-    if (res[i].kind != TTKind::Segment) continue;
-    int32_t sid = static_cast<int32_t>(out.segs.size());
-    Segment sg{pairs[i].first, pairs[i].second, {-1, -1}};
-    out.segs.push_back(sg);
-    for (int k = 0; k < 2; ++k) {
-      const TTEnd& e = res[i].end[k];
-      PointKey key{static_cast<uint8_t>(PKind::LPI), e.u, e.v, e.edge_of_first ? sg.g : sg.f};
-      ends.push_back({key, 2 * sid + k});
+  for (const auto& chunk : met)
+    for (const auto& [i, r] : chunk) {
+      stats.point_contacts += r.kind == TTKind::Point;
+      stats.edge_contacts += r.kind == TTKind::EdgeTouch;
+      if (r.kind != TTKind::Segment) continue;
+      int32_t sid = static_cast<int32_t>(out.segs.size());
+      Segment sg{pairs[i].first, pairs[i].second, {-1, -1}};
+      out.segs.push_back(sg);
+      for (int k = 0; k < 2; ++k) {
+        const TTEnd& e = r.end[k];
+        PointKey key{static_cast<uint8_t>(PKind::LPI), e.u, e.v, e.edge_of_first ? sg.g : sg.f};
+        ends.push_back({key, 2 * sid + k});
+      }
     }
-  }
+  std::vector<std::vector<std::pair<int64_t, TTResult>>>().swap(met);
   stats.intersecting_pairs = static_cast<int64_t>(out.segs.size());
-  for (const TTResult& r : res) {
-    stats.point_contacts += r.kind == TTKind::Point;
-    stats.edge_contacts += r.kind == TTKind::EdgeTouch;
-  }
   std::sort(ends.begin(), ends.end(), [](const EndRef& x, const EndRef& y) {
     return x.key == y.key ? x.slot < y.slot : x.key < y.key;
   });

@@ -194,7 +194,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
     // (phase "octree" keeps Sheng's name for phase 1; the broad phase is a BVH dual traversal)
     double trim_s = 0;
     pairs = trimmed_box_pairs(soup, tree, bvhs, nb_begin, nb_list, dead, tst, all_pairs, opt.trim,
-                              threads, trim_s);
+                              threads, trim_s, opt.cell_trim);
     double both = clk.lap();
     R.phases.push_back({"octree", both - trim_s});
     R.phases.push_back({"trim", trim_s});
@@ -280,6 +280,10 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   C("trimmed_pairs", tst.trimmed_pairs);
   C("trim_rays", tst.label_rays);
   C("trim_prim_pairs", tst.killer_pairs);
+  C("cell_trim_cells", tst.cell.cells);
+  C("cell_trim_dead", tst.cell.dead_triangles);
+  C("cell_trim_rays", tst.cell.rays);
+  C("cell_trim_nodes", tst.cell.killer_nodes);
   C("candidate_pairs", ist.candidate_pairs);
   C("intersecting_pairs", ist.intersecting_pairs);
   C("intersected_faces", ist.intersected_faces);

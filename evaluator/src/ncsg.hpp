@@ -21,6 +21,7 @@ struct EvalOptions {
   bool validate = true;  // the self-intersection check (the cheap checks always run)
   int threads = 0;       // 0: all cores
   bool trim = true;      // CSG-tree trimming of candidate pairs (trim.hpp)
+  bool cell_trim = true; // trimming also per grid cell (cell_trim.hpp; with trim)
   bool octree = false;   // candidate pairs from the adaptive octree (else BVH pairs, trim.hpp)
 };
 

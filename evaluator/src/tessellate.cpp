@@ -1,6 +1,7 @@
 #include "tessellate.hpp"
 
 #include <algorithm>
+#include <array>
 #include <deque>
 #include <string>
 
@@ -54,6 +55,7 @@ class Cdt {
     int32_t p = add_vertex(pid, lines);
     if (kind == 0) split_tri(t, p);
     else split_edge(t, where, p);
+    legalize(p);
     return p;
   }
 
@@ -109,11 +111,16 @@ class Cdt {
   std::vector<int32_t> star_a_;
   mutable std::vector<int32_t> star_b_;
   std::vector<int32_t> vert_tri_;  // local vertex -> a live triangle containing it
+  std::vector<std::array<double, 2>> uv_;  // local vertex -> rounded projected coordinates
+  std::vector<int32_t> legal_stack_;
   std::vector<std::pair<int32_t, int32_t>> sorted_pid_;
   int32_t last_ = 0;
   uint32_t rng_ = 12345;
 
   int32_t add_vertex(int32_t pid, const PointLines& lines) {
+    double c[3];
+    pts_.approx(pid, c);
+    uv_.push_back({c[(axis_ + 1) % 3], c[(axis_ + 2) % 3]});
     pid_.push_back(pid);
     lines_.push_back(lines);
     vert_tri_.push_back(-1);
@@ -131,6 +138,12 @@ class Cdt {
   int orient(int32_t a, int32_t b, int32_t c) const {
     if (share_line(lines_[a], lines_[b], lines_[c])) return 0;
     return sign_ * orient2d_points(pts_, axis_, pid_[a], pid_[b], pid_[c]);
+  }
+  // The same, or kUncertain where only the exact stage could decide (optional decisions).
+  int orient_filtered(int32_t a, int32_t b, int32_t c) const {
+    if (share_line(lines_[a], lines_[b], lines_[c])) return 0;
+    int s = orient2d_points_filtered(pts_, axis_, pid_[a], pid_[b], pid_[c]);
+    return s == kUncertain ? s : sign_ * s;
   }
   // with the point being inserted (pid, lines in cur_lines_)
   int orient_pid(int32_t a, int32_t b, int32_t pid) const {
@@ -164,6 +177,48 @@ class Cdt {
   int32_t new_tri() {
     tris_.push_back(Tri());
     return static_cast<int32_t>(tris_.size()) - 1;
+  }
+
+  // Whether d lies inside the circumcircle of triangle (a, b, c), in rounded coordinates.
+  // Only the shape of the triangulation depends on it (Delaunay-like triangles keep the point
+  // walks and constraint insertions short), never its validity: every flip is checked by the
+  // exact orientations, and the flips per inserted point are bounded.
+  bool in_circle_approx(int32_t a, int32_t b, int32_t c, int32_t d) const {
+    const double dx = uv_[d][0], dy = uv_[d][1];
+    const double ax = uv_[a][0] - dx, ay = uv_[a][1] - dy, bx = uv_[b][0] - dx, by = uv_[b][1] - dy,
+                 cx = uv_[c][0] - dx, cy = uv_[c][1] - dy;
+    const double det = (ax * ax + ay * ay) * (bx * cy - cx * by) - (bx * bx + by * by) * (ax * cy - cx * ay) +
+                       (cx * cx + cy * cy) * (ax * by - bx * ay);
+    return sign_ * det > 0;
+  }
+
+  // Lawson flips around the new vertex p: the edges opposite p whose far apex lies inside the
+  // circumcircle are flipped when the quadrilateral is strictly convex (exact orientations).
+  void legalize(int32_t p) {
+    auto& st = legal_stack_;
+    st.clear();
+    star(p, st);
+    int budget = 64 + 4 * static_cast<int>(st.size());
+    while (!st.empty() && budget > 0) {
+      int32_t t = st.back();
+      st.pop_back();
+      const Tri& x = tris_[t];
+      int k = -1;
+      for (int j = 0; j < 3; ++j)
+        if (x.v[(j + 2) % 3] == p) k = j;  // edge k = v[k] -> v[k+1], opposite p
+      if (k < 0 || x.tag[k] != kTagPlain || x.nb[k] < 0) continue;
+      int32_t u = x.nb[k], r = x.v[k], l = x.v[(k + 1) % 3], y = -1;
+      for (int j = 0; j < 3; ++j)
+        if (tris_[u].v[j] != r && tris_[u].v[j] != l) y = tris_[u].v[j];
+      if (y < 0 || !in_circle_approx(p, r, l, y)) continue;
+      // nearly degenerate quadrilaterals are left alone: their exact test is not worth a flip
+      int s1 = orient_filtered(p, y, r), s2 = orient_filtered(p, y, l);
+      if (s1 == kUncertain || s2 == kUncertain || s1 * s2 >= 0) continue;  // not strictly convex
+      --budget;
+      flip(t, k);  // t = (p, r, y), u = (y, l, p)
+      st.push_back(t);
+      st.push_back(u);
+    }
   }
 
   // 0: strictly inside triangle t; 1: on edge `where` of t; 2: equal to vertex `where` of t.
@@ -516,11 +571,36 @@ class Cdt {
 void tessellate_face(const PointTable& pts, const TessInput& in, std::vector<SubTri>& out) {
   Cdt cdt(pts, in.axis, in.permissive);
   cdt.init(in.corner);
+  // insertion in Z-order of the rounded projected coordinates: each point is found by a short
+  // walk from the previous one (only the speed depends on the order)
+  const int u = (in.axis + 1) % 3, v = (in.axis + 2) % 3;
+  double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
+  std::vector<std::array<double, 2>> uv(in.points.size());
+  for (size_t i = 0; i < in.points.size(); ++i) {
+    double c[3];
+    pts.approx(in.points[i], c);
+    uv[i] = {c[u], c[v]};
+    for (int k = 0; k < 2; ++k) {
+      lo[k] = std::min(lo[k], uv[i][k]);
+      hi[k] = std::max(hi[k], uv[i][k]);
+    }
+  }
+  std::vector<std::pair<uint64_t, int32_t>> order;
+  order.reserve(in.points.size());
   for (size_t i = 0; i < in.points.size(); ++i) {
     int32_t pid = in.points[i];
     if (pid == in.corner[0] || pid == in.corner[1] || pid == in.corner[2]) continue;
-    cdt.insert(pid, i < in.lines.size() ? in.lines[i] : no_lines());
+    uint64_t code = 0;
+    for (int k = 0; k < 2; ++k) {
+      double f = hi[k] > lo[k] ? (uv[i][k] - lo[k]) / (hi[k] - lo[k]) : 0.0;
+      uint64_t q = static_cast<uint64_t>(std::clamp(f, 0.0, 1.0) * 2097151.0);
+      for (int b = 0; b < 21; ++b) code |= ((q >> b) & 1u) << (2 * b + k);
+    }
+    order.push_back({code, static_cast<int32_t>(i)});
   }
+  std::sort(order.begin(), order.end());
+  for (auto& [code, i] : order)
+    cdt.insert(in.points[i], static_cast<size_t>(i) < in.lines.size() ? in.lines[i] : no_lines());
   cdt.index_pids();
   for (const TessInput::Con& c : in.cons) {
     int32_t a = cdt.local_of(c.a), b = cdt.local_of(c.b);

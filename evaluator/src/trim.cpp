@@ -20,10 +20,11 @@ void ray_dir(int i, double d[3]) {
   d[2] = z;
 }
 
-// Parity of the crossings of Q's surface by a ray from input point v, which lies on no
-// triangle of Q. Exact orient3d on input points only; directions through an edge or a
-// vertex of Q, or lying in a triangle's plane, are rejected.
-int enclosed(const Soup& soup, const Bvh& bvh, const double* v, double reach, double slack) {
+}  // namespace
+
+// Exact orient3d on input points only; directions through an edge or a vertex of Q, or lying
+// in a triangle's plane, are rejected.
+int ray_parity(const Soup& soup, const Bvh& bvh, const double* v, double reach, double slack) {
   for (int attempt = 0; attempt < 64; ++attempt) {
     double d[3], q[3];
     ray_dir(attempt, d);
@@ -55,6 +56,21 @@ int enclosed(const Soup& soup, const Bvh& bvh, const double* v, double reach, do
   throw InternalError("trimming: no ray direction avoids every edge and vertex");
 }
 
+void ray_scale(const Soup& soup, double& reach, double& slack) {
+  Box world = Box::empty();
+  for (int p = 0; p < soup.n_prims; ++p) world.add(soup.prim_box[p]);
+  double diag = 0, amax = 0;
+  for (int k = 0; k < 3; ++k) {
+    diag += (world.hi[k] - world.lo[k]) * (world.hi[k] - world.lo[k]);
+    amax = std::max(amax, std::max(std::fabs(world.lo[k]), std::fabs(world.hi[k])));
+  }
+  diag = std::sqrt(diag);
+  reach = 4.0 * diag + 1.0;
+  slack = 1e-9 * (diag + amax) + 1e-300;
+}
+
+namespace {
+
 struct TrimCtx {
   const Soup& soup;
   const CsgTree& tree;
@@ -72,16 +88,7 @@ struct TrimCtx {
       anc[e].assign(np, -1);
       for (int q = 0; q < np; ++q) anc[e][q] = tree.forced_ancestor(q, e == 1);
     }
-    Box world = Box::empty();
-    for (int p = 0; p < np; ++p) world.add(soup.prim_box[p]);
-    double diag = 0, amax = 0;
-    for (int k = 0; k < 3; ++k) {
-      diag += (world.hi[k] - world.lo[k]) * (world.hi[k] - world.lo[k]);
-      amax = std::max(amax, std::max(std::fabs(world.lo[k]), std::fabs(world.hi[k])));
-    }
-    diag = std::sqrt(diag);
-    reach = 4.0 * diag + 1.0;
-    slack = 1e-9 * (diag + amax) + 1e-300;
+    ray_scale(soup, reach, slack);
   }
 
   // Marks the dead triangles of P. mark_partners(Q, hasq, round) sets hasq[t - tb] = round for
@@ -143,7 +150,7 @@ struct TrimCtx {
           for (int32_t t : members) all_dead = all_dead && dead[t];
           if (all_dead) continue;
           ++st.label_rays;
-          label = enclosed(soup, bvhs[Q], soup.vp(soup.tv(members[0])[0]), reach, slack);
+          label = ray_parity(soup, bvhs[Q], soup.vp(soup.tv(members[0])[0]), reach, slack);
         }
         if (label == kill)
           for (int32_t t : members) dead[t] = 1;
@@ -213,13 +220,15 @@ std::vector<std::pair<int32_t, int32_t>> trimmed_box_pairs(
     const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bvhs,
     const std::vector<int32_t>& nb_begin, const std::vector<int32_t>& nb_list,
     std::vector<uint8_t>& dead, TrimStats& stats, int64_t& box_pairs, bool trim, int threads,
-    double& trim_seconds) {
+    double& trim_seconds, bool cell_trimming) {
   const int np = soup.n_prims;
   auto t0 = std::chrono::steady_clock::now();
   dead.assign(soup.n_tris(), 0);
   TrimCtx ctx(soup, tree, bvhs, nb_begin, nb_list);
   std::vector<TrimStats> local(np);
-  if (trim)
+  // per grid cell (finer; cell_trim.hpp), or per triangle where no grid fits
+  const bool by_cells = trim && cell_trimming && cell_trim(soup, tree, bvhs, dead, stats.cell, threads);
+  if (trim && !by_cells)
     parallel_for(np, threads, [&](int64_t pp) {
       const int32_t P = static_cast<int32_t>(pp), tb = soup.prim_tbegin[P];
       ctx.mark_dead(P, dead, local[P], [&](int32_t Q, const std::vector<int32_t>& cand,

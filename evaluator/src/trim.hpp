@@ -21,16 +21,24 @@
 #include <vector>
 
 #include "bvh.hpp"
+#include "cell_trim.hpp"
 #include "csg_tree.hpp"
 #include "mesh.hpp"
 
 namespace ncsg {
+
+// Parity of the crossings of Q's surface (bvh: Q's BVH) by a ray from the double point v,
+// which lies on no triangle of Q: 1 iff v is enclosed by Q's mesh.
+int ray_parity(const Soup& soup, const Bvh& bvh, const double* v, double reach, double slack);
+// The ray length (well past every primitive) and the BVH slack for ray_parity.
+void ray_scale(const Soup& soup, double& reach, double& slack);
 
 struct TrimStats {
   int64_t dead_triangles = 0;
   int64_t trimmed_pairs = 0;
   int64_t label_rays = 0;
   int64_t killer_pairs = 0;  // (P, Q) pairs examined
+  CellTrimStats cell;        // the finer trimming per grid cell (cell_trim.hpp)
 };
 
 // dead: per triangle (output); pairs: sorted candidate pairs, filtered in place.
@@ -42,11 +50,12 @@ void trim_candidate_pairs(const Soup& soup, const CsgTree& tree, const std::vect
 // The same without the octree: the overlapping triangle boxes of every pair of primitives by a
 // dual traversal of their BVHs (exactly the octree's candidate pairs), the dead triangles
 // marked first so pairs of two dead triangles are never listed. Sorted; box_pairs counts all;
-// trim_seconds: the time spent marking the dead triangles.
+// trim_seconds: the time spent marking the dead triangles; cell_trimming: then also per grid
+// cell (cell_trim.hpp).
 std::vector<std::pair<int32_t, int32_t>> trimmed_box_pairs(
     const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bvhs,
     const std::vector<int32_t>& nb_begin, const std::vector<int32_t>& nb_list,
     std::vector<uint8_t>& dead, TrimStats& stats, int64_t& box_pairs, bool trim, int threads,
-    double& trim_seconds);
+    double& trim_seconds, bool cell_trimming = true);
 
 }  // namespace ncsg
