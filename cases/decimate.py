@@ -12,10 +12,11 @@ from __future__ import annotations
 
 import hashlib
 import os
-import uuid
 from pathlib import Path
 
 import numpy as np
+
+from harness.atomic import atomic_write
 
 __all__ = ["decimate", "decimated_model", "check_operand", "DecimationError"]
 
@@ -85,19 +86,22 @@ def decimated_model(path: str | os.PathLike, target_faces: int,
     """
     from cases.models import read_mesh_file
     path = Path(path)
-    key = hashlib.sha1(path.read_bytes()).hexdigest()[:16]
     cached = None
     if cache_dir is not None:
+        st = path.stat()  # (the file's identity without reading it: name, size, mtime)
+        key = hashlib.sha1(f"{path.resolve()}:{st.st_size}:{st.st_mtime_ns}".encode()).hexdigest()[:16]
         cached = Path(cache_dir) / f"{path.stem}.{key}.{int(target_faces)}.npz"
         if cached.exists():
             try:
                 with np.load(cached) as z:
-                    if "error" in z:
-                        raise DecimationError(str(z["error"]))
-                    return z["V"], z["F"]
-            except (OSError, ValueError, KeyError) as exc:
-                if isinstance(exc, DecimationError):
-                    raise
+                    error = str(z["error"]) if "error" in z else None
+                    V, F = (None, None) if error else (z["V"], z["F"])
+            except (OSError, ValueError, KeyError):
+                pass  # unreadable (a killed run's file): decimate again
+            else:
+                if error:
+                    raise DecimationError(error)
+                return V, F
     V, F = read_mesh_file(path)
     try:
         out = decimate(V, F, target_faces)
@@ -111,7 +115,4 @@ def decimated_model(path: str | os.PathLike, target_faces: int,
 def _save(cached: Path | None, **arrays) -> None:
     if cached is None:
         return
-    cached.parent.mkdir(parents=True, exist_ok=True)
-    tmp = cached.with_name(f".{cached.stem}.{uuid.uuid4().hex[:6]}.npz")
-    np.savez(tmp, **arrays)
-    os.replace(tmp, cached)
+    atomic_write(cached, lambda tmp: np.savez(tmp, **arrays))

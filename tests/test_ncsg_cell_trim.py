@@ -55,3 +55,13 @@ def test_cell_trimming_is_the_same_for_one_and_two_threads():
     two = _evaluate("ring_spheres:n=150,op=difference,seed=3", True, threads=2)
     assert one["counters"]["dead_triangles"] == two["counters"]["dead_triangles"]
     assert (one["V"] == two["V"]).all() and (one["F"] == two["F"]).all()
+
+
+@pytest.mark.parametrize("spec", ["ring_spheres:n=40,op=union", "bigcylinder:n=28"])
+def test_octree_path_trims_per_cell_too(spec):
+    flat = flatten(build_case(spec).tree)
+    bvh = _ncsg.evaluate(flat.V, flat.F, flat.names, flat.ops, threads=2)
+    octree = _ncsg.evaluate(flat.V, flat.F, flat.names, flat.ops, threads=2, octree=True)
+    assert octree["counters"]["cell_trim_cells"] > 0
+    same, why = same_triangles(bvh["V"], bvh["F"], octree["V"], octree["F"])
+    assert same, why

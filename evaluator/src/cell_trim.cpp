@@ -168,12 +168,9 @@ bool cell_trim(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bv
   stats.killer_nodes = nk;
 
   const int64_t nwords = (g.cells() + 63) / 64;
-  std::vector<std::vector<std::atomic<uint64_t>>> kill(nk);
-  for (auto& b : kill) {
-    std::vector<std::atomic<uint64_t>> words(nwords);
-    for (auto& w : words) w.store(0, std::memory_order_relaxed);
-    b.swap(words);
-  }
+  // one bitset per forced node, node i at words [i * nwords, (i + 1) * nwords); zeroed
+  // (value-initialized atomics)
+  std::vector<std::atomic<uint64_t>> kill(static_cast<size_t>(nk) * nwords);
   double reach = 0, slack = 0;
   ray_scale(soup, reach, slack);
 
@@ -188,7 +185,7 @@ bool cell_trim(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bv
 
   std::atomic<int64_t> rays{0};
   auto set = [&](int node, int64_t cell) {
-    kill[node][cell >> 6].fetch_or(uint64_t(1) << (cell & 63), std::memory_order_relaxed);
+    kill[node * nwords + (cell >> 6)].fetch_or(uint64_t(1) << (cell & 63), std::memory_order_relaxed);
   };
   // label the cells of each killer's range and set the killed ones
   parallel_for(static_cast<int64_t>(killers.size()), threads, [&](int64_t ki) {
@@ -275,7 +272,7 @@ bool cell_trim(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bv
         bool killed = false;
         for (uint32_t m = mask; m && !killed; m &= m - 1) {
           int node = __builtin_ctz(m);
-          killed = (kill[node][c >> 6].load(std::memory_order_relaxed) >> (c & 63)) & 1;
+          killed = (kill[node * nwords + (c >> 6)].load(std::memory_order_relaxed) >> (c & 63)) & 1;
         }
         all = killed;
         return !killed;  // one live cell keeps t

@@ -186,7 +186,8 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
     all_pairs = static_cast<int64_t>(pairs.size());
     R.phases.push_back({"octree", clk.lap()});
     note_exact("octree");
-    if (opt.trim) trim_candidate_pairs(soup, tree, bvhs, nb_begin, nb_list, pairs, dead, tst, threads);
+    if (opt.trim)
+      trim_candidate_pairs(soup, tree, bvhs, nb_begin, nb_list, pairs, dead, tst, threads, opt.cell_trim);
     else dead.assign(soup.n_tris(), 0);
     R.phases.push_back({"trim", clk.lap()});
     note_exact("trim");

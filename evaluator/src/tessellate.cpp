@@ -26,7 +26,7 @@ class Cdt {
       PointLines l = no_lines();
       add_line(l, edge_line(k));
       add_line(l, edge_line((k + 2) % 3));
-      add_vertex(c[k], l);
+      add_vertex(c[k], l, projected(c[k]));
     }
     sign_ = orient2d_points(pts_, axis_, c[0], c[1], c[2]);
     if (sign_ == 0) throw InternalError("tessellate: degenerate face projection");
@@ -41,8 +41,15 @@ class Cdt {
     last_ = 0;
   }
 
-  // Insert point id pid; returns its local vertex index.
-  int32_t insert(int32_t pid, const PointLines& lines) {
+  // Point id pid's rounded coordinates in the projection plane.
+  std::array<double, 2> projected(int32_t pid) const {
+    double c[3];
+    pts_.approx(pid, c);
+    return {c[(axis_ + 1) % 3], c[(axis_ + 2) % 3]};
+  }
+
+  // Insert point id pid (uv: projected(pid)); returns its local vertex index.
+  int32_t insert(int32_t pid, const PointLines& lines, const std::array<double, 2>& uv) {
     int32_t t, where;
     cur_lines_ = lines;
     int kind = locate(pid, t, where);
@@ -52,7 +59,7 @@ class Cdt {
         throw UnsupportedError("degenerate configuration: two distinct intersection points coincide; not supported yet");
       return lv;
     }
-    int32_t p = add_vertex(pid, lines);
+    int32_t p = add_vertex(pid, lines, uv);
     if (kind == 0) split_tri(t, p);
     else split_edge(t, where, p);
     legalize(p);
@@ -117,10 +124,8 @@ class Cdt {
   int32_t last_ = 0;
   uint32_t rng_ = 12345;
 
-  int32_t add_vertex(int32_t pid, const PointLines& lines) {
-    double c[3];
-    pts_.approx(pid, c);
-    uv_.push_back({c[(axis_ + 1) % 3], c[(axis_ + 2) % 3]});
+  int32_t add_vertex(int32_t pid, const PointLines& lines, const std::array<double, 2>& uv) {
+    uv_.push_back(uv);
     pid_.push_back(pid);
     lines_.push_back(lines);
     vert_tri_.push_back(-1);
@@ -573,13 +578,10 @@ void tessellate_face(const PointTable& pts, const TessInput& in, std::vector<Sub
   cdt.init(in.corner);
   // insertion in Z-order of the rounded projected coordinates: each point is found by a short
   // walk from the previous one (only the speed depends on the order)
-  const int u = (in.axis + 1) % 3, v = (in.axis + 2) % 3;
   double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
   std::vector<std::array<double, 2>> uv(in.points.size());
   for (size_t i = 0; i < in.points.size(); ++i) {
-    double c[3];
-    pts.approx(in.points[i], c);
-    uv[i] = {c[u], c[v]};
+    uv[i] = cdt.projected(in.points[i]);
     for (int k = 0; k < 2; ++k) {
       lo[k] = std::min(lo[k], uv[i][k]);
       hi[k] = std::max(hi[k], uv[i][k]);
@@ -600,7 +602,7 @@ void tessellate_face(const PointTable& pts, const TessInput& in, std::vector<Sub
   }
   std::sort(order.begin(), order.end());
   for (auto& [code, i] : order)
-    cdt.insert(in.points[i], static_cast<size_t>(i) < in.lines.size() ? in.lines[i] : no_lines());
+    cdt.insert(in.points[i], static_cast<size_t>(i) < in.lines.size() ? in.lines[i] : no_lines(), uv[i]);
   cdt.index_pids();
   for (const TessInput::Con& c : in.cons) {
     int32_t a = cdt.local_of(c.a), b = cdt.local_of(c.b);

@@ -167,16 +167,14 @@ void sum_stats(const std::vector<TrimStats>& local, const std::vector<uint8_t>& 
   for (uint8_t d : dead) stats.dead_triangles += d;
 }
 
-}  // namespace
-
-void trim_candidate_pairs(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bvhs,
-                          const std::vector<int32_t>& nb_begin, const std::vector<int32_t>& nb_list,
-                          std::vector<std::pair<int32_t, int32_t>>& pairs,
-                          std::vector<uint8_t>& dead, TrimStats& stats, int threads) {
+// Per-triangle trimming for the octree path: a triangle's partners are those of its pairs.
+void mark_dead_by_partners(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bvhs,
+                           const std::vector<int32_t>& nb_begin, const std::vector<int32_t>& nb_list,
+                           const std::vector<std::pair<int32_t, int32_t>>& pairs,
+                           std::vector<uint8_t>& dead, std::vector<TrimStats>& local,
+                           int threads) {
   const int np = soup.n_prims;
   const int32_t nt = soup.n_tris();
-  dead.assign(nt, 0);
-  if (pairs.empty()) return;
   TrimCtx ctx(soup, tree, bvhs, nb_begin, nb_list);
   // partner primitives of every triangle (CSR, sorted, unique)
   std::vector<int32_t> pbeg(nt + 1, 0);
@@ -199,7 +197,7 @@ void trim_candidate_pairs(const Soup& soup, const CsgTree& tree, const std::vect
     std::sort(b, e);
     pend[t] = static_cast<int32_t>(std::unique(b, e) - plist.begin());
   }, 256);
-  std::vector<TrimStats> local(np);
+  local.assign(np, TrimStats());
   parallel_for(np, threads, [&](int64_t pp) {
     const int32_t P = static_cast<int32_t>(pp), tb = soup.prim_tbegin[P];
     ctx.mark_dead(P, dead, local[P], [&](int32_t Q, const std::vector<int32_t>& cand,
@@ -208,6 +206,20 @@ void trim_candidate_pairs(const Soup& soup, const CsgTree& tree, const std::vect
         if (std::binary_search(plist.begin() + pbeg[t], plist.begin() + pend[t], Q)) hasq[t - tb] = round;
     });
   });
+}
+
+}  // namespace
+
+void trim_candidate_pairs(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bvhs,
+                          const std::vector<int32_t>& nb_begin, const std::vector<int32_t>& nb_list,
+                          std::vector<std::pair<int32_t, int32_t>>& pairs,
+                          std::vector<uint8_t>& dead, TrimStats& stats, int threads,
+                          bool cell_trimming) {
+  dead.assign(soup.n_tris(), 0);
+  if (pairs.empty()) return;
+  std::vector<TrimStats> local;
+  if (!(cell_trimming && cell_trim(soup, tree, bvhs, dead, stats.cell, threads)))
+    mark_dead_by_partners(soup, tree, bvhs, nb_begin, nb_list, pairs, dead, local, threads);
   sum_stats(local, dead, stats);
   size_t w = 0;
   for (size_t r = 0; r < pairs.size(); ++r)
@@ -224,11 +236,11 @@ std::vector<std::pair<int32_t, int32_t>> trimmed_box_pairs(
   const int np = soup.n_prims;
   auto t0 = std::chrono::steady_clock::now();
   dead.assign(soup.n_tris(), 0);
-  TrimCtx ctx(soup, tree, bvhs, nb_begin, nb_list);
   std::vector<TrimStats> local(np);
   // per grid cell (finer; cell_trim.hpp), or per triangle where no grid fits
   const bool by_cells = trim && cell_trimming && cell_trim(soup, tree, bvhs, dead, stats.cell, threads);
-  if (trim && !by_cells)
+  if (trim && !by_cells) {
+    TrimCtx ctx(soup, tree, bvhs, nb_begin, nb_list);
     parallel_for(np, threads, [&](int64_t pp) {
       const int32_t P = static_cast<int32_t>(pp), tb = soup.prim_tbegin[P];
       ctx.mark_dead(P, dead, local[P], [&](int32_t Q, const std::vector<int32_t>& cand,
@@ -238,6 +250,7 @@ std::vector<std::pair<int32_t, int32_t>> trimmed_box_pairs(
           if (dead[t] || bvhs[Q].any_overlap(soup.tri_box, soup.tri_box[t])) hasq[t - tb] = round;
       });
     });
+  }
   sum_stats(local, dead, stats);
   trim_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   // the pairs (t < u) of overlapping boxes of triangles of different primitives, except those

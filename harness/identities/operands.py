@@ -56,6 +56,7 @@ from typing import Callable
 
 import numpy as np
 
+from harness.atomic import atomic_write
 from harness.selection import split_names
 from harness.mesh import inspect_mesh
 from harness.tree import Complement, Node, Primitive
@@ -140,10 +141,7 @@ class OperandSet:
             d = asdict(op)
             del d["V"], d["F"]
             meta["operands"].append(d)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz")
-        os.close(fd)
-        np.savez(tmp, meta=np.array(json.dumps(_plain(meta))), **arrays)
-        os.replace(tmp, path)
+        atomic_write(path, lambda tmp: np.savez(tmp, meta=np.array(json.dumps(_plain(meta))), **arrays))
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "OperandSet":
@@ -372,10 +370,7 @@ def _model_summary(f: Path, scratch: str | None) -> tuple[int, bool] | None:
     except ValueError:
         out, d = None, {"unreadable": True}
     if cache is not None:
-        cache.parent.mkdir(parents=True, exist_ok=True)
-        tmp = cache.with_name(f".{cache.name}.{os.getpid()}.tmp")
-        tmp.write_text(json.dumps(d))
-        os.replace(tmp, cache)
+        atomic_write(cache, lambda tmp: tmp.write_text(json.dumps(d)))
     return out
 
 

@@ -39,6 +39,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
+from harness.atomic import atomic_write, file_lock
 from harness.isolation import run_isolated
 from harness.machine import git_commit, library_versions, machine_info
 from harness.records import append_record, read_records
@@ -110,13 +111,7 @@ def _now() -> str:
 
 
 # ---------------------------------------------------------------- file caches with locks
-_LOCKS: dict[str, threading.Lock] = {}
-_LOCKS_GUARD = threading.Lock()
-
-
-def _lock(key: str) -> threading.Lock:
-    with _LOCKS_GUARD:
-        return _LOCKS.setdefault(key, threading.Lock())
+# (file_lock: the batches of one operand set run at once, in separate worker processes)
 
 
 def _gen_context(config: dict) -> GenContext:
@@ -130,7 +125,7 @@ def _gen_context(config: dict) -> GenContext:
 def operand_set(family: str, seed: int, config: dict) -> OperandSet:
     """The operand set of ``(family, seed)``: loaded when saved, else generated and saved."""
     path = Path(config["work"]) / "operands" / family / f"s{seed}.npz"
-    with _lock(str(path)):
+    with file_lock(path):
         if path.exists():
             try:
                 return OperandSet.load(path)
@@ -147,12 +142,9 @@ def _tree_file(tree, family: str, seed: int, config: dict) -> tuple[str, str]:
     text = format_tree(tree)
     h = hashlib.sha1(text.encode()).hexdigest()[:16]
     path = Path(config["work"]) / "trees" / family / f"s{seed}" / f"{h}.npz"
-    with _lock(str(path)):
+    with file_lock(path):
         if not path.exists():
-            path.parent.mkdir(parents=True, exist_ok=True)
-            tmp = path.with_name(f".{h}.{uuid.uuid4().hex[:6]}.npz")
-            save_tree(tmp, tree)
-            os.replace(tmp, path)
+            atomic_write(path, lambda tmp: save_tree(tmp, tree))
     return str(path), text
 
 
@@ -162,7 +154,7 @@ def _side(tree, family: str, seed: int, evaluator: str, config: dict) -> dict:
     h = Path(tree_path).stem
     d = Path(config["work"]) / "sides" / family / f"s{seed}" / _slug(evaluator)
     meta_path, mesh_path = d / f"{h}.json", d / f"{h}.npz"
-    with _lock(str(meta_path)):
+    with file_lock(meta_path):
         if meta_path.exists():
             try:
                 return json.loads(meta_path.read_text())
@@ -181,10 +173,8 @@ def _side(tree, family: str, seed: int, evaluator: str, config: dict) -> dict:
                "iso_error": out.error, "measured": out.result,
                "mesh": str(mesh_path) if mesh_path.exists() else None,
                "elapsed_s": out.elapsed_s, "stderr_tail": out.stderr_tail[-2000:]}
-        tmp = meta_path.with_suffix(f".{uuid.uuid4().hex[:6]}.tmp")
         from harness.records import _jsonable
-        tmp.write_text(json.dumps(_jsonable(res)))
-        os.replace(tmp, meta_path)
+        atomic_write(meta_path, lambda tmp: tmp.write_text(json.dumps(_jsonable(res))))
         return res
 
 
