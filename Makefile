@@ -8,6 +8,17 @@ STAMPS := .stamps
 CSGBENCH_MODELS ?= $(abspath ../shared/models)
 export CSGBENCH_MODELS
 FULL ?=
+# The lock file of every Python package `make` installs (exact versions and hashes).
+LOCK := requirements.lock
+LOCK_EXTRAS := build baselines test dask
+LOCK_PYTHON := 3.11
+LOCK_PLATFORM := x86_64-manylinux_2_36
+UNPINNED ?=
+UNPINNED_VENV := .venv-unpinned
+# The environment the tests run in: the locked one, or with UNPINNED=1 the newest releases.
+TEST_VENV := $(if $(UNPINNED),$(UNPINNED_VENV),$(VENV))
+comma := ,
+space := $(subst ,, )
 JOBS ?= 1
 RESULTS ?= results/bench.jsonl
 IDENTITIES ?= results/identities.jsonl
@@ -16,7 +27,7 @@ APT_BUILD := g++ cmake libcgal-dev libgmp-dev libmpfr-dev libboost-dev libeigen3
 # Only the tests need these: LaTeX to compile the report's tables, Chromium to load its page.
 APT_TEST := texlive-latex-base texlive-latex-recommended chromium
 
-.PHONY: all setup build bench bench-full table2 identities report microbench test test-py test-cpp clean distclean
+.PHONY: all setup build bench bench-full table2 identities report microbench test test-py test-cpp clean distclean lock unpinned-deps
 
 all: bench
 
@@ -36,13 +47,31 @@ $(STAMPS)/venv: | $(STAMPS)
 	@test -x $(PY) || python3 -m venv $(VENV)
 	@touch $@
 
-# Python packages: csgbench itself in editable mode, with the baselines' libraries and the
-# test tools. Redone only when pyproject.toml changes.
-$(STAMPS)/deps: pyproject.toml $(STAMPS)/venv
-	$(PIP) install -q --upgrade pip
-	$(PIP) install -q "scikit-build-core>=0.10" "nanobind>=2.4" numpy
-	$(PIP) install -q --no-build-isolation -e ".[baselines,test,dask]"
+# Python packages: exactly the versions (and hashes) of $(LOCK), then csgbench itself in
+# editable mode. Redone only when the lock or pyproject.toml changes.
+$(STAMPS)/deps: $(LOCK) pyproject.toml $(STAMPS)/venv
+	$(PIP) install -q --require-hashes -r $(LOCK)
+	$(PIP) install -q --no-build-isolation --no-deps -e .
 	@touch $@
+
+# The lock: pyproject.toml's ranges resolved to exact versions with hashes by uv, for the
+# Python and platform of these machines. Rerun after changing a range, or to move forward.
+lock: $(STAMPS)/venv
+	$(PIP) install -q "uv>=0.5,<1"
+	$(VENV)/bin/uv pip compile pyproject.toml $(foreach e,$(LOCK_EXTRAS),--extra $(e)) \
+	  --python-version $(LOCK_PYTHON) --python-platform $(LOCK_PLATFORM) \
+	  --generate-hashes --no-header -o $(LOCK)
+
+# UNPINNED=1: the newest versions pyproject.toml allows, in their own environment (the C++
+# modules are still built by the locked one), so a breaking release is found on purpose.
+# Always re-resolved: there is no stamp, since "newest" changes without our files changing.
+$(UNPINNED_VENV)/bin/python:
+	python3 -m venv $(UNPINNED_VENV)
+
+unpinned-deps: $(UNPINNED_VENV)/bin/python
+	$(UNPINNED_VENV)/bin/python -m pip install -q --upgrade --upgrade-strategy eager \
+	  -e ".[$(subst $(space),$(comma),$(LOCK_EXTRAS))]"
+	@$(UNPINNED_VENV)/bin/python -m pip list 2>/dev/null | grep -iE '^(manifold3d|libigl|pymeshlab|numpy|trimesh) '
 
 # The C++ build (ncsg and the CGAL baselines): incremental CMake in build/main, modules written
 # next to their Python packages. A no-op when nothing changed. The lock keeps two builds
@@ -83,12 +112,12 @@ test: setup $(STAMPS)/apt-test test-cpp test-py
 test-cpp: setup
 	ctest --test-dir build/main --output-on-failure
 
-test-py: setup
-	$(VENV)/bin/pytest -q -p no:cacheprovider tests
+test-py: setup $(if $(UNPINNED),unpinned-deps)
+	$(TEST_VENV)/bin/pytest -q -p no:cacheprovider tests
 
 clean:
 	rm -rf build
 	find evaluator baselines -name '*.so' -delete
 
 distclean: clean
-	rm -rf $(VENV) $(STAMPS)
+	rm -rf $(VENV) $(UNPINNED_VENV) $(STAMPS)

@@ -30,6 +30,33 @@ class _Prepared:
     counters: dict = field(default_factory=dict)
 
 
+def _build_manifold(m: Any, mesh: Any, k: int, name: str) -> Any:
+    """One ``Manifold`` from ``mesh``, or :class:`EvaluationError` naming primitive ``k``.
+
+    manifold3d 3.x returns a Manifold whose ``status()`` says why it is empty; 4.x raises
+    ``ManifoldError`` from the constructor instead. Both become the same message, so the
+    record does not depend on which release is installed.
+    """
+    rejected = getattr(m, "ManifoldError", None)
+    try:
+        man = m.Manifold(mesh)
+    except Exception as exc:
+        if rejected is None or not isinstance(exc, rejected):
+            raise
+        raise EvaluationError(f"{_WHO}: primitive {k} {name!r} rejected: "
+                              f"{_defect(str(exc))}") from exc
+    st = man.status()
+    if st != m.Error.NoError:
+        raise EvaluationError(f"{_WHO}: primitive {k} {name!r} rejected: status {st.name}")
+    return man
+
+
+def _defect(message: str) -> str:
+    """4.x's exception text ("Not manifold") in 3.x's status vocabulary ("NotManifold")."""
+    words = message.strip().rstrip(".").split()
+    return "status " + "".join(w[:1].upper() + w[1:] for w in words) if words else "rejected"
+
+
 class Manifold3d(Evaluator):
     """manifold3d, n-ary by ``batch_boolean`` (Union -> Add, Intersection -> Intersect,
     Difference -> Subtract of the tail from the head)."""
@@ -57,7 +84,8 @@ class Manifold3d(Evaluator):
         Unsupported
             The tree is unbounded.
         EvaluationError
-            manifold3d rejects a primitive (its status is not ``NoError``).
+            manifold3d rejects a primitive (its status is not ``NoError``, or, from 4.0,
+            the constructor raises ``ManifoldError``).
         """
         m = require("manifold3d", _WHO)
         check_bound(tree, _WHO)
@@ -67,12 +95,7 @@ class Manifold3d(Evaluator):
         for k, p in enumerate(prims):
             mesh = m.Mesh64(vert_properties=np.ascontiguousarray(p.V, dtype=np.float64),
                             tri_verts=np.ascontiguousarray(p.F, dtype=np.uint64))
-            man = m.Manifold(mesh)
-            st = man.status()
-            if st != m.Error.NoError:
-                raise EvaluationError(f"{_WHO}: primitive {k} {p.name!r} rejected: status "
-                                      f"{st.name}")
-            built.append(man)
+            built.append(_build_manifold(m, mesh, k, p.name))
         leaves = {lid: built[k] for lid, k in index.items()}
         return _Prepared(tree, leaves, {"primitives": len(prims)})
 
@@ -92,10 +115,14 @@ class Manifold3d(Evaluator):
             n_batches += 1
             return m.Manifold.batch_boolean(kids, ops[type(node)])
 
-        out = ev(prepared.tree)
-        # Booleans are lazy in manifold: force the evaluation here, inside the timed phase.
-        st = out.status()
-        out.num_tri()
+        rejected = getattr(m, "ManifoldError", ())
+        try:
+            out = ev(prepared.tree)
+            # Booleans are lazy in manifold: force the evaluation here, inside the timed phase.
+            st = out.status()
+            out.num_tri()
+        except rejected as exc:      # 4.x raises where 3.x set a status
+            raise EvaluationError(f"{_WHO}: boolean failed: {_defect(str(exc))}") from exc
         counters = dict(prepared.counters, batch_booleans=n_batches)
         if st != m.Error.NoError:
             raise EvaluationError(f"{_WHO}: boolean failed with status {st.name}")

@@ -430,3 +430,25 @@ def test_barki_table2_exact_column_says_whether_p_came_back(tmp_path):
     assert row["manifold3d"].startswith("≠ P") and "12 of 5856" in row["manifold3d"]
     assert row["libigl"].startswith("not checked")
     assert "TLE" in row["cgal-nef"]
+
+
+def test_header_warns_when_an_evaluators_library_version_differs(tmp_path):
+    base = {"kind": "run", "case": "c", "case_spec": "c", "params": {}, "repeat": 0,
+            "status": "ok", "wall_s": 0.1}
+    recs = [dict(base, evaluator="manifold3d", evaluator_version="3.5.5"),
+            dict(base, evaluator="manifold3d", evaluator_version="4.0.0", repeat=1),
+            dict(base, evaluator="ncsg", evaluator_version="0.1.0")]
+    build_report([_write(tmp_path / "mixed.jsonl", recs)], tmp_path / "out")
+    md = (tmp_path / "out" / "report.md").read_text(encoding="utf-8")
+    html = (tmp_path / "out" / "index.html").read_text(encoding="utf-8")
+    for text in (md, html):
+        assert "more than one version" in text
+        assert "manifold3d 3.5.5, 4.0.0" in text
+        assert "ncsg 0.1.0." not in text.split("more than one version")[1].split("\n")[0]
+
+
+def test_header_has_no_version_warning_for_one_version_each(tmp_path):
+    base = {"kind": "run", "case": "c", "case_spec": "c", "params": {}, "repeat": 0,
+            "status": "ok", "wall_s": 0.1, "evaluator": "manifold3d", "evaluator_version": "4.0.0"}
+    build_report([_write(tmp_path / "one.jsonl", [base, dict(base, repeat=1)])], tmp_path / "out")
+    assert "more than one version" not in (tmp_path / "out" / "report.md").read_text(encoding="utf-8")

@@ -9,7 +9,8 @@ from pathlib import Path
 
 from .load import ReportData
 
-__all__ = ["Provenance", "collect_provenance", "provenance_html", "provenance_markdown"]
+__all__ = ["Provenance", "collect_provenance", "provenance_html", "provenance_markdown",
+           "mixed_versions"]
 
 
 @dataclass
@@ -80,6 +81,21 @@ def collect_provenance(data: ReportData, commands: list[str] | None = None) -> P
     return prov
 
 
+def mixed_versions(prov: Provenance) -> dict[str, list[str]]:
+    """Evaluator -> its versions, for each evaluator whose records come from more than one
+    version of its library (a table mixing them compares different software)."""
+    return {ev: vers for ev, vers in prov.evaluators.items() if len(vers) > 1}
+
+
+def _version_warning(prov: Provenance) -> str | None:
+    mixed = mixed_versions(prov)
+    if not mixed:
+        return None
+    return ("The records come from more than one version of an evaluator's library: "
+            + "; ".join(f"{ev} {', '.join(v)}" for ev, v in mixed.items())
+            + ". Figures of different versions are not comparable.")
+
+
 def _kv(items: list[tuple[str, str]]) -> str:
     return '<dl class="kv">' + "".join(f"<dt>{escape(k)}</dt><dd>{escape(v)}</dd>"
                                        for k, v in items) + "</dl>"
@@ -104,6 +120,9 @@ def provenance_html(prov: Provenance) -> str:
     if len(prov.machines) > 1 or len(prov.commits) > 1:
         html.append('<p class="caption"><b>The records come from more than one machine or '
                     'commit; compare within one only.</b></p>')
+    warning = _version_warning(prov)
+    if warning:
+        html.append(f'<p class="caption warning"><b>Warning: {escape(warning)}</b></p>')
     html.append("<h3>Commands</h3>")
     html.append("<pre>" + escape("\n".join(prov.commands) or "not given") + "</pre>")
     html.append("</div>")
@@ -118,6 +137,9 @@ def provenance_markdown(prov: Provenance) -> str:
                                  or "not recorded"))
     lines.append("- Evaluators: " + _versions(prov.evaluators))
     lines.append("- Libraries: " + _versions(prov.libs))
+    warning = _version_warning(prov)
+    if warning:
+        lines += ["", f"**Warning:** {warning}"]
     if prov.commands:
         lines += ["", "```", *prov.commands, "```"]
     return "\n".join(lines) + "\n"
