@@ -296,6 +296,52 @@ def test_manifold_rejects_open_primitive_by_name():
         ev.evaluate(Union(Primitive("open", V, F[:-1]), Primitive("B", *MESHES["B"])))
 
 
+class _FakeManifold3:
+    """manifold3d 3.x's way: the constructor returns an empty Manifold with a status."""
+    class Error:
+        class _St:
+            def __init__(self, name):
+                self.name = name
+        NoError = _St("NoError")
+        NotManifold = _St("NotManifold")
+
+    class Manifold:
+        def __init__(self, mesh):
+            pass
+
+        def status(self):
+            return _FakeManifold3.Error.NotManifold
+
+
+class _FakeManifold4(_FakeManifold3):
+    """manifold3d 4.x's way: the constructor raises ``ManifoldError``."""
+    class ManifoldError(Exception):
+        pass
+
+    class Manifold:
+        def __init__(self, mesh):
+            raise _FakeManifold4.ManifoldError("Not manifold")
+
+
+@pytest.mark.parametrize("fake", [_FakeManifold3, _FakeManifold4], ids=["status-3.x", "raise-4.x"])
+def test_manifold_rejection_message_is_the_same_for_status_and_exception(fake):
+    from baselines.manifold import _build_manifold
+    from harness.evaluator import EvaluationError
+    with pytest.raises(EvaluationError) as info:
+        _build_manifold(fake, mesh=None, k=3, name="open")
+    assert str(info.value) == "manifold3d: primitive 3 'open' rejected: status NotManifold"
+
+
+def test_manifold_other_exceptions_are_not_taken_for_a_rejection():
+    class Broken(_FakeManifold4):
+        class Manifold:
+            def __init__(self, mesh):
+                raise TypeError("bad argument")
+    with pytest.raises(TypeError):
+        from baselines.manifold import _build_manifold
+        _build_manifold(Broken, mesh=None, k=0, name="x")
+
+
 @pytest.mark.parametrize("name, module", [("manifold3d", "manifold3d"),
                                           ("libigl", "igl.copyleft.cgal"),
                                           ("libigl-nary", "igl.copyleft.cgal")])
