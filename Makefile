@@ -27,7 +27,7 @@ APT_BUILD := g++ cmake libcgal-dev libgmp-dev libmpfr-dev libboost-dev libeigen3
 # Only the tests need these: LaTeX to compile the report's tables, Chromium to load its page.
 APT_TEST := texlive-latex-base texlive-latex-recommended chromium
 
-.PHONY: all setup build bench bench-full table2 identities report microbench test test-py test-cpp clean distclean lock unpinned-deps
+.PHONY: all setup build bench bench-full table2 identities report compare microbench test test-py test-cpp clean distclean lock unpinned-deps
 
 all: bench
 
@@ -103,6 +103,13 @@ identities: setup
 
 report: setup
 	$(VENV)/bin/csgbench report $(wildcard $(RESULTS) $(IDENTITIES)) --out reports
+
+# Two runs side by side: `make compare BASE=old.jsonl NEW=new.jsonl`, or one file holding two
+# commits: `make compare BASE=results/bench.jsonl COMPARE_ARGS="--base-commit A --new-commit B"`.
+# More options (--metric e2e, --fail-on-regression, --format md) go in COMPARE_ARGS.
+compare: $(STAMPS)/deps
+	$(if $(BASE),,$(error give BASE=results.jsonl and NEW=results.jsonl (see csgbench compare --help)))
+	$(VENV)/bin/csgbench compare $(BASE) $(NEW) $(COMPARE_ARGS)
 
 microbench: setup
 	$(VENV)/bin/pytest -q benchmarks --benchmark-only --benchmark-autosave $(if $(COMPARE),--benchmark-compare)

@@ -140,6 +140,50 @@ def cmd_report(args) -> int:
     return 0
 
 
+
+def cmd_compare(args) -> int:
+    """0, or 1 with --fail-on-regression when something got slower; 2 on a user error."""
+    from .compare import CompareError, compare_files
+    from .compare_render import render
+    evaluators = [e for v in (args.evaluator or []) for e in v.split(",") if e]
+    try:
+        cmp = compare_files(args.results, base_commit=args.base_commit,
+                            new_commit=args.new_commit, metric=args.metric,
+                            threshold=args.threshold, evaluators=evaluators or None)
+    except CompareError as e:
+        print(f"csgbench compare: {e}", file=sys.stderr)
+        return 2
+    text = render(cmp, args.format)
+    if args.out:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(text, encoding="utf-8")
+        print(f"comparison written to {args.out}\nSummary: {cmp.summary()}")
+    else:
+        print(text, end="")
+    return 1 if args.fail_on_regression and cmp.has_regression else 0
+
+
+def _add_compare_parser(sub) -> None:
+    from .compare import DEFAULT_THRESHOLD, METRICS
+    p = sub.add_parser("compare", help="new / base ratio of medians per (case, evaluator), "
+                                       "with a bootstrap interval and a verdict")
+    p.add_argument("results", nargs="+", metavar="FILE",
+                   help="BASE.jsonl NEW.jsonl, or one file with --base-commit and --new-commit")
+    p.add_argument("--evaluator", action="append", default=None,
+                   help="only these evaluators, comma-separated or repeated")
+    p.add_argument("--metric", choices=list(METRICS), default="wall",
+                   help="; ".join(f"{k}: {m.label}" for k, m in METRICS.items()))
+    p.add_argument("--threshold", type=float, default=DEFAULT_THRESHOLD,
+                   help="a change counts when its whole interval lies beyond this ratio "
+                        "(or below its inverse); default %(default)s")
+    p.add_argument("--fail-on-regression", action="store_true",
+                   help="exit 1 when a case got significantly slower or lost ok repeats")
+    p.add_argument("--base-commit", default=None, help="only the base records of this commit")
+    p.add_argument("--new-commit", default=None, help="only the new records of this commit")
+    p.add_argument("--format", choices=("text", "md", "html"), default="text")
+    p.add_argument("--out", type=Path, default=None, help="write here instead of printing")
+    p.set_defaults(fn=cmd_compare)
+
 def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     ap = argparse.ArgumentParser(prog="csgbench", description=__doc__)
@@ -167,6 +211,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("results", nargs="+", help="JSON Lines results files")
     p.add_argument("--out", type=Path, default=Path("reports"))
     p.set_defaults(fn=cmd_report)
+    _add_compare_parser(sub)
 
     try:
         from .identities.cli import add_parser as add_identities

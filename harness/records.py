@@ -15,7 +15,7 @@ from typing import Any, Iterator
 import numpy as np
 
 __all__ = ["RUN_FIELDS", "STATUSES", "append_record", "read_records", "load_records",
-           "run_key", "done_keys"]
+           "run_key", "done_keys", "end_to_end_s"]
 
 # status of a run
 STATUSES = ("ok", "fail", "tle", "mle", "unsupported", "invalid_input", "unavailable", "skipped")
@@ -128,3 +128,14 @@ def run_key(record: dict) -> tuple:
 def done_keys(path: str | os.PathLike, key=run_key) -> set:
     return {key(r) for r in read_records(path)}
 
+
+
+def end_to_end_s(record: dict) -> float | None:
+    """``convert_s + wall_s`` of a run: the evaluation with the conversion into and out of the
+    library's structures (building CGAL's Nef polyhedra, say), which ``wall_s`` alone leaves
+    out. None when either is missing, so an unrecorded conversion is never taken as zero."""
+    wall, convert = record.get("wall_s"), record.get("convert_s")
+    if not isinstance(wall, (int, float)) or not isinstance(convert, (int, float)):
+        return None
+    total = float(wall) + float(convert)
+    return total if math.isfinite(total) else None

@@ -227,26 +227,113 @@ def test_the_sample_exercises_every_mark(report):
     assert "| TLE |" in sheng2 and "(TLE 1/3)" in sheng2
 
 
+def e2e(r: dict) -> float | None:
+    """convert_s + wall_s of one repeat, None when either is missing."""
+    if r.get("wall_s") is None or r.get("convert_s") is None:
+        return None
+    return r["wall_s"] + r["convert_s"]
+
+
+def published_csv(name: str) -> list[dict[str, str]]:
+    import csv
+    path = Path(__file__).parents[1] / "harness" / "report" / "published" / f"{name}.csv"
+    with open(path, encoding="utf-8") as fh:
+        return list(csv.DictReader(fh))
+
+
 def test_ratios_here_are_ratios_of_the_medians(report, records, source):
+    """Both ratios here (compute only and end to end) are ratios of the medians, and a row
+    whose ratio is over 2x from the paper's (either way) says so for exactly that ratio."""
     if source == "recorded":
         pytest.skip("the recorded run has none of the papers' scenes to compare")
     out, _ = report
     groups = run_groups(records)
-    _, rows = read_md_table(out / "tables" / "sheng_table2_ratios.md")
-    checked = 0
+    header, rows = read_md_table(out / "tables" / "sheng_table2_ratios.md")
+    paper = {float(r["spheres"]): r for r in published_csv("sheng2018_table2")}
+    checked = flagged = 0
     for row in rows:
         spec = row["Case here"]
-        if spec == "—":
-            assert row["libigl-nary / ncsg (here)"] == "—"
-            continue
-        num = ok_median(groups[(spec, "libigl-nary")], lambda r: r["wall_s"])
-        den = ok_median(groups[(spec, "ncsg")], lambda r: r["wall_s"])
-        got = leading_number(row["libigl-nary / ncsg (here)"].rstrip("×"))
-        assert math.isclose(got, num / den, rel_tol=6e-3)
-        checked += 1
+        for num_ev, paper_key, printed in (("libigl-nary", "libigl_s", "LibiGL"),
+                                           ("cgal-nef", "cgal_nef_s", "CGAL Nef")):
+            label = f"{num_ev} / ncsg"
+            if spec == "—":
+                assert row[f"{label} (here, compute only)"] == "—"
+                assert row[f"{label} (here, end to end)"] == "—"
+                continue
+            prow = paper[float(row["Spheres"])]
+            p = (float(prow[paper_key]) / float(prow["ours_s"])) if prow[paper_key] else None
+            if p is not None:
+                assert math.isclose(leading_number(row[f"{printed} / Sheng (paper)"]), p,
+                                    rel_tol=6e-3)
+            for what, get in (("compute only", lambda r: r["wall_s"]), ("end to end", e2e)):
+                num = ok_median(groups[(spec, num_ev)], get)
+                den = ok_median(groups[(spec, "ncsg")], get)
+                cell = row[f"{label} (here, {what})"]
+                if num is None or den is None:   # TLE or failed: a bound or n/a, no number
+                    assert not re.match(r"^\d", cell), cell
+                    continue
+                assert math.isclose(leading_number(cell.rstrip("×")), num / den, rel_tol=6e-3)
+                checked += 1
+                apart = p is not None and max(p / (num / den), (num / den) / p) > 2
+                note = [n for n in row["Paper vs here"].split("; ") if n.startswith(label + ":")]
+                said = bool(note) and f"({what})" in note[0]
+                assert said == apart, (spec, num_ev, what, num / den, p, row["Paper vs here"])
+                flagged += apart
     assert checked
+    assert flagged, "the sample has a ratio over 2x from the paper's: it must be flagged"
     # The paper's ratio is computed from the published table, e.g. LibiGL / ours at n = 100.
     assert rows[0]["LibiGL / Sheng (paper)"] == f"{25.53 / 1.38:.3g}×"
+
+
+def test_barki_ratios_sum_union_and_intersection_both_ways(report, records, source):
+    if source == "recorded":
+        pytest.skip("the recorded run has no real-model pair")
+    out, _ = report
+    groups = run_groups(records)
+    _, rows = read_md_table(out / "tables" / "barki_table1_ratios.md")
+    checked = 0
+    for row in rows:
+        if row["Cases here"] == "—":
+            continue
+        specs = [s for s in row["Cases here"].split("; ")
+                 if any(f"op={op}" in s for op in ("union", "intersection"))]
+        for what, get in (("compute only", lambda r: r["wall_s"]), ("end to end", e2e)):
+            num = sum(ok_median(groups[(s, "cgal-nef")], get) for s in specs)
+            den = sum(ok_median(groups[(s, "ncsg")], get) for s in specs)
+            cell = row[f"cgal-nef / ncsg (here, {what})"]
+            assert math.isclose(leading_number(cell), num / den, rel_tol=6e-3), (what, cell)
+            checked += 1
+    assert checked
+
+
+@pytest.mark.parametrize("table", ["sheng_table1", "sheng_table2", "barki_table1",
+                                   "barki_table2", "summary", "sheng_table1_ratios",
+                                   "sheng_table2_ratios", "barki_table1_ratios",
+                                   "barki_table2_ratios"])
+def test_every_table_of_times_says_what_it_times(report, table):
+    out, _ = report
+    text = (out / "tables" / f"{table}.md").read_text(encoding="utf-8")
+    assert "compute only" in text.lower() or "Compute only" in text
+    if table.endswith("_ratios") or table == "summary":
+        assert "end to end" in text
+    if table.endswith("_ratios"):
+        assert "Nef polyhedra" in text        # what the paper's Nef times likely include
+
+
+def test_summary_end_to_end_is_the_median_of_the_sums(report, records):
+    out, _ = report
+    groups = run_groups(records)
+    _, rows = read_md_table(out / "tables" / "summary.md")
+    checked = 0
+    for row in rows:
+        recs = groups[(row["Case"], row["Evaluator"])]
+        expected = ok_median(recs, e2e)
+        if expected is None or not row["Median end to end (s)"][:1].isdigit():
+            continue
+        assert math.isclose(leading_number(row["Median end to end (s)"]), expected,
+                            rel_tol=6e-3, abs_tol=1e-12)
+        checked += 1
+    assert checked
 
 
 def test_identity_pass_rates_count_the_verdicts(report, records):

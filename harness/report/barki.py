@@ -9,13 +9,20 @@ from .common import MARK_LEGEND, evaluator_cells, ours_hardware_note, render_pub
 from .context import CaseRef, Context
 from .published import (TOPOLOGY_ROWS, barki_operand_row, barki_pair_row, paper_value,
                         published_table, topology_row_of)
-from .ratios import here_ratio, paper_ratio
+from .ratios import disagreement_column_note, paper_ratio_of, ratio_cells, ratio_headers
 from .style import base_evaluator, evaluator_order
 from .table import Table
 
 __all__ = ["barki_tables", "topology_evidence", "topology_verdict"]
 
 _OPS_ONE_PASS = ("union", "intersection")
+# What Barki et al.'s times include, where it changes which of our ratios to read.
+PAPER_TIMES_INCLUDE = (
+    "What the paper's times include: Barki et al.'s own time includes their pre-processing "
+    "(Table 1's Prep. column), and CGAL Nef's likely includes building the Nef polyhedra "
+    "from the meshes; here that is conversion (convert_s: for cgal-nef the input check, the "
+    "Nef construction and the conversion back), so the end-to-end ratio is the closer match "
+    "to the paper's.")
 
 
 def _pair_of(ref: CaseRef) -> tuple[str, str]:
@@ -43,24 +50,23 @@ def _table1_ours(ctx: Context) -> Table:
     rows = [[f"{a}, {b}", str(ref.param("op", "")), _paper_pair_label(ref), ref.spec]
             + evaluator_cells(ctx, ref.spec, "wall_s")
             for ref in _pair_cases(ctx) for a, b in [_pair_of(ref)]]
-    return Table(name="barki_table1", title="Barki Table 1 — pairs of real models: median time (s)",
+    return Table(name="barki_table1",
+                 title="Barki Table 1 — pairs of real models: median time, compute only (s)",
                  columns=["Pair", "Op", "Barki pair", "Case"] + [f"{c} (s)" for c in ctx.columns],
                  rows=rows,
-                 caption=(f"{ours_hardware_note(ctx)} One operation per run (Barki et al. time "
+                 caption=(f"{ours_hardware_note(ctx)} Compute only (wall_s, without the "
+                          "conversion convert_s). One operation per run (Barki et al. time "
                           "union and intersection in one pass)."),
                  notes=[MARK_LEGEND], empty_note="no pair records in the results")
 
 
-def _sum_ratio_row(ctx: Context, refs: list[CaseRef], num_col: str, den_col: str) -> tuple[str, str]:
-    """Ratio over union + intersection (the ops Barki time together), and the ops used."""
-    refs = [r for r in refs if r.param("op") in _OPS_ONE_PASS] or refs
-    ops = "+".join(str(r.param("op", "")) for r in refs)
-    return (here_ratio([ctx.cell(r.spec, num_col) for r in refs],
-                       [ctx.cell(r.spec, den_col) for r in refs], num_col, den_col), ops)
+def _union_intersection(refs: list[CaseRef]) -> list[CaseRef]:
+    """The runs Barki's one pass stands for: union and intersection (else all there are)."""
+    return [r for r in refs if r.param("op") in _OPS_ONE_PASS] or refs
 
 
 def _ratio_table(ctx: Context, name: str, title: str, table: str, label_of_row, group_of) -> Table:
-    """Nef / Barki (paper) beside cgal-nef / ncsg (here), per published row."""
+    """Nef / Barki (paper) beside cgal-nef / ncsg (here, both ways), per published row."""
     pub = published_table(table)
     groups: dict[int, list[CaseRef]] = defaultdict(list)
     for ref in ctx.cases:
@@ -69,27 +75,34 @@ def _ratio_table(ctx: Context, name: str, title: str, table: str, label_of_row, 
             groups[i].append(ref)
     den_cols = ctx.columns_of("ncsg") or ["ncsg"]
     num_cols = ctx.columns_of("cgal-nef") or ["cgal-nef"]
-    columns = ["Barki row", "Cases here", "Nef / Barki (paper)"]
-    columns += [f"{n} / {d} (here)" for n in num_cols for d in den_cols] + ["Ops summed here"]
+    columns = ["Barki row", "Cases here"]
+    for n in num_cols:
+        for d in den_cols:
+            columns += ratio_headers("Nef / Barki (paper)", n, d)
+    columns += ["Ops summed here", "Paper vs here"]
     rows = []
     for i, prow in pub.iterrows():
-        refs = groups.get(int(i), [])
-        row = [label_of_row(prow), "; ".join(r.spec for r in refs) or NOT_RUN,
-               paper_ratio(paper_value(prow["nef_s"]), paper_value(prow["ours_s"]))]
-        ops = ""
+        here = groups.get(int(i), [])
+        refs = _union_intersection(here)
+        paper = paper_ratio_of(paper_value(prow["nef_s"]), paper_value(prow["ours_s"]))
+        row, notes = [label_of_row(prow), "; ".join(r.spec for r in here) or NOT_RUN], []
         for n in num_cols:
             for d in den_cols:
-                if refs:
-                    text, ops = _sum_ratio_row(ctx, refs, n, d)
-                else:
-                    text = NOT_RUN
-                row.append(text)
-        rows.append(row + [ops or NOT_RUN])
-    return Table(name=name, title=title, columns=columns, rows=rows,
+                cells, note = ratio_cells(paper, [ctx.cell(r.spec, n) for r in refs],
+                                          [ctx.cell(r.spec, d) for r in refs], n, d)
+                row += cells
+                notes.append(note)
+        ops = "+".join(str(r.param("op", "")) for r in refs) or NOT_RUN
+        rows.append(row + [ops, "; ".join(x for x in notes if x)])
+    return Table(name=name, title=title + " (compute only and end to end)",
+                 columns=columns, rows=rows,
                  caption=("Barki's \"ours\" is their own exact method; the exact evaluator under "
                           "test here, ncsg, takes its place. Their times cover union and "
-                          "intersection in one pass, so ours sum the two runs' medians."),
-                 notes=["n/a: one side has no time (its mark says why)."])
+                          "intersection in one pass, so ours sum the two runs' medians. "
+                          + PAPER_TIMES_INCLUDE),
+                 notes=["n/a: one side has no time (its mark says why). Compute only: wall_s; "
+                        "end to end: convert_s + wall_s of each repeat.",
+                        disagreement_column_note()])
 
 
 def _table2_ours(ctx: Context) -> Table:
@@ -99,9 +112,11 @@ def _table2_ours(ctx: Context) -> Table:
         paper = published_table("barki2015_table2").iloc[i]["operand"] if i is not None else ""
         rows.append([str(ref.param("model", "")), str(ref.param("op", "")), paper, ref.spec]
                     + evaluator_cells(ctx, ref.spec, "wall_s"))
-    return Table(name="barki_table2", title="Barki Table 2 — equivalent operands (P op P): median time (s)",
+    return Table(name="barki_table2",
+                 title="Barki Table 2 — equivalent operands (P op P): median time, compute only (s)",
                  columns=["Operand", "Op", "Barki operand", "Case"] + [f"{c} (s)" for c in ctx.columns],
-                 rows=rows, caption=ours_hardware_note(ctx), notes=[MARK_LEGEND],
+                 rows=rows, caption=f"{ours_hardware_note(ctx)} Compute only (wall_s, "
+                                    "without the conversion convert_s).", notes=[MARK_LEGEND],
                  empty_note="no equivalent records in the results")
 
 
@@ -273,7 +288,8 @@ def barki_tables(ctx: Context) -> list[Table]:
         render_published("barki_table1_published", "barki2015_table1",
                          "Barki Table 1 (published) — pairs of real models, time (s)", "barki2015",
                          notes=["NO failed; NO* boundaries or degenerate elements; NO** "
-                                "limits or inconsistent input (PGBT's own reasons)."]),
+                                "limits or inconsistent input (PGBT's own reasons).",
+                                PAPER_TIMES_INCLUDE]),
         _ratio_table(ctx, "barki_table1_ratios",
                      "Barki Table 1 — CGAL Nef relative to the exact method, paper and here",
                      "barki2015_table1", lambda prow: f"{prow['p']}, {prow['q']}",
@@ -282,7 +298,7 @@ def barki_tables(ctx: Context) -> list[Table]:
         _table2_exact(ctx),
         render_published("barki_table2_published", "barki2015_table2",
                          "Barki Table 2 (published) — equivalent operands, time (s)", "barki2015",
-                         notes=["NO failed."]),
+                         notes=["NO failed.", PAPER_TIMES_INCLUDE]),
         _ratio_table(ctx, "barki_table2_ratios",
                      "Barki Table 2 — CGAL Nef relative to the exact method, paper and here",
                      "barki2015_table2", lambda prow: prow["operand"],

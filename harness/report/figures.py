@@ -95,7 +95,7 @@ def _ring_scaling(ctx: Context, out_dir: Path) -> Figure:
             _no_data(ax, "no ring_spheres records")
     png, pdf = _save(fig, out_dir, "ring_scaling")
     return Figure("ring_scaling", "Time against the number of spheres (Sheng Table 2)",
-                  "Median wall time of ring_spheres against n, log–log, error bars min–max over "
+                  "Median wall time (compute only, wall_s) of ring_spheres against n, log–log, error bars min–max over "
                   "repeats; the legend gives each evaluator's fitted log–log slope; hollow "
                   "markers: the run went over the time limit (plotted at the limit)."
                   if any_data else "No ring_spheres records in the results.", png, pdf)
@@ -188,7 +188,7 @@ def _phase_breakdown(ctx: Context, out_dir: Path) -> Figure:
     png, pdf = _save(fig, out_dir, "ncsg_phases")
     return Figure("ncsg_phases", f"{col} phase breakdown",
                   "Median time of each phase as a share of the phases' sum, per scene; above "
-                  "each bar the median wall time of the evaluation.", png, pdf)
+                  "each bar the median wall time of the evaluation (compute only, wall_s).", png, pdf)
 
 
 def _identity_heatmap(ctx: Context, out_dir: Path) -> Figure:
@@ -249,7 +249,7 @@ def build_figures(ctx: Context, out_dir: Path) -> list[Figure]:
         _ring_scaling(ctx, out_dir),
         _grouped_bars(ctx, out_dir, "scene_times", "wall_s", "median wall time (s)",
                       "Time per scene (Sheng Table 1)",
-                      "Median wall time per scene and evaluator, error bars min–max over "
+                      "Median wall time (compute only, wall_s) per scene and evaluator, error bars min–max over "
                       "repeats; a mark at the foot of a bar: no ok repeat.", scenes),
         _grouped_bars(ctx, out_dir, "scene_memory", "peak_mem_mb", "peak memory (MB)",
                       "Peak memory per scene (Sheng §7.3)",

@@ -11,7 +11,8 @@ from .common import MARK_LEGEND, evaluator_cells, ours_hardware_note, render_pub
 from .context import CaseRef, Context
 from .published import (PAPERS, SHENG_COUNTERPARTS, SHENG_SYSTEMS, paper_value,
                         published_table, sheng_scene_of)
-from .ratios import here_ratio, paper_ratio
+from .ratios import (disagreement_column_note, here_ratio, paper_ratio, paper_ratio_of,
+                     ratio_cells, ratio_headers)
 from .table import Table
 
 __all__ = ["PHASE_GROUPS", "phase_value", "table1_cases", "ring_cases", "sheng_tables",
@@ -29,6 +30,13 @@ PHASE_GROUPS = (
 _NOT_TABLE1 = {"ring_spheres", "pair", "equivalent", "cube_grid", "complementary", "disjoint",
                "non_manifold", "unbounded", "intra_mesh_disjoint", "inter_mesh_disjoint"}
 _TIME_LIMIT = PAPERS["sheng2018"].time_limit_s
+# What Sheng et al.'s times include, where it changes which of our ratios to read.
+PAPER_TIMES_INCLUDE = (
+    "What the paper's times include: Sheng et al.'s own total includes building their "
+    "half-edge structure (§7.1), and CGAL Nef's time likely includes building the Nef "
+    "polyhedra from the meshes; here that is conversion (convert_s, which for cgal-nef is "
+    "the input check, the Nef construction and the conversion back), so for the CGAL Nef "
+    "column the end-to-end ratio is the closer match to the paper's.")
 
 
 def phase_value(record: dict, keys: tuple[str, ...]) -> float | None:
@@ -109,9 +117,12 @@ def _table1_ours(ctx: Context) -> Table:
     groups = "; ".join(f"phase {i + 1} = {'+'.join(k for k in keys if k in present) or 'none recorded'}"
                        for i, (_, keys) in enumerate(PHASE_GROUPS))
     return Table(
-        name="sheng_table1", title="Sheng Table 1 — large CSGs: median evaluation time (s)",
+        name="sheng_table1",
+        title="Sheng Table 1 — large CSGs: median evaluation time, compute only (s)",
         columns=columns, rows=rows,
-        caption=(f"{ours_hardware_note(ctx)} Wall time of the evaluation alone. "
+        caption=(f"{ours_hardware_note(ctx)} Compute only (wall_s): wall time of the "
+                 "evaluation alone, without converting into and out of each library's "
+                 "structures (convert_s; both in the summary table). "
                  f"ncsg's phases are medians of the summed phase timings ({groups})."),
         notes=[MARK_LEGEND])
 
@@ -122,7 +133,8 @@ def _table1_ratios(ctx: Context) -> Table:
     pairs = _counterpart_pairs(ctx)
     columns = ["Sheng example", "Scene here"]
     for col, key, printed in pairs:
-        columns += [f"{printed} / Sheng (paper)", f"{col} / {den_col} (here)"]
+        columns += ratio_headers(f"{printed} / Sheng (paper)", col, den_col)
+    columns.append("Paper vs here")
     matched: dict[str, list[CaseRef]] = {}
     for ref in table1_cases(ctx):
         ex = sheng_scene_of(ref.case, ref.params)
@@ -133,21 +145,26 @@ def _table1_ratios(ctx: Context) -> Table:
         ex = prow["example"]
         den_paper = paper_value(prow["ours_total_s"], _TIME_LIMIT)
         for ref in matched.get(ex, [None]):
-            row = [ex, ref.spec if ref else NOT_RUN]
+            row, notes = [ex, ref.spec if ref else NOT_RUN], []
             for col, key, _ in pairs:
-                row.append(paper_ratio(paper_value(prow[f"{key}_s"], _TIME_LIMIT), den_paper))
-                row.append(here_ratio([ctx.cell(ref.spec, col)], [ctx.cell(ref.spec, den_col)],
-                                      col, den_col) if ref else NOT_RUN)
-            rows.append(row)
+                cells, note = ratio_cells(
+                    paper_ratio_of(paper_value(prow[f"{key}_s"], _TIME_LIMIT), den_paper),
+                    [ctx.cell(ref.spec, col)] if ref else [],
+                    [ctx.cell(ref.spec, den_col)] if ref else [], col, den_col)
+                row += cells
+                notes.append(note)
+            rows.append(row + ["; ".join(n for n in notes if n)])
     return Table(
         name="sheng_table1_ratios",
-        title="Sheng Table 1 — time ratios to the method under test, paper and here",
+        title="Sheng Table 1 — time ratios to the method under test, paper and here "
+              "(compute only and end to end)",
         columns=columns, rows=rows,
         caption=("Sheng's LibiGL column is Zhou et al.'s mesh arrangements (our libigl-nary); "
                  "the paper's TLE (over 2,000 s) and ours (over the record's time limit) give "
-                 "lower bounds."),
+                 "lower bounds. " + PAPER_TIMES_INCLUDE),
         notes=["Ratios here are of medians over ok repeats of one run, so they compare across "
-               "machines; the paper's absolute times do not."])
+               "machines; the paper's absolute times do not. Compute only: wall_s; end to "
+               "end: convert_s + wall_s of each repeat.", disagreement_column_note()])
 
 
 # ---------------------------------------------------------------------------------------
@@ -159,9 +176,11 @@ def _table2_ours(ctx: Context) -> Table:
              str(ref.param("op", "")), ref.spec] + evaluator_cells(ctx, ref.spec, "wall_s")
             for ref in refs]
     return Table(
-        name="sheng_table2", title="Sheng Table 2 — Ring with n spheres: median time (s)",
+        name="sheng_table2",
+        title="Sheng Table 2 — Ring with n spheres: median time, compute only (s)",
         columns=["Spheres", "Op", "Case"] + [f"{c} (s)" for c in ctx.columns], rows=rows,
-        caption=f"{ours_hardware_note(ctx)} Every n of ring_spheres in the results.",
+        caption=(f"{ours_hardware_note(ctx)} Every n of ring_spheres in the results; "
+                 "compute only (wall_s, without the conversion convert_s)."),
         notes=[MARK_LEGEND], empty_note="no ring_spheres records in the results")
 
 
@@ -174,22 +193,30 @@ def _table2_ratios(ctx: Context) -> Table:
     pairs = _counterpart_pairs(ctx)
     columns = ["Spheres", "Case here"]
     for col, key, printed in pairs:
-        columns += [f"{printed} / Sheng (paper)", f"{col} / {den_col} (here)"]
+        columns += ratio_headers(f"{printed} / Sheng (paper)", col, den_col)
+    columns.append("Paper vs here")
     rows = []
     for _, prow in pub.iterrows():
         n = float(prow["spheres"])
         den_paper = paper_value(prow["ours_s"])
         for ref in by_n.get(n, [None]):
-            row = [prow["spheres"], ref.spec if ref else NOT_RUN]
+            row, notes = [prow["spheres"], ref.spec if ref else NOT_RUN], []
             for col, key, _ in pairs:
-                row.append(paper_ratio(paper_value(prow[f"{key}_s"]), den_paper))
-                row.append(here_ratio([ctx.cell(ref.spec, col)], [ctx.cell(ref.spec, den_col)],
-                                      col, den_col) if ref else NOT_RUN)
-            rows.append(row)
+                cells, note = ratio_cells(
+                    paper_ratio_of(paper_value(prow[f"{key}_s"]), den_paper),
+                    [ctx.cell(ref.spec, col)] if ref else [],
+                    [ctx.cell(ref.spec, den_col)] if ref else [], col, den_col)
+                row += cells
+                notes.append(note)
+            rows.append(row + ["; ".join(n for n in notes if n)])
     return Table(name="sheng_table2_ratios",
-                 title="Sheng Table 2 — time ratios to the method under test, paper and here",
+                 title="Sheng Table 2 — time ratios to the method under test, paper and here "
+                       "(compute only and end to end)",
                  columns=columns, rows=rows,
-                 caption="Paper: blank cells were not run by Sheng et al., so they have no ratio.")
+                 caption=("Paper: blank cells were not run by Sheng et al., so they have no "
+                          "ratio. " + PAPER_TIMES_INCLUDE),
+                 notes=["Compute only: wall_s; end to end: convert_s + wall_s of each repeat.",
+                        disagreement_column_note()])
 
 
 def fit_loglog_slope(ns, times) -> float | None:
@@ -252,8 +279,8 @@ def _table2_slopes(ctx: Context) -> Table:
                  "n paper"],
         rows=rows,
         caption=("Least-squares slope of log(median time) on log(n) over the ok points; "
-                 "1 is linear growth. The paper's slopes are fitted the same way to its "
-                 "Table 2 as published."),
+                 "1 is linear growth; times here compute only (wall_s). The paper's slopes "
+                 "are fitted the same way to its Table 2 as published."),
         empty_note="no ring_spheres records in the results")
 
 
@@ -311,12 +338,12 @@ def sheng_tables(ctx: Context) -> list[Table]:
         render_published("sheng_table1_published", "sheng2018_table1",
                          "Sheng Table 1 (published) — time (s)", "sheng2018",
                          notes=["TLE over 2,000 s; MLE out of memory; Fail no or a wrong result; "
-                                "blank: phase not legible in the paper."]),
+                                "blank: phase not legible in the paper.", PAPER_TIMES_INCLUDE]),
         _table1_ratios(ctx),
         _table2_ours(ctx),
         render_published("sheng_table2_published", "sheng2018_table2",
                          "Sheng Table 2 (published) — Ring with n spheres, time (s)", "sheng2018",
-                         notes=["blank: not run by Sheng et al."]),
+                         notes=["blank: not run by Sheng et al.", PAPER_TIMES_INCLUDE]),
         _table2_ratios(ctx),
         _table2_slopes(ctx),
         _table3_ours(ctx),

@@ -3,6 +3,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from harness.records import end_to_end_s
+
 from .aggregate import NOT_MEASURED, WRONG_MARK, Cell, format_count, format_number
 from .barki import barki_tables
 from .common import MARK_LEGEND
@@ -48,6 +50,7 @@ def summary_table(ctx: Context) -> Table:
                 format_number(cell.minimum("wall_s")) if cell.ok else NOT_MEASURED,
                 str(cell.n_repeats),
                 format_number(cell.median("convert_s")) if cell.ok else NOT_MEASURED,
+                format_number(cell.median(end_to_end_s)) if cell.ok else NOT_MEASURED,
                 format_number(cell.median("peak_mem_mb")) if cell.ok else NOT_MEASURED,
                 format_count(cell.median("tris_out")) if cell.ok else NOT_MEASURED,
                 format_number(cell.median("hausdorff_rel")) if cell.ok else NOT_MEASURED,
@@ -57,11 +60,14 @@ def summary_table(ctx: Context) -> Table:
     return Table(
         name="summary", title="All runs",
         columns=["Case", "Evaluator", "Status", "Median wall (s)", "Min wall (s)", "Repeats",
-                 "Convert (s)", "Memory (MB)", "Triangles out", "Hausdorff rel.", "Threads",
-                 "Reason"],
-        rows=rows, align=["l", "l", "l"] + ["r"] * 8 + ["p{6cm}"],
+                 "Convert (s)", "Median end to end (s)", "Memory (MB)", "Triangles out",
+                 "Hausdorff rel.", "Threads", "Reason"],
+        rows=rows, align=["l", "l", "l"] + ["r"] * 9 + ["p{6cm}"],
         caption=("Medians and minimum over the ok repeats; the status counts every repeat; "
-                 "the reason is each distinct message of the repeats that did not succeed."),
+                 "the reason is each distinct message of the repeats that did not succeed. "
+                 "Wall: compute only (wall_s, the evaluation alone); convert: convert_s (into "
+                 "and out of the library's structures); end to end: the median of convert_s + "
+                 "wall_s per repeat."),
         notes=[MARK_LEGEND], empty_note="no run records in the results")
 
 
