@@ -25,6 +25,10 @@ pyperf uses Student's t on means, which a single slow outlier repeat moves. The 
 of the medians works with the 3–5 repeats csgbench takes, and its verdict needs the change
 to exceed the threshold as well as the noise (asv's ``factor``, pyperf's ``--min-speed``).
 
+The interval takes each side's repeats as independent draws, so an effect shared by all the
+repeats of one side is invisible to it: measure the two commits in turns (A B, B A, … as
+``evaluator/README.md`` does), not one after the other.
+
 **Status changes** come first: a (case, evaluator) whose repeats' set of statuses differs
 between the runs (ok → fail, tle → ok, ok → ok 4/5 + TLE 1/5). A status change is a
 regression when the share of ok repeats dropped.
