@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from harness.evaluator import EvaluationError
+from harness.evaluator import EvaluationError, InputRejected
 from harness.tree import Complement, Difference, Intersection, Node, Primitive, Union
 
 from ._tree_ops import unique_primitives
@@ -166,7 +166,11 @@ def run(fn, prog: Program, who: str, convert_phases: tuple[str, ...]):
         raise
     except (ValueError, RuntimeError) as exc:
         msg = name_primitive_in_message(str(exc), prog.names)
-        raise EvaluationError(msg if msg.startswith(f"{who}:") else f"{who}: {msg}") from exc
+        msg = msg if msg.startswith(f"{who}:") else f"{who}: {msg}"
+        # std::invalid_argument (ValueError) is the module's refusal of the input (a
+        # primitive); one about the program is our bug, not the user's input
+        rejected = isinstance(exc, ValueError) and "program: " not in msg
+        raise (InputRejected if rejected else EvaluationError)(msg) from exc
     phases = {k: float(v) for k, v in out["phases"].items()}
     counters = dict(out["counters"])
     counters["primitives"] = len(prog.prims)

@@ -13,7 +13,8 @@ from typing import Any
 
 import numpy as np
 
-from harness.evaluator import Capabilities, EvaluationError, Evaluator, Result, Unavailable
+from harness.evaluator import (Capabilities, EvaluationError, Evaluator, InputRejected, Result,
+                               Unavailable)
 from harness.tree import Difference, Intersection, Node, Primitive, Union
 
 from ._tree_ops import bounded_tree, check_bound, package_version, require, unique_primitives
@@ -31,7 +32,7 @@ class _Prepared:
 
 
 def _build_manifold(m: Any, mesh: Any, k: int, name: str) -> Any:
-    """One ``Manifold`` from ``mesh``, or :class:`EvaluationError` naming primitive ``k``.
+    """One ``Manifold`` from ``mesh``, or :class:`InputRejected` naming primitive ``k``.
 
     manifold3d 3.x returns a Manifold whose ``status()`` says why it is empty; 4.x raises
     ``ManifoldError`` from the constructor instead. Both become the same message, so the
@@ -43,11 +44,11 @@ def _build_manifold(m: Any, mesh: Any, k: int, name: str) -> Any:
     except Exception as exc:
         if rejected is None or not isinstance(exc, rejected):
             raise
-        raise EvaluationError(f"{_WHO}: primitive {k} {name!r} rejected: "
-                              f"{_defect(str(exc))}") from exc
+        raise InputRejected(f"{_WHO}: primitive {k} {name!r} rejected: "
+                            f"{_defect(str(exc))}") from exc
     st = man.status()
     if st != m.Error.NoError:
-        raise EvaluationError(f"{_WHO}: primitive {k} {name!r} rejected: status {st.name}")
+        raise InputRejected(f"{_WHO}: primitive {k} {name!r} rejected: status {st.name}")
     return man
 
 

@@ -17,9 +17,10 @@ from pathlib import Path
 import numpy as np
 
 from . import shapes
+from .mesh_files import read_mesh_file
 from .registry import Skip
 
-__all__ = ["models_dir", "load_model", "oriented_model", "normalize", "read_mesh_file",
+__all__ = ["models_dir", "find_model", "load_model", "oriented_model", "normalize", "read_mesh_file",
            "SHAPES", "operand_mesh", "MESH_EXTENSIONS"]
 
 log = logging.getLogger("csgbench")
@@ -45,6 +46,16 @@ def models_dir() -> Path:
     return Path(__file__).resolve().parent.parent.parent / "shared" / "models"
 
 
+def find_model(name: str) -> Path | None:
+    """The file of model ``name`` in :func:`models_dir`, or None (a shape name, no file)."""
+    if name in SHAPES or "/" in name or not name.strip():
+        return None
+    try:
+        return _find(name, models_dir())
+    except OSError:
+        return None
+
+
 def _find(name: str, folder: Path) -> Path | None:
     p = folder / name
     if p.suffix.lower() in MESH_EXTENSIONS and p.is_file():
@@ -54,41 +65,6 @@ def _find(name: str, folder: Path) -> Path | None:
         if q.is_file():
             return q
     return None
-
-
-def read_mesh_file(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray]:
-    """Read an OBJ/PLY/OFF/STL (or anything meshio reads) as an indexed triangle mesh.
-
-    Vertices with bit-identical positions are merged (an STL has none shared; an OBJ with
-    texture coordinates is split by them), faces are kept as they are: no orientation fixing,
-    no removal of degenerate or duplicate faces, so bad input stays visible.
-
-    Returns
-    -------
-    V : #V by 3 float64
-    F : #F by 3 int64
-    """
-    path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"mesh file {str(path)!r} not found")
-    try:
-        import trimesh
-        m = trimesh.load(str(path), process=False, force="mesh")
-        V, F = np.asarray(m.vertices), np.asarray(m.faces)
-    except Exception as exc:  # trimesh cannot read it: try meshio
-        try:
-            import meshio
-            mm = meshio.read(str(path))
-            tris = [c.data for c in mm.cells if c.type == "triangle"]
-            if not tris:
-                raise ValueError("no triangles")
-            V, F = np.asarray(mm.points)[:, :3], np.vstack(tris)
-        except Exception as exc2:
-            raise ValueError(f"cannot read mesh file {str(path)!r}: {exc}; "
-                             f"meshio: {exc2}") from exc2
-    if len(F) == 0:
-        raise ValueError(f"mesh file {str(path)!r} has no triangles")
-    return shapes.merge_exact(V, F)
 
 
 @functools.lru_cache(maxsize=16)

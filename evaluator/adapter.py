@@ -19,10 +19,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from harness.evaluator import (Capabilities, EvaluationError, Evaluator, Result, Unavailable)
+from harness.evaluator import (Capabilities, EvaluationError, Evaluator, InputRejected, Result,
+                               Unavailable)
 from harness.tree import Complement, Difference, Intersection, Node, Primitive, Union
 
-__all__ = ["Ncsg", "flatten", "OP_PUSH", "OP_UNION", "OP_INTERSECTION", "OP_DIFFERENCE",
+__all__ = ["Ncsg", "flatten", "self_intersection_defect", "OP_PUSH", "OP_UNION", "OP_INTERSECTION", "OP_DIFFERENCE",
            "OP_COMPLEMENT"]
 
 OP_PUSH, OP_UNION, OP_INTERSECTION, OP_DIFFERENCE, OP_COMPLEMENT = 0, 1, 2, 3, 4
@@ -107,6 +108,20 @@ def _module():
     return _ncsg
 
 
+def self_intersection_defect(name: str, V: np.ndarray, F: np.ndarray) -> str | None:
+    """ncsg's exact self-intersection test on one closed, oriented primitive (the harness's
+    input check, :mod:`harness.input_checks`): the defect, e.g. ``"self-intersecting (faces 3
+    and 17 intersect)"``, or None. Raises :class:`Unavailable` when ncsg is not built."""
+    try:
+        _module().validate([np.ascontiguousarray(V, dtype=np.float64)],
+                           [np.ascontiguousarray(F, dtype=np.int64)], [name], threads=1)
+    except ValueError as exc:
+        msg = str(exc)
+        head = f"primitive 0 {name!r}: "  # ncsg names it by its index in this one-primitive call
+        return msg[len(head):] if msg.startswith(head) else msg
+    return None
+
+
 class Ncsg(Evaluator):
     """Exact non-incremental CSG evaluation of the whole tree (Sheng et al. 2018).
 
@@ -137,8 +152,8 @@ class Ncsg(Evaluator):
         try:
             return m.evaluate(prepared.V, prepared.F, prepared.names, prepared.ops,
                               validate=self.validate, threads=prepared.threads)
-        except ValueError:
-            raise
+        except ValueError as exc:  # ncsg's input checks (InputError) refused a primitive
+            raise InputRejected(f"ncsg: {exc}") from exc
         except RuntimeError as exc:
             raise EvaluationError(f"ncsg: {exc}") from exc
 

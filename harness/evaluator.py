@@ -19,7 +19,8 @@ import numpy as np
 
 from .tree import Node
 
-__all__ = ["Capabilities", "Result", "Evaluator", "Unavailable", "Unsupported", "EvaluationError"]
+__all__ = ["Capabilities", "Result", "Evaluator", "Unavailable", "Unsupported", "EvaluationError",
+           "InputRejected"]
 
 
 class Unavailable(RuntimeError):
@@ -34,6 +35,11 @@ class EvaluationError(RuntimeError):
     """The library reported a failure (a status code, an exception of its own)."""
 
 
+class InputRejected(EvaluationError):
+    """The library refused the input itself (its own checks); the message names the primitive
+    and the defect. Recorded as ``invalid_input``, not ``fail``."""
+
+
 @dataclass(frozen=True)
 class Capabilities:
     """What an evaluator can take and give.
@@ -42,6 +48,7 @@ class Capabilities:
     complement : complement nodes and unbounded results are supported.
     unbounded_input : an inside-out closed primitive is accepted as the unbounded set it denotes.
     nonmanifold_input : primitives with non-manifold edges or vertices are accepted.
+    self_intersecting_input : a closed primitive that overlaps itself or covers space more than once is accepted as the solid where its winding number is positive.
     exact : every decision is exact for double input (output vertices may be rounded once).
     threads : the number of threads can be set (others run as the library decides;
         the harness still limits the CPUs of the worker process).
@@ -50,6 +57,7 @@ class Capabilities:
     complement: bool = False
     unbounded_input: bool = False
     nonmanifold_input: bool = False
+    self_intersecting_input: bool = False
     exact: bool = False
     threads: bool = False
 

@@ -13,14 +13,20 @@ from typing import Any
 
 import numpy as np
 
-from .evaluator import EvaluationError, Result, Unavailable, Unsupported
-from .mesh import InvalidInput, bbox_diagonal, inspect_mesh, signed_volume, validate_primitive
+from .evaluator import (Capabilities, EvaluationError, InputRejected, Result, Unavailable,
+                        Unsupported)
+from .input_checks import Defect, InputFileError, check_tree
+from .mesh import bbox_diagonal, inspect_mesh, signed_volume
 from .memory import peak_rss_mb, reset_peak_rss, rss_mb
 from .registry import get_evaluator
 from .tree import Complement, format_tree, iter_nodes, primitives
 from .treeio import load_mesh, load_tree, save_mesh
+from .worker import report_progress
 
 __all__ = ["evaluate_job", "load_job_tree", "output_checks"]
+
+# The case's sizes, in every record of the run whatever its outcome.
+_CASE_SIZES = ("params", "n_primitives", "faces_total", "faces_min", "faces_max", "tree", "tris_in")
 
 
 def load_job_tree(job: dict):
@@ -42,17 +48,20 @@ def load_job_tree(job: dict):
     return tree, info
 
 
-def _validate(tree, allow_inside_out: bool) -> str | None:
-    seen: set[str] = set()
-    for i, p in enumerate(primitives(tree)):
-        if p.name in seen:
-            continue
-        seen.add(p.name)
-        try:
-            validate_primitive(i, p.name, p.V, p.F, allow_inside_out=allow_inside_out)
-        except InvalidInput as exc:
-            return str(exc)
-    return None
+def _exact_self_intersection_test():
+    """ncsg's exact self-intersection test for the input checks, or None when ncsg is not
+    built (the check is then recorded as skipped)."""
+    try:
+        from evaluator.adapter import _module, self_intersection_defect
+        _module()
+    except (ImportError, Unavailable):
+        return None
+    return self_intersection_defect
+
+
+def _validate(tree, caps: Capabilities) -> tuple[Defect | None, list[str]]:
+    """The input checks of :mod:`harness.input_checks` for an evaluator with ``caps``."""
+    return check_tree(tree, caps, exact_test=_exact_self_intersection_test())
 
 
 def output_checks(res: Result) -> dict:
@@ -109,6 +118,10 @@ def evaluate_job(job: dict, evaluator: str, threads: int | None = None, warmup: 
         return rec
     try:
         tree, info = load_job_tree(job)
+    except InputFileError as exc:  # a file the readers refuse: there is no mesh to evaluate
+        rec.update(status="invalid_input", error=str(exc), input_check="read",
+                   evaluator_status=None, evaluator_error="not run: no mesh was read")
+        return rec
     except Exception as exc:
         from cases import Skip
         if isinstance(exc, Skip):
@@ -118,9 +131,12 @@ def evaluate_job(job: dict, evaluator: str, threads: int | None = None, warmup: 
     rec.update(info)
     rec["tree"] = format_tree(tree)
     rec["tris_in"] = info["faces_total"]
+    # the parent keeps these even if the evaluation is then killed (tle, mle)
+    report_progress(case_info={k: rec.get(k) for k in _CASE_SIZES})
     caps = ev.capabilities
 
-    defect = _validate(tree, allow_inside_out=caps.unbounded_input)
+    defect, skipped = _validate(tree, caps)
+    rec["input_checks_skipped"] = skipped or None
     if not caps.complement and any(isinstance(n, Complement) for n in iter_nodes(tree)):
         from .complements import eliminate_complements
         try:
@@ -140,9 +156,11 @@ def evaluate_job(job: dict, evaluator: str, threads: int | None = None, warmup: 
     warm: list[float] = []
     try:
         rss0 = rss_mb()
-        exact_peak = reset_peak_rss()
+        reset_peak_rss()  # where it cannot, the peak counts from start-up: an upper bound
+        report_progress(baseline_rss_mb=rss0)  # the memory cap counts from here
         res, wall, convert, total = _one_run(ev, tree, threads)
-        peak = peak_rss_mb() - (rss0 if exact_peak else 0.0)
+        peak_total = peak_rss_mb()
+        peak = peak_total - rss0
         n_warm = warmup if defect is None else 0
         while n_warm > 0 and total <= warmup_skip_above_s:
             warm.append(total)
@@ -153,6 +171,10 @@ def evaluate_job(job: dict, evaluator: str, threads: int | None = None, warmup: 
         return _finish_defect(rec, defect, status, str(exc))
     except MemoryError:
         return _finish_defect(rec, defect, "mle", "MemoryError")
+    except InputRejected as exc:  # the library's own checks refused the input
+        if defect is None:
+            defect = Defect("evaluator", str(exc))
+        return _finish_defect(rec, defect, "invalid_input", str(exc))
     except Exception as exc:  # EvaluationError, a library's own exception, ValueError on bad input
         msg = f"{type(exc).__name__}: {exc}"
         status = "mle" if "bad_alloc" in msg else "fail"
@@ -161,6 +183,7 @@ def evaluate_job(job: dict, evaluator: str, threads: int | None = None, warmup: 
         return _finish_defect(rec, defect, status, msg)
 
     rec.update(wall_s=wall, convert_s=convert, warmup_s=warm, peak_mem_mb=max(peak, 0.0),
+               peak_rss_mb=peak_total, baseline_rss_mb=rss0,
                phases=res.phases, counters=res.counters, threads=res.threads,
                cpus=sorted(os.sched_getaffinity(0)), notes=res.notes or None)
     rec.update(output_checks(res))
@@ -174,11 +197,11 @@ def evaluate_job(job: dict, evaluator: str, threads: int | None = None, warmup: 
     return rec
 
 
-def _finish_defect(rec: dict, defect: str | None, status: str, error: str | None) -> dict:
+def _finish_defect(rec: dict, defect: Defect | None, status: str, error: str | None) -> dict:
     if defect is None:
         rec.update(status=status, error=error)
     else:
-        rec.update(status="invalid_input", error=defect, evaluator_status=status,
-                   evaluator_error=error)
+        rec.update(status="invalid_input", error=defect.message, input_check=defect.check,
+                   evaluator_status=status, evaluator_error=error)
     return rec
 

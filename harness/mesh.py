@@ -1,5 +1,5 @@
-"""Checks on triangle meshes: topology (closed, oriented, edge-manifold), volume, and the
-validation of a primitive before it is handed to an evaluator.
+"""Checks on triangle meshes: topology (closed, oriented, edge-manifold) and volume (the
+validation of a primitive before it is handed to an evaluator is :mod:`harness.input_checks`).
 
 All functions take ``V`` (#V by 3 float64) and ``F`` (#F by 3 integer) arrays.
 """
@@ -9,12 +9,8 @@ from dataclasses import dataclass, asdict
 
 import numpy as np
 
-__all__ = ["MeshReport", "inspect_mesh", "signed_volume", "validate_primitive",
-           "InvalidInput", "bbox_diagonal", "merge_duplicate_vertices"]
-
-
-class InvalidInput(ValueError):
-    """A primitive the harness refuses, with a message naming the primitive and the defect."""
+__all__ = ["MeshReport", "inspect_mesh", "signed_volume", "bbox_diagonal",
+           "merge_duplicate_vertices"]
 
 
 @dataclass
@@ -85,41 +81,6 @@ def inspect_mesh(V: np.ndarray, F: np.ndarray) -> MeshReport:
         closed=boundary == 0, oriented=unpaired == 0,
         manifold=bool(np.all(total == 2)) if len(total) else True, volume=vol,
     )
-
-
-def validate_primitive(index: int, name: str, V: np.ndarray, F: np.ndarray,
-                       allow_inside_out: bool = False) -> MeshReport:
-    """Raise :class:`InvalidInput` naming primitive ``index`` ``name`` and its first defect.
-
-    Checked in order: shape, non-finite coordinates, out-of-range indices, emptiness, open
-    (boundary edges), inconsistent orientation, inside-out (negative volume; allowed when
-    ``allow_inside_out``, since an inside-out closed mesh denotes a valid unbounded set).
-    """
-    who = f"primitive {index} {name!r}"
-    V = np.asarray(V)
-    F = np.asarray(F)
-    if V.ndim != 2 or V.shape[1] != 3:
-        raise InvalidInput(f"{who}: vertices must be #V by 3, got shape {V.shape}")
-    if F.ndim != 2 or F.shape[1] != 3:
-        raise InvalidInput(f"{who}: faces must be #F by 3, got shape {F.shape}")
-    bad = ~np.isfinite(V).all(axis=1)
-    if bad.any():
-        raise InvalidInput(f"{who}: {int(bad.sum())} vertices with non-finite coordinates "
-                           f"(first: vertex {int(np.argmax(bad))})")
-    if len(F) == 0:
-        raise InvalidInput(f"{who}: no faces")
-    if F.min() < 0 or F.max() >= len(V):
-        n = int(np.count_nonzero((F < 0) | (F >= len(V))))
-        raise InvalidInput(f"{who}: {n} face indices out of range 0..{len(V) - 1}")
-    rep = inspect_mesh(V, F)
-    if rep.boundary_edges:
-        raise InvalidInput(f"{who}: not closed, {rep.boundary_edges} boundary edges")
-    if rep.unpaired_edges:
-        raise InvalidInput(f"{who}: inconsistently oriented, {rep.unpaired_edges} edges used "
-                           f"more often in one direction than the other")
-    if rep.volume < 0 and not allow_inside_out:
-        raise InvalidInput(f"{who}: inside-out (signed volume {rep.volume:.6g} < 0)")
-    return rep
 
 
 def merge_duplicate_vertices(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -2,7 +2,14 @@
 import numpy as np
 import pytest
 
-from harness.mesh import InvalidInput, inspect_mesh, signed_volume, validate_primitive
+from harness.evaluator import Capabilities
+from harness.input_checks import check_primitive
+from harness.mesh import inspect_mesh, signed_volume
+
+
+def _defect(index, name, V, F, **caps):
+    d = check_primitive(index, name, V, F, Capabilities(**caps))
+    return None if d is None else d.message
 
 CUBE_V = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0],
                    [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]], float)
@@ -19,8 +26,7 @@ def test_cube_is_closed_oriented_manifold_with_unit_volume():
 def test_open_mesh_counts_boundary_edges():
     rep = inspect_mesh(CUBE_V, CUBE_F[1:])
     assert not rep.closed and rep.boundary_edges == 3
-    with pytest.raises(InvalidInput, match=r"primitive 3 'cow': not closed, 3 boundary edges"):
-        validate_primitive(3, "cow", CUBE_V, CUBE_F[1:])
+    assert _defect(3, "cow", CUBE_V, CUBE_F[1:]) == "primitive 3 'cow': not closed, 3 boundary edges"
 
 
 def test_flipped_face_is_inconsistent_orientation():
@@ -28,27 +34,23 @@ def test_flipped_face_is_inconsistent_orientation():
     F[0] = F[0][::-1]
     rep = inspect_mesh(CUBE_V, F)
     assert rep.closed and not rep.oriented
-    with pytest.raises(InvalidInput, match="inconsistently oriented"):
-        validate_primitive(0, "c", CUBE_V, F)
+    assert "inconsistently oriented" in _defect(0, "c", CUBE_V, F)
 
 
 def test_inside_out_is_refused_unless_allowed():
     F = CUBE_F[:, ::-1]
     assert signed_volume(CUBE_V, F) == pytest.approx(-1.0)
-    with pytest.raises(InvalidInput, match="inside-out"):
-        validate_primitive(1, "c", CUBE_V, F)
-    validate_primitive(1, "c", CUBE_V, F, allow_inside_out=True)
+    assert "inside-out" in _defect(1, "c", CUBE_V, F)
+    assert _defect(1, "c", CUBE_V, F, unbounded_input=True) is None
 
 
 def test_non_finite_and_out_of_range():
     V = CUBE_V.copy()
     V[2, 1] = np.nan
-    with pytest.raises(InvalidInput, match="non-finite"):
-        validate_primitive(0, "c", V, CUBE_F)
+    assert "non-finite" in _defect(0, "c", V, CUBE_F)
     F = CUBE_F.copy()
     F[0, 0] = 8
-    with pytest.raises(InvalidInput, match="out of range"):
-        validate_primitive(0, "c", CUBE_V, F)
+    assert "out of range" in _defect(0, "c", CUBE_V, F)
 
 
 def test_two_cubes_sharing_an_edge_are_closed_but_not_manifold():

@@ -6,6 +6,7 @@
 
 #include "bind_inputs.hpp"
 #include "ncsg.hpp"
+#include "validate.hpp"
 
 namespace nb = nanobind;
 using namespace nb::literals;
@@ -55,6 +56,19 @@ static nb::dict evaluate(const std::vector<VArr>& Vs, const std::vector<FArr>& F
   return d;
 }
 
+// ncsg's input checks alone (the harness's exact self-intersection test): raises ValueError
+// naming the first defective primitive, as evaluate would before any work.
+static void validate_input(const std::vector<VArr>& Vs, const std::vector<FArr>& Fs,
+                           const std::vector<std::string>& names, int threads) {
+  std::vector<ncsg::PrimInput> prims = ncsg_bind::prim_inputs(Vs, Fs, &names);
+  nb::gil_scoped_release release;
+  ncsg::Soup soup;
+  ncsg::build_soup(prims, soup, threads);
+  std::vector<ncsg::Bvh> bvhs;
+  ncsg::build_bvhs(soup, bvhs, threads);
+  ncsg::check_self_intersections(soup, bvhs, threads);
+}
+
 NB_MODULE(_ncsg, m) {
   m.doc() = "ncsg: exact non-incremental CSG evaluation of triangle meshes (Sheng et al. 2018)";
   m.def("evaluate", &evaluate, "V"_a, "F"_a, "names"_a, "ops"_a, "validate"_a = true,
@@ -64,5 +78,8 @@ NB_MODULE(_ncsg, m) {
         "primitive arg, 1 = union of arg operands, 2 = intersection of arg, 3 = difference of "
         "arg (first minus the rest), 4 = complement. Returns a dict with V, F, unbounded, "
         "threads, phases, counters.");
+  m.def("validate", &validate_input, "V"_a, "F"_a, "names"_a, "threads"_a = 0,
+        "ncsg's input checks alone (closed, oriented, non-zero volume, exact "
+        "self-intersection test); raises ValueError naming the primitive and the defect.");
   m.def("version", []() { return std::string(ncsg::version_string()); });
 }
