@@ -1,14 +1,20 @@
 """The user's own meshes, combined by a tree in the text form."""
 from __future__ import annotations
 
-from harness.tree import Primitive, TreeSyntaxError, map_leaves, parse_tree
+import os
+from pathlib import Path
+
+from harness.tree import Primitive, TreeSyntaxError, map_leaves, parse_tree, primitives
 
 from .models import read_mesh_file
 from .registry import Case, CaseInstance, register
 
 
 def _tree_text(text: str) -> str:
-    parse_tree(text)  # reject a bad tree when the spec is read
+    """Reject a bad tree or a missing file when the spec is read, before any work."""
+    for p in primitives(parse_tree(text)):
+        if not Path(p.name).is_file():
+            raise ValueError(f"mesh file {p.name!r} not found (in {os.getcwd()})")
     return text
 
 
@@ -23,6 +29,9 @@ class Files(Case):
                    "'x.obj@2'.")
     params = {"tree": ("", _tree_text, "tree in the text form; leaf names are mesh file paths "
                        "(quote a path with spaces: 'my part.obj')")}
+
+    def input_files(self, tree: str = "") -> list[Path]:
+        return [Path(p.name) for p in primitives(parse_tree(tree))] if tree.strip() else []
 
     def build(self, tree: str = "") -> CaseInstance:
         if not tree.strip():

@@ -10,6 +10,7 @@ To add a case, write a module in ``cases/`` with a subclass of :class:`Case` dec
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
@@ -70,6 +71,13 @@ class Case:
 
     def build(self, **params: Any) -> CaseInstance:
         raise NotImplementedError
+
+    def input_files(self, **params: Any) -> list[Path]:
+        """The files a build with ``params`` reads (their contents are part of the resume
+        key): by default the real models named by string parameters."""
+        from .models import find_model
+        found = (find_model(v) for v in params.values() if isinstance(v, str) and v)
+        return [p for p in found if p is not None]
 
     def resolve(self, given: dict[str, str]) -> dict[str, Any]:
         unknown = set(given) - set(self.params)
@@ -148,6 +156,13 @@ def case_has_exact_result(spec: str) -> bool:
     """Whether the case of ``spec`` knows its exact result (see :attr:`Case.has_exact_result`)."""
     name, _ = parse_spec(spec)
     return bool(name in CASES and CASES[name].has_exact_result)
+
+
+def case_input_files(spec: str) -> list[Path]:
+    """The files the case of ``spec`` reads (see :meth:`Case.input_files`)."""
+    name, given = parse_spec(spec)
+    case = CASES[name]
+    return case.input_files(**case.resolve(given))
 
 
 def build_case(spec: str) -> CaseInstance:

@@ -39,6 +39,8 @@ def _add_run_options(p: argparse.ArgumentParser, defaults_from_suite: bool = Fal
     p.add_argument("--keep-meshes", choices=("first", "all", "none"), default="first")
     p.add_argument("--no-reference", action="store_true", help="skip the Hausdorff reference")
     p.add_argument("--resume", action="store_true", help="skip runs already in --out")
+    p.add_argument("--retry-failed", action="store_true",
+                   help="with --resume: run again the runs that failed by a crash or a lost worker")
     p.add_argument("--executor", choices=("local", "dask"), default="local")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address (with --executor dask)")
     p.add_argument("--out", required=True, type=Path, help="results file (JSON Lines, appended)")
@@ -47,15 +49,17 @@ def _add_run_options(p: argparse.ArgumentParser, defaults_from_suite: bool = Fal
 
 def _settings(args, suite=None):
     from .runner import RunSettings
+    from .selection import check_out_path
     return RunSettings(
-        out=args.out,
+        out=check_out_path(args.out),
         repeat=args.repeat if args.repeat is not None else (suite.repeat if suite else 1),
         timeout_s=args.timeout if args.timeout is not None else (suite.timeout_s if suite else 600.0),
         mem_limit_mb=args.mem_limit if args.mem_limit is not None else (suite.mem_limit_mb if suite else None),
         repeat_budget_s=(args.repeat_budget if args.repeat_budget is not None
                          else (suite.repeat_budget_s if suite else None)),
         jobs=args.jobs, threads=args.threads, cpus=_cpus(args.cpus), warmup=args.warmup,
-        resume=args.resume, keep_meshes=args.keep_meshes, reference=not args.no_reference,
+        resume=args.resume, retry_failed=args.retry_failed, keep_meshes=args.keep_meshes,
+        reference=not args.no_reference,
         executor=args.executor, scheduler=args.scheduler)
 
 
@@ -133,6 +137,10 @@ def cmd_bench(args) -> int:
 
 def cmd_report(args) -> int:
     from .report import build_report
+    from .selection import UsageError
+    missing = [p for p in args.results if not Path(p).is_file()]
+    if missing:
+        raise UsageError(f"results file {missing[0]!r} not found")
     written = build_report([Path(p) for p in args.results], args.out,
                            commands=[" ".join(["csgbench"] + sys.argv[1:])])
     for kind, path in sorted(written.items()):
@@ -182,7 +190,14 @@ def main(argv: list[str] | None = None) -> int:
         pass
 
     args = ap.parse_args(argv)
-    return int(args.fn(args) or 0)
+    from .records import RecordsBusy
+    from .selection import UsageError
+    try:
+        return int(args.fn(args) or 0)
+    except (UsageError, RecordsBusy) as exc:  # a bad name, spec, tree text or path, or a
+        # results file another process writes: one line, no traceback
+        print(f"csgbench {args.command}: {exc}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

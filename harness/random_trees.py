@@ -162,12 +162,21 @@ def _save_failure(root: Path, seed, evaluator, oracle, tree, res, ref, rec) -> N
 
 
 def run_random_trees(count: int, seed: int, evaluator: str, oracle: str, out: Path,
-                     tol: float = 1e-9, jobs: int = 1, batch: int = 20, timeout_s: float = 600,
-                     use_models: bool = True, resume: bool = False, progress: bool = True) -> dict:
+                     **kwargs) -> dict:
+    """Judge ``count`` seeded random trees; the one writer of ``out`` meanwhile (its lock)."""
+    from harness.records import exclusive_records
+    with exclusive_records(out):
+        return _run_random_trees(count, seed, evaluator, oracle, Path(out), **kwargs)
+
+
+def _run_random_trees(count: int, seed: int, evaluator: str, oracle: str, out: Path,
+                      tol: float = 1e-9, jobs: int = 1, batch: int = 20, timeout_s: float = 600,
+                      use_models: bool = True, resume: bool = False,
+                      progress: bool = True) -> dict:
     from concurrent.futures import ThreadPoolExecutor, as_completed
     from harness.isolation import run_isolated
     from harness.machine import git_commit, library_versions, machine_info
-    from harness.records import append_record, read_records
+    from harness.records import RANDOM_TREE_FIELDS, append_record, complete_record, read_records
 
     out = Path(out)
     failures = out.parent / "failures"
@@ -185,7 +194,7 @@ def run_random_trees(count: int, seed: int, evaluator: str, oracle: str, out: Pa
     def write(rec: dict) -> None:
         rec = {"kind": "random_tree", **rec, "tol": tol, **env,
                "timestamp": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")}
-        append_record(out, rec)
+        append_record(out, complete_record(rec, RANDOM_TREE_FIELDS))
         counts[rec["verdict"]] = counts.get(rec["verdict"], 0) + 1
         if bar is not None:
             bar.update(1)
@@ -220,7 +229,8 @@ def add_parser(sub) -> None:
     p = sub.add_parser("random-trees", help="seeded random trees against an exact oracle")
     p.add_argument("--count", type=int, default=100)
     p.add_argument("--seed", type=int, default=0, help="first seed")
-    p.add_argument("--evaluator", default="ncsg")
+    p.add_argument("--evaluator", default="ncsg",
+                   help="evaluator names, comma-separated, or 'all' (each checked in turn)")
     p.add_argument("--oracle", default="cgal-nef")
     p.add_argument("--tol", type=float, default=1e-9)
     p.add_argument("--jobs", type=int, default=1)
@@ -234,14 +244,24 @@ def add_parser(sub) -> None:
 
 
 def _cmd(args) -> int:
-    counts = run_random_trees(args.count, args.seed, args.evaluator, args.oracle, args.out,
-                              tol=args.tol, jobs=args.jobs, batch=args.batch,
-                              timeout_s=args.timeout, use_models=not args.no_models,
-                              resume=args.resume, progress=not args.no_progress)
-    total = sum(counts.values())
-    print(f"{args.evaluator} vs {args.oracle}, seeds {args.seed}..{args.seed + args.count - 1}: "
-          + ", ".join(f"{v} {k}" for k, v in sorted(counts.items())) + f" (of {total} new)")
-    bad = counts.get("disagree", 0) + counts.get("error", 0)
+    from harness.selection import UsageError, check_out_path, select_evaluators
+    # every name checked before any tree or oracle is computed
+    evaluators = select_evaluators(args.evaluator)
+    oracles = select_evaluators(args.oracle, what="oracle")
+    if len(oracles) != 1:
+        raise UsageError(f"--oracle takes one evaluator name, got {args.oracle!r}")
+    oracle = oracles[0]
+    check_out_path(args.out)
+    bad = 0
+    for ev in evaluators:
+        counts = run_random_trees(args.count, args.seed, ev, oracle, args.out,
+                                  tol=args.tol, jobs=args.jobs, batch=args.batch,
+                                  timeout_s=args.timeout, use_models=not args.no_models,
+                                  resume=args.resume, progress=not args.no_progress)
+        total = sum(counts.values())
+        print(f"{ev} vs {oracle}, seeds {args.seed}..{args.seed + args.count - 1}: "
+              + ", ".join(f"{v} {k}" for k, v in sorted(counts.items())) + f" (of {total} new)")
+        bad += counts.get("disagree", 0) + counts.get("error", 0)
     if bad:
         print(f"failures saved under {args.out.parent / 'failures'}")
     return 1 if bad else 0

@@ -45,9 +45,10 @@ class ReferenceStore:
             return None
         return meta
 
-    def put(self, case_spec: str, evaluator: str | None, tried: dict) -> dict:
+    def put(self, case_spec: str, evaluator: str | None, tried: dict, **extra) -> dict:
+        """Record the reference of ``case_spec`` (``extra``: e.g. the inputs' hash it is of)."""
         self.dir.mkdir(parents=True, exist_ok=True)
         meta = {"case_spec": case_spec, "evaluator": evaluator, "tried": tried,
-                "mesh": str(self.mesh_path(case_spec)) if evaluator else None}
+                "mesh": str(self.mesh_path(case_spec)) if evaluator else None, **extra}
         self.meta_path(case_spec).write_text(json.dumps(meta, indent=1))
         return meta

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import datetime as _dt
 import functools
+import hashlib
 import logging
 import os
 import shutil
@@ -21,10 +22,10 @@ from typing import Callable, Iterable
 
 from .executors import LocalExecutor
 from .machine import git_commit, library_versions, machine_info
-from .records import RUN_FIELDS, append_record, read_records, run_key
+from .records import (RUN_FIELDS, append_record, complete_record, exclusive_records, is_crash,
+                      read_records, run_key)
 from .reference import REFERENCE_ORDER, ReferenceStore, case_slug
-from .registry import evaluator_names
-from .selection import split_names
+from .selection import UsageError, select_evaluators
 
 __all__ = ["RunSettings", "Task", "run_sweep", "canonical_case_spec", "expand_evaluators"]
 
@@ -46,6 +47,7 @@ class RunSettings:
     # further repeat is started (at least one always runs). None: always `repeat` repeats.
     repeat_budget_s: float | None = None
     resume: bool = False
+    retry_failed: bool = False          # with resume: rerun runs that failed by a crash
     keep_meshes: str = "first"          # "first" repeat, "all" or "none"
     reference: bool = True              # compute Hausdorff against a reference
     executor: str = "local"
@@ -61,22 +63,26 @@ class Task:
 
 
 def canonical_case_spec(spec: str) -> str:
-    """The spec with every parameter resolved to its value (defaults filled in)."""
+    """The spec with every parameter resolved to its value (defaults filled in), or
+    :class:`UsageError` naming the defect (unknown case or parameter, bad value or tree text,
+    a missing file)."""
     from cases import CASES, parse_spec
     from cases.registry import format_spec
-    name, given = parse_spec(spec)
-    if name not in CASES:
-        raise KeyError(f"unknown case {name!r}; known: {', '.join(CASES)}")
-    return format_spec(name, CASES[name].resolve(given))
+    try:
+        name, given = parse_spec(spec)
+        if name not in CASES:
+            raise UsageError(f"unknown case {name!r}; known: {', '.join(CASES)}")
+        return format_spec(name, CASES[name].resolve(given))
+    except UsageError:
+        raise
+    except (ValueError, KeyError) as exc:
+        msg = str(exc.args[0]) if exc.args else type(exc).__name__
+        raise UsageError(msg if msg.startswith("case ") else f"case {spec!r}: {msg}") from None
 
 
 def expand_evaluators(names: Iterable[str]) -> list[str]:
-    out: list[str] = []
-    for part in split_names(names):
-        for m in (evaluator_names() if part == "all" else [part]):
-            if m not in out:
-                out.append(m)
-    return out
+    """:func:`harness.selection.select_evaluators` (kept for the callers of this name)."""
+    return select_evaluators(names)
 
 
 def _now() -> str:
@@ -84,7 +90,8 @@ def _now() -> str:
 
 
 class _Sweep:
-    def __init__(self, settings: RunSettings, evaluators: list[str]) -> None:
+    def __init__(self, settings: RunSettings, evaluators: list[str],
+                 inputs_hash: dict[str, str | None] | None = None) -> None:
         self.s = settings
         self.evaluators = evaluators
         self.out = Path(settings.out)
@@ -94,7 +101,15 @@ class _Sweep:
         self.write_lock = threading.Lock()
         self.case_locks: dict[str, threading.Lock] = {}
         self.case_info: dict[str, dict] = {}
-        old = list(read_records(self.out)) if settings.resume else []
+        # case spec -> inputs_sha256: records made on other file contents are not this run's
+        self.inputs_hash: dict[str, str | None] = dict(inputs_hash or {})
+        old = [r for r in (read_records(self.out) if settings.resume else [])
+               if r.get("inputs_sha256") == self.inputs_hash.get(r.get("case_spec"))]
+        # a run whose worker crashed or was lost says nothing of the evaluator: --retry-failed
+        # runs it again, and its new record names the one it replaces
+        self.retry_of = {run_key(r): r.get("run_id") for r in old
+                         if settings.retry_failed and is_crash(r)}
+        old = [r for r in old if run_key(r) not in self.retry_of]
         self.done = {run_key(r) for r in old}
         # evaluation seconds spent per (case, evaluator), for the repeat budget
         self.spent: dict[tuple[str, str], float] = {}
@@ -114,12 +129,16 @@ class _Sweep:
 
     # -- records
     def key(self, t: Task) -> tuple:
-        return ("run", t.case_spec, t.evaluator, t.repeat, self.s.threads)
+        """:func:`harness.records.run_key` of the task's record."""
+        return ("run", t.case_spec, t.evaluator, t.repeat, self.s.threads,
+                self.inputs_hash.get(t.case_spec))
 
     def write(self, t: Task, measured: dict) -> dict:
         rec = {"kind": "run", "run_id": uuid.uuid4().hex[:12], "case": t.case_spec.split(":")[0],
                "case_spec": t.case_spec, "evaluator": t.evaluator, "repeat": t.repeat,
-               "timeout_s": self.s.timeout_s, "mem_limit_mb": self.s.mem_limit_mb}
+               "timeout_s": self.s.timeout_s, "mem_limit_mb": self.s.mem_limit_mb,
+               "inputs_sha256": self.inputs_hash.get(t.case_spec),
+               "retry_of": self.retry_of.get(self.key(t))}
         info = self.case_info.get(t.case_spec, {})
         for k in ("params", "n_primitives", "faces_total", "faces_min", "faces_max", "tree"):
             rec[k] = info.get(k)
@@ -132,8 +151,7 @@ class _Sweep:
         rec.update(self.env)
         rec.update(where)
         rec["timestamp"] = _now()
-        for k in RUN_FIELDS:  # one schema for every record, whatever happened
-            rec.setdefault(k, None)
+        complete_record(rec, RUN_FIELDS)  # one schema for every record, whatever happened
         with self.write_lock:
             append_record(self.out, rec)
         return rec
@@ -174,8 +192,16 @@ class _Sweep:
             for w in measured.pop("warnings", None) or []:
                 log.warning("%s: %s", t.case_spec, w)
         else:
+            base = out.baseline_rss_mb
             measured = {"status": out.status, "error": out.error,
-                        "peak_mem_mb": out.max_rss_mb if out.status == "mle" else None}
+                        "peak_rss_mb": out.max_rss_mb, "baseline_rss_mb": base,
+                        # the same meaning as in an ok record: the increase over the baseline
+                        "peak_mem_mb": (out.max_rss_mb - base) if out.status == "mle"
+                        and base is not None and out.max_rss_mb is not None else None}
+            # the case's sizes the worker reported before it was stopped
+            for k, v in (out.progress.get("case_info") or {}).items():
+                if v is not None:
+                    self.case_info.setdefault(t.case_spec, {}).setdefault(k, v)
             if out.extra.get("traceback"):
                 measured["traceback"] = out.extra["traceback"]
         measured.setdefault("evaluator", t.evaluator)
@@ -198,7 +224,8 @@ class _Sweep:
         lock = self.case_locks.setdefault(case_spec, threading.Lock())
         with lock:
             meta = self.refs.get(case_spec)
-            if meta is not None:
+            digest = self.inputs_hash.get(case_spec)
+            if meta is not None and meta.get("inputs_sha256") == digest:
                 return meta
             tried = {}
             for cand in REFERENCE_ORDER:
@@ -222,8 +249,8 @@ class _Sweep:
                     self.note_outcome(t, measured)
                     on_record(self.write(t, measured))
                 if measured.get("status") == "ok":
-                    return self.refs.put(case_spec, cand, tried)
-            return self.refs.put(case_spec, None, tried)
+                    return self.refs.put(case_spec, cand, tried, inputs_sha256=digest)
+            return self.refs.put(case_spec, None, tried, inputs_sha256=digest)
 
     # -- a task
     def run_task(self, t: Task, on_record: Callable[[dict], None]) -> None:
@@ -302,7 +329,29 @@ def run_sweep(case_specs: list[str], evaluators: list[str], settings: RunSetting
     """Run every case with every evaluator ``settings.repeat`` times; return the new records."""
     evaluators = expand_evaluators(evaluators)
     specs = [canonical_case_spec(c) for c in case_specs]
-    sweep = _Sweep(settings, evaluators)
+    with exclusive_records(settings.out):
+        return _run(specs, evaluators, settings, progress)
+
+
+def inputs_sha256(case_spec: str) -> str | None:
+    """One hash of the contents of every file the case reads (None when it reads none)."""
+    from cases.registry import case_input_files
+    files = case_input_files(case_spec)
+    if not files:
+        return None
+    h = hashlib.sha256()
+    for f in files:
+        h.update(str(f).encode() + b"\0")
+        with open(f, "rb") as fh:
+            for chunk in iter(lambda: fh.read(1 << 20), b""):
+                h.update(chunk)
+        h.update(b"\0")
+    return h.hexdigest()[:16]
+
+
+def _run(specs: list[str], evaluators: list[str], settings: RunSettings,
+         progress: bool) -> list[dict]:
+    sweep = _Sweep(settings, evaluators, {c: inputs_sha256(c) for c in specs})
     order = {name: i for i, name in enumerate(list(REFERENCE_ORDER) + evaluators)}
     tasks = [Task(c, e, r) for c in specs for e in sorted(evaluators, key=order.__getitem__)
              for r in range(settings.repeat)]

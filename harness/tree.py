@@ -29,7 +29,7 @@ import numpy as np
 __all__ = [
     "Primitive", "Union", "Intersection", "Difference", "Complement", "Node",
     "parse_tree", "format_tree", "primitives", "bind", "map_leaves", "structure",
-    "iter_nodes", "node_label", "TreeSyntaxError",
+    "iter_nodes", "node_label", "TreeSyntaxError", "fold",
 ]
 
 
@@ -116,26 +116,34 @@ Node = _U[Primitive, Union, Intersection, Difference, Complement]
 
 def primitives(tree: Node) -> list[Primitive]:
     """The leaves in left-to-right order (a primitive used twice appears twice)."""
-    out: list[Primitive] = []
+    return [n for n in iter_nodes(tree) if isinstance(n, Primitive)]
 
-    def walk(n: Node) -> None:
+
+def fold(tree: Node, leaf: Callable[[Primitive], object],
+         node: Callable[[Node, list], object]) -> object:
+    """Bottom-up: ``leaf(p)`` of every leaf, ``node(n, results of n's children)`` of every
+    other node, iteratively (any depth: a 500-deep tree needs no recursion)."""
+    stack: list[tuple[Node, bool]] = [(tree, False)]
+    out: list = []
+    while stack:
+        n, children_done = stack.pop()
         if isinstance(n, Primitive):
-            out.append(n)
+            out.append(leaf(n))
+        elif children_done:
+            k = len(n.children)
+            args = out[len(out) - k:]
+            del out[len(out) - k:]
+            out.append(node(n, args))
         else:
-            for c in n.children:
-                walk(c)
-
-    walk(tree)
-    return out
+            stack.append((n, True))
+            stack.extend((c, False) for c in reversed(n.children))
+    return out[0]
 
 
 def map_leaves(tree: Node, fn: Callable[[Primitive], Node]) -> Node:
     """A copy of ``tree`` with every leaf replaced by ``fn(leaf)``."""
-    if isinstance(tree, Primitive):
-        return fn(tree)
-    if isinstance(tree, Complement):
-        return Complement(map_leaves(tree.child, fn))
-    return type(tree)(*[map_leaves(c, fn) for c in tree.children])
+    return fold(tree, fn, lambda n, cs: Complement(cs[0]) if isinstance(n, Complement)
+                else type(n)(*cs))
 
 
 def bind(tree: Node, meshes: Mapping[str, tuple[np.ndarray, np.ndarray]]) -> Node:
@@ -181,83 +189,88 @@ def _tokens(text: str) -> Iterator[tuple[str, str, int]]:
     yield ("end", "", len(text))
 
 
-class _Parser:
-    def __init__(self, text: str) -> None:
-        self.text = text
-        self.toks = list(_tokens(text))
-        self.i = 0
+class _Level:
+    """The state of one parenthesis level of :func:`parse_tree`: the additive node built so far
+    (``expr``, extended in place while it is the top of a chain of one operator), the pending
+    additive operator, the operands of the current ``*`` term and the pending ``~`` s."""
+    __slots__ = ("expr", "open", "op", "parts", "nots")
 
-    def peek(self) -> tuple[str, str, int]:
-        return self.toks[self.i]
+    def __init__(self, nots: int = 0) -> None:
+        self.expr: Node | None = None
+        self.open = False
+        self.op = ""
+        self.parts: list[Node] = []
+        self.nots = nots  # the '~' s in front of this level's '(' (applied when it closes)
 
-    def take(self) -> tuple[str, str, int]:
-        t = self.toks[self.i]
-        self.i += 1
-        return t
+    def end_term(self) -> None:
+        term = self.parts[0] if len(self.parts) == 1 else Intersection(*self.parts)
+        self.parts = []
+        if self.expr is None:
+            self.expr = term
+            return
+        cls = Union if self.op == "+" else Difference
+        # a chain of one operator collapses; Difference only extends along its first operand
+        if isinstance(self.expr, cls) and self.open:
+            self.expr.children.append(term)
+        else:
+            self.expr, self.open = cls(self.expr, term), True
 
-    def fail(self, what: str) -> TreeSyntaxError:
-        kind, val, pos = self.peek()
-        found = "end of text" if kind == "end" else repr(val)
-        return TreeSyntaxError(f"expected {what} at column {pos}, found {found}, in {self.text!r}")
-
-    # expr := term (('+'|'-') term)*
-    def expr(self) -> Node:
-        node = self.term()
-        while self.peek()[:2] in (("op", "+"), ("op", "-")):
-            op = self.take()[1]
-            rhs = self.term()
-            cls = Union if op == "+" else Difference
-            # a chain of one operator collapses; Difference only extends along its first operand
-            if isinstance(node, cls) and getattr(node, "_open", False):
-                node.children.append(rhs)
-            else:
-                node = cls(_close(node), rhs)
-                node._open = True  # type: ignore[attr-defined]
-        return _close(node)
-
-    # term := unary ('*' unary)*
-    def term(self) -> Node:
-        node = self.unary()
-        parts = [node]
-        while self.peek()[:2] == ("op", "*"):
-            self.take()
-            parts.append(self.unary())
-        return parts[0] if len(parts) == 1 else Intersection(*parts)
-
-    def unary(self) -> Node:
-        if self.peek()[:2] == ("op", "~"):
-            self.take()
-            return Complement(self.unary())
-        return self.atom()
-
-    def atom(self) -> Node:
-        kind, val, _ = self.peek()
-        if kind == "name":
-            self.take()
-            return Primitive(val)
-        if (kind, val) == ("op", "("):
-            self.take()
-            node = self.expr()
-            if self.peek()[:2] != ("op", ")"):
-                raise self.fail("')'")
-            self.take()
-            return node
-        raise self.fail("a name, '~' or '('")
+    def result(self) -> Node:
+        self.end_term()
+        return self.expr
 
 
-def _close(node: Node) -> Node:
-    if hasattr(node, "_open"):
-        del node._open  # type: ignore[attr-defined]
-    return node
+def _fail_at(text: str, tok: tuple[str, str, int], what: str) -> TreeSyntaxError:
+    kind, val, pos = tok
+    found = "end of text" if kind == "end" else repr(val)
+    return TreeSyntaxError(f"expected {what} at column {pos}, found {found}, in {text!r}")
 
 
 def parse_tree(text: str) -> Node:
-    """Parse the text form into a tree whose leaves are unbound :class:`Primitive` s."""
-    p = _Parser(text)
-    node = p.expr()
-    if p.peek()[0] != "end":
-        raise p.fail("an operator or end of text")
-    return node
+    """Parse the text form into a tree whose leaves are unbound :class:`Primitive` s.
+
+    Iterative (a stack of parenthesis levels, no recursion), so any depth parses. The grammar:
+    expr := term (('+'|'-') term)*, term := unary ('*' unary)*, unary := '~'* atom,
+    atom := name | '(' expr ')'.
+    """
+    levels = [_Level()]
+    nots = 0              # '~' s before the next operand
+    want_operand = True
+    for tok in _tokens(text):
+        kind, val, _ = tok
+        lv = levels[-1]
+        if want_operand:
+            if (kind, val) == ("op", "~"):
+                nots += 1
+            elif (kind, val) == ("op", "("):
+                levels.append(_Level(nots))
+                nots = 0
+            elif kind == "name":
+                node: Node = Primitive(val)
+                for _ in range(nots):
+                    node = Complement(node)
+                nots = 0
+                lv.parts.append(node)
+                want_operand = False
+            else:
+                raise _fail_at(text, tok, "a name, '~' or '('")
+            continue
+        if (kind, val) == ("op", "*"):
+            want_operand = True
+        elif kind == "op" and val in "+-":
+            lv.end_term()
+            lv.op = val
+            want_operand = True
+        elif (kind, val) == ("op", ")") and len(levels) > 1:
+            node = levels.pop().result()
+            for _ in range(lv.nots):
+                node = Complement(node)
+            levels[-1].parts.append(node)
+        elif kind == "end" and len(levels) == 1:
+            return lv.result()
+        else:
+            raise _fail_at(text, tok, "')'" if len(levels) > 1 else "an operator or end of text")
+    raise AssertionError("the token stream always ends with 'end'")
 
 
 def _name(n: str) -> str:
@@ -273,16 +286,16 @@ _PREC = {Union: 1, Difference: 1, Intersection: 2}
 
 def format_tree(tree: Node) -> str:
     """The text form of ``tree``; :func:`parse_tree` reads it back to an equal tree."""
-    if isinstance(tree, Primitive):
-        return _name(tree.name)
+    return fold(tree, lambda p: _name(p.name), _format_node)
+
+
+def _format_node(tree: Node, texts: list[str]) -> str:
     if isinstance(tree, Complement):
         c = tree.child
-        inner = format_tree(c)
-        return "~" + (inner if isinstance(c, (Primitive, Complement)) else f"({inner})")
+        return "~" + (texts[0] if isinstance(c, (Primitive, Complement)) else f"({texts[0]})")
     prec = _PREC[type(tree)]
     parts = []
-    for k, c in enumerate(tree.children):
-        s = format_tree(c)
+    for k, (c, s) in enumerate(zip(tree.children, texts)):
         # A child needs parentheses if it binds looser, or if it is the same kind of node
         # (it would otherwise merge into this one); the first operand of a difference may be
         # a difference only if written in parentheses, for the same reason.
@@ -307,13 +320,15 @@ def node_label(tree: Node) -> str:
 
 def structure(tree: Node) -> object:
     """A hashable nested tuple of the tree's structure and primitive names (no meshes)."""
-    if isinstance(tree, Primitive):
-        return tree.name
-    return (type(tree).__name__, tuple(structure(c) for c in tree.children))
+    return fold(tree, lambda p: p.name, lambda n, cs: (type(n).__name__, tuple(cs)))
 
 
 def iter_nodes(tree: Node) -> Iterator[Node]:
-    yield tree
-    for c in getattr(tree, "children", []) if not isinstance(tree, Primitive) else []:
-        yield from iter_nodes(c)
+    """Every node, parents before children, left to right (iterative: any depth)."""
+    stack = [tree]
+    while stack:
+        n = stack.pop()
+        yield n
+        if not isinstance(n, Primitive):
+            stack.extend(reversed(n.children))
 

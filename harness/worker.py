@@ -14,7 +14,27 @@ import resource
 import sys
 import traceback
 
-__all__ = ["main"]
+__all__ = ["main", "report_progress", "PROGRESS_ENV"]
+
+#: The environment variable naming the file where :func:`report_progress` writes.
+PROGRESS_ENV = "CSGBENCH_PROGRESS_FILE"
+_progress: dict = {}
+
+
+def report_progress(**fields) -> None:
+    """Tell the parent something before the call returns (merged with what was told before).
+    ``baseline_rss_mb`` starts the memory cap, which then limits the increase over it; the
+    fields come back in :attr:`IsolatedOutcome.progress` even when the worker is killed (a
+    ``tle`` or ``mle`` record still knows the case's sizes). A no-op outside a worker."""
+    path = os.environ.get(PROGRESS_ENV)
+    if not path:
+        return
+    from .records import _jsonable
+    _progress.update(fields)
+    tmp = path + ".tmp"
+    with open(tmp, "w") as fh:
+        json.dump(_jsonable(_progress), fh)
+    os.replace(tmp, path)
 
 
 def _apply_limits(req: dict) -> None:

@@ -44,7 +44,9 @@ def test_open_primitive_is_named_with_its_boundary_edges(workdir):
     for name, r in recs.items():
         assert r["status"] == "invalid_input", name
         assert r["error"] == "primitive 0 'open.obj': not closed, 3 boundary edges"
-        assert r["evaluator_status"] in ("ok", "fail", "unsupported", "mle", "tle"), r
+        assert r["input_check"] == "closed"
+        # what the library itself did: its own refusal is invalid_input too
+        assert r["evaluator_status"] in ("ok", "invalid_input", "fail", "unsupported"), r
 
 
 def test_inside_out_primitive_is_refused_by_evaluators_without_unbounded_input(workdir):
@@ -55,15 +57,19 @@ def test_inside_out_primitive_is_refused_by_evaluators_without_unbounded_input(w
     assert r["status"] == "invalid_input" and "inside-out" in r["error"] and "'inv.obj'" in r["error"]
 
 
-def test_missing_file_is_a_failed_record_not_a_crash(workdir):
-    r = _sweep(workdir, "nothere.obj + alsonot.obj", ["manifold3d"])["manifold3d"]
-    assert r["status"] == "fail" and "nothere.obj" in r["error"]
+def test_missing_file_is_refused_before_any_work(workdir):
+    from harness.selection import UsageError
+    with pytest.raises(UsageError, match="mesh file 'nothere.obj' not found"):
+        _sweep(workdir, "nothere.obj + alsonot.obj", ["manifold3d"])
+    assert not (workdir / "r.jsonl").exists()
 
 
 def test_the_open_bunny_model_is_invalid_input():
     from cases.models import models_dir
     if not (Path(models_dir()) / "stanford-bunny.obj").exists():
         pytest.skip(f"stanford-bunny.obj not in {models_dir()}")
+    from harness.evaluator import Capabilities
     from harness.measure import load_job_tree, _validate
     tree, _ = load_job_tree({"case": f"files:tree='{Path(models_dir()) / 'stanford-bunny.obj'}'"})
-    assert "not closed, 223 boundary edges" in _validate(tree, allow_inside_out=False)
+    defect, _ = _validate(tree, Capabilities())
+    assert "not closed, 223 boundary edges" in defect.message and defect.check == "closed"

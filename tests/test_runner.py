@@ -113,8 +113,10 @@ def test_cli_list_and_run(tmp_path, capsys):
 
 
 def test_unknown_case_is_a_clear_error(tmp_path):
-    with pytest.raises(KeyError, match="unknown case 'nope'"):
+    from harness.selection import UsageError
+    with pytest.raises(UsageError, match="unknown case 'nope'"):
         run_sweep(["nope"], ["manifold3d"], _settings(tmp_path / "r.jsonl"), progress=False)
+    assert not (tmp_path / "r.jsonl").exists()  # refused before any work
 
 
 def test_repeat_budget_stops_further_repeats(tmp_path):

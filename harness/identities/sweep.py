@@ -42,7 +42,8 @@ from typing import Callable
 from harness.atomic import atomic_write, file_lock
 from harness.isolation import run_isolated
 from harness.machine import git_commit, library_versions, machine_info
-from harness.records import append_record, read_records
+from harness.records import (IDENTITY_FIELDS, append_record, complete_record,
+                             exclusive_records, read_records)
 from harness.tree import format_tree, map_leaves, primitives
 
 from .laws import CONSTANTS, LAWS, select_laws
@@ -87,8 +88,9 @@ def identity_key(rec: dict) -> tuple:
 
 
 def expand_evaluators(names) -> list[str]:
-    from harness.runner import expand_evaluators as _expand
-    return _expand(names)
+    """The evaluator names of the selection, checked (:func:`harness.selection.select_evaluators`)."""
+    from harness.selection import select_evaluators
+    return select_evaluators(names)
 
 
 def describe_evaluators(names: list[str]) -> dict:
@@ -463,6 +465,12 @@ def run_identities(settings: IdentitySettings, progress: bool = True,
         else:
             print(f"identities: skipping {e}: unavailable: {info[e]['reason']}")
     caps = {e: info[e]["capabilities"] for e in usable}
+    with exclusive_records(settings.out):
+        return _run_identities(settings, usable, caps, progress, on_record)
+
+
+def _run_identities(settings: IdentitySettings, usable: list[str], caps: dict, progress: bool,
+                    on_record: Callable[[dict], None] | None) -> list[dict]:
     config = _config(settings, caps)
     work = Path(config["work"])
     out = Path(settings.out)
@@ -489,6 +497,7 @@ def run_identities(settings: IdentitySettings, progress: bool = True,
         for k, v in env.items():  # a Dask worker's own host and machine win
             rec.setdefault(k, v)
         rec["timestamp"] = _now()
+        complete_record(rec, IDENTITY_FIELDS)  # one schema for every verdict
         with lock:
             append_record(out, rec)
             new.append(rec)

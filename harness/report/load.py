@@ -151,6 +151,9 @@ def load_results(paths: Iterable[str | os.PathLike]) -> ReportData:
             elif kind == "run":
                 runs.append(_complete_run(rec))
         counts[str(p)] = n
+    # a crashed run rerun by --retry-failed is replaced by its retry
+    retried = {r.get("retry_of") for r in runs} - {None}
+    runs = [r for r in runs if r.get("run_id") not in retried]
     run_frame = pd.DataFrame.from_records(runs) if runs else pd.DataFrame(
         columns=["case", "case_spec", "params", "evaluator", "repeat", "status"])
     run_frame = run_frame.astype(object)
