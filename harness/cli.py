@@ -38,6 +38,8 @@ def _add_run_options(p: argparse.ArgumentParser, defaults_from_suite: bool = Fal
                         "this many seconds in all")
     p.add_argument("--keep-meshes", choices=("first", "all", "none"), default="first")
     p.add_argument("--no-reference", action="store_true", help="skip the Hausdorff reference")
+    p.add_argument("--reference-timeout", type=float, default=None,
+                   help="time limit of each reference run in seconds (default: --timeout)")
     p.add_argument("--resume", action="store_true", help="skip runs already in --out")
     p.add_argument("--retry-failed", action="store_true",
                    help="with --resume: run again the runs that failed by a crash or a lost worker")
@@ -59,7 +61,7 @@ def _settings(args, suite=None):
                          else (suite.repeat_budget_s if suite else None)),
         jobs=args.jobs, threads=args.threads, cpus=_cpus(args.cpus), warmup=args.warmup,
         resume=args.resume, retry_failed=args.retry_failed, keep_meshes=args.keep_meshes,
-        reference=not args.no_reference,
+        reference=not args.no_reference, reference_timeout_s=args.reference_timeout,
         executor=args.executor, scheduler=args.scheduler)
 
 

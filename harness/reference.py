@@ -1,7 +1,8 @@
 """The reference result of a case: the output of the first exact baseline that succeeds.
 
-Preference: cgal-nef, else cgal-corefine, else libigl (all exact inside; their output vertices
-are rounded to doubles once). The reference mesh and which evaluator produced it are cached
+Candidates: cgal-nef, cgal-corefine, libigl (all exact inside; their output vertices are
+rounded to doubles once); the sweep tries them fastest for the input first (corefinement for
+closed manifolds, Nef where complements need it, :meth:`harness.runner._Sweep.reference_order`). The reference mesh and which evaluator produced it are cached
 next to the results file, so a resumed or repeated sweep does not pay for it again.
 """
 from __future__ import annotations

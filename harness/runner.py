@@ -1,9 +1,12 @@
 """Benchmark sweeps: every (case, evaluator, repeat) in its own fresh worker process.
 
-Records are appended to the JSON Lines file as each run ends (nothing measured is lost when a
-sweep is killed), and ``resume=True`` skips runs already in the file. The reference result of
-each case is computed once (first exact baseline that succeeds, see :mod:`harness.reference`);
-when that baseline is itself part of the sweep, its first repeat *is* the reference run.
+Records are appended to the JSON Lines file as runs end, and ``resume=True`` skips runs
+already in the file. Per case, every timed run comes first; then, if a run is ok, the case's
+reference is computed once (the first exact baseline that succeeds, fastest for the input
+first, under its own ``reference_timeout_s``, see :mod:`harness.reference`) and the case's
+records are written with their distances to it. When an exact baseline of the sweep gave an
+ok run, that run's mesh *is* the reference. A sweep killed while a case's reference is
+computed has not yet written that case's runs: ``--resume`` runs them again.
 """
 from __future__ import annotations
 
@@ -13,9 +16,10 @@ import hashlib
 import logging
 import os
 import shutil
+import sys
 import threading
 import uuid
-from concurrent.futures import ThreadPoolExecutor, as_completed
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterable
@@ -46,6 +50,7 @@ class RunSettings:
     # Once the repeats of one (case, evaluator) have spent this many evaluation seconds, no
     # further repeat is started (at least one always runs). None: always `repeat` repeats.
     repeat_budget_s: float | None = None
+    reference_timeout_s: float | None = None  # per reference run (None: timeout_s)
     resume: bool = False
     retry_failed: bool = False          # with resume: rerun runs that failed by a crash
     keep_meshes: str = "first"          # "first" repeat, "all" or "none"
@@ -85,6 +90,15 @@ def expand_evaluators(names: Iterable[str]) -> list[str]:
     return select_evaluators(names)
 
 
+def _say(msg: str) -> None:
+    """A line for the user while a progress bar may be drawn."""
+    try:
+        from tqdm import tqdm
+        tqdm.write(msg, file=sys.stderr)
+    except ImportError:
+        print(msg, file=sys.stderr)
+
+
 def _now() -> str:
     return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
 
@@ -101,6 +115,7 @@ class _Sweep:
         self.write_lock = threading.Lock()
         self.case_locks: dict[str, threading.Lock] = {}
         self.case_info: dict[str, dict] = {}
+        self.ref_offers: dict[str, dict[str, str]] = {}  # case -> exact evaluator -> its mesh
         # case spec -> inputs_sha256: records made on other file contents are not this run's
         self.inputs_hash: dict[str, str | None] = dict(inputs_hash or {})
         old = [r for r in (read_records(self.out) if settings.resume else [])
@@ -172,13 +187,14 @@ class _Sweep:
             return out.result
         return {"hausdorff_note": f"comparison {out.status}: {out.error}"}
 
-    def measure(self, t: Task, save_mesh: str | None) -> dict:
+    def measure(self, t: Task, save_mesh: str | None, timeout_s: float | None = None) -> dict:
         kwargs = {"job": {"case": t.case_spec}, "evaluator": t.evaluator,
                   "threads": self.s.threads, "warmup": self.s.warmup,
                   "warmup_skip_above_s": _WARMUP_SKIP_ABOVE_S,
                   "save_mesh_path": save_mesh}
         done = self.executor.run("harness.measure:evaluate_job", kwargs,
-                                 timeout_s=self.s.timeout_s, mem_limit_mb=self.s.mem_limit_mb,
+                                 timeout_s=timeout_s or self.s.timeout_s,
+                                 mem_limit_mb=self.s.mem_limit_mb,
                                  cpus=self.s.cpus, out_files=("save_mesh_path",))
         out = done.isolated()
         if out.status == "ok":
@@ -220,45 +236,58 @@ class _Sweep:
         return str(d / f"{t.evaluator}-r{t.repeat}.npz")
 
     # -- the reference of a case
-    def reference(self, case_spec: str, on_record: Callable[[dict], None]) -> dict:
+    def offer_reference(self, t: Task, measured: dict, mesh: str | None) -> None:
+        """An ok run of an exact evaluator of :data:`REFERENCE_ORDER` in this sweep: its mesh
+        can be the case's reference, with no run of its own."""
+        if t.evaluator in REFERENCE_ORDER and measured.get("status") == "ok" and mesh \
+                and os.path.exists(mesh):
+            self.ref_offers.setdefault(t.case_spec, {}).setdefault(t.evaluator, mesh)
+
+    def reference_order(self, case_spec: str) -> tuple[str, ...]:
+        """The exact evaluators to try, fastest for the input first: corefinement for a tree
+        of closed manifolds without complements, Nef where complements need it."""
+        tree = str(self.case_info.get(case_spec, {}).get("tree") or "")
+        if "~" in tree:
+            return ("cgal-nef",) + tuple(e for e in REFERENCE_ORDER if e != "cgal-nef")
+        return ("cgal-corefine",) + tuple(e for e in REFERENCE_ORDER if e != "cgal-corefine")
+
+    def reference(self, case_spec: str) -> dict:
+        """The case's reference (computed once, after the case's timed runs): an exact
+        evaluator's own ok run in the sweep, else a run of the candidates in
+        :meth:`reference_order` under the reference's own time limit."""
         lock = self.case_locks.setdefault(case_spec, threading.Lock())
         with lock:
             meta = self.refs.get(case_spec)
             digest = self.inputs_hash.get(case_spec)
             if meta is not None and meta.get("inputs_sha256") == digest:
                 return meta
+            ref_file = str(self.refs.mesh_path(case_spec))
+            self.refs.dir.mkdir(parents=True, exist_ok=True)
+            order = self.reference_order(case_spec)
+            offers = self.ref_offers.get(case_spec, {})
+            for cand in order:
+                if cand in offers:
+                    shutil.copyfile(offers[cand], ref_file)
+                    return self.refs.put(case_spec, cand, {cand: "ok"}, inputs_sha256=digest)
             tried = {}
-            for cand in REFERENCE_ORDER:
-                t = Task(case_spec, cand, 0)
-                in_sweep = cand in self.evaluators and self.key(t) not in self.done
-                ref_file = str(self.refs.mesh_path(case_spec))
-                self.refs.dir.mkdir(parents=True, exist_ok=True)
-                measured = self.measure(t, ref_file)
+            limit = self.s.reference_timeout_s or self.s.timeout_s
+            for cand in order:
+                _say(f"csgbench: computing the reference of {case_spec} with {cand} "
+                     f"(limit {limit:g} s; --reference-timeout)" if limit else
+                     f"csgbench: computing the reference of {case_spec} with {cand}")
+                measured = self.measure(Task(case_spec, cand, 0), ref_file, timeout_s=limit)
                 tried[cand] = measured.get("status")
-                if in_sweep:
-                    # A legitimate run of that evaluator: record it as its first repeat.
-                    mine = self.mesh_path(t)
-                    if measured.get("status") == "ok" and mine:
-                        shutil.copyfile(ref_file, mine)
-                        measured["mesh_file"] = mine
-                    if measured.get("status") == "ok":
-                        measured.update(reference=cand, hausdorff=0.0, hausdorff_rel=0.0,
-                                        volume_rel_diff=0.0)
-                        measured.update(exact_result_check(case_spec, mine or ref_file))
-                    self.done.add(self.key(t))
-                    self.note_outcome(t, measured)
-                    on_record(self.write(t, measured))
                 if measured.get("status") == "ok":
                     return self.refs.put(case_spec, cand, tried, inputs_sha256=digest)
+            _say(f"csgbench: no reference for {case_spec}: "
+                 + ", ".join(f"{k} {v}" for k, v in tried.items()))
             return self.refs.put(case_spec, None, tried, inputs_sha256=digest)
 
     # -- a task
-    def run_task(self, t: Task, on_record: Callable[[dict], None]) -> None:
-        ref = {"evaluator": None, "mesh": None}
-        if self.s.reference:
-            ref = self.reference(t.case_spec, on_record)
+    def measure_task(self, t: Task) -> tuple[dict, str | None] | None:
+        """The timed run of ``t`` (None when it is not to run); no reference yet."""
         if self.key(t) in self.done:
-            return
+            return None
         pair = (t.case_spec, t.evaluator)
         budget = self.s.repeat_budget_s
         over = budget is not None and t.repeat > 0 and self.spent.get(pair, 0.0) >= budget
@@ -267,17 +296,33 @@ class _Sweep:
             log.info("not repeating %s on %s: %s", t.evaluator, t.case_spec, why)
             if bar_hook := getattr(self, "skip_hook", None):
                 bar_hook()
-            return
+            return None
         mesh = self.mesh_path(t)
         measured = self.measure(t, mesh)
-        if measured.get("status") == "ok" and ref.get("mesh"):
-            measured["reference"] = ref.get("evaluator")
-            measured.update(self.compare(mesh, ref["mesh"]))
+        self.offer_reference(t, measured, mesh)
+        self.note_outcome(t, measured)
+        return measured, mesh
+
+    def finish_task(self, t: Task, measured: dict, mesh: str | None,
+                    on_record: Callable[[dict], None]) -> None:
+        """Compare an ok run with the case's reference and write its record."""
+        if measured.get("status") == "ok" and self.s.reference:
+            ref = self.reference(t.case_spec)
+            if ref.get("mesh"):
+                measured["reference"] = ref.get("evaluator")
+                if ref.get("evaluator") == t.evaluator and t.repeat == 0:
+                    measured.update(hausdorff=0.0, hausdorff_rel=0.0, volume_rel_diff=0.0)
+                else:
+                    measured.update(self.compare(mesh, ref["mesh"]))
         if measured.get("status") == "ok":
             measured.update(exact_result_check(t.case_spec, mesh))
         self.done.add(self.key(t))
-        self.note_outcome(t, measured)
         on_record(self.write(t, measured))
+
+    def run_task(self, t: Task, on_record: Callable[[dict], None]) -> None:
+        got = self.measure_task(t)
+        if got is not None:
+            self.finish_task(t, *got, on_record)
 
     def note_outcome(self, t: Task, measured: dict) -> None:
         if measured.get("status") in _SETTLED:
@@ -375,14 +420,32 @@ def _run(specs: list[str], evaluators: list[str], settings: RunSettings,
     if settings.executor == "dask":
         from .distributed import run_tasks_dask  # optional dependency
         run_tasks_dask(sweep, todo, on_record)
-    elif settings.jobs <= 1:
-        for t in todo:
-            sweep.run_task(t, on_record)
     else:
-        with ThreadPoolExecutor(max_workers=settings.jobs) as pool:
-            futs = [pool.submit(sweep.run_task, t, on_record) for t in todo]
-            for f in as_completed(futs):
-                f.result()
+        # per case: every timed run first, then the reference (only if an ok run needs it)
+        # and the ok runs' records; a sweep killed in between reruns those on --resume
+        by_case: dict[str, list[Task]] = {}
+        for t in todo:
+            by_case.setdefault(t.case_spec, []).append(t)
+        def measure(t: Task):
+            """The run; its record written at once unless it waits for the reference."""
+            got = sweep.measure_task(t)
+            if got is None:
+                return None
+            if got[0].get("status") == "ok" and settings.reference:
+                return got
+            sweep.finish_task(t, *got, on_record)
+            return None
+
+        pool = ThreadPoolExecutor(max_workers=settings.jobs) if settings.jobs > 1 else None
+        try:
+            for tasks in by_case.values():
+                waiting = (map if pool is None else pool.map)(measure, tasks)
+                for t, got in list(zip(tasks, waiting)):
+                    if got is not None:
+                        sweep.finish_task(t, *got, on_record)
+        finally:
+            if pool is not None:
+                pool.shutdown()
     if bar is not None:
         bar.close()
     return new

@@ -145,3 +145,23 @@ def test_cases_without_a_known_result_get_no_exact_check(tmp_path):
     run_sweep([CASE], ["manifold3d"], _settings(out, repeat=1), progress=False)
     (r,) = read_records(out)
     assert r["exact_match"] is None and r["exact_match_detail"] is None
+
+
+def test_the_reference_comes_after_the_timed_runs_fastest_first(tmp_path, capfd):
+    out = tmp_path / "r.jsonl"
+    recs = run_sweep([CASE], ["manifold3d"], _settings(out, repeat=1, reference=True,
+                                                      reference_timeout_s=200),
+                     progress=False)
+    err = capfd.readouterr().err
+    (r,) = recs
+    # closed manifolds without complements: corefinement first, said while it runs
+    assert f"computing the reference of {r['case_spec']} with cgal-corefine (limit 200 s" in err
+    assert r["status"] == "ok" and r["reference"] == "cgal-corefine"
+    assert r["hausdorff_rel"] is not None and r["hausdorff_rel"] < 1e-3
+    # an exact evaluator's own ok run of the sweep is the reference: no extra run
+    out2 = tmp_path / "r2.jsonl"
+    recs = run_sweep([CASE], ["manifold3d", "cgal-nef"], _settings(out2, repeat=1, reference=True),
+                     progress=False)
+    assert "computing the reference" not in capfd.readouterr().err
+    by = {r["evaluator"]: r for r in recs}
+    assert by["manifold3d"]["reference"] == "cgal-nef" and by["cgal-nef"]["hausdorff"] == 0.0
