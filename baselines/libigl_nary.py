@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from harness.evaluator import Capabilities, EvaluationError, Evaluator, Result, Unavailable
-from harness.tree import Complement, Difference, Intersection, Node, Primitive, Union
+from harness.tree import Complement, Difference, Intersection, Node, Union, fold
 
 from ._tree_ops import check_bound, package_version, remove_unreferenced, require, \
     unique_primitives
@@ -225,20 +225,20 @@ def cell_winding_numbers(n_cells: int, cells: np.ndarray, label: np.ndarray,
 
 
 def tree_membership(tree: Node, leaf: dict[int, int], inside: np.ndarray) -> np.ndarray:
-    """The tree's Boolean function per cell, given ``inside[c, k]`` per primitive ``k``."""
-    if isinstance(tree, Primitive):
-        return inside[:, leaf[id(tree)]]
-    if isinstance(tree, Complement):
-        return ~tree_membership(tree.child, leaf, inside)
-    vals = [tree_membership(c, leaf, inside) for c in tree.children]
-    if isinstance(tree, Union):
-        return np.logical_or.reduce(vals)
-    if isinstance(tree, Intersection):
-        return np.logical_and.reduce(vals)
-    if isinstance(tree, Difference):
-        head = vals[0]
-        return head & ~np.logical_or.reduce(vals[1:]) if len(vals) > 1 else head
-    raise TypeError(f"not a tree node: {tree!r}")
+    """The tree's Boolean function per cell, given ``inside[c, k]`` per primitive ``k``
+    (bottom-up without recursion: any depth)."""
+    def node(n: Node, vals: list) -> np.ndarray:
+        if isinstance(n, Complement):
+            return ~vals[0]
+        if isinstance(n, Union):
+            return np.logical_or.reduce(vals)
+        if isinstance(n, Intersection):
+            return np.logical_and.reduce(vals)
+        if isinstance(n, Difference):
+            head = vals[0]
+            return head & ~np.logical_or.reduce(vals[1:]) if len(vals) > 1 else head
+        raise TypeError(f"not a tree node: {n!r}")
+    return fold(tree, lambda p: inside[:, leaf[id(p)]], node)
 
 
 def boundary_faces(F: np.ndarray, cells: np.ndarray,

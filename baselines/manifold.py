@@ -15,7 +15,7 @@ import numpy as np
 
 from harness.evaluator import (Capabilities, EvaluationError, Evaluator, InputRejected, Result,
                                Unavailable)
-from harness.tree import Difference, Intersection, Node, Primitive, Union
+from harness.tree import Difference, Intersection, Node, Union, fold
 
 from ._tree_ops import bounded_tree, check_bound, package_version, require, unique_primitives
 
@@ -106,19 +106,17 @@ class Manifold3d(Evaluator):
                Difference: m.OpType.Subtract}
         n_batches = 0
 
-        def ev(node: Node):
+        def node(n: Node, kids: list):
             nonlocal n_batches
-            if isinstance(node, Primitive):
-                return prepared.leaves[id(node)]
-            kids = [ev(c) for c in node.children]
             if len(kids) == 1:
                 return kids[0]
             n_batches += 1
-            return m.Manifold.batch_boolean(kids, ops[type(node)])
+            return m.Manifold.batch_boolean(kids, ops[type(n)])
 
         rejected = getattr(m, "ManifoldError", ())
         try:
-            out = ev(prepared.tree)
+            # bottom-up without recursion: any depth
+            out = fold(prepared.tree, lambda p: prepared.leaves[id(p)], node)
             # Booleans are lazy in manifold: force the evaluation here, inside the timed phase.
             st = out.status()
             out.num_tri()

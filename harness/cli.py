@@ -45,13 +45,34 @@ def _add_run_options(p: argparse.ArgumentParser, defaults_from_suite: bool = Fal
                    help="with --resume: run again the runs that failed by a crash or a lost worker")
     p.add_argument("--executor", choices=("local", "dask"), default="local")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address (with --executor dask)")
+    add_tls_option(p)
     p.add_argument("--out", required=True, type=Path, help="results file (JSON Lines, appended)")
     p.add_argument("--no-progress", action="store_true")
+
+
+def add_tls_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--tls", default=None, type=Path, metavar="DIR",
+                   help="connect to a tls:// Dask scheduler with the certificates of "
+                        "`csgbench cluster certs`")
+
+
+def use_tls(args) -> None:
+    """``--tls DIR``: checked now, then used by every Dask executor of the command."""
+    if getattr(args, "tls", None):
+        import os
+        from .cluster_tls import TLS_ENV, security
+        from .selection import UsageError
+        try:
+            security(args.tls)
+        except (ValueError, ImportError) as exc:
+            raise UsageError(str(exc)) from None
+        os.environ[TLS_ENV] = str(args.tls.resolve())
 
 
 def _settings(args, suite=None):
     from .runner import RunSettings
     from .selection import check_out_path
+    use_tls(args)
     return RunSettings(
         out=check_out_path(args.out),
         repeat=args.repeat if args.repeat is not None else (suite.repeat if suite else 1),

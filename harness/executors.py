@@ -267,14 +267,21 @@ class DaskExecutor(Executor):
     def __init__(self, address: str | None, *, retries: int = 1, resources: dict | str | None = "auto",
                  shared_fs: bool = False, connect_timeout: str = "30s") -> None:
         from distributed import Client
+        from .selection import UsageError
         address = address or os.environ.get("DASK_SCHEDULER_ADDRESS")
         if not address:
-            raise ValueError("the dask executor needs a scheduler address (--scheduler "
+            raise UsageError("the dask executor needs a scheduler address (--scheduler "
                              "tcp://HOST:8786); start one with `csgbench cluster local`")
         self.address = address
         self.retries = retries
         self.shared_fs = shared_fs
-        self.client = Client(address, timeout=connect_timeout, set_as_default=False)
+        from .cluster_tls import security_from_env
+        sec = security_from_env()  # --tls DIR: only holders of the cluster's CA connect
+        if address.startswith("tls://") and sec is None:
+            raise UsageError(f"the scheduler {address} speaks TLS: give --tls DIR (the folder "
+                             "of `csgbench cluster certs`)")
+        self.client = Client(address, timeout=connect_timeout, set_as_default=False,
+                             **({"security": sec} if sec is not None else {}))
         workers = self.workers()
         if resources == "auto":
             resources = ({"timing": 1} if workers and all(
