@@ -46,7 +46,8 @@ CHECKS = {
     "duplicate_faces": "two faces on the same three vertices, in the same or in opposite "
                        "orientation (space covered twice, or a sheet of no thickness); "
                        "allowed with self_intersecting_input",
-    "manifold": "an edge used by more than two faces; allowed with nonmanifold_input",
+    "manifold": "an edge used by more than two faces; allowed with nonmanifold_input or "
+                "self_intersecting_input",
     "inside_out": "negative signed volume; allowed with unbounded_input",
     "zero_volume": "a closed surface enclosing no volume",
     "self_intersection": "faces that meet other than along shared edges and vertices "
@@ -139,7 +140,9 @@ def check_primitive(index: int, name: str, V, F, caps: Capabilities) -> Defect |
                     ([f"{opposite} pairs of opposite faces"] if opposite else [])
             return Defect("duplicate_faces", f"{who}: {' and '.join(parts)} (covers space "
                                              "twice or has a sheet of no thickness)")
-    if rep.nonmanifold_edges and not caps.nonmanifold_input:
+    # a winding-number evaluator takes any closed, oriented surface: an edge with four faces
+    # (a doubly covered or self-touching solid) is no defect for it
+    if rep.nonmanifold_edges and not (caps.nonmanifold_input or caps.self_intersecting_input):
         return Defect("manifold", f"{who}: not manifold, {rep.nonmanifold_edges} edges used by "
                                   f"more than two faces")
     if rep.volume < 0 and not caps.unbounded_input:

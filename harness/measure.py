@@ -154,6 +154,9 @@ def evaluate_job(job: dict, evaluator: str, threads: int | None = None, warmup: 
     # ``warmup_skip_above_s``: load-time effects do not matter at that scale, so it is the
     # timed sample and the run costs one evaluation, not two.
     warm: list[float] = []
+    if defect is not None:
+        # the parent records the defect even if the library then kills this process
+        report_progress(defect={"message": defect.message, "check": defect.check})
     try:
         rss0 = rss_mb()
         reset_peak_rss()  # where it cannot, the peak counts from start-up: an upper bound

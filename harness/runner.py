@@ -220,6 +220,11 @@ class _Sweep:
                     self.case_info.setdefault(t.case_spec, {}).setdefault(k, v)
             if out.extra.get("traceback"):
                 measured["traceback"] = out.extra["traceback"]
+            defect = out.progress.get("defect")
+            if defect:  # the input was defective before the evaluator crashed or hung on it
+                measured = {**measured, "status": "invalid_input", "error": defect["message"],
+                            "input_check": defect["check"], "evaluator_status": out.status,
+                            "evaluator_error": out.error}
         measured.setdefault("evaluator", t.evaluator)
         measured["threads_requested"] = self.s.threads
         measured["cpus"] = measured.get("cpus") or self.s.cpus

@@ -54,7 +54,8 @@ def test_capabilities_decide_what_is_a_defect():
     # a winding-number evaluator takes the doubly covered cube (winding number 2 inside),
     # which is not even manifold: every edge has four faces
     assert _check(*doubled, caps=WINDING) is None
-    assert _check(*doubled, caps=Capabilities(self_intersecting_input=True))[0] == "manifold"
+    assert _check(*doubled, caps=Capabilities(self_intersecting_input=True)) is None
+    assert _check(*doubled, caps=Capabilities(nonmanifold_input=True))[0] == "duplicate_faces"
     assert _check(CUBE_V, CUBE_F[:, ::-1], caps=Capabilities(unbounded_input=True)) is None
 
 

@@ -169,3 +169,14 @@ def test_worker_folders_are_removed_after_a_killed_worker_and_a_killed_parent(tm
     assert mine[0].exists()
     assert str(mine[0]) in remove_stale_worker_folders()
     assert not mine[0].exists()
+
+
+def test_an_evaluator_crashing_on_bad_input_does_not_hide_the_defect(workdir):
+    box = trimesh.creation.box()
+    _mesh(workdir / "open.obj", trimesh.Trimesh(box.vertices, box.faces[1:], process=False))
+    _mesh(workdir / "b.obj", trimesh.creation.icosphere(1))
+    (r,) = run_sweep(["files:tree=open.obj + b.obj"], ["tests.bad_evaluators:Crash"],
+                     _settings(workdir / "r.jsonl"), progress=False)
+    assert r["status"] == "invalid_input" and r["input_check"] == "closed"
+    assert r["error"] == "primitive 0 'open.obj': not closed, 3 boundary edges"
+    assert r["evaluator_status"] == "fail" and "worker crashed with SIGSEGV" in r["evaluator_error"]
