@@ -109,7 +109,8 @@ def classify_side(iso_status: str, iso_error: str | None, measured: dict | None,
     if status == "invalid_input":
         defect = error
         status, error = m.get("evaluator_status"), m.get("evaluator_error")
-        if status in ("fail", "unsupported"):
+        # "invalid_input": the library's own refusal (after the harness's, or alone)
+        if status in ("fail", "unsupported", "invalid_input"):
             return SideOutcome("rejected", f"input outside the evaluator's domain ({defect}); "
                                            f"the evaluator refused it: {error}", defect,
                                m.get("wall_s"))
