@@ -35,9 +35,10 @@ class EvaluationError(RuntimeError):
     """The library reported a failure (a status code, an exception of its own)."""
 
 
-class InputRejected(EvaluationError):
+class InputRejected(EvaluationError, ValueError):
     """The library refused the input itself (its own checks); the message names the primitive
-    and the defect. Recorded as ``invalid_input``, not ``fail``."""
+    and the defect. Recorded as ``invalid_input``, not ``fail``. (Also a ValueError: what a
+    library's own input checks raise.)"""
 
 
 @dataclass(frozen=True)
