@@ -67,28 +67,24 @@ class Defect:
     message: str
 
 
-def _face_keys(F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Per face: its vertex set (sorted triple) and its orientation parity (rotation or not)."""
+def _duplicate_faces(F: np.ndarray) -> tuple[int, int]:
+    """(faces repeating an earlier face, vertex sets carrying faces of both orientations)."""
     s = np.sort(F, axis=1)
     # a face is an even permutation of its sorted triple iff it is one of its 3 rotations
-    even = np.zeros(len(F), dtype=bool)
+    even = np.zeros(len(F), dtype=np.int64)
     for r in range(3):
         even |= np.all(np.roll(F, r, axis=1) == s, axis=1)
-    return s, even
-
-
-def _duplicate_faces(F: np.ndarray) -> tuple[int, int]:
-    """(faces repeating an earlier face, faces opposite to an earlier face)."""
-    s, even = _face_keys(F)
-    key = np.concatenate([s, even[:, None].astype(np.int64)], axis=1)
-    _, first_full, n_full = np.unique(key, axis=0, return_index=True, return_counts=True)
-    same = int((n_full - 1).sum())
-    uniq_set, inv = np.unique(s, axis=0, return_inverse=True)
-    inv = inv.reshape(-1)
-    n_even = np.bincount(inv, weights=even, minlength=len(uniq_set))
-    n_all = np.bincount(inv, minlength=len(uniq_set))
+    n = int(F.max()) + 1
+    if n < 2 ** 20:   # one integer per vertex set: a 1-D sort, not a sort of rows
+        key = (s[:, 0] * n + s[:, 1]) * n + s[:, 2]
+    else:
+        key = np.unique(s, axis=0, return_inverse=True)[1].reshape(-1)
+    same = len(F) - len(np.unique(key * 2 + even))
+    uniq, inv = np.unique(key, return_inverse=True)
+    n_even = np.bincount(inv.reshape(-1), weights=even, minlength=len(uniq))
+    n_all = np.bincount(inv.reshape(-1), minlength=len(uniq))
     opposite = int(np.count_nonzero((n_even > 0) & (n_even < n_all)))
-    return same, opposite
+    return int(same), opposite
 
 
 def check_primitive(index: int, name: str, V, F, caps: Capabilities) -> Defect | None:
@@ -119,7 +115,7 @@ def check_primitive(index: int, name: str, V, F, caps: Capabilities) -> Defect |
         f = int(np.argmax(rep_v))
         return Defect("repeated_vertex", f"{who}: {int(rep_v.sum())} faces with a repeated "
                                          f"vertex (first: face {f} {F[f].tolist()})")
-    used = V[np.unique(F)]
+    used = V[np.bincount(F.reshape(-1), minlength=len(V)) > 0]
     amax = float(np.abs(used).max())
     extent = float((used.max(axis=0) - used.min(axis=0)).max())  # no squares: no overflow
     if amax > COORD_ABS_MAX or extent < EXTENT_MIN:
