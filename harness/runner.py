@@ -268,15 +268,16 @@ class _Sweep:
                 return meta
             ref_file = str(self.refs.mesh_path(case_spec))
             self.refs.dir.mkdir(parents=True, exist_ok=True)
-            order = self.reference_order(case_spec)
             offers = self.ref_offers.get(case_spec, {})
-            for cand in order:
-                if cand in offers:
-                    shutil.copyfile(offers[cand], ref_file)
-                    return self.refs.put(case_spec, cand, {cand: "ok"}, inputs_sha256=digest)
             tried = {}
             limit = self.s.reference_timeout_s or self.s.timeout_s
-            for cand in order:
+            # the first candidate that succeeds, whatever ran first: the same reference
+            # locally and on Dask, where the runs end in another order
+            for cand in self.reference_order(case_spec):
+                if cand in offers:
+                    shutil.copyfile(offers[cand], ref_file)
+                    tried[cand] = "ok"
+                    return self.refs.put(case_spec, cand, tried, inputs_sha256=digest)
                 _say(f"csgbench: computing the reference of {case_spec} with {cand} "
                      f"(limit {limit:g} s; --reference-timeout)" if limit else
                      f"csgbench: computing the reference of {case_spec} with {cand}")

@@ -24,7 +24,8 @@ EVALUATORS = ["manifold3d", "libigl"]
 
 # Fields that say where, when or how fast a run went, not what it computed.
 VOLATILE = {"run_id", "timestamp", "host", "worker", "machine", "libs", "git_commit", "wall_s",
-            "convert_s", "warmup_s", "peak_mem_mb", "phases", "cpus", "mesh_path"}
+            "convert_s", "warmup_s", "peak_mem_mb", "peak_rss_mb", "baseline_rss_mb", "phases",
+            "cpus", "mesh_path"}
 
 
 # --- functions the isolated worker processes call (module:function, see harness.isolation)

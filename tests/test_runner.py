@@ -160,8 +160,9 @@ def test_the_reference_comes_after_the_timed_runs_fastest_first(tmp_path, capfd)
     assert r["hausdorff_rel"] is not None and r["hausdorff_rel"] < 1e-3
     # an exact evaluator's own ok run of the sweep is the reference: no extra run
     out2 = tmp_path / "r2.jsonl"
-    recs = run_sweep([CASE], ["manifold3d", "cgal-nef"], _settings(out2, repeat=1, reference=True),
-                     progress=False)
+    recs = run_sweep([CASE], ["manifold3d", "cgal-corefine"],
+                     _settings(out2, repeat=1, reference=True), progress=False)
     assert "computing the reference" not in capfd.readouterr().err
     by = {r["evaluator"]: r for r in recs}
-    assert by["manifold3d"]["reference"] == "cgal-nef" and by["cgal-nef"]["hausdorff"] == 0.0
+    assert by["manifold3d"]["reference"] == "cgal-corefine"
+    assert by["cgal-corefine"]["hausdorff"] == 0.0
