@@ -13,8 +13,9 @@ from typing import Any
 
 import numpy as np
 
-from harness.evaluator import Capabilities, EvaluationError, Evaluator, Result, Unavailable
-from harness.tree import Difference, Intersection, Node, Primitive, Union
+from harness.evaluator import (Capabilities, EvaluationError, Evaluator, InputRejected, Result,
+                               Unavailable)
+from harness.tree import Difference, Intersection, Node, Union, fold
 
 from ._tree_ops import bounded_tree, check_bound, package_version, require, unique_primitives
 
@@ -31,7 +32,7 @@ class _Prepared:
 
 
 def _build_manifold(m: Any, mesh: Any, k: int, name: str) -> Any:
-    """One ``Manifold`` from ``mesh``, or :class:`EvaluationError` naming primitive ``k``.
+    """One ``Manifold`` from ``mesh``, or :class:`InputRejected` naming primitive ``k``.
 
     manifold3d 3.x returns a Manifold whose ``status()`` says why it is empty; 4.x raises
     ``ManifoldError`` from the constructor instead. Both become the same message, so the
@@ -43,11 +44,11 @@ def _build_manifold(m: Any, mesh: Any, k: int, name: str) -> Any:
     except Exception as exc:
         if rejected is None or not isinstance(exc, rejected):
             raise
-        raise EvaluationError(f"{_WHO}: primitive {k} {name!r} rejected: "
-                              f"{_defect(str(exc))}") from exc
+        raise InputRejected(f"{_WHO}: primitive {k} {name!r} rejected: "
+                            f"{_defect(str(exc))}") from exc
     st = man.status()
     if st != m.Error.NoError:
-        raise EvaluationError(f"{_WHO}: primitive {k} {name!r} rejected: status {st.name}")
+        raise InputRejected(f"{_WHO}: primitive {k} {name!r} rejected: status {st.name}")
     return man
 
 
@@ -105,19 +106,17 @@ class Manifold3d(Evaluator):
                Difference: m.OpType.Subtract}
         n_batches = 0
 
-        def ev(node: Node):
+        def node(n: Node, kids: list):
             nonlocal n_batches
-            if isinstance(node, Primitive):
-                return prepared.leaves[id(node)]
-            kids = [ev(c) for c in node.children]
             if len(kids) == 1:
                 return kids[0]
             n_batches += 1
-            return m.Manifold.batch_boolean(kids, ops[type(node)])
+            return m.Manifold.batch_boolean(kids, ops[type(n)])
 
         rejected = getattr(m, "ManifoldError", ())
         try:
-            out = ev(prepared.tree)
+            # bottom-up without recursion: any depth
+            out = fold(prepared.tree, lambda p: prepared.leaves[id(p)], node)
             # Booleans are lazy in manifold: force the evaluation here, inside the timed phase.
             st = out.status()
             out.num_tri()

@@ -1,7 +1,8 @@
 """The reference result of a case: the output of the first exact baseline that succeeds.
 
-Preference: cgal-nef, else cgal-corefine, else libigl (all exact inside; their output vertices
-are rounded to doubles once). The reference mesh and which evaluator produced it are cached
+Candidates: cgal-nef, cgal-corefine, libigl (all exact inside; their output vertices are
+rounded to doubles once); the sweep tries them fastest for the input first (corefinement for
+closed manifolds, Nef where complements need it, :meth:`harness.runner._Sweep.reference_order`). The reference mesh and which evaluator produced it are cached
 next to the results file, so a resumed or repeated sweep does not pay for it again.
 """
 from __future__ import annotations
@@ -45,9 +46,10 @@ class ReferenceStore:
             return None
         return meta
 
-    def put(self, case_spec: str, evaluator: str | None, tried: dict) -> dict:
+    def put(self, case_spec: str, evaluator: str | None, tried: dict, **extra) -> dict:
+        """Record the reference of ``case_spec`` (``extra``: e.g. the inputs' hash it is of)."""
         self.dir.mkdir(parents=True, exist_ok=True)
         meta = {"case_spec": case_spec, "evaluator": evaluator, "tried": tried,
-                "mesh": str(self.mesh_path(case_spec)) if evaluator else None}
+                "mesh": str(self.mesh_path(case_spec)) if evaluator else None, **extra}
         self.meta_path(case_spec).write_text(json.dumps(meta, indent=1))
         return meta

@@ -113,8 +113,10 @@ def test_cli_list_and_run(tmp_path, capsys):
 
 
 def test_unknown_case_is_a_clear_error(tmp_path):
-    with pytest.raises(KeyError, match="unknown case 'nope'"):
+    from harness.selection import UsageError
+    with pytest.raises(UsageError, match="unknown case 'nope'"):
         run_sweep(["nope"], ["manifold3d"], _settings(tmp_path / "r.jsonl"), progress=False)
+    assert not (tmp_path / "r.jsonl").exists()  # refused before any work
 
 
 def test_repeat_budget_stops_further_repeats(tmp_path):
@@ -143,3 +145,24 @@ def test_cases_without_a_known_result_get_no_exact_check(tmp_path):
     run_sweep([CASE], ["manifold3d"], _settings(out, repeat=1), progress=False)
     (r,) = read_records(out)
     assert r["exact_match"] is None and r["exact_match_detail"] is None
+
+
+def test_the_reference_comes_after_the_timed_runs_fastest_first(tmp_path, capfd):
+    out = tmp_path / "r.jsonl"
+    recs = run_sweep([CASE], ["manifold3d"], _settings(out, repeat=1, reference=True,
+                                                      reference_timeout_s=200),
+                     progress=False)
+    err = capfd.readouterr().err
+    (r,) = recs
+    # closed manifolds without complements: corefinement first, said while it runs
+    assert f"computing the reference of {r['case_spec']} with cgal-corefine (limit 200 s" in err
+    assert r["status"] == "ok" and r["reference"] == "cgal-corefine"
+    assert r["hausdorff_rel"] is not None and r["hausdorff_rel"] < 1e-3
+    # an exact evaluator's own ok run of the sweep is the reference: no extra run
+    out2 = tmp_path / "r2.jsonl"
+    recs = run_sweep([CASE], ["manifold3d", "cgal-corefine"],
+                     _settings(out2, repeat=1, reference=True), progress=False)
+    assert "computing the reference" not in capfd.readouterr().err
+    by = {r["evaluator"]: r for r in recs}
+    assert by["manifold3d"]["reference"] == "cgal-corefine"
+    assert by["cgal-corefine"]["hausdorff"] == 0.0
