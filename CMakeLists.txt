@@ -1,4 +1,5 @@
-# The C++ parts of csgbench: our evaluator (evaluator/) and the CGAL baselines (baselines/cgal/).
+# The C++ parts of csgbench: our evaluator (evaluator/), the CGAL baselines (baselines/cgal/)
+# and kigumi (baselines/cgal/kigumi/).
 #
 # Two ways this is built:
 # * `make build` (development, what `make bench` / `make test` use): plain CMake in build/main,
@@ -16,6 +17,7 @@ endif()
 
 option(CSGBENCH_BUILD_NCSG "build the ncsg evaluator" ON)
 option(CSGBENCH_BUILD_CGAL "build the CGAL baselines (needs libcgal-dev)" ON)
+option(CSGBENCH_BUILD_KIGUMI "build the kigumi baseline (needs CGAL and make build's prepare step)" ON)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

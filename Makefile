@@ -8,9 +8,14 @@ STAMPS := .stamps
 CSGBENCH_MODELS ?= $(abspath ../shared/models)
 export CSGBENCH_MODELS
 FULL ?=
+# kigumi's headers (an unmodified upstream snapshot, read in place); empty: no kigumi baseline.
+KIGUMI_DIR ?= $(abspath ../shared/third_party/kigumi)
 # The lock file of every Python package `make` installs (exact versions and hashes).
 LOCK := requirements.lock
 LOCK_EXTRAS := build baselines test dask
+# trueform (non-commercial licence) is an optional baseline outside the lock: TRUEFORM=1
+# installs its extra, newest allowed release.
+TRUEFORM ?=
 LOCK_PYTHON := 3.11
 LOCK_PLATFORM := x86_64-manylinux_2_36
 UNPINNED ?=
@@ -54,6 +59,10 @@ $(STAMPS)/deps: $(LOCK) pyproject.toml $(STAMPS)/venv
 	$(PIP) install -q --no-build-isolation --no-deps -e .
 	@touch $@
 
+$(STAMPS)/trueform: pyproject.toml $(STAMPS)/deps
+	$(PIP) install -q --no-build-isolation -e ".[trueform]"
+	@touch $@
+
 # The lock: pyproject.toml's ranges resolved to exact versions with hashes by uv, for the
 # Python and platform of these machines. Rerun after changing a range, or to move forward.
 lock: $(STAMPS)/venv
@@ -71,14 +80,17 @@ $(UNPINNED_VENV)/bin/python:
 unpinned-deps: $(UNPINNED_VENV)/bin/python
 	$(UNPINNED_VENV)/bin/python -m pip install -q --upgrade --upgrade-strategy eager \
 	  -e ".[$(subst $(space),$(comma),$(LOCK_EXTRAS))]"
-	@$(UNPINNED_VENV)/bin/python -m pip list 2>/dev/null | grep -iE '^(manifold3d|libigl|pymeshlab|numpy|trimesh) '
+	@$(UNPINNED_VENV)/bin/python -m pip list 2>/dev/null | grep -iE '^(manifold3d|libigl|pymeshlab|meshlib|numpy|trimesh) '
 
-# The C++ build (ncsg and the CGAL baselines): incremental CMake in build/main, modules written
-# next to their Python packages. A no-op when nothing changed. The lock keeps two builds
-# from sharing the folder at once.
-build: $(STAMPS)/apt-build $(STAMPS)/deps
+# The C++ build (ncsg, the CGAL baselines and kigumi): incremental CMake in build/main, modules
+# written next to their Python packages. A no-op when nothing changed. The lock keeps two
+# builds from sharing the folder at once. kigumi is built when its headers are at KIGUMI_DIR
+# (KIGUMI_DIR= skips it); its patched headers and private Boost 1.81 go to build/kigumi.
+build: $(STAMPS)/apt-build $(STAMPS)/deps $(if $(TRUEFORM),$(STAMPS)/trueform)
 	@mkdir -p build
-	@flock build/.lock bash -c 'cmake -S . -B build/main -DCMAKE_BUILD_TYPE=Release \
+	@flock build/.lock bash -c 'bash baselines/cgal/kigumi/prepare.sh "$(KIGUMI_DIR)" build/kigumi; \
+	  cmake -S . -B build/main -DCMAKE_BUILD_TYPE=Release \
+	  -DKIGUMI_PREPARED=$(abspath build/kigumi) \
 	  -DPython_EXECUTABLE=$(abspath $(PY)) > build/cmake-configure.log 2>&1 \
 	  || { cat build/cmake-configure.log; exit 1; }; cmake --build build/main -j $$(nproc)'
 

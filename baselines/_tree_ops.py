@@ -5,16 +5,18 @@ from __future__ import annotations
 
 import importlib
 from importlib import metadata
+import os
 from types import ModuleType
+from typing import Any, Callable
 
 import numpy as np
 
 from harness.complements import eliminate_complements
 from harness.evaluator import Unavailable, Unsupported
-from harness.tree import Node, Primitive, iter_nodes
+from harness.tree import Difference, Intersection, Node, Primitive, Union, iter_nodes
 
 __all__ = ["require", "package_version", "bounded_tree", "unique_primitives",
-           "remove_unreferenced", "check_bound"]
+           "remove_unreferenced", "check_bound", "fold_pairwise", "worker_cpus"]
 
 
 def require(module: str, who: str) -> ModuleType:
@@ -84,3 +86,40 @@ def remove_unreferenced(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.nd
         return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
     used, inv = np.unique(F.reshape(-1), return_inverse=True)
     return V[used], inv.reshape(-1, 3).astype(np.int64)
+
+
+def fold_pairwise(tree: Node, leaf: Callable[[Primitive], Any],
+                  combine: Callable[[str, Any, Any], Any]) -> tuple[Any, int]:
+    """Evaluate a complement-free ``tree`` with a binary Boolean, folding each n-ary node from
+    the left (``a + b + c`` -> ``(a + b) + c``; ``a - b - c`` -> ``(a - b) - c``).
+
+    ``leaf(p)`` converts a primitive, ``combine(op, x, y)`` (``op`` one of ``"union"``,
+    ``"intersection"``, ``"difference"``) is one binary step. Returns the result and the
+    number of binary steps.
+    """
+    ops = {Union: "union", Intersection: "intersection", Difference: "difference"}
+    steps = 0
+
+    def ev(node: Node) -> Any:
+        nonlocal steps
+        if isinstance(node, Primitive):
+            return leaf(node)
+        op = ops.get(type(node))
+        if op is None:
+            raise TypeError(f"not a complement-free tree node: {type(node).__name__}")
+        acc = ev(node.children[0])
+        for c in node.children[1:]:
+            acc = combine(op, acc, ev(c))
+            steps += 1
+        return acc
+
+    return ev(tree), steps
+
+
+def worker_cpus() -> int:
+    """The CPUs this process may run on: what a TBB-based library sizes its pool by when it
+    offers no thread setting (the harness pins the worker's CPUs)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1

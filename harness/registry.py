@@ -22,6 +22,9 @@ EVALUATORS: dict[str, str] = {
     "libigl-nary": "baselines.libigl_nary:LibiglNary",
     "cgal-nef": "baselines.cgal_nef:CgalNef",
     "cgal-corefine": "baselines.cgal_corefine:CgalCorefine",
+    "kigumi": "baselines.kigumi:Kigumi",
+    "meshlib": "baselines.meshlib:Meshlib",
+    "trueform": "baselines.trueform:Trueform",
 }
 
 

@@ -33,7 +33,7 @@ if(_missing)
   return()
 endif()
 
-nanobind_add_module(_cgal NB_STATIC module.cpp input.cpp nef.cpp corefine.cpp)
+nanobind_add_module(_cgal NB_STATIC module.cpp program.cpp input.cpp nef.cpp corefine.cpp)
 target_include_directories(_cgal SYSTEM PRIVATE
   ${CSGBENCH_CGAL_INCLUDE_DIR} ${CSGBENCH_BOOST_INCLUDE_DIR}
   ${CSGBENCH_GMP_INCLUDE_DIR} ${CSGBENCH_MPFR_INCLUDE_DIR})
@@ -44,3 +44,8 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   target_compile_options(_cgal PRIVATE -frounding-math)
 endif()
 csgbench_python_module(_cgal baselines)
+
+# kigumi, on the same CGAL (its own target: C++20, a private Boost 1.81).
+if(CSGBENCH_BUILD_KIGUMI)
+  add_subdirectory(kigumi)
+endif()

@@ -1,4 +1,5 @@
-// Shared declarations of the CGAL baselines (the nanobind module `baselines._cgal`).
+// Shared declarations of the CGAL baselines (the nanobind module `baselines._cgal`; the
+// program, array checks and rounding, program.cpp, are shared with `baselines._kigumi`).
 //
 // The Python side flattens a CSG tree into a postfix program (baselines/_cgal_program.py):
 // a list of primitives (V #V by 3 float64, F #F by 3 int64) and a list of ops (opcode, arg).
@@ -76,6 +77,13 @@ class Stopwatch {
 // std::invalid_argument "program: ..."). Complements are refused unless allowed.
 void validate_program(const std::vector<Op>& ops, std::size_t n_prims, bool allow_complement,
                       const char* evaluator);
+
+// Throws std::invalid_argument "primitive <index>: <defect>[, <what>]".
+[[noreturn]] void bad_primitive(std::size_t index, const std::string& defect, const char* what);
+
+// The checks every evaluator needs before reading a primitive: vertex indices in range and
+// finite coordinates (throws via bad_primitive).
+void check_arrays(std::size_t index, const MeshIn& in, const char* what);
 
 // Builds a Surface_mesh from primitive `index` after the combinatorial checks (index range,
 // repeated indices, boundary / non-manifold / inconsistently oriented edges, non-manifold

@@ -247,19 +247,49 @@ def _table5_ours(ctx: Context) -> Table:
                "reference; invalid_input counts by what the evaluator itself did."])
 
 
+# Barki's published columns beside the evaluators that stand for them here: CGAL Nef is the
+# same library; kigumi is the public implementation of Barki's own method; ncsg is the exact
+# evaluator under test.
+_TABLE5_PAIRS = (("nef", "Nef", "cgal-nef"), ("ours", "Barki", "kigumi"))
+
+
+def _mark(verdict: str) -> str:
+    """The mark of a verdict ("YES 4/4" -> "YES"); NOT_RUN stays NOT_RUN."""
+    return verdict.split(" ", 1)[0]
+
+
+def _table5_differences(paper: dict[str, str], here: dict[str, str]) -> str:
+    """Where the paper's mark and the one computed here differ, cell by cell."""
+    out = []
+    for col, label, ev in _TABLE5_PAIRS:
+        got = here[ev]
+        if got == NOT_RUN:
+            out.append(f"{ev}: not tested")
+        elif _mark(got) != str(paper[col]):
+            out.append(f"{ev} {_mark(got)} where {label} (paper) {paper[col]}")
+    return "; ".join(out) or "same"
+
+
 def _table5_comparison(ctx: Context) -> Table:
     pub = published_table("barki2015_table5_topology")
     evidence = topology_evidence(ctx)
     rows = []
     for _, prow in pub.iterrows():
         key = prow["topology"]
-        rows.append([TOPOLOGY_ROWS.get(key, key), prow["nef"],
-                     topology_verdict(evidence.get((key, "cgal-nef"), [])), prow["ours"],
-                     topology_verdict(evidence.get((key, "ncsg"), []))])
+        here = {ev: topology_verdict(evidence.get((key, ev), []))
+                for ev in ("cgal-nef", "kigumi", "ncsg")}
+        rows.append([TOPOLOGY_ROWS.get(key, key), prow["nef"], here["cgal-nef"], prow["ours"],
+                     here["kigumi"], here["ncsg"], _table5_differences(prow, here)])
     return Table(name="barki_table5_comparison",
-                 title="Barki Table 5 — CGAL Nef and the exact method, paper and here",
-                 columns=["Topology", "Nef (paper)", "cgal-nef (here)", "Barki (paper)", "ncsg (here)"],
-                 rows=rows, caption="Barki's own method has no package; ncsg stands beside it.")
+                 title="Barki Table 5 — CGAL Nef and Barki's method, paper and here",
+                 columns=["Topology", "Nef (paper)", "cgal-nef (here)", "Barki (paper)",
+                          "kigumi (here)", "ncsg (here)", "Paper vs here"],
+                 rows=rows,
+                 caption=("kigumi is the public implementation of Barki et al.'s algorithm "
+                          "(enhanced); its row is computed from its runs here. ncsg, the exact "
+                          "evaluator under test, stands beside them."),
+                 notes=["Paper vs here: each cell whose mark here differs from the paper's "
+                        "(cgal-nef against Nef, kigumi against Barki)."])
 
 
 def _table4_published_notes() -> list[str]:

@@ -8,7 +8,8 @@ __all__ = ["EVALUATOR_COLORS", "EVALUATOR_MARKERS", "evaluator_order", "color_of
            "marker_of", "base_evaluator"]
 
 # The registry's evaluators (harness.registry.EVALUATORS), in its column order.
-KNOWN_EVALUATORS = ("ncsg", "manifold3d", "libigl", "libigl-nary", "cgal-nef", "cgal-corefine")
+KNOWN_EVALUATORS = ("ncsg", "manifold3d", "libigl", "libigl-nary", "cgal-nef", "cgal-corefine",
+                    "kigumi", "meshlib", "trueform")
 
 EVALUATOR_COLORS = {
     "ncsg": "#d62728",          # red: the evaluator under test
@@ -17,6 +18,9 @@ EVALUATOR_COLORS = {
     "libigl-nary": "#98df8a",
     "cgal-nef": "#9467bd",
     "cgal-corefine": "#ff7f0e",
+    "kigumi": "#8c564b",
+    "meshlib": "#17becf",
+    "trueform": "#e377c2",
 }
 EVALUATOR_MARKERS = {
     "ncsg": "o",
@@ -25,11 +29,14 @@ EVALUATOR_MARKERS = {
     "libigl-nary": "v",
     "cgal-nef": "D",
     "cgal-corefine": "P",
+    "kigumi": "X",
+    "meshlib": "*",
+    "trueform": "h",
 }
 # For evaluators outside the registry (plug-ins, test doubles): picked by a hash of the name
 # so that a name keeps its colour from one report to the next.
-_SPARE_COLORS = ("#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf", "#393b79", "#637939")
-_SPARE_MARKERS = ("X", "*", "h", "<", ">", "p", "d")
+_SPARE_COLORS = ("#7f7f7f", "#bcbd22", "#393b79", "#637939", "#8c6d31", "#843c39", "#7b4173")
+_SPARE_MARKERS = ("<", ">", "p", "d", "H", "8", "1")
 
 
 def base_evaluator(column: str) -> str:
