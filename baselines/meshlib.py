@@ -116,6 +116,9 @@ class Meshlib(Evaluator):
     def finish(self, computed: tuple[Any, dict]) -> Result:
         mesh, counters = computed
         mn = require(_NUMPY_MODULE, _WHO)
+        # A Boolean's result keeps deleted faces and vertices in its id space (getNumpyFaces
+        # returns them as [0, 0, 0] rows): compact it first.
+        mesh.pack()
         F = np.asarray(mn.getNumpyFaces(mesh.topology), dtype=np.int64).reshape(-1, 3)
         V = np.asarray(mn.getNumpyVerts(mesh), dtype=np.float64).reshape(-1, 3)
         V, F = remove_unreferenced(V, F)

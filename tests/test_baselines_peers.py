@@ -177,6 +177,15 @@ def test_meshlib_folds_an_nary_union_pairwise_with_the_right_volume():
 
 
 @needs_meshlib
+def test_meshlib_output_drops_the_faces_its_boolean_deleted():
+    # Cutting curved operands leaves deleted faces in MeshLib's id space; none may come out.
+    tree = Difference(uv_sphere("s", (0, 0, 0), 1.0), uv_sphere("t", (0.6, 0.1, 0.2), 0.7))
+    res = get_evaluator("meshlib").evaluate(tree)
+    info = inspect_mesh(res.V, res.F)
+    assert info.degenerate_faces == 0 and info.closed and info.oriented and info.manifold
+
+
+@needs_meshlib
 def test_meshlib_rewrites_bounded_complements_and_refuses_unbounded_trees():
     ev = get_evaluator("meshlib")
     res = ev.evaluate(Intersection(A, Complement(B)))     # = A - B
