@@ -16,7 +16,8 @@ from harness.evaluator import Unavailable, Unsupported
 from harness.tree import Difference, Intersection, Node, Primitive, Union, iter_nodes
 
 __all__ = ["require", "package_version", "bounded_tree", "unique_primitives",
-           "remove_unreferenced", "check_bound", "fold_pairwise", "worker_cpus"]
+           "remove_unreferenced", "check_bound", "fold_pairwise", "worker_cpus",
+           "require_attributes"]
 
 
 def require(module: str, who: str) -> ModuleType:
@@ -25,6 +26,16 @@ def require(module: str, who: str) -> ModuleType:
         return importlib.import_module(module)
     except Exception as exc:  # ImportError, or a broken extension module
         raise Unavailable(f"{who}: cannot import {module}: {type(exc).__name__}: {exc}") from exc
+
+
+def require_attributes(module: str, attrs: tuple[str, ...], who: str, dist: str) -> ModuleType:
+    """Import ``module`` and check it has ``attrs`` (the API this evaluator calls), or raise
+    :class:`Unavailable` naming the missing one and the installed version of ``dist``."""
+    mod = require(module, who)
+    for attr in attrs:
+        if not hasattr(mod, attr):
+            raise Unavailable(f"{who}: {dist} {package_version(dist)} has no {module}.{attr}")
+    return mod
 
 
 def package_version(dist: str) -> str:

@@ -20,11 +20,12 @@ from typing import Any
 
 import numpy as np
 
-from harness.evaluator import Capabilities, EvaluationError, Evaluator, Result, Unavailable
+from harness.evaluator import Capabilities, EvaluationError, Evaluator, Result
 from harness.tree import Node, Primitive
 
 from ._tree_ops import (bounded_tree, check_bound, fold_pairwise, package_version,
-                        remove_unreferenced, require, unique_primitives, worker_cpus)
+                        remove_unreferenced, require, require_attributes, unique_primitives,
+                        worker_cpus)
 
 __all__ = ["Meshlib"]
 
@@ -66,8 +67,9 @@ class Meshlib(Evaluator):
     """MeshLib's ``boolean`` folded along the tree, two operands at a time."""
 
     name = "meshlib"
-    # Measured, not assumed: a non-manifold primitive loses faces in MeshLib's builder
-    # (tests/test_baselines_peers.py), so nonmanifold_input is False.
+    # Measured, not assumed (tests/test_baselines_peers.py): with a primitive that has a
+    # non-manifold edge the Boolean fails ("Bad contour on ... faces"), so nonmanifold_input
+    # is False; MeshLib's documentation asks for closed meshes without self-intersections.
     capabilities = Capabilities(nary=False, complement=False, unbounded_input=False,
                                 nonmanifold_input=False, exact=False, threads=False)
     description = ("MeshLib mrmeshpy.boolean, binary (n-ary nodes left-folded); float32 "
@@ -77,11 +79,9 @@ class Meshlib(Evaluator):
         return package_version("meshlib")
 
     def check_available(self) -> None:
-        m = require(_MODULE, _WHO)
-        require(_NUMPY_MODULE, _WHO)
-        for attr in ("boolean", "BooleanOperation", "Mesh"):
-            if not hasattr(m, attr):
-                raise Unavailable(f"{_WHO}: meshlib {self.version()} has no mrmeshpy.{attr}")
+        require_attributes(_MODULE, ("boolean", "BooleanOperation", "Mesh"), _WHO, "meshlib")
+        require_attributes(_NUMPY_MODULE, ("meshFromFacesVerts", "getNumpyFaces",
+                                           "getNumpyVerts"), _WHO, "meshlib")
 
     def prepare(self, tree: Node, threads: int | None = None) -> _Prepared:
         """Rewrite complements away and build one MeshLib mesh per distinct primitive.

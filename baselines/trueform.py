@@ -25,7 +25,7 @@ from harness.evaluator import Capabilities, EvaluationError, Evaluator, Result, 
 from harness.tree import Complement, Difference, Intersection, Node, Primitive, Union
 
 from ._tree_ops import (check_bound, package_version, remove_unreferenced, require,
-                        unique_primitives, worker_cpus)
+                        require_attributes, unique_primitives, worker_cpus)
 
 __all__ = ["Trueform", "expression"]
 
@@ -77,11 +77,11 @@ class Trueform(Evaluator):
         return package_version("trueform")
 
     def check_available(self) -> None:
-        tf = require("trueform", _WHO)
-        for attr in ("CsgGraph", "Mesh", "op"):
-            if not hasattr(tf, attr):
-                raise Unavailable(f"{_WHO}: trueform {self.version()} has no {attr} "
-                                  f"(need trueform >= 0.10)")
+        try:
+            require_attributes("trueform", ("CsgGraph", "Mesh", "op"), _WHO, "trueform")
+        except Unavailable as exc:
+            raise Unavailable(f"{exc}; trueform is an optional extra (non-commercial "
+                              f"licence): `make build TRUEFORM=1` installs it") from exc
 
     def prepare(self, tree: Node, threads: int | None = None) -> _Prepared:
         """One ``tf.Mesh`` per distinct primitive and the expression of the tree."""

@@ -246,6 +246,16 @@ def test_trueform_does_not_read_inside_out_as_unbounded_so_it_does_not_claim_it(
     assert not ev.capabilities.unbounded_input
 
 
+def test_trueform_missing_is_unavailable_and_says_how_to_install_it(monkeypatch):
+    import sys
+
+    from baselines.trueform import Trueform
+
+    monkeypatch.setitem(sys.modules, "trueform", None)   # import fails as if not installed
+    with pytest.raises(Unavailable, match=r"trueform: .*TRUEFORM=1"):
+        Trueform().check_available()
+
+
 # --------------------------------------------------------------------------------- report
 def test_table5_comparison_names_each_cell_where_paper_and_here_differ():
     from harness.report.aggregate import NOT_RUN
