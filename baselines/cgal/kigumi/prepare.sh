@@ -44,12 +44,15 @@ if [[ ! -f "$OUT/deps/usr/include/boost/unordered/unordered_flat_set.hpp" \
       || ! -f "$OUT/deps/usr/include/fast_float/fast_float.h" ]]; then
   rm -rf "$OUT/debs" "$OUT/deps"
   mkdir -p "$OUT/debs" "$OUT/deps"
-  if ! (cd "$OUT/debs" && apt-get download libboost1.81-dev libfast-float-dev >/dev/null 2>&1); then
-    echo "csgbench: apt-get download libboost1.81-dev libfast-float-dev failed (run apt-get update?); the kigumi baseline is not built" >&2
+  download() { (cd "$OUT/debs" && apt-get download libboost1.81-dev libfast-float-dev >/dev/null 2>&1); }
+  # A fresh machine may have no package lists yet: update them once (as root) and retry.
+  if ! download && { [[ "$(id -u)" -ne 0 ]] || ! apt-get update -qq >/dev/null 2>&1 || ! download; }; then
+    echo "csgbench: apt-get download libboost1.81-dev libfast-float-dev failed; the kigumi baseline is not built" >&2
     echo "apt-get download libboost1.81-dev libfast-float-dev failed" > "$OUT/why"
     exit 0
   fi
   for deb in "$OUT"/debs/*.deb; do dpkg-deb -x "$deb" "$OUT/deps"; done
+  rm -rf "$OUT/debs"
 fi
 rm -f "$OUT/why"
 touch "$OUT/ready"
