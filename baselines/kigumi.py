@@ -9,7 +9,8 @@ decision exact over CGAL's Epeck kernel, the result's vertices rounded once to d
 kigumi takes general meshes: open or closed, manifold or not, inside-out (an unbounded
 region), the empty set and the universe; a complement is its operator F (A^c), so unbounded
 trees are evaluated, not rewritten. Degenerate and self-overlapping faces, which its README
-says must not occur, are refused by its own ``Find_defects`` with the count. The thread
+says must not occur, are found by its own ``Find_defects`` and refused with the count
+(:class:`~harness.evaluator.Unsupported`: outside its input domain, not a failure). The thread
 count is kigumi's ``Threading_context`` (default: the CPUs the worker may use).
 """
 from __future__ import annotations
@@ -18,7 +19,8 @@ import functools
 import importlib
 from pathlib import Path
 
-from harness.evaluator import Capabilities, Evaluator, Result, Unavailable
+from harness.evaluator import Capabilities, EvaluationError, Evaluator, Result, Unavailable, \
+    Unsupported
 from harness.tree import Node
 
 from ._cgal_program import Program, flatten, run
@@ -75,8 +77,15 @@ class Kigumi(Evaluator):
         """The one C++ call. Raises EvaluationError naming a refused primitive and its
         defect, or kigumi's own failure (e.g. "input meshes are inconsistently oriented")."""
         prog, threads = prepared
-        fn = functools.partial(_load_module().kigumi_evaluate, threads=threads)
-        return run(fn, prog, _WHO, _CONVERT_PHASES)
+        module = _load_module()
+        fn = functools.partial(module.kigumi_evaluate, threads=threads)
+        try:
+            return run(fn, prog, _WHO, _CONVERT_PHASES)
+        except EvaluationError as exc:
+            # Outside kigumi's documented input domain: refused, not failed (Barki's NO2).
+            if isinstance(exc.__cause__, module.InputRefused):
+                raise Unsupported(str(exc)) from exc
+            raise
 
     def finish(self, computed: dict) -> Result:
         V, F = remove_unreferenced(computed["V"], computed["F"])

@@ -124,10 +124,10 @@ def test_kigumi_takes_a_nonmanifold_primitive():
 
 
 @needs_kigumi
-def test_kigumi_refuses_a_degenerate_face_naming_the_primitive():
+def test_kigumi_refuses_a_degenerate_face_as_unsupported_naming_the_primitive():
     V = np.vstack([A.V, [[0.5, 0.0, 0.0]]])
     F = np.vstack([A.F, [[0, 4, 8]]])            # three collinear points: zero area
-    with pytest.raises(EvaluationError, match=r"primitive 0 'deg'.*degenerate"):
+    with pytest.raises(Unsupported, match=r"primitive 0 'deg'.*1 degenerate.*kigumi requires"):
         get_evaluator("kigumi").evaluate(Union(Primitive("deg", V, F), B))
 
 

@@ -11,7 +11,8 @@
 // the universe stay kigumi's own (Region::full()). Primitives go in as triangle soups over
 // the Epeck kernel, unchanged: open, non-manifold and inside-out meshes are taken as kigumi
 // takes them. What its README says must not occur — degenerate faces and overlapping faces —
-// is found with kigumi's own Find_defects and refused (ValueError naming the primitive).
+// is found with kigumi's own Find_defects and refused (InputRefused, a ValueError naming the
+// primitive).
 //
 // phases: check_s (Find_defects), convert_in_s, boolean_s (builders and extractions),
 // convert_out_s. counters: binary_booleans, complements, partial_intersection_warnings,
@@ -49,6 +50,19 @@ using kigumi::Boolean_operator;
 
 constexpr const char* kWhat = "kigumi requires none (its README: the result is undefined)";
 
+// A primitive outside kigumi's documented input domain: raised in Python as
+// baselines._kigumi.InputRefused (a ValueError), which the evaluator reports as Unsupported
+// (refused, Barki's "NO2"), apart from failures.
+struct InputRefused : std::invalid_argument {
+  using std::invalid_argument::invalid_argument;
+};
+
+[[noreturn]] void refuse(std::size_t index, const std::string& defect) {
+  std::ostringstream s;
+  s << "primitive " << index << ": " << defect << ", " << kWhat;
+  throw InputRefused(s.str());
+}
+
 // Primitive `index` as a kigumi region, after kigumi's own defect check.
 Region to_region(std::size_t index, const MeshIn& in, double* check_s, double* convert_s) {
   Stopwatch sw;
@@ -72,13 +86,13 @@ Region to_region(std::size_t index, const MeshIn& in, double* check_s, double* c
   if (degenerate) {
     std::ostringstream s;
     s << degenerate << " degenerate (zero-area) face" << (degenerate == 1 ? "" : "s");
-    bad_primitive(index, s.str(), kWhat);
+    refuse(index, s.str());
   }
   if (overlapping) {
     std::ostringstream s;
     s << overlapping << " overlapping face" << (overlapping == 1 ? "" : "s")
       << " (the mesh intersects itself)";
-    bad_primitive(index, s.str(), kWhat);
+    refuse(index, s.str());
   }
   return Region{std::move(soup)};
 }
@@ -176,6 +190,7 @@ MeshOut evaluate(const std::vector<MeshIn>& prims, const std::vector<Op>& ops,
 
 NB_MODULE(_kigumi, m) {
   m.doc() = "kigumi (Barki et al. 2015, enhanced) as a csgbench baseline (Epeck kernel)";
+  nb::exception<InputRefused>(m, "InputRefused", PyExc_ValueError);
   m.def("kigumi_version",
         []() { return std::string(CSGBENCH_KIGUMI_VERSION) + " (CGAL " CGAL_VERSION_STR ")"; },
         "The kigumi snapshot and the CGAL version the module was compiled against.");
