@@ -62,7 +62,8 @@ class LibiglNary(Evaluator):
     evaluated per cell."""
 
     name = "libigl-nary"
-    capabilities = Capabilities(nary=True, complement=True, exact=True, threads=False)
+    capabilities = Capabilities(nary=True, complement=True, self_intersecting_input=True,
+                                exact=True, threads=False)
     description = ("libigl mesh arrangement (Zhou et al. 2016) of all primitives at once: "
                    "remesh_self_intersections + extract_cells + per-cell winding numbers; "
                    "exact arrangement, output rounded to double")

@@ -4,8 +4,9 @@ The identity sweeps need real geometry in thousands of cases; at full resolution
 faces) a single CGAL Nef side takes minutes, so the sweeps also draw each model decimated to
 a few thousand faces. A decimated mesh is only used when it is still closed, consistently
 oriented and free of self-intersections (decided exactly by ncsg's validation), so it stays
-inside the class of inputs the laws are about. Results are cached on disk (``cache_dir``),
-keyed by the source file's content and the target, because a sweep's batch workers are
+inside the class of inputs the laws are about (the ``self_intersecting`` identity family asks
+for ``self_intersections_ok=True``: closed and oriented is enough there). Results are cached
+on disk (``cache_dir``), keyed by the source file's content and the target, because a sweep's batch workers are
 separate processes and decimating the horse takes seconds.
 """
 from __future__ import annotations
@@ -25,7 +26,8 @@ class DecimationError(ValueError):
     """The decimated mesh is not a valid operand (open, misoriented, self-intersecting)."""
 
 
-def decimate(V: np.ndarray, F: np.ndarray, target_faces: int) -> tuple[np.ndarray, np.ndarray]:
+def decimate(V: np.ndarray, F: np.ndarray, target_faces: int,
+             self_intersections_ok: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """``(V, F)`` decimated to about ``target_faces`` triangles, topology preserved.
 
     Parameters
@@ -33,6 +35,7 @@ def decimate(V: np.ndarray, F: np.ndarray, target_faces: int) -> tuple[np.ndarra
     V : (#V, 3) float array
     F : (#F, 3) int array
     target_faces : int
+    self_intersections_ok : accept a result that intersects itself (still closed, oriented)
 
     Raises
     ------
@@ -53,22 +56,24 @@ def decimate(V: np.ndarray, F: np.ndarray, target_faces: int) -> tuple[np.ndarra
     m = ms.current_mesh()
     V2 = np.ascontiguousarray(m.vertex_matrix(), dtype=np.float64)
     F2 = np.ascontiguousarray(m.face_matrix(), dtype=np.int64)
-    check_operand(V2, F2)
+    check_operand(V2, F2, self_intersections_ok)
     return V2, F2
 
 
-def check_operand(V: np.ndarray, F: np.ndarray) -> None:
+def check_operand(V: np.ndarray, F: np.ndarray, self_intersections_ok: bool = False) -> None:
     """Raise :class:`DecimationError` unless the mesh is closed, oriented and (if ncsg is
-    built) free of self-intersections."""
+    built, unless ``self_intersections_ok``) free of self-intersections."""
     from harness.mesh import inspect_mesh
     rep = inspect_mesh(V, F)
     if not (rep.closed and rep.oriented):
         raise DecimationError(f"decimated mesh not closed and oriented "
                               f"({rep.boundary_edges} boundary edges)")
+    if self_intersections_ok:
+        return
     try:  # exact self-intersection test; skipped when ncsg is not built
         from evaluator.adapter import Ncsg
         from harness.tree import Primitive
-        ev = Ncsg()
+        ev = Ncsg(strict=True)  # (refuses self-intersections)
         ev.check_available()
     except Exception:  # noqa: BLE001 - no exact checker here: trust closed and oriented
         return
@@ -79,8 +84,10 @@ def check_operand(V: np.ndarray, F: np.ndarray) -> None:
 
 
 def decimated_model(path: str | os.PathLike, target_faces: int,
-                    cache_dir: str | os.PathLike | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """The model file at ``path`` decimated to ``target_faces`` (cached in ``cache_dir``).
+                    cache_dir: str | os.PathLike | None = None,
+                    self_intersections_ok: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """The model file at ``path`` decimated to ``target_faces`` (cached in ``cache_dir``,
+    separately for the two checks).
 
     A failed check is cached too (as the error text), so it is not retried by every worker.
     """
@@ -90,7 +97,8 @@ def decimated_model(path: str | os.PathLike, target_faces: int,
     if cache_dir is not None:
         st = path.stat()  # (the file's identity without reading it: name, size, mtime)
         key = hashlib.sha1(f"{path.resolve()}:{st.st_size}:{st.st_mtime_ns}".encode()).hexdigest()[:16]
-        cached = Path(cache_dir) / f"{path.stem}.{key}.{int(target_faces)}.npz"
+        check = ".si" if self_intersections_ok else ""
+        cached = Path(cache_dir) / f"{path.stem}.{key}.{int(target_faces)}{check}.npz"
         if cached.exists():
             try:
                 with np.load(cached) as z:
@@ -104,7 +112,7 @@ def decimated_model(path: str | os.PathLike, target_faces: int,
                 return V, F
     V, F = read_mesh_file(path)
     try:
-        out = decimate(V, F, target_faces)
+        out = decimate(V, F, target_faces, self_intersections_ok)
     except DecimationError as exc:
         _save(cached, error=np.array(str(exc)))
         raise

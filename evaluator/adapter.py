@@ -22,7 +22,7 @@ import numpy as np
 from harness.evaluator import (Capabilities, EvaluationError, Evaluator, Result, Unavailable)
 from harness.tree import Complement, Difference, Intersection, Node, Primitive, Union
 
-__all__ = ["Ncsg", "flatten", "OP_PUSH", "OP_UNION", "OP_INTERSECTION", "OP_DIFFERENCE",
+__all__ = ["Ncsg", "NcsgStrict", "flatten", "OP_PUSH", "OP_UNION", "OP_INTERSECTION", "OP_DIFFERENCE",
            "OP_COMPLEMENT"]
 
 OP_PUSH, OP_UNION, OP_INTERSECTION, OP_DIFFERENCE, OP_COMPLEMENT = 0, 1, 2, 3, 4
@@ -111,15 +111,20 @@ class Ncsg(Evaluator):
     """Exact non-incremental CSG evaluation of the whole tree (Sheng et al. 2018).
 
     ``validate=False`` skips the self-intersection check (the cheap input checks always run).
+    A self-intersecting primitive denotes the set where its winding number is at least 1
+    (at least 0 when inside-out; evaluator/README.md "Winding numbers"); ``strict=True``
+    refuses it instead (the registry name ``ncsg-strict``).
     """
     name = "ncsg"
     capabilities = Capabilities(nary=True, complement=True, unbounded_input=True,
-                                nonmanifold_input=True, exact=True, threads=True)
+                                nonmanifold_input=True, self_intersecting_input=True,
+                                exact=True, threads=True)
     description = ("ours: adaptive octree, exact implicit-point intersections, exact "
                    "constrained tessellation, two-level grouping with flood fill and rays")
 
-    def __init__(self, validate: bool = True) -> None:
+    def __init__(self, validate: bool = True, strict: bool = False) -> None:
         self.validate = validate
+        self.strict = strict
 
     def version(self) -> str:
         return str(_module().version())
@@ -136,7 +141,8 @@ class Ncsg(Evaluator):
         m = _module()
         try:
             return m.evaluate(prepared.V, prepared.F, prepared.names, prepared.ops,
-                              validate=self.validate, threads=prepared.threads)
+                              validate=self.validate, threads=prepared.threads,
+                              strict=self.strict)
         except ValueError:
             raise
         except RuntimeError as exc:
@@ -146,3 +152,14 @@ class Ncsg(Evaluator):
         return Result(V=computed["V"], F=computed["F"], unbounded=bool(computed["unbounded"]),
                       phases=dict(computed["phases"]), counters=dict(computed["counters"]),
                       threads=int(computed["threads"]))
+
+
+class NcsgStrict(Ncsg):
+    """ncsg refusing self-intersecting primitives (``strict=True``): the behaviour before
+    winding numbers, kept for inputs that must be clean. The name records the option."""
+    name = "ncsg-strict"
+    capabilities = Capabilities(nary=True, complement=True, unbounded_input=True,
+                                nonmanifold_input=True, exact=True, threads=True)
+
+    def __init__(self, validate: bool = True) -> None:
+        super().__init__(validate=validate, strict=True)

@@ -42,6 +42,7 @@ class Capabilities:
     complement : complement nodes and unbounded results are supported.
     unbounded_input : an inside-out closed primitive is accepted as the unbounded set it denotes.
     nonmanifold_input : primitives with non-manifold edges or vertices are accepted.
+    self_intersecting_input : a closed primitive that overlaps itself or covers space more than once is accepted as the solid where its winding number is positive.
     exact : every decision is exact for double input (output vertices may be rounded once).
     threads : the number of threads can be set (others run as the library decides;
         the harness still limits the CPUs of the worker process).
@@ -50,6 +51,7 @@ class Capabilities:
     complement: bool = False
     unbounded_input: bool = False
     nonmanifold_input: bool = False
+    self_intersecting_input: bool = False
     exact: bool = False
     threads: bool = False
 

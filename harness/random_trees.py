@@ -3,7 +3,11 @@
 Each seed gives one tree of 2 to 10 primitives (spheres, boxes, cylinders, tori at a few
 resolutions, and clean real models when the models folder has them) under random rigid
 transforms and scales, joined by random operators (n-ary union and intersection,
-difference, complement). The evaluator under test and the oracle (default ``cgal-nef``)
+difference, complement). ``--self-intersecting P`` makes each leaf, with probability P, a
+closed mesh that intersects itself (a squeezed torus, a tube along a self-crossing or doubled
+curve, two or three overlapping shapes in one mesh: ``cases.self_intersecting``), whose solid
+is where its winding number is positive; use an oracle that takes them (``libigl-nary``).
+The evaluator under test and the oracle (default ``cgal-nef``)
 evaluate it; the verdict is ``agree`` when both succeed with the same unbounded flag, both
 outputs closed and oriented, and relative volume difference and Hausdorff distance (to the
 bounding-box diagonal) within ``tol``. A disagreement saves the tree and both results under
@@ -36,9 +40,36 @@ def _random_rotation(rng: np.random.Generator) -> np.ndarray:
                      [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
 
 
-def _leaf(rng: np.random.Generator, name: str, use_models: bool):
+_SELF_SHAPES = ("squeezed_torus", "figure_eight", "double_loop", "overlapping")
+
+
+def _self_intersecting_mesh(rng: np.random.Generator) -> tuple[str, np.ndarray, np.ndarray]:
+    from cases import self_intersecting as si
+    from cases import shapes
+    kind = _SELF_SHAPES[rng.integers(len(_SELF_SHAPES))]
+    res = int(rng.choice([8, 12, 16]))
+    if kind == "squeezed_torus":
+        V, F = si.squeezed_torus(0.8, rng.uniform(0.1, 0.2), rng.uniform(0.25, 0.35), 2 * res, 6)
+    elif kind == "figure_eight":
+        V, F = si.tube(si.figure_eight(3 * res, 0.8), rng.uniform(0.12, 0.2), 6)
+    elif kind == "double_loop":
+        V, F = si.tube(si.double_loop(4 * res, 0.6, 0.1), rng.uniform(0.1, 0.16), 6)
+    else:
+        parts = []
+        for _ in range(int(rng.integers(2, 4))):
+            Vi, Fi = shapes.uv_sphere((0, 0, 0), rng.uniform(0.35, 0.55), res, max(res // 2, 4))
+            parts.append(((Vi @ _random_rotation(rng).T) + rng.uniform(-0.3, 0.3, 3), Fi))
+        V, F = si.overlapping_components(parts)
+    return kind, V, F
+
+
+def _leaf(rng: np.random.Generator, name: str, use_models: bool, self_intersecting: float = 0.0):
     from cases import shapes
     from harness.tree import Primitive
+    if self_intersecting > 0 and rng.random() < self_intersecting:
+        kind, V, F = _self_intersecting_mesh(rng)
+        R = _random_rotation(rng)
+        return Primitive(f"{kind}{name}", (V @ R.T) * rng.uniform(0.8, 1.2) + rng.uniform(-0.5, 0.5, 3), F)
     kinds = _SHAPES + (("model",) if use_models else ())
     kind = kinds[rng.integers(len(kinds))]
     res = int(rng.choice([8, 12, 16]))
@@ -65,12 +96,14 @@ def _leaf(rng: np.random.Generator, name: str, use_models: bool):
     return Primitive(f"{kind}{name}", (V @ R.T) * s + t, F)
 
 
-def random_tree(seed: int, min_leaves: int = 2, max_leaves: int = 10, use_models: bool = True):
-    """The tree of one seed (deterministic)."""
+def random_tree(seed: int, min_leaves: int = 2, max_leaves: int = 10, use_models: bool = True,
+                self_intersecting: float = 0.0):
+    """The tree of one seed (deterministic); ``self_intersecting``: the probability of a
+    self-intersecting leaf (0: the trees of earlier versions, seed for seed)."""
     from harness.tree import Complement, Difference, Intersection, Union
     rng = np.random.default_rng(seed)
     n = int(rng.integers(min_leaves, max_leaves + 1))
-    nodes = [_leaf(rng, str(i), use_models) for i in range(n)]
+    nodes = [_leaf(rng, str(i), use_models, self_intersecting) for i in range(n)]
     while len(nodes) > 1:
         k = int(min(len(nodes), rng.integers(2, 4)))
         idx = sorted(rng.choice(len(nodes), size=k, replace=False), reverse=True)
@@ -114,12 +147,15 @@ def _compare(res, ref, tol: float) -> tuple[str, str, dict]:
 
 
 def check_trees(seeds: list[int], evaluator: str, oracle: str, tol: float,
-                use_models: bool, failures_dir: str | None) -> list[dict]:
+                use_models: bool, failures_dir: str | None,
+                self_intersecting: float = 0.0) -> list[dict]:
     """Check several seeds in this process (run inside a worker). One dict per seed."""
     out = []
     for seed in seeds:
-        tree = random_tree(seed, use_models=use_models)
+        tree = random_tree(seed, use_models=use_models, self_intersecting=self_intersecting)
         rec = {"seed": seed, "evaluator": evaluator, "oracle": oracle}
+        if self_intersecting:
+            rec["self_intersecting"] = self_intersecting
         from harness.tree import format_tree, primitives
         rec["tree"] = format_tree(tree)
         rec["n_primitives"] = len(primitives(tree))
@@ -138,12 +174,14 @@ def check_trees(seeds: list[int], evaluator: str, oracle: str, tol: float,
             verdict, reason, info = _compare(res, ref, tol)
             rec.update(verdict=verdict, reason=reason, **info)
         if rec["verdict"] != "agree" and failures_dir:
-            _save_failure(Path(failures_dir), seed, evaluator, oracle, tree, res, ref, rec)
+            _save_failure(Path(failures_dir), seed, evaluator, oracle, tree, res, ref, rec,
+                          self_intersecting)
         out.append(rec)
     return out
 
 
-def _save_failure(root: Path, seed, evaluator, oracle, tree, res, ref, rec) -> None:
+def _save_failure(root: Path, seed, evaluator, oracle, tree, res, ref, rec,
+                  self_intersecting: float = 0.0) -> None:
     from harness.treeio import save_mesh, save_tree
     d = root / f"random-{seed}-{evaluator}"
     d.mkdir(parents=True, exist_ok=True)
@@ -156,14 +194,16 @@ def _save_failure(root: Path, seed, evaluator, oracle, tree, res, ref, rec) -> N
             if len(r.F):
                 trimesh.Trimesh(r.V, r.F, process=False).export(d / f"{tag}.obj")
     cmd = (f"csgbench random-trees --seed {seed} --count 1 --evaluator {evaluator} "
-           f"--oracle {oracle} --out {d / 'rerun.jsonl'}")
+           f"--oracle {oracle} --out {d / 'rerun.jsonl'}"
+           + (f" --self-intersecting {self_intersecting}" if self_intersecting else ""))
     (d / "command.txt").write_text(cmd + "\n")
     (d / "record.json").write_text(json.dumps(rec, indent=1, default=str))
 
 
 def run_random_trees(count: int, seed: int, evaluator: str, oracle: str, out: Path,
                      tol: float = 1e-9, jobs: int = 1, batch: int = 20, timeout_s: float = 600,
-                     use_models: bool = True, resume: bool = False, progress: bool = True) -> dict:
+                     use_models: bool = True, resume: bool = False, progress: bool = True,
+                     self_intersecting: float = 0.0) -> dict:
     from concurrent.futures import ThreadPoolExecutor, as_completed
     from harness.isolation import run_isolated
     from harness.machine import git_commit, library_versions, machine_info
@@ -193,7 +233,7 @@ def run_random_trees(count: int, seed: int, evaluator: str, oracle: str, out: Pa
 
     def run_batch(chunk: list[int]) -> None:
         kw = dict(evaluator=evaluator, oracle=oracle, tol=tol, use_models=use_models,
-                  failures_dir=str(failures))
+                  failures_dir=str(failures), self_intersecting=self_intersecting)
         o = run_isolated("harness.random_trees:check_trees", dict(seeds=chunk, **kw),
                          timeout_s=timeout_s * len(chunk))
         if o.status == "ok":
@@ -227,6 +267,9 @@ def add_parser(sub) -> None:
     p.add_argument("--batch", type=int, default=20, help="trees per worker process")
     p.add_argument("--timeout", type=float, default=600, help="seconds per tree")
     p.add_argument("--no-models", action="store_true", help="generated shapes only")
+    p.add_argument("--self-intersecting", type=float, default=0.0, metavar="P",
+                   help="probability of a self-intersecting leaf (winding-number solid; "
+                        "use --oracle libigl-nary)")
     p.add_argument("--resume", action="store_true")
     p.add_argument("--no-progress", action="store_true")
     p.add_argument("--out", type=Path, default=Path("results/random_trees.jsonl"))
@@ -237,7 +280,8 @@ def _cmd(args) -> int:
     counts = run_random_trees(args.count, args.seed, args.evaluator, args.oracle, args.out,
                               tol=args.tol, jobs=args.jobs, batch=args.batch,
                               timeout_s=args.timeout, use_models=not args.no_models,
-                              resume=args.resume, progress=not args.no_progress)
+                              resume=args.resume, progress=not args.no_progress,
+                              self_intersecting=args.self_intersecting)
     total = sum(counts.values())
     print(f"{args.evaluator} vs {args.oracle}, seeds {args.seed}..{args.seed + args.count - 1}: "
           + ", ".join(f"{v} {k}" for k, v in sorted(counts.items())) + f" (of {total} new)")

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 from .evaluator import Evaluator, Unavailable
 
-__all__ = ["EVALUATORS", "get_evaluator", "evaluator_names", "EvaluatorInfo", "describe"]
+__all__ = ["EVALUATORS", "VARIANTS", "get_evaluator", "evaluator_names", "EvaluatorInfo", "describe"]
 
 # Order matters: it is the order of columns in tables, and the reference preference follows
 # harness.reference.REFERENCE_ORDER.
@@ -22,6 +22,12 @@ EVALUATORS: dict[str, str] = {
     "libigl-nary": "baselines.libigl_nary:LibiglNary",
     "cgal-nef": "baselines.cgal_nef:CgalNef",
     "cgal-corefine": "baselines.cgal_corefine:CgalCorefine",
+}
+
+# Variants of a registered evaluator with an option set (named by the record's evaluator
+# field): accepted by name, but not columns of their own and not part of "all".
+VARIANTS: dict[str, str] = {
+    "ncsg-strict": "evaluator.adapter:NcsgStrict",  # refuses self-intersecting primitives
 }
 
 
@@ -42,7 +48,7 @@ def get_evaluator(name: str) -> Evaluator:
     Raises KeyError for an unknown name; :class:`Unavailable` when its module cannot be
     imported (the library itself is checked by ``check_available``).
     """
-    path = EVALUATORS.get(name, name)
+    path = EVALUATORS.get(name) or VARIANTS.get(name, name)
     try:
         cls = _load(path)
     except KeyError:

@@ -388,7 +388,7 @@ def test_bad_input_messages(ev):
     # two overlapping spheres in one mesh: self-intersecting
     V2 = np.vstack([V, V + 0.3])
     F2 = np.vstack([F, F + len(V)])
-    msg = _err(ev, Intersection(A, Primitive("cow", V2, F2)))
+    msg = _err(Ncsg(strict=True), Intersection(A, Primitive("cow", V2, F2)))
     assert "primitive 1 'cow'" in msg and "self-intersecting" in msg
     # the check can be switched off (then a self-intersecting input is the caller's problem)
     Ncsg(validate=False).evaluate(Union(A, B))

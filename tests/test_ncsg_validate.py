@@ -38,8 +38,9 @@ def big_box():
 
 
 def run(mesh):
+    # strict: these tests are about the exact self-intersection test itself
     V, F = mesh
-    return Ncsg().evaluate(Difference(big_box(), Primitive("m", V, F)))
+    return Ncsg(strict=True).evaluate(Difference(big_box(), Primitive("m", V, F)))
 
 
 def test_touching_boxes_apart_is_valid():

@@ -1,6 +1,7 @@
 #include "classify.hpp"
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <deque>
 #include <functional>
@@ -49,19 +50,30 @@ struct Ctx {
 
 enum ShootResult { kShootOk, kShootBadOrigin };
 
-// Coplanar contacts (general path): the origin lies on a face of P with corners `face`; a
-// primitive Q with a coplanar triangle containing the origin is reported in `cop` with
-// whether that triangle has the same orientation as the face, instead of a bad origin.
+// The general path: the origin lies on face `face` (global id) of P with corners `corners`.
+// Every primitive Q is reported with its winding number at the origin along the ray (the
+// signed count of crossings, faces containing the origin left out) and, when triangles of Q
+// coplanar with the face contain the origin (coplanar contacts, P's own face included when
+// P itself is ray-tested), their net orientation relative to the face (+1 per triangle of the
+// same orientation, -1 per opposite one) and the smallest of their ids. q_side: the side of
+// the face's plane the ray leaves to (+1 front, -1 behind).
+struct CopHit {
+  int32_t prim, wind, net, min_tri;
+  bool on;
+};
 struct CopQuery {
-  const int32_t* face = nullptr;
-  std::vector<std::pair<int32_t, bool>> cop;
+  const int32_t* corners = nullptr;
+  int32_t face = -1;
+  bool self = false;  // ray-test P's own surface too (its winding number is needed)
+  int q_side = 0;
+  std::vector<CopHit> hits;
 };
 
 ShootResult shoot(const Ctx& c, int32_t P, LoosePoint& o, const MakeExact& mk,
                   std::vector<int32_t>& S, ClassifyStats& st, CopQuery* cq = nullptr) {
   const Soup& soup = *c.in.soup;
   S.clear();
-  if (cq) cq->cop.clear();
+  if (cq) cq->hits.clear();
   Box ob;
   if (!quotient_box(o.iv, ob)) {
     if (!o.has_exact) mk(o);
@@ -79,6 +91,7 @@ ShootResult shoot(const Ctx& c, int32_t P, LoosePoint& o, const MakeExact& mk,
     int32_t Q = nb_list[i];
     if (soup.prim_box[Q].overlaps(ob)) cand.push_back(Q);
   }
+  if (cq && cq->self) cand.push_back(P);
   if (cand.empty()) return kShootOk;
   double oa[3];
   for (int k = 0; k < 3; ++k) oa[k] = 0.5 * (ob.lo[k] + ob.hi[k]);
@@ -88,9 +101,20 @@ ShootResult shoot(const Ctx& c, int32_t P, LoosePoint& o, const MakeExact& mk,
     for (int k = 0; k < 3; ++k) q[k] = oa[k] + c.reach * d[k];
     bool retry = false, bad = false;
     S.clear();
-    if (cq) cq->cop.clear();
+    if (cq) {
+      cq->hits.clear();
+      const int32_t* f = cq->corners;
+      cq->q_side = orient3d(soup.vp(f[0]), soup.vp(f[1]), soup.vp(f[2]), q);
+      if (cq->q_side == 0) {  // the ray lies in the face's plane
+        ++st.ray_retries;
+        continue;
+      }
+    }
     for (int32_t Q : cand) {
-      int parity = 0, on = -1;
+      // parity: the ordinary path's labels; wind, net, min_tri: the general path's
+      int parity = 0, wind = 0, net = 0;
+      int32_t min_tri = INT32_MAX;
+      bool on = false;
       (*c.in.bvhs)[Q].query_segment(oa, q, c.slack, [&](int32_t t) {
         if (retry || bad) return;
         const int32_t* v = soup.tv(t);
@@ -103,12 +127,15 @@ ShootResult shoot(const Ctx& c, int32_t P, LoosePoint& o, const MakeExact& mk,
           int e1 = orient2d_loose(k, a, b, o, mk) * s, e2 = orient2d_loose(k, b, cc, o, mk) * s,
               e3 = orient2d_loose(k, cc, a, o, mk) * s;
           if (e1 >= 0 && e2 >= 0 && e3 >= 0) {  // the origin is on Q's surface
-            const int32_t* f = cq ? cq->face : nullptr;
-            if (f && orient3d(a, b, cc, soup.vp(f[0])) == 0 && orient3d(a, b, cc, soup.vp(f[1])) == 0 &&
-                orient3d(a, b, cc, soup.vp(f[2])) == 0) {
-              int same = orient2d_axis(k, soup.vp(f[0]), soup.vp(f[1]), soup.vp(f[2])) * s > 0;
-              if (on >= 0 && on != same) bad = true;
-              on = same;
+            const int32_t* f = cq ? cq->corners : nullptr;
+            // (on the boundary of a coplanar triangle the origin would be counted on both
+            // triangles of an edge: another sample point is taken)
+            if (f && e1 > 0 && e2 > 0 && e3 > 0 && orient3d(a, b, cc, soup.vp(f[0])) == 0 &&
+                orient3d(a, b, cc, soup.vp(f[1])) == 0 && orient3d(a, b, cc, soup.vp(f[2])) == 0) {
+              bool same = orient2d_axis(k, soup.vp(f[0]), soup.vp(f[1]), soup.vp(f[2])) * s > 0;
+              net += same ? 1 : -1;
+              min_tri = std::min(min_tri, t);
+              on = true;
             } else {
               bad = true;
             }
@@ -126,6 +153,7 @@ ShootResult shoot(const Ctx& c, int32_t P, LoosePoint& o, const MakeExact& mk,
             e3 = orient3d_loose(o, q, cc, a, mk);
         if ((e1 > 0 && e2 > 0 && e3 > 0) || (e1 < 0 && e2 < 0 && e3 < 0)) {
           parity ^= 1;
+          wind -= so;  // leaving from behind the face (its inside): +1
           return;
         }
         bool pos = e1 > 0 || e2 > 0 || e3 > 0, neg = e1 < 0 || e2 < 0 || e3 < 0;
@@ -134,8 +162,11 @@ ShootResult shoot(const Ctx& c, int32_t P, LoosePoint& o, const MakeExact& mk,
       });
       if (bad) return kShootBadOrigin;
       if (retry) break;
-      if (on >= 0) cq->cop.push_back({Q, on == 1});
-      else if (parity) S.push_back(Q);
+      if (cq) {
+        if (on || wind != 0) cq->hits.push_back({Q, wind, net, min_tri, on});
+      } else if (parity) {
+        S.push_back(Q);
+      }
     }
     if (!retry) {
       ++st.rays;
@@ -286,7 +317,9 @@ class PrimClassifier {
         LoosePoint o;
         MakeExact mk;
         origin(x, o, mk);
-        cq.face = soup_.tv(tb_ + (x < nf_ ? x : face_of_atom(x)));
+        cq.face = tb_ + (x < nf_ ? x : face_of_atom(x));
+        cq.corners = soup_.tv(cq.face);
+        cq.self = in_.winding && (*in_.winding)[P_];
         ok = shoot(c_, P_, o, mk, S, st_, &cq) == kShootOk;
       }
       if (!ok) {
@@ -296,7 +329,7 @@ class PrimClassifier {
         throw UnsupportedError(s.str());
       }
       ++st_.intra_groups;
-      int8_t d = decide_general(S, cq.cop);
+      int8_t d = decide_general(cq);
       for (int32_t x : comp) dec[x] = d;
     }
     for (int32_t i = 0; i < nf_; ++i) {
@@ -316,22 +349,40 @@ class PrimClassifier {
     int32_t atom, parent, q;
   };
 
-  int8_t decide_general(const std::vector<int32_t>& S, const std::vector<std::pair<int32_t, bool>>& cop) {
-    if (cop.empty()) return decide(S.data(), static_cast<int>(S.size()));
-    std::vector<int32_t> fr = S, bh = S;
-    for (auto [q, same] : cop) {
-      bool io = soup_.inside_out[q];
-      // Q's set lies behind its faces: with the same orientation it is outside in front
-      if (!same != io) fr.push_back(q);
-      if (same != io) bh.push_back(q);
+  // Winding numbers (README "Winding numbers"): primitive Q's set is where its winding number
+  // is at least t_Q (1, or 0 for an inside-out primitive: the complement of the flipped
+  // mesh's set). On either side of the atom Q's winding number is the ray's count, or that
+  // count changed by the net orientation of Q's coplanar triangles there (crossing a
+  // triangle from its front to its back adds 1). A primitive not ray-tested against itself
+  // (no self-intersections) is outside in front of its faces and inside behind them.
+  int8_t decide_general(const CopQuery& cq) const {
+    std::vector<int32_t> fr, bh;
+    bool self_front = false, self_behind = true;
+    int32_t min_tri = cq.face;
+    for (const CopHit& h : cq.hits) {
+      int wf = h.wind, wb = h.wind;
+      if (cq.q_side > 0) wb += h.net;
+      else wf -= h.net;
+      const bool io = soup_.inside_out[h.prim];
+      const int t = io ? 0 : 1;
+      const bool mf = wf >= t, mb = wb >= t;
+      if (h.on) min_tri = std::min(min_tri, h.min_tri);
+      if (h.prim == P_) {
+        self_front = mf;
+        self_behind = mb;
+        continue;
+      }
+      if (mf != io) fr.push_back(h.prim);  // (labels differing from far)
+      if (mb != io) bh.push_back(h.prim);
     }
     std::sort(fr.begin(), fr.end());
     std::sort(bh.begin(), bh.end());
-    bool front = in_.tree->eval(fr.data(), static_cast<int>(fr.size()), P_, false);
-    bool behind = in_.tree->eval(bh.data(), static_cast<int>(bh.size()), P_, true);
+    bool front = in_.tree->eval(fr.data(), static_cast<int>(fr.size()), P_, self_front);
+    bool behind = in_.tree->eval(bh.data(), static_cast<int>(bh.size()), P_, self_behind);
     if (front == behind) return kDiscard;
-    for (auto [q, same] : cop)
-      if (q < P_) return kDiscard;  // the coincident copy of the lowest primitive is kept
+    // coincident atoms (coplanar triangles containing the origin, of any primitive) have the
+    // same two sides, so the same decision: only the one on the lowest triangle is kept
+    if (min_tri < cq.face) return kDiscard;
     return behind ? kKeep : kFlip;
   }
   const Ctx& c_;

@@ -32,6 +32,8 @@ struct ClassifyInput {
   const std::vector<int32_t>* tess_of;    // per triangle: index into tess, or -1
   const std::vector<FaceTess>* tess;
   const std::vector<uint8_t>* dead;       // per triangle: discarded whole (trim.hpp), not flooded
+  // general path, per primitive: classified by its own winding number (it self-intersects)
+  const std::vector<uint8_t>* winding = nullptr;
 };
 
 struct ClassifyOutput {

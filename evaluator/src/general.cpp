@@ -89,7 +89,8 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
                       const std::vector<std::pair<int32_t, int32_t>>& pairs,
                       const std::vector<uint8_t>& active, const std::vector<int32_t>& nb_begin,
                       const std::vector<int32_t>& nb_list, int threads, std::vector<double>& V,
-                      std::vector<int64_t>& F, GeneralStats& st) {
+                      std::vector<int64_t>& F, GeneralStats& st,
+                      const std::vector<uint8_t>* winding) {
   const int32_t nt = soup.n_tris();
   PointTable pts(&soup);
 
@@ -269,7 +270,8 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
 
   // 5. classification
   std::vector<uint8_t> dead(nt, 0);
-  ClassifyInput cin{&soup, &pts, &tree, &bvhs, &active, &nb_begin, &nb_list, &tess_of, &tess, &dead};
+  ClassifyInput cin{&soup, &pts, &tree, &bvhs, &active, &nb_begin, &nb_list, &tess_of, &tess, &dead,
+                    winding};
   ClassifyOutput cls;
   ClassifyStats cst;
   classify_general(cin, cls, cst, threads);

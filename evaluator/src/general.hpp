@@ -16,6 +16,9 @@
 //    allowed), classification by classify_general, output with coincident copies once,
 //    pseudo-intersections dropped (prune_faces) and T-junctions split exactly (a point lying
 //    inside an output edge splits it).
+//  * Winding numbers: primitives flagged in `winding` (self-intersecting; their own face
+//    pairs are among `pairs`) are ray-tested against themselves too, and every label is a
+//    winding number compared with the primitive's threshold (classify.cpp).
 #pragma once
 
 #include <cstdint>
@@ -46,6 +49,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
                       const std::vector<std::pair<int32_t, int32_t>>& pairs,
                       const std::vector<uint8_t>& active, const std::vector<int32_t>& nb_begin,
                       const std::vector<int32_t>& nb_list, int threads, std::vector<double>& V,
-                      std::vector<int64_t>& F, GeneralStats& st);
+                      std::vector<int64_t>& F, GeneralStats& st,
+                      const std::vector<uint8_t>* winding = nullptr);
 
 }  // namespace ncsg

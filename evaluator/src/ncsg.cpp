@@ -151,11 +151,16 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   std::vector<Bvh> bvhs;
   build_bvhs(soup, bvhs, threads);
   vlap("bvh");
-  if (opt.validate) check_self_intersections(soup, bvhs, threads);
+  // self-intersecting primitives (strict: refused) are evaluated by their winding numbers
+  SelfIntersections selfx;
+  if (opt.validate) find_self_intersections(soup, bvhs, threads, opt.strict, selfx);
+  const bool winding = selfx.any();
   vlap("self_intersection");
   EquivalentMap eqm;  // equivalent / complementary operands (equivalent.cpp)
   std::vector<std::pair<int32_t, int64_t>> eq_ops;
-  bool eq = merge_equivalent(prims, ops, soup, bvhs, threads, eqm, eq_ops);
+  // (the equivalence test needs surfaces whose coplanar triangles do not overlap; with
+  // self-intersections the general path resolves coincident faces instead)
+  bool eq = !winding && merge_equivalent(prims, ops, soup, bvhs, threads, eqm, eq_ops);
   vlap("equivalent");
   CsgTree tree;
   tree.build(eq ? eq_ops : ops, soup.n_prims, soup.inside_out);
@@ -176,12 +181,16 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   std::vector<int32_t> nb_begin, nb_list;
   std::vector<uint8_t> active;
   primitive_overlaps(soup, nb_begin, nb_list, active);
+  for (int p = 0; p < soup.n_prims && winding; ++p)
+    if (selfx.prim[p]) active[p] = 1;  // classified even when it meets no other primitive
   OctreeStats ost;
   std::vector<uint8_t> dead;
   TrimStats tst;
   int64_t all_pairs = 0;
   std::vector<std::pair<int32_t, int32_t>> pairs;
-  if (opt.octree) {
+  if (winding) {
+    // straight to the general path below: nothing of the ordinary pipeline is needed
+  } else if (opt.octree) {
     pairs = octree_candidate_pairs(soup, active, ost, threads);
     all_pairs = static_cast<int64_t>(pairs.size());
     R.phases.push_back({"octree", clk.lap()});
@@ -204,7 +213,9 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
 
   // The ordinary pipeline (general position, with the contacts tritri.cpp handles); a
   // configuration it does not handle (UnsupportedError) is evaluated again by the general
-  // path (general.hpp), from the untrimmed candidate pairs.
+  // path (general.hpp), from the untrimmed candidate pairs. Self-intersecting primitives go
+  // to the general path directly, their own intersecting face pairs added and every label a
+  // winding number (clean inputs never take this branch: no cost to them).
   PointTable pts(&soup);
   Intersections isx;
   IntersectStats ist;
@@ -215,36 +226,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   OutputStats os;
   GeneralStats gst;
   std::string general_reason;
-  try {
-    // intersect
-    compute_intersections(soup, pairs, pts, isx, ist, threads, &dead);
-    pairs.clear();
-    pairs.shrink_to_fit();
-    R.phases.push_back({"intersection", clk.lap()});
-    note_exact("intersection");
-
-    // tessellate
-    tessellate_intersected(soup, pts, isx, dead, tess_of, tess, threads);
-    isx = Intersections();  // (not needed later: lower peak memory)
-    for (auto& t : tess) subtris += static_cast<int64_t>(t.tris.size());
-    R.phases.push_back({"tessellate", clk.lap()});
-    note_exact("tessellate");
-
-    // classify
-    ClassifyInput cin{&soup, &pts, &tree, &bvhs, &active, &nb_begin, &nb_list, &tess_of, &tess, &dead};
-    ClassifyOutput cls;
-    classify(cin, cls, cst, threads);
-    R.unbounded = tree.eval_far();
-    R.phases.push_back({"classification", clk.lap()});
-    note_exact("classification");
-
-    // output
-    assemble_output(soup, pts, tess_of, tess, cls, R.V, R.F, os, threads);
-    R.phases.push_back({"output", clk.lap()});
-    note_exact("output");
-
-  } catch (const UnsupportedError& e) {
-    general_reason = e.what();
+  auto run_general = [&]() {
     R.V.clear();
     R.F.clear();
     pts.reset(nullptr);
@@ -256,12 +238,50 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
     double ts = 0;
     auto gpairs = trimmed_box_pairs(soup, tree, bvhs, nb_begin, nb_list, no_dead, no_trim, np,
                                     false, threads, ts);
-    evaluate_general(soup, bvhs, tree, gpairs, active, nb_begin, nb_list, threads, R.V, R.F, gst);
+    gpairs.insert(gpairs.end(), selfx.pairs.begin(), selfx.pairs.end());
+    evaluate_general(soup, bvhs, tree, gpairs, active, nb_begin, nb_list, threads, R.V, R.F, gst,
+                     winding ? &selfx.prim : nullptr);
     R.unbounded = tree.eval_far();
     os.out_triangles = static_cast<int64_t>(R.F.size() / 3);
     os.out_vertices = static_cast<int64_t>(R.V.size() / 3);
     R.phases.push_back({"general", clk.lap()});
     note_exact("general");
+  };
+  if (winding) {
+    general_reason = "self-intersecting primitives (winding numbers)";
+    run_general();
+  } else {
+    try {
+      // intersect
+      compute_intersections(soup, pairs, pts, isx, ist, threads, &dead);
+      pairs.clear();
+      pairs.shrink_to_fit();
+      R.phases.push_back({"intersection", clk.lap()});
+      note_exact("intersection");
+
+      // tessellate
+      tessellate_intersected(soup, pts, isx, dead, tess_of, tess, threads);
+      isx = Intersections();  // (not needed later: lower peak memory)
+      for (auto& t : tess) subtris += static_cast<int64_t>(t.tris.size());
+      R.phases.push_back({"tessellate", clk.lap()});
+      note_exact("tessellate");
+
+      // classify
+      ClassifyInput cin{&soup, &pts, &tree, &bvhs, &active, &nb_begin, &nb_list, &tess_of, &tess, &dead};
+      ClassifyOutput cls;
+      classify(cin, cls, cst, threads);
+      R.unbounded = tree.eval_far();
+      R.phases.push_back({"classification", clk.lap()});
+      note_exact("classification");
+
+      // output
+      assemble_output(soup, pts, tess_of, tess, cls, R.V, R.F, os, threads);
+      R.phases.push_back({"output", clk.lap()});
+      note_exact("output");
+    } catch (const UnsupportedError& e) {
+      general_reason = e.what();
+      run_general();
+    }
   }
 
   auto C = [&](const char* n, int64_t v) { R.counters.push_back({n, v}); };
@@ -305,6 +325,9 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   C("output_triangles", os.out_triangles);
   C("output_vertices", os.out_vertices);
   C("general_path", general_reason.empty() ? 0 : 1);
+  C("self_intersecting_primitives",
+    static_cast<int64_t>(std::count(selfx.prim.begin(), selfx.prim.end(), 1)));
+  C("self_intersecting_pairs", static_cast<int64_t>(selfx.pairs.size()));
   C("general_segments", gst.segments);
   C("general_coplanar_pieces", gst.coplanar_pieces);
   C("general_points", gst.points);

@@ -19,6 +19,7 @@ namespace ncsg {
 
 struct EvalOptions {
   bool validate = true;  // the self-intersection check (the cheap checks always run)
+  bool strict = false;   // refuse self-intersecting primitives (else: winding numbers)
   int threads = 0;       // 0: all cores
   bool trim = true;      // CSG-tree trimming of candidate pairs (trim.hpp)
   bool cell_trim = true; // trimming also per grid cell (cell_trim.hpp; with trim)

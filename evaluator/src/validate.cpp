@@ -267,27 +267,41 @@ bool bad_pair(const Soup& s, int32_t x, int32_t y, const std::vector<uint8_t>& c
 
 }  // namespace
 
-void check_self_intersections(const Soup& soup, const std::vector<Bvh>& bvhs, int threads) {
+void find_self_intersections(const Soup& soup, const std::vector<Bvh>& bvhs, int threads,
+                             bool strict, SelfIntersections& out) {
+  out.prim.assign(soup.n_prims, 0);
+  out.pairs.clear();
+  std::vector<std::vector<std::pair<int32_t, int32_t>>> found(soup.n_prims);
   parallel_for(soup.n_prims, threads, [&](int64_t p) {
-    int32_t fx = -1, fy = -1;
     std::vector<uint8_t> cert;
     certify_umbrellas(soup, static_cast<int32_t>(p), cert);
     const int32_t vb = soup.prim_vbegin[p];
+    auto& mine = found[p];
+    // (strict: the first pair is enough; otherwise every pair joins the intersection phase.
+    // A clean primitive costs the same either way: every pair is tested once.)
     bvhs[p].self_pairs(soup.tri_box, [&](int32_t x, int32_t y) {
-      if (fx >= 0) return;
-      if (bad_pair(soup, x, y, cert, vb)) {
-        fx = x;
-        fy = y;
-      }
+      if (strict && !mine.empty()) return;
+      if (bad_pair(soup, x, y, cert, vb)) mine.push_back({std::min(x, y), std::max(x, y)});
     });
-    if (fx >= 0) {
-      int32_t ox = soup.tri_orig[fx], oy = soup.tri_orig[fy];
+    if (strict && !mine.empty()) {
+      int32_t ox = soup.tri_orig[mine[0].first], oy = soup.tri_orig[mine[0].second];
       std::ostringstream s;
       s << soup.who(static_cast<int>(p)) << ": self-intersecting (faces " << std::min(ox, oy)
         << " and " << std::max(ox, oy) << " intersect)";
       throw InputError(s.str());
     }
   });
+  for (int p = 0; p < soup.n_prims; ++p) {
+    if (found[p].empty()) continue;
+    out.prim[p] = 1;
+    std::sort(found[p].begin(), found[p].end());
+    out.pairs.insert(out.pairs.end(), found[p].begin(), found[p].end());
+  }
+}
+
+void check_self_intersections(const Soup& soup, const std::vector<Bvh>& bvhs, int threads) {
+  SelfIntersections unused;
+  find_self_intersections(soup, bvhs, threads, true, unused);
 }
 
 }  // namespace ncsg

@@ -17,4 +17,17 @@ void build_bvhs(const Soup& soup, std::vector<Bvh>& bvhs, int threads);
 // edges and vertices.
 void check_self_intersections(const Soup& soup, const std::vector<Bvh>& bvhs, int threads);
 
+// The self-intersections of every primitive: the pairs of its triangles that meet other than
+// along shared edges and vertices (a mesh overlapping itself, overlapping components, folds,
+// coincident faces). Such a primitive denotes the set where its winding number reaches its
+// threshold (README "Winding numbers"), and its pairs join the intersection phase.
+struct SelfIntersections {
+  std::vector<uint8_t> prim;                        // per primitive: has such pairs
+  std::vector<std::pair<int32_t, int32_t>> pairs;   // all of them (global triangle ids, x < y)
+  bool any() const { return !pairs.empty(); }
+};
+// strict: throw as check_self_intersections does (the first primitive with a pair).
+void find_self_intersections(const Soup& soup, const std::vector<Bvh>& bvhs, int threads,
+                             bool strict, SelfIntersections& out);
+
 }  // namespace ncsg

@@ -32,6 +32,11 @@ degenerate_facets      degenerate_facets            injected zero-area triangles
 cumulative             --                           the result of an earlier Boolean, computed
                                                     by an exact baseline in a worker
 mixed                  --                           each operand of a random kind, random flips
+self_intersecting      -- (extra row)               closed meshes overlapping themselves
+                                                    (squeezed tori, tubes along self-crossing
+                                                    or doubled curves), 2-3 overlapping
+                                                    components in one mesh, cow and horse
+                                                    (evaluators with self_intersecting_input)
 =====================  ===========================  ==========================================
 
 An operand set is generated once per ``(family, seed)`` and saved (:meth:`OperandSet.save`);
@@ -856,3 +861,89 @@ def _gen_mixed(rng, ctx):
             _flip(op, "node")
         out.append(op)
     return out
+
+
+# ---------------------------------------------------------------- self-intersecting operands
+#: the real models known to intersect themselves (cases/pair.py), drawn by that family
+SELF_INTERSECTING_MODELS = ("cow.obj", "horse.ply")
+_SELF_KINDS = ("squeezed_torus", "figure_eight", "double_loop", "overlapping", "model")
+
+
+def _self_model_operand(rng, name: str, ctx: GenContext) -> Operand:
+    """cow or horse, at full resolution (if at most ``max_model_faces``) or decimated to one
+    of :data:`DECIMATED_FACES`, checked closed and oriented only (self-intersections are the
+    point); its own self-intersections are kept whatever the resolution."""
+    from cases import shapes
+    from cases.decimate import DecimationError, decimated_model
+    from cases.models import normalize, read_mesh_file
+    pool = [e for e in model_pool(ctx) if e[0] in SELF_INTERSECTING_MODELS]
+    if not pool:
+        raise OperandSkip(f"none of {', '.join(SELF_INTERSECTING_MODELS)} in the models folder")
+    start = int(rng.integers(len(pool)))
+    cache = Path(ctx.scratch) / "decimated" if ctx.scratch else None
+    for k in range(len(pool)):
+        fname, path, faces = pool[(start + k) % len(pool)]
+        notes = []
+        try:
+            if faces is None:
+                V, F = read_mesh_file(path)
+            else:
+                V, F = decimated_model(path, faces, cache, self_intersections_ok=True)
+                notes.append(f"{fname} decimated to {len(F)} faces")
+        except DecimationError:
+            continue
+        if inspect_mesh(V, F).volume < 0:
+            F = shapes.flip(F)
+            notes.append(f"{fname} is inside-out; flipped to face outward")
+        W, tf = _rigid(rng, normalize(V, 2.0), spread=0.25, scale_range=None)
+        return Operand(name, W, F, f"model:{fname}",
+                       {"model": fname, "size": 2.0, "faces": int(len(F)),
+                        "decimated_to": faces}, tf, None, notes)
+    raise OperandSkip("no self-intersecting model gives a closed, oriented operand")
+
+
+def _self_intersecting(rng, name: str, ctx: GenContext, kinds=_SELF_KINDS) -> Operand:
+    from cases import self_intersecting as si
+    kind = str(rng.choice(list(kinds)))
+    if kind == "model":
+        return _self_model_operand(rng, name, ctx)
+    if kind == "squeezed_torus":
+        p = {"b": round(float(rng.uniform(0.15, 0.3)), 6), "r": round(float(rng.uniform(0.35, 0.5)), 6),
+             "major": int(rng.choice([16, 24, 32])), "minor": int(rng.choice([6, 8]))}
+        V, F = si.squeezed_torus(1.0, p["b"], p["r"], p["major"], p["minor"])
+    elif kind in ("figure_eight", "double_loop"):
+        p = {"radius": round(float(rng.uniform(0.12, 0.25)), 6),
+             "samples": int(rng.choice([24, 32, 48])), "sides": int(rng.choice([6, 8]))}
+        curve = (si.figure_eight(p["samples"]) if kind == "figure_eight"
+                 else si.double_loop(p["samples"]))
+        V, F = si.tube(curve, p["radius"], p["sides"])
+    else:  # two or three closed shapes overlapping, in one mesh
+        n = int(rng.integers(2, 4))
+        parts, kinds_ = [], []
+        for i in range(n):
+            Vi, Fi, ki, _ = _shape(rng)
+            Vi = _turned_and_moved(rng, Vi * (0.6 / _radius(Vi)), 0.3)
+            parts.append((Vi, Fi))
+            kinds_.append(ki)
+        V, F = si.overlapping_components(parts)
+        p = {"n": n, "kinds": kinds_}
+    W, tf = _rigid(rng, V, spread=0.3, scale_range=(0.8, 1.2))
+    return Operand(name, W, F, kind, p, tf)
+
+
+def _turned_and_moved(rng, V: np.ndarray, spread: float) -> np.ndarray:
+    """``V`` randomly rotated and moved by a Gaussian offset of ``spread``."""
+    from cases import shapes
+    return shapes.transform(V, shapes.random_rotation(rng), rng.standard_normal(3) * spread)
+
+
+@_family("self_intersecting", "closed meshes that intersect themselves: squeezed tori, tubes "
+         "along a self-crossing or doubled curve (winding number 2), two or three overlapping "
+         "closed shapes in one mesh, cow and horse (full or decimated); R a primitive with "
+         "probability 1/3 (evaluators with self_intersecting_input only)",
+         needs_capability="self_intersecting_input")
+def _gen_self_intersecting(rng, ctx):
+    P = _self_intersecting(rng, "P", ctx)
+    Q = _self_intersecting(rng, "Q", ctx)
+    R = _placed(rng, "R") if rng.random() < 1 / 3 else _self_intersecting(rng, "R", ctx)
+    return [P, Q, R]
