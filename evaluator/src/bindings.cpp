@@ -48,6 +48,7 @@ static nb::dict evaluate(const std::vector<VArr>& Vs, const std::vector<FArr>& F
   d["F"] = to_numpy(std::move(R.F));
   d["unbounded"] = R.unbounded;
   d["threads"] = R.threads;
+  d["general_reason"] = R.general_reason;
   nb::dict phases, counters;
   for (auto& [k, v] : R.phases) phases[k.c_str()] = v;
   for (auto& [k, v] : R.counters) counters[k.c_str()] = v;

@@ -69,8 +69,19 @@ struct CopQuery {
   std::vector<CopHit> hits;
 };
 
+// The ordinary path with self-intersecting primitives (ClassifyInput::winding): their labels
+// are winding numbers, reported in W as (primitive, winding number) for the nonzero ones,
+// sorted; P's own (if it self-intersects) is the one just in front of its face `face`, which
+// the ray leaves out. S keeps the clean primitives of odd parity.
+struct WindQuery {
+  int32_t face = -1;
+  std::vector<std::pair<int32_t, int32_t>> W;
+};
+
 ShootResult shoot(const Ctx& c, int32_t P, LoosePoint& o, const MakeExact& mk,
-                  std::vector<int32_t>& S, ClassifyStats& st, CopQuery* cq = nullptr) {
+                  std::vector<int32_t>& S, ClassifyStats& st, CopQuery* cq = nullptr,
+                  WindQuery* wq = nullptr) {
+  const std::vector<uint8_t>* wflags = c.in.winding;
   const Soup& soup = *c.in.soup;
   S.clear();
   if (cq) cq->hits.clear();
@@ -92,6 +103,10 @@ ShootResult shoot(const Ctx& c, int32_t P, LoosePoint& o, const MakeExact& mk,
     if (soup.prim_box[Q].overlaps(ob)) cand.push_back(Q);
   }
   if (cq && cq->self) cand.push_back(P);
+  if (wq) {
+    wq->W.clear();
+    if ((*wflags)[P]) cand.push_back(P);
+  }
   if (cand.empty()) return kShootOk;
   double oa[3];
   for (int k = 0; k < 3; ++k) oa[k] = 0.5 * (ob.lo[k] + ob.hi[k]);
@@ -110,6 +125,18 @@ ShootResult shoot(const Ctx& c, int32_t P, LoosePoint& o, const MakeExact& mk,
         continue;
       }
     }
+    int own_side = 0;  // the side of P's face the ray leaves to (when P is ray-tested)
+    if (wq) {
+      wq->W.clear();
+      if ((*wflags)[P]) {
+        const int32_t* f = soup.tv(wq->face);
+        own_side = orient3d(soup.vp(f[0]), soup.vp(f[1]), soup.vp(f[2]), q);
+        if (own_side == 0) {
+          ++st.ray_retries;
+          continue;
+        }
+      }
+    }
     for (int32_t Q : cand) {
       // parity: the ordinary path's labels; wind, net, min_tri: the general path's
       int parity = 0, wind = 0, net = 0;
@@ -117,6 +144,7 @@ ShootResult shoot(const Ctx& c, int32_t P, LoosePoint& o, const MakeExact& mk,
       bool on = false;
       (*c.in.bvhs)[Q].query_segment(oa, q, c.slack, [&](int32_t t) {
         if (retry || bad) return;
+        if (wq && t == wq->face) return;  // the origin's own face
         const int32_t* v = soup.tv(t);
         const double *a = soup.vp(v[0]), *b = soup.vp(v[1]), *cc = soup.vp(v[2]);
         int so = side_of_plane_loose(a, b, cc, o, mk);
@@ -164,12 +192,18 @@ ShootResult shoot(const Ctx& c, int32_t P, LoosePoint& o, const MakeExact& mk,
       if (retry) break;
       if (cq) {
         if (on || wind != 0) cq->hits.push_back({Q, wind, net, min_tri, on});
+      } else if (wq && (*wflags)[Q]) {
+        // P's own: the ray's count is the winding number on the side it leaves to; in
+        // front of the face it is one less than behind
+        if (Q == P && own_side < 0) wind -= 1;
+        if (wind != 0) wq->W.push_back({Q, wind});
       } else if (parity) {
         S.push_back(Q);
       }
     }
     if (!retry) {
       ++st.rays;
+      if (wq) std::sort(wq->W.begin(), wq->W.end());
       return kShootOk;
     }
     ++st.ray_retries;
@@ -181,6 +215,7 @@ constexpr int32_t kUnusedAtom = -2;
 
 struct Group {
   int32_t lb, le;  // labels in the pool
+  int32_t wb, we;  // winding numbers of the self-intersecting primitives in the wpool
   int8_t dec;
 };
 
@@ -229,18 +264,23 @@ class PrimClassifier {
       LoosePoint o;
       MakeExact mk;
       origin(seed, o, mk);
-      if (shoot(c_, P_, o, mk, S, st_) == kShootBadOrigin) continue;
-      int32_t g = new_group(S.data(), static_cast<int>(S.size()));
+      WindQuery* wq = nullptr;
+      if (in_.winding) {
+        wq_.face = tb_ + (seed < nf_ ? seed : face_of_atom(seed));
+        wq = &wq_;
+      }
+      if (shoot(c_, P_, o, mk, S, st_, nullptr, wq) == kShootBadOrigin) continue;
+      int32_t g = new_group(S.data(), static_cast<int>(S.size()), wq ? &wq_.W : nullptr);
       flood(seed, g);
       while (!cands_.empty()) {
         Cand cd = cands_.front();
         cands_.pop_front();
         if (group_of_[cd.atom] >= 0) {
-          check_flip(cd.parent, group_of_[cd.atom], cd.q);
+          check_flip(cd.parent, group_of_[cd.atom], cd.q, cd.dw);
           continue;
         }
-        toggled(cd.parent, cd.q, lab_);
-        int32_t g2 = new_group(lab_.data(), static_cast<int>(lab_.size()));
+        toggled(cd.parent, cd.q, cd.dw, lab_, wlab_);
+        int32_t g2 = new_group(lab_.data(), static_cast<int>(lab_.size()), &wlab_);
         flood(cd.atom, g2);
       }
     }
@@ -346,7 +386,7 @@ class PrimClassifier {
 
  private:
   struct Cand {
-    int32_t atom, parent, q;
+    int32_t atom, parent, q, dw;  // dw: the winding number's change (self-intersecting q)
   };
 
   // Winding numbers (README "Winding numbers"): primitive Q's set is where its winding number
@@ -398,6 +438,8 @@ class PrimClassifier {
   std::deque<Cand> cands_;
   std::vector<int32_t> stack_;
   std::vector<int32_t> lab_, flip_;  // scratch (no allocation per group)
+  std::vector<std::pair<int32_t, int32_t>> wpool_, wlab_, wflip_;  // winding numbers
+  WindQuery wq_;
 
   int8_t decide(const int32_t* S, int n) const {
     bool front = in_.tree->eval(S, n, P_, false);
@@ -406,19 +448,69 @@ class PrimClassifier {
     return behind ? kKeep : kFlip;
   }
 
-  int32_t new_group(const int32_t* S, int n) {
+  // With winding numbers W (sorted, nonzero; P's own is the one in front of the atom): a
+  // self-intersecting Q is in its set where its winding number is at least t_Q (1, or 0
+  // when inside-out), P behind its face has its front value plus one.
+  int8_t decide_winding(const int32_t* S, int n, const std::vector<std::pair<int32_t, int32_t>>& W) {
+    std::vector<int32_t>& L = dec_scratch_;
+    L.assign(S, S + n);
+    int wp = 0;
+    for (auto [q, w] : W) {
+      if (q == P_) {
+        wp = w;
+        continue;
+      }
+      const bool io = soup_.inside_out[q];
+      if ((w >= (io ? 0 : 1)) != io) L.push_back(q);
+    }
+    std::sort(L.begin(), L.end());
+    const int tp = soup_.inside_out[P_] ? 0 : 1;
+    const bool self_front = wp >= tp, self_behind = wp + 1 >= tp;
+    if (!(*in_.winding)[P_]) {  // a clean P: outside in front, inside behind
+      bool front = in_.tree->eval(L.data(), static_cast<int>(L.size()), P_, false);
+      bool behind = in_.tree->eval(L.data(), static_cast<int>(L.size()), P_, true);
+      return front == behind ? kDiscard : behind ? kKeep : kFlip;
+    }
+    if (self_front == self_behind) return kDiscard;  // not on P's boundary
+    bool front = in_.tree->eval(L.data(), static_cast<int>(L.size()), P_, self_front);
+    bool behind = in_.tree->eval(L.data(), static_cast<int>(L.size()), P_, self_behind);
+    if (front == behind) return kDiscard;
+    return behind ? kKeep : kFlip;
+  }
+
+  int32_t new_group(const int32_t* S, int n, const std::vector<std::pair<int32_t, int32_t>>* W = nullptr) {
     Group g;
     g.lb = static_cast<int32_t>(pool_.size());
     pool_.insert(pool_.end(), S, S + n);
     g.le = static_cast<int32_t>(pool_.size());
-    g.dec = decide(S, n);
+    g.wb = static_cast<int32_t>(wpool_.size());
+    if (W) wpool_.insert(wpool_.end(), W->begin(), W->end());
+    g.we = static_cast<int32_t>(wpool_.size());
+    g.dec = in_.winding ? decide_winding(S, n, W ? *W : wlab_empty_) : decide(S, n);
     groups_.push_back(g);
     return static_cast<int32_t>(groups_.size()) - 1;
   }
+  std::vector<int32_t> dec_scratch_;
+  const std::vector<std::pair<int32_t, int32_t>> wlab_empty_;
 
-  void toggled(int32_t g, int32_t q, std::vector<int32_t>& out) const {
-    out.clear();
+  // The labels across a segment of primitive q (dw == 0: q clean, its label toggles) or of a
+  // self-intersecting q (its winding number changes by dw).
+  void toggled(int32_t g, int32_t q, int32_t dw, std::vector<int32_t>& out,
+               std::vector<std::pair<int32_t, int32_t>>& wout) const {
     const Group& x = groups_[g];
+    wout.assign(wpool_.begin() + x.wb, wpool_.begin() + x.we);
+    if (dw != 0) {
+      out.assign(pool_.begin() + x.lb, pool_.begin() + x.le);
+      auto it = std::lower_bound(wout.begin(), wout.end(), std::make_pair(q, INT32_MIN));
+      if (it != wout.end() && it->first == q) {
+        it->second += dw;
+        if (it->second == 0) wout.erase(it);
+      } else {
+        wout.insert(it, {q, dw});
+      }
+      return;
+    }
+    out.clear();
     bool done = false;
     for (int32_t i = x.lb; i < x.le; ++i) {
       int32_t v = pool_[i];
@@ -432,12 +524,14 @@ class PrimClassifier {
     if (!done) out.push_back(q);
   }
 
-  void check_flip(int32_t g, int32_t h, int32_t q) {
+  void check_flip(int32_t g, int32_t h, int32_t q, int32_t dw) {
     std::vector<int32_t>& t = flip_;
-    toggled(g, q, t);
+    toggled(g, q, dw, t, wflip_);
     const Group& y = groups_[h];
     bool ok = static_cast<int32_t>(t.size()) == y.le - y.lb &&
-              std::equal(t.begin(), t.end(), pool_.begin() + y.lb);
+              std::equal(t.begin(), t.end(), pool_.begin() + y.lb) &&
+              static_cast<int32_t>(wflip_.size()) == y.we - y.wb &&
+              std::equal(wflip_.begin(), wflip_.end(), wpool_.begin() + y.wb);
     if (!ok) inconsistent();
   }
 
@@ -485,12 +579,12 @@ class PrimClassifier {
       int32_t t2 = a / 3, k2 = a % 3, i2 = t2 - tb_;
       if ((*in_.dead)[t2]) return;  // trimmed: labels are not tracked there
       if (atom_base_[i2] < 0) {
-        emit(i2, -1);
+        emit(i2, -1, 0);
         return;
       }
       int32_t j = tess[tess_of[t2]].find_piece(k2, p, q);
       if (j < 0) throw InternalError("classify: no matching edge piece across a face edge");
-      emit(atom_base_[i2] + j, -1);
+      emit(atom_base_[i2] + j, -1, 0);
     };
     if (x < nf_) {
       int32_t t = tb_ + x;
@@ -503,10 +597,26 @@ class PrimClassifier {
     const SubTri& st = tess[tess_of[t]].tris[x - atom_base_[i]];
     for (int e = 0; e < 3; ++e) {
       int32_t tag = st.tag[e];
-      if (tag == kTagPlain) emit(atom_base_[i] + st.nb[e], -1);
-      else if (tag >= 0) emit(atom_base_[i] + st.nb[e], tag);
+      if (tag == kTagPlain) emit(atom_base_[i] + st.nb[e], -1, 0);
+      else if (tag >= soup_.n_prims) emit_winding(i, st, e, tag - soup_.n_prims, emit);
+      else if (tag >= 0) emit(atom_base_[i] + st.nb[e], tag, 0);
       else across(t, boundary_edge_of(tag), st.v[e], st.v[(e + 1) % 3]);
     }
+  }
+
+  // Across a segment cut by face gface of a self-intersecting primitive: its winding number
+  // drops by one entering the side gface faces (its front), rises by one entering its back;
+  // the side of the sub-triangle across is that of its vertex off the segment (exact).
+  template <class F>
+  void emit_winding(int32_t i, const SubTri& st, int e, int32_t gface, F&& emit) const {
+    const auto& ft = (*in_.tess)[(*in_.tess_of)[tb_ + i]];
+    const SubTri& y = ft.tris[st.nb[e]];
+    int32_t a = st.v[e], b = st.v[(e + 1) % 3], off = -1;
+    for (int k = 0; k < 3; ++k)
+      if (y.v[k] != a && y.v[k] != b) off = y.v[k];
+    int side = side_of_plane(*in_.pts, gface, off);
+    if (side == 0) throw InternalError("classify: a sub-triangle's vertex on its segment's plane");
+    emit(atom_base_[i] + st.nb[e], soup_.tri_prim[gface], side > 0 ? -1 : 1);
   }
 
   void flood(int32_t start, int32_t g) {
@@ -516,7 +626,7 @@ class PrimClassifier {
     while (!stack_.empty()) {
       int32_t x = stack_.back();
       stack_.pop_back();
-      neighbors(x, [&](int32_t y, int32_t q) {
+      neighbors(x, [&](int32_t y, int32_t q, int32_t dw) {
         if (q < 0) {
           if (group_of_[y] < 0) {
             group_of_[y] = g;
@@ -525,8 +635,8 @@ class PrimClassifier {
             inconsistent();
           }
         } else {
-          if (group_of_[y] < 0) cands_.push_back({y, g, q});
-          else check_flip(g, group_of_[y], q);
+          if (group_of_[y] < 0) cands_.push_back({y, g, q, dw});
+          else check_flip(g, group_of_[y], q, dw);
         }
       });
     }

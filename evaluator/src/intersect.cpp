@@ -10,6 +10,36 @@ namespace ncsg {
 
 namespace {
 
+int shared_vertices(const Soup& s, int32_t a, int32_t b) {
+  int shared = 0;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) shared += s.tv(a)[i] == s.tv(b)[j];
+  return shared;
+}
+bool share_edge(const Soup& s, int32_t a, int32_t b) { return shared_vertices(s, a, b) >= 2; }
+
+// Two faces of a self-intersecting primitive sharing one vertex v and crossing: their
+// intersection is a segment from v (an input point) to an edge-plane point, or between two
+// edge-plane points (the closed intersection, tri_tri_general); coplanar pieces are left to
+// the general path. Returns whether there is a segment (ends: point keys, Input for v).
+bool vertex_pair_segment(const Soup& soup, int32_t a, int32_t b, PointKey end[2]) {
+  GSeg g[8];
+  int n = tri_tri_general(soup, a, b, g);
+  if (n == 0) return false;
+  if (n != 2 || g[0].cut.tri < 0) {
+    std::ostringstream s;
+    s << "faces " << soup.tri_orig[a] << " and " << soup.tri_orig[b] << " of "
+      << soup.who(soup.tri_prim[a]) << " overlap in their plane at a shared vertex; not supported yet";
+    throw UnsupportedError(s.str());
+  }
+  const GEnd* e[2] = {&g[0].p, &g[0].q};
+  for (int k = 0; k < 2; ++k) {
+    if (e[k]->kind == 0) end[k] = PointKey{static_cast<uint8_t>(PKind::Input), e[k]->a, 0, 0};
+    else end[k] = PointKey{static_cast<uint8_t>(PKind::LPI), e[k]->a, e[k]->b, e[k]->c};
+  }
+  return true;
+}
+
 std::string face_of(const Soup& s, int32_t t) {
   std::ostringstream o;
   o << s.who(s.tri_prim[t]) << " (face " << s.tri_orig[t] << ")";
@@ -20,7 +50,8 @@ std::string face_of(const Soup& s, int32_t t) {
 
 void compute_intersections(const Soup& soup, const std::vector<std::pair<int32_t, int32_t>>& pairs,
                            PointTable& pts, Intersections& out, IntersectStats& stats,
-                           int threads, const std::vector<uint8_t>* trimmed) {
+                           int threads, const std::vector<uint8_t>* trimmed,
+                           const std::vector<uint8_t>* winding) {
   const int32_t nt = soup.n_tris();
   stats.candidate_pairs = static_cast<int64_t>(pairs.size());
   // Only the pairs that meet are kept (most candidate pairs do not): per chunk of pairs, in
@@ -28,9 +59,19 @@ void compute_intersections(const Soup& soup, const std::vector<std::pair<int32_t
   constexpr int64_t kChunk = 4096;
   const int64_t npairs = static_cast<int64_t>(pairs.size());
   std::vector<std::vector<std::pair<int64_t, TTResult>>> met((npairs + kChunk - 1) / kChunk);
+  struct VSeg {
+    int64_t pair;
+    PointKey end[2];
+  };
+  std::vector<std::vector<VSeg>> vmet(met.size());  // segments from a shared vertex
   parallel_for(static_cast<int64_t>(met.size()), threads, [&](int64_t c) {
     for (int64_t i = c * kChunk; i < std::min(npairs, (c + 1) * kChunk); ++i) {
       auto [a, b] = pairs[i];
+      if (winding && soup.tri_prim[a] == soup.tri_prim[b] && shared_vertices(soup, a, b) == 1) {
+        VSeg v{i, {}};
+        if (vertex_pair_segment(soup, a, b, v.end)) vmet[c].push_back(v);
+        continue;
+      }
       TTResult r = tri_tri_csg(soup, a, b);
       if (r.kind == TTKind::Coplanar) {
         std::ostringstream s;
@@ -70,6 +111,15 @@ void compute_intersections(const Soup& soup, const std::vector<std::pair<int32_t
       }
     }
   std::vector<std::vector<std::pair<int64_t, TTResult>>>().swap(met);
+  for (const auto& chunk : vmet)
+    for (const VSeg& v : chunk) {
+      int32_t sid = static_cast<int32_t>(out.segs.size());
+      out.segs.push_back(Segment{pairs[v.pair].first, pairs[v.pair].second, {-1, -1}});
+      for (int k = 0; k < 2; ++k) {
+        if (v.end[k].kind == static_cast<uint8_t>(PKind::Input)) out.segs[sid].p[k] = v.end[k].a;
+        else ends.push_back({v.end[k], 2 * sid + k});
+      }
+    }
   stats.intersecting_pairs = static_cast<int64_t>(out.segs.size());
   std::sort(ends.begin(), ends.end(), [](const EndRef& x, const EndRef& y) {
     return x.key == y.key ? x.slot < y.slot : x.key < y.key;
@@ -140,7 +190,8 @@ void compute_intersections(const Soup& soup, const std::vector<std::pair<int32_t
     if (out.seg_begin[t + 1] > out.seg_begin[t]) out.intersected.push_back(t);
   stats.intersected_faces = static_cast<int64_t>(out.intersected.size());
 
-  // crossings of segments of different primitives inside each intersected face
+  // crossings of segments of different primitives (or of faces of a self-intersecting
+  // primitive) inside each intersected face
   std::vector<std::vector<PointKey>> face_cross(out.intersected.size());
   parallel_for(static_cast<int64_t>(out.intersected.size()), threads, [&](int64_t fi) {
     int32_t f = out.intersected[fi];
@@ -160,10 +211,15 @@ void compute_intersections(const Soup& soup, const std::vector<std::pair<int32_t
       for (int32_t j = i + 1; j < e; ++j) {
         int32_t sj = out.seg_list[j];
         int32_t gj = out.other_face(sj, f);
-        if (soup.tri_prim[gj] == qi) continue;
+        // (two faces of a clean primitive meet only along their shared edges; those of a
+        // self-intersecting one, `winding`, may cross each other, unless they share an edge)
+        if (soup.tri_prim[gj] == qi && !(winding && (*winding)[qi] && !share_edge(soup, gi, gj)))
+          continue;
         if (!boxes[i - b].overlaps(boxes[j - b])) continue;
         const Segment& A = out.segs[si];
         const Segment& B = out.segs[sj];
+        // (segments of one self-intersecting primitive from a common vertex meet only there)
+        if (A.p[0] == B.p[0] || A.p[0] == B.p[1] || A.p[1] == B.p[0] || A.p[1] == B.p[1]) continue;
         int a1 = side_of_plane(pts, gj, A.p[0]), b1 = side_of_plane(pts, gj, A.p[1]);
         if (a1 * b1 > 0) continue;
         int a2 = side_of_plane(pts, gi, B.p[0]), b2 = side_of_plane(pts, gi, B.p[1]);

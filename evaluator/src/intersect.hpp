@@ -44,6 +44,7 @@ struct IntersectStats {
 
 void compute_intersections(const Soup& soup, const std::vector<std::pair<int32_t, int32_t>>& pairs,
                            PointTable& pts, Intersections& out, IntersectStats& stats,
-                           int threads, const std::vector<uint8_t>* trimmed = nullptr);
+                           int threads, const std::vector<uint8_t>* trimmed = nullptr,
+                           const std::vector<uint8_t>* winding = nullptr);
 
 }  // namespace ncsg

@@ -57,7 +57,7 @@ class Clock {
 void tessellate_intersected(const Soup& soup, const PointTable& pts, const Intersections& isx,
                             const std::vector<uint8_t>& dead,
                             std::vector<int32_t>& tess_of, std::vector<FaceTess>& tess,
-                            int threads) {
+                            int threads, const std::vector<uint8_t>* winding) {
   tess_of.assign(soup.n_tris(), -1);
   // dead faces (trim.hpp) are discarded whole: not tessellated
   std::vector<int32_t> faces;
@@ -90,11 +90,17 @@ void tessellate_intersected(const Soup& soup, const PointTable& pts, const Inter
       const Segment& s = isx.segs[isx.seg_list[i]];
       int32_t g = s.f == t ? s.g : s.f;
       for (int32_t p : s.p) {
+        // (an end at a corner: a segment of a self-intersecting primitive from a vertex
+        // its two faces share; corners are not inserted as points)
+        if (p == c[0] || p == c[1] || p == c[2]) continue;
         pl.push_back({p, soup.plane_id[g]});
         int e = on_edge(p);
         if (e >= 0) pl.push_back({p, edge_line(e)});
       }
-      in.cons.push_back({s.p[0], s.p[1], soup.tri_prim[g]});
+      // the tag: g's primitive; g itself (after the primitives) for a self-intersecting
+      // primitive, whose winding number changes by g's orientation (classify.cpp)
+      int32_t q = soup.tri_prim[g];
+      in.cons.push_back({s.p[0], s.p[1], winding && (*winding)[q] ? soup.n_prims + g : q});
     }
     for (int32_t i = isx.cross_begin[t]; i < isx.cross_begin[t + 1]; ++i) {
       int32_t p = isx.cross_list[i];
@@ -164,6 +170,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   vlap("equivalent");
   CsgTree tree;
   tree.build(eq ? eq_ops : ops, soup.n_prims, soup.inside_out);
+  if (winding) tree.set_untrimmed(selfx.prim);
   std::vector<std::pair<std::string, int64_t>> exact_by_phase;
   uint64_t last_exact = ex3 + ex2 + exi;
   std::vector<std::pair<std::string, int64_t>> rss_by_phase;
@@ -188,9 +195,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   TrimStats tst;
   int64_t all_pairs = 0;
   std::vector<std::pair<int32_t, int32_t>> pairs;
-  if (winding) {
-    // straight to the general path below: nothing of the ordinary pipeline is needed
-  } else if (opt.octree) {
+  if (opt.octree) {
     pairs = octree_candidate_pairs(soup, active, ost, threads);
     all_pairs = static_cast<int64_t>(pairs.size());
     R.phases.push_back({"octree", clk.lap()});
@@ -210,12 +215,16 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
     R.phases.push_back({"trim", trim_s});
     note_exact("octree");
   }
+  // the self-intersecting pairs join the intersection phase (never trimmed)
+  pairs.insert(pairs.end(), selfx.pairs.begin(), selfx.pairs.end());
+  const std::vector<uint8_t>* wind = winding ? &selfx.prim : nullptr;
 
   // The ordinary pipeline (general position, with the contacts tritri.cpp handles); a
   // configuration it does not handle (UnsupportedError) is evaluated again by the general
-  // path (general.hpp), from the untrimmed candidate pairs. Self-intersecting primitives go
-  // to the general path directly, their own intersecting face pairs added and every label a
-  // winding number (clean inputs never take this branch: no cost to them).
+  // path (general.hpp), from the untrimmed candidate pairs. Self-intersecting primitives
+  // take the same pipeline with their own intersecting face pairs added, labels that are
+  // winding numbers (classify.cpp) and no trimming by their labels; a clean input passes
+  // null flags everywhere (no cost to it).
   PointTable pts(&soup);
   Intersections isx;
   IntersectStats ist;
@@ -247,27 +256,25 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
     R.phases.push_back({"general", clk.lap()});
     note_exact("general");
   };
-  if (winding) {
-    general_reason = "self-intersecting primitives (winding numbers)";
-    run_general();
-  } else {
+  {
     try {
       // intersect
-      compute_intersections(soup, pairs, pts, isx, ist, threads, &dead);
+      compute_intersections(soup, pairs, pts, isx, ist, threads, &dead, wind);
       pairs.clear();
       pairs.shrink_to_fit();
       R.phases.push_back({"intersection", clk.lap()});
       note_exact("intersection");
 
       // tessellate
-      tessellate_intersected(soup, pts, isx, dead, tess_of, tess, threads);
+      tessellate_intersected(soup, pts, isx, dead, tess_of, tess, threads, wind);
       isx = Intersections();  // (not needed later: lower peak memory)
       for (auto& t : tess) subtris += static_cast<int64_t>(t.tris.size());
       R.phases.push_back({"tessellate", clk.lap()});
       note_exact("tessellate");
 
       // classify
-      ClassifyInput cin{&soup, &pts, &tree, &bvhs, &active, &nb_begin, &nb_list, &tess_of, &tess, &dead};
+      ClassifyInput cin{&soup, &pts, &tree, &bvhs, &active, &nb_begin, &nb_list, &tess_of, &tess, &dead,
+                        wind};
       ClassifyOutput cls;
       classify(cin, cls, cst, threads);
       R.unbounded = tree.eval_far();
@@ -284,6 +291,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
     }
   }
 
+  R.general_reason = general_reason;
   auto C = [&](const char* n, int64_t v) { R.counters.push_back({n, v}); };
   for (auto& e : exact_by_phase) C(e.first.c_str(), e.second);
   for (auto& e : vsub) C(e.first.c_str(), e.second);

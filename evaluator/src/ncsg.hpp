@@ -33,6 +33,7 @@ struct EvalResult {
   int threads = 1;
   std::vector<std::pair<std::string, double>> phases;    // seconds
   std::vector<std::pair<std::string, int64_t>> counters;
+  std::string general_reason;  // why the general path ran (empty: it did not)
 };
 
 // ops: the tree in postfix form, see CsgTree::build.
