@@ -245,7 +245,7 @@ bool cell_trim(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bv
         double o[3] = {0.5 * (g.bound(0, i) + g.bound(0, i + 1)), 0.5 * (g.bound(1, j) + g.bound(1, j + 1)),
                        0.5 * (g.bound(2, k) + g.bound(2, k + 1))};
         rays.fetch_add(1, std::memory_order_relaxed);
-        label = ray_parity(soup, bvhs[Q], o, reach, slack) ? kIn : kOut;
+        label = ray_enclosed(soup, bvhs[Q], o, reach, slack) ? kIn : kOut;
       }
       for (int64_t c : comp) lab[c] = label;
       if (label != K.label) continue;

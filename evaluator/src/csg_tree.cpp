@@ -77,7 +77,6 @@ void CsgTree::build(const std::vector<std::pair<int32_t, int64_t>>& ops, int n_p
 
 int32_t CsgTree::forced_ancestor(int32_t prim, bool enclosed) const {
   if (prim_leaves_[prim].size() != 1) return -1;
-  if (!untrimmed_.empty() && untrimmed_[prim]) return -1;
   int32_t n = prim_leaves_[prim][0];
   bool v = enclosed != static_cast<bool>(leaf_far_[prim]);
   int32_t top = -1;

@@ -45,9 +45,6 @@ class CsgTree {
   // parent is fixed (or prim has several leaves). Every primitive all of whose leaves lie in
   // that node's subtree is irrelevant wherever prim's label is that value.
   int32_t forced_ancestor(int32_t prim, bool enclosed) const;
-  // Primitives whose labels trimming must not use (self-intersecting: a ray's parity is not
-  // their label); forced_ancestor is -1 for them.
-  void set_untrimmed(const std::vector<uint8_t>& flags) { untrimmed_ = flags; }
   // all leaves of prim lie in the subtree of node (postfix range [lo, node])
   bool leaves_under(int32_t prim, int32_t node) const;
 
@@ -58,7 +55,6 @@ class CsgTree {
   std::vector<uint8_t> first_far_;    // Difference: far value of the first operand
   std::vector<std::vector<int32_t>> prim_leaves_;
   std::vector<uint8_t> leaf_far_;     // per primitive
-  std::vector<uint8_t> untrimmed_;    // per primitive (empty: none)
   int32_t root_ = -1;
   std::vector<int32_t> sub_lo_;       // postfix: the subtree of node i is [sub_lo_[i], i]
   bool node_value(int32_t n, int32_t count, bool first) const;

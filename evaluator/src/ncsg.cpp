@@ -170,7 +170,6 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   vlap("equivalent");
   CsgTree tree;
   tree.build(eq ? eq_ops : ops, soup.n_prims, soup.inside_out);
-  if (winding) tree.set_untrimmed(selfx.prim);
   std::vector<std::pair<std::string, int64_t>> exact_by_phase;
   uint64_t last_exact = ex3 + ex2 + exi;
   std::vector<std::pair<std::string, int64_t>> rss_by_phase;
@@ -222,9 +221,9 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   // The ordinary pipeline (general position, with the contacts tritri.cpp handles); a
   // configuration it does not handle (UnsupportedError) is evaluated again by the general
   // path (general.hpp), from the untrimmed candidate pairs. Self-intersecting primitives
-  // take the same pipeline with their own intersecting face pairs added, labels that are
-  // winding numbers (classify.cpp) and no trimming by their labels; a clean input passes
-  // null flags everywhere (no cost to it).
+  // take the same pipeline with their own intersecting face pairs added and labels that are
+  // winding numbers (classify.cpp; trimming's rays count them too, trim.cpp); a clean input
+  // passes null flags everywhere (no cost to it).
   PointTable pts(&soup);
   Intersections isx;
   IntersectStats ist;

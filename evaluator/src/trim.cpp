@@ -23,16 +23,18 @@ void ray_dir(int i, double d[3]) {
 }  // namespace
 
 // Exact orient3d on input points only; directions through an edge or a vertex of Q, or lying
-// in a triangle's plane, are rejected.
-int ray_parity(const Soup& soup, const Bvh& bvh, const double* v, double reach, double slack) {
+// in a triangle's plane, are rejected. The winding number is the signed count of crossings
+// (leaving a face from behind: +1); for a clean Q, enclosed is its parity.
+int ray_enclosed(const Soup& soup, const Bvh& bvh, const double* v, double reach, double slack) {
   for (int attempt = 0; attempt < 64; ++attempt) {
     double d[3], q[3];
     ray_dir(attempt, d);
     for (int k = 0; k < 3; ++k) q[k] = v[k] + reach * d[k];
-    int parity = 0;
+    int wind = 0, inside_out = 0;
     bool retry = false;
     bvh.query_segment(v, q, slack, [&](int32_t t) {
       if (retry) return;
+      inside_out = soup.inside_out[soup.tri_prim[t]];
       const int32_t* c = soup.tv(t);
       const double *a = soup.vp(c[0]), *b = soup.vp(c[1]), *cc = soup.vp(c[2]);
       int sq = orient3d(a, b, cc, q);
@@ -44,14 +46,15 @@ int ray_parity(const Soup& soup, const Bvh& bvh, const double* v, double reach, 
       if (so == 0 || so == sq) return;  // (v is in the plane but off the triangle)
       int e1 = orient3d(v, q, a, b), e2 = orient3d(v, q, b, cc), e3 = orient3d(v, q, cc, a);
       if ((e1 > 0 && e2 > 0 && e3 > 0) || (e1 < 0 && e2 < 0 && e3 < 0)) {
-        parity ^= 1;
+        wind -= so;
         return;
       }
       bool pos = e1 > 0 || e2 > 0 || e3 > 0, neg = e1 < 0 || e2 < 0 || e3 < 0;
       if (pos && neg) return;
       retry = true;
     });
-    if (!retry) return parity;
+    // in Q's set where w >= 1 (>= 0 inside-out); enclosed: the label that is not far
+    if (!retry) return inside_out ? wind < 0 : wind >= 1;
   }
   throw InternalError("trimming: no ray direction avoids every edge and vertex");
 }
@@ -150,7 +153,7 @@ struct TrimCtx {
           for (int32_t t : members) all_dead = all_dead && dead[t];
           if (all_dead) continue;
           ++st.label_rays;
-          label = ray_parity(soup, bvhs[Q], soup.vp(soup.tv(members[0])[0]), reach, slack);
+          label = ray_enclosed(soup, bvhs[Q], soup.vp(soup.tv(members[0])[0]), reach, slack);
         }
         if (label == kill)
           for (int32_t t : members) dead[t] = 1;

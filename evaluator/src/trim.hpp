@@ -27,10 +27,11 @@
 
 namespace ncsg {
 
-// Parity of the crossings of Q's surface (bvh: Q's BVH) by a ray from the double point v,
-// which lies on no triangle of Q: 1 iff v is enclosed by Q's mesh.
-int ray_parity(const Soup& soup, const Bvh& bvh, const double* v, double reach, double slack);
-// The ray length (well past every primitive) and the BVH slack for ray_parity.
+// Whether the double point v, on no triangle of Q (bvh: Q's BVH), is enclosed by Q: its
+// winding number w.r.t. Q, counted along a ray, is >= 1 (< 0 for an inside-out Q) -- for a
+// clean Q the parity of the crossings; the label CsgTree::forced_ancestor takes.
+int ray_enclosed(const Soup& soup, const Bvh& bvh, const double* v, double reach, double slack);
+// The ray length (well past every primitive) and the BVH slack for ray_enclosed.
 void ray_scale(const Soup& soup, double& reach, double& slack);
 
 struct TrimStats {
