@@ -32,8 +32,9 @@ class Pair(Case):
                    "(seeded) about its centre and moved by `offset` times the size in a seeded "
                    "direction, so the two overlap substantially without coinciding. An "
                    "inside-out model (horse.ply) is flipped first, with a warning. The defaults are two "
-                   "clean models; horse.ply and cow.obj self-intersect (4 and 81 face pairs), so "
-                   "exact evaluators rightly refuse them.")
+                   "clean models; horse.ply and cow.obj self-intersect (4 and 81 face pairs): ncsg "
+                   "and libigl-nary take each as the solid where its winding number is positive, "
+                   "ncsg-strict and the other exact evaluators refuse them.")
     params = {
         "a": ("cheburashka", str, f"first model (file or stem) or shape: {', '.join(SHAPES)}"),
         "b": ("fandisk", str, "second model or shape"),

@@ -36,7 +36,8 @@ SUITES = {
             # the ~100K-face pair of the performance targets, from two clean models
             "pair:a=cheburashka,b=fandisk,op=union,subdiv=1",
             "equivalent:model=cheburashka,op=intersection,subdiv=1",
-            # horse and cow self-intersect: recorded to show what each evaluator does with that
+            # horse and cow self-intersect: winding-number solids for ncsg and libigl-nary,
+            # refused by the others (recorded to show what each evaluator does with that)
             "pair:a=horse,b=cow,op=union",
         ) + tuple(f"equivalent:model={m},op=intersection"
                   for m in ("spot", "homer", "fandisk", "cheburashka", "cow", "horse")),
