@@ -169,3 +169,17 @@ def test_one_and_two_threads_give_the_same_output():
     r1 = m.evaluate(f.V, f.F, f.names, f.ops, threads=1)
     r2 = m.evaluate(f.V, f.F, f.names, f.ops, threads=2)
     assert np.array_equal(r1["V"], r2["V"]) and np.array_equal(r1["F"], r2["F"])
+
+
+@pytest.mark.parametrize("seed", [102, 103, 105])
+def test_identity_family_draws_closed_self_intersecting_operands(seed):
+    from harness.identities.operands import FAMILIES, generate
+    assert FAMILIES["self_intersecting"].needs_capability == "self_intersecting_input"
+    ops = generate("self_intersecting", seed)
+    assert ops.skipped is None and set(ops.operands) == {"P", "Q", "R"}
+    n_self = 0
+    for op in ops.operands.values():
+        rep = inspect_mesh(op.V, op.F)
+        assert rep.closed and rep.oriented and rep.volume > 0
+        n_self += _ev(Union(Primitive(op.name, op.V, op.F))).counters["self_intersecting_primitives"]
+    assert n_self >= 2  # P and Q always are; R with probability 2/3
