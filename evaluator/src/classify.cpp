@@ -1,6 +1,7 @@
 #include "classify.hpp"
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <deque>
 #include <functional>
@@ -49,19 +50,41 @@ struct Ctx {
 
 enum ShootResult { kShootOk, kShootBadOrigin };
 
-// Coplanar contacts (general path): the origin lies on a face of P with corners `face`; a
-// primitive Q with a coplanar triangle containing the origin is reported in `cop` with
-// whether that triangle has the same orientation as the face, instead of a bad origin.
+// The general path: the origin lies on face `face` (global id) of P with corners `corners`.
+// Every primitive Q is reported with its winding number at the origin along the ray (the
+// signed count of crossings, faces containing the origin left out) and, when triangles of Q
+// coplanar with the face contain the origin (coplanar contacts, P's own face included when
+// P itself is ray-tested), their net orientation relative to the face (+1 per triangle of the
+// same orientation, -1 per opposite one) and the smallest of their ids. q_side: the side of
+// the face's plane the ray leaves to (+1 front, -1 behind).
+struct CopHit {
+  int32_t prim, wind, net, min_tri;
+  bool on;
+};
 struct CopQuery {
-  const int32_t* face = nullptr;
-  std::vector<std::pair<int32_t, bool>> cop;
+  const int32_t* corners = nullptr;
+  int32_t face = -1;
+  bool self = false;  // ray-test P's own surface too (its winding number is needed)
+  int q_side = 0;
+  std::vector<CopHit> hits;
+};
+
+// The ordinary path with self-intersecting primitives (ClassifyInput::winding): their labels
+// are winding numbers, reported in W as (primitive, winding number) for the nonzero ones,
+// sorted; P's own (if it self-intersects) is the one just in front of its face `face`, which
+// the ray leaves out. S keeps the clean primitives of odd parity.
+struct WindQuery {
+  int32_t face = -1;
+  std::vector<std::pair<int32_t, int32_t>> W;
 };
 
 ShootResult shoot(const Ctx& c, int32_t P, LoosePoint& o, const MakeExact& mk,
-                  std::vector<int32_t>& S, ClassifyStats& st, CopQuery* cq = nullptr) {
+                  std::vector<int32_t>& S, ClassifyStats& st, CopQuery* cq = nullptr,
+                  WindQuery* wq = nullptr) {
+  const std::vector<uint8_t>* wflags = c.in.winding;
   const Soup& soup = *c.in.soup;
   S.clear();
-  if (cq) cq->cop.clear();
+  if (cq) cq->hits.clear();
   Box ob;
   if (!quotient_box(o.iv, ob)) {
     if (!o.has_exact) mk(o);
@@ -79,6 +102,11 @@ ShootResult shoot(const Ctx& c, int32_t P, LoosePoint& o, const MakeExact& mk,
     int32_t Q = nb_list[i];
     if (soup.prim_box[Q].overlaps(ob)) cand.push_back(Q);
   }
+  if (cq && cq->self) cand.push_back(P);
+  if (wq) {
+    wq->W.clear();
+    if ((*wflags)[P]) cand.push_back(P);
+  }
   if (cand.empty()) return kShootOk;
   double oa[3];
   for (int k = 0; k < 3; ++k) oa[k] = 0.5 * (ob.lo[k] + ob.hi[k]);
@@ -88,11 +116,35 @@ ShootResult shoot(const Ctx& c, int32_t P, LoosePoint& o, const MakeExact& mk,
     for (int k = 0; k < 3; ++k) q[k] = oa[k] + c.reach * d[k];
     bool retry = false, bad = false;
     S.clear();
-    if (cq) cq->cop.clear();
+    if (cq) {
+      cq->hits.clear();
+      const int32_t* f = cq->corners;
+      cq->q_side = orient3d(soup.vp(f[0]), soup.vp(f[1]), soup.vp(f[2]), q);
+      if (cq->q_side == 0) {  // the ray lies in the face's plane
+        ++st.ray_retries;
+        continue;
+      }
+    }
+    int own_side = 0;  // the side of P's face the ray leaves to (when P is ray-tested)
+    if (wq) {
+      wq->W.clear();
+      if ((*wflags)[P]) {
+        const int32_t* f = soup.tv(wq->face);
+        own_side = orient3d(soup.vp(f[0]), soup.vp(f[1]), soup.vp(f[2]), q);
+        if (own_side == 0) {
+          ++st.ray_retries;
+          continue;
+        }
+      }
+    }
     for (int32_t Q : cand) {
-      int parity = 0, on = -1;
+      // parity: the ordinary path's labels; wind, net, min_tri: the general path's
+      int parity = 0, wind = 0, net = 0;
+      int32_t min_tri = INT32_MAX;
+      bool on = false;
       (*c.in.bvhs)[Q].query_segment(oa, q, c.slack, [&](int32_t t) {
         if (retry || bad) return;
+        if (wq && t == wq->face) return;  // the origin's own face
         const int32_t* v = soup.tv(t);
         const double *a = soup.vp(v[0]), *b = soup.vp(v[1]), *cc = soup.vp(v[2]);
         int so = side_of_plane_loose(a, b, cc, o, mk);
@@ -103,12 +155,15 @@ ShootResult shoot(const Ctx& c, int32_t P, LoosePoint& o, const MakeExact& mk,
           int e1 = orient2d_loose(k, a, b, o, mk) * s, e2 = orient2d_loose(k, b, cc, o, mk) * s,
               e3 = orient2d_loose(k, cc, a, o, mk) * s;
           if (e1 >= 0 && e2 >= 0 && e3 >= 0) {  // the origin is on Q's surface
-            const int32_t* f = cq ? cq->face : nullptr;
-            if (f && orient3d(a, b, cc, soup.vp(f[0])) == 0 && orient3d(a, b, cc, soup.vp(f[1])) == 0 &&
-                orient3d(a, b, cc, soup.vp(f[2])) == 0) {
-              int same = orient2d_axis(k, soup.vp(f[0]), soup.vp(f[1]), soup.vp(f[2])) * s > 0;
-              if (on >= 0 && on != same) bad = true;
-              on = same;
+            const int32_t* f = cq ? cq->corners : nullptr;
+            // (on the boundary of a coplanar triangle the origin would be counted on both
+            // triangles of an edge: another sample point is taken)
+            if (f && e1 > 0 && e2 > 0 && e3 > 0 && orient3d(a, b, cc, soup.vp(f[0])) == 0 &&
+                orient3d(a, b, cc, soup.vp(f[1])) == 0 && orient3d(a, b, cc, soup.vp(f[2])) == 0) {
+              bool same = orient2d_axis(k, soup.vp(f[0]), soup.vp(f[1]), soup.vp(f[2])) * s > 0;
+              net += same ? 1 : -1;
+              min_tri = std::min(min_tri, t);
+              on = true;
             } else {
               bad = true;
             }
@@ -126,6 +181,7 @@ ShootResult shoot(const Ctx& c, int32_t P, LoosePoint& o, const MakeExact& mk,
             e3 = orient3d_loose(o, q, cc, a, mk);
         if ((e1 > 0 && e2 > 0 && e3 > 0) || (e1 < 0 && e2 < 0 && e3 < 0)) {
           parity ^= 1;
+          wind -= so;  // leaving from behind the face (its inside): +1
           return;
         }
         bool pos = e1 > 0 || e2 > 0 || e3 > 0, neg = e1 < 0 || e2 < 0 || e3 < 0;
@@ -134,11 +190,20 @@ ShootResult shoot(const Ctx& c, int32_t P, LoosePoint& o, const MakeExact& mk,
       });
       if (bad) return kShootBadOrigin;
       if (retry) break;
-      if (on >= 0) cq->cop.push_back({Q, on == 1});
-      else if (parity) S.push_back(Q);
+      if (cq) {
+        if (on || wind != 0) cq->hits.push_back({Q, wind, net, min_tri, on});
+      } else if (wq && (*wflags)[Q]) {
+        // P's own: the ray's count is the winding number on the side it leaves to; in
+        // front of the face it is one less than behind
+        if (Q == P && own_side < 0) wind -= 1;
+        if (wind != 0) wq->W.push_back({Q, wind});
+      } else if (parity) {
+        S.push_back(Q);
+      }
     }
     if (!retry) {
       ++st.rays;
+      if (wq) std::sort(wq->W.begin(), wq->W.end());
       return kShootOk;
     }
     ++st.ray_retries;
@@ -150,6 +215,7 @@ constexpr int32_t kUnusedAtom = -2;
 
 struct Group {
   int32_t lb, le;  // labels in the pool
+  int32_t wb, we;  // winding numbers of the self-intersecting primitives in the wpool
   int8_t dec;
 };
 
@@ -198,18 +264,23 @@ class PrimClassifier {
       LoosePoint o;
       MakeExact mk;
       origin(seed, o, mk);
-      if (shoot(c_, P_, o, mk, S, st_) == kShootBadOrigin) continue;
-      int32_t g = new_group(S.data(), static_cast<int>(S.size()));
+      WindQuery* wq = nullptr;
+      if (in_.winding) {
+        wq_.face = tb_ + (seed < nf_ ? seed : face_of_atom(seed));
+        wq = &wq_;
+      }
+      if (shoot(c_, P_, o, mk, S, st_, nullptr, wq) == kShootBadOrigin) continue;
+      int32_t g = new_group(S.data(), static_cast<int>(S.size()), wq ? &wq_.W : nullptr);
       flood(seed, g);
       while (!cands_.empty()) {
         Cand cd = cands_.front();
         cands_.pop_front();
         if (group_of_[cd.atom] >= 0) {
-          check_flip(cd.parent, group_of_[cd.atom], cd.q);
+          check_flip(cd.parent, group_of_[cd.atom], cd.q, cd.dw);
           continue;
         }
-        toggled(cd.parent, cd.q, lab_);
-        int32_t g2 = new_group(lab_.data(), static_cast<int>(lab_.size()));
+        toggled(cd.parent, cd.q, cd.dw, lab_, wlab_);
+        int32_t g2 = new_group(lab_.data(), static_cast<int>(lab_.size()), &wlab_);
         flood(cd.atom, g2);
       }
     }
@@ -286,7 +357,9 @@ class PrimClassifier {
         LoosePoint o;
         MakeExact mk;
         origin(x, o, mk);
-        cq.face = soup_.tv(tb_ + (x < nf_ ? x : face_of_atom(x)));
+        cq.face = tb_ + (x < nf_ ? x : face_of_atom(x));
+        cq.corners = soup_.tv(cq.face);
+        cq.self = in_.winding && (*in_.winding)[P_];
         ok = shoot(c_, P_, o, mk, S, st_, &cq) == kShootOk;
       }
       if (!ok) {
@@ -296,7 +369,7 @@ class PrimClassifier {
         throw UnsupportedError(s.str());
       }
       ++st_.intra_groups;
-      int8_t d = decide_general(S, cq.cop);
+      int8_t d = decide_general(cq);
       for (int32_t x : comp) dec[x] = d;
     }
     for (int32_t i = 0; i < nf_; ++i) {
@@ -313,25 +386,43 @@ class PrimClassifier {
 
  private:
   struct Cand {
-    int32_t atom, parent, q;
+    int32_t atom, parent, q, dw;  // dw: the winding number's change (self-intersecting q)
   };
 
-  int8_t decide_general(const std::vector<int32_t>& S, const std::vector<std::pair<int32_t, bool>>& cop) {
-    if (cop.empty()) return decide(S.data(), static_cast<int>(S.size()));
-    std::vector<int32_t> fr = S, bh = S;
-    for (auto [q, same] : cop) {
-      bool io = soup_.inside_out[q];
-      // Q's set lies behind its faces: with the same orientation it is outside in front
-      if (!same != io) fr.push_back(q);
-      if (same != io) bh.push_back(q);
+  // Winding numbers (README "Winding numbers"): primitive Q's set is where its winding number
+  // is at least t_Q (1, or 0 for an inside-out primitive: the complement of the flipped
+  // mesh's set). On either side of the atom Q's winding number is the ray's count, or that
+  // count changed by the net orientation of Q's coplanar triangles there (crossing a
+  // triangle from its front to its back adds 1). A primitive not ray-tested against itself
+  // (no self-intersections) is outside in front of its faces and inside behind them.
+  int8_t decide_general(const CopQuery& cq) const {
+    std::vector<int32_t> fr, bh;
+    bool self_front = false, self_behind = true;
+    int32_t min_tri = cq.face;
+    for (const CopHit& h : cq.hits) {
+      int wf = h.wind, wb = h.wind;
+      if (cq.q_side > 0) wb += h.net;
+      else wf -= h.net;
+      const bool io = soup_.inside_out[h.prim];
+      const int t = io ? 0 : 1;
+      const bool mf = wf >= t, mb = wb >= t;
+      if (h.on) min_tri = std::min(min_tri, h.min_tri);
+      if (h.prim == P_) {
+        self_front = mf;
+        self_behind = mb;
+        continue;
+      }
+      if (mf != io) fr.push_back(h.prim);  // (labels differing from far)
+      if (mb != io) bh.push_back(h.prim);
     }
     std::sort(fr.begin(), fr.end());
     std::sort(bh.begin(), bh.end());
-    bool front = in_.tree->eval(fr.data(), static_cast<int>(fr.size()), P_, false);
-    bool behind = in_.tree->eval(bh.data(), static_cast<int>(bh.size()), P_, true);
+    bool front = in_.tree->eval(fr.data(), static_cast<int>(fr.size()), P_, self_front);
+    bool behind = in_.tree->eval(bh.data(), static_cast<int>(bh.size()), P_, self_behind);
     if (front == behind) return kDiscard;
-    for (auto [q, same] : cop)
-      if (q < P_) return kDiscard;  // the coincident copy of the lowest primitive is kept
+    // coincident atoms (coplanar triangles containing the origin, of any primitive) have the
+    // same two sides, so the same decision: only the one on the lowest triangle is kept
+    if (min_tri < cq.face) return kDiscard;
     return behind ? kKeep : kFlip;
   }
   const Ctx& c_;
@@ -347,6 +438,8 @@ class PrimClassifier {
   std::deque<Cand> cands_;
   std::vector<int32_t> stack_;
   std::vector<int32_t> lab_, flip_;  // scratch (no allocation per group)
+  std::vector<std::pair<int32_t, int32_t>> wpool_, wlab_, wflip_;  // winding numbers
+  WindQuery wq_;
 
   int8_t decide(const int32_t* S, int n) const {
     bool front = in_.tree->eval(S, n, P_, false);
@@ -355,19 +448,69 @@ class PrimClassifier {
     return behind ? kKeep : kFlip;
   }
 
-  int32_t new_group(const int32_t* S, int n) {
+  // With winding numbers W (sorted, nonzero; P's own is the one in front of the atom): a
+  // self-intersecting Q is in its set where its winding number is at least t_Q (1, or 0
+  // when inside-out), P behind its face has its front value plus one.
+  int8_t decide_winding(const int32_t* S, int n, const std::vector<std::pair<int32_t, int32_t>>& W) {
+    std::vector<int32_t>& L = dec_scratch_;
+    L.assign(S, S + n);
+    int wp = 0;
+    for (auto [q, w] : W) {
+      if (q == P_) {
+        wp = w;
+        continue;
+      }
+      const bool io = soup_.inside_out[q];
+      if ((w >= (io ? 0 : 1)) != io) L.push_back(q);
+    }
+    std::sort(L.begin(), L.end());
+    const int tp = soup_.inside_out[P_] ? 0 : 1;
+    const bool self_front = wp >= tp, self_behind = wp + 1 >= tp;
+    if (!(*in_.winding)[P_]) {  // a clean P: outside in front, inside behind
+      bool front = in_.tree->eval(L.data(), static_cast<int>(L.size()), P_, false);
+      bool behind = in_.tree->eval(L.data(), static_cast<int>(L.size()), P_, true);
+      return front == behind ? kDiscard : behind ? kKeep : kFlip;
+    }
+    if (self_front == self_behind) return kDiscard;  // not on P's boundary
+    bool front = in_.tree->eval(L.data(), static_cast<int>(L.size()), P_, self_front);
+    bool behind = in_.tree->eval(L.data(), static_cast<int>(L.size()), P_, self_behind);
+    if (front == behind) return kDiscard;
+    return behind ? kKeep : kFlip;
+  }
+
+  int32_t new_group(const int32_t* S, int n, const std::vector<std::pair<int32_t, int32_t>>* W = nullptr) {
     Group g;
     g.lb = static_cast<int32_t>(pool_.size());
     pool_.insert(pool_.end(), S, S + n);
     g.le = static_cast<int32_t>(pool_.size());
-    g.dec = decide(S, n);
+    g.wb = static_cast<int32_t>(wpool_.size());
+    if (W) wpool_.insert(wpool_.end(), W->begin(), W->end());
+    g.we = static_cast<int32_t>(wpool_.size());
+    g.dec = in_.winding ? decide_winding(S, n, W ? *W : wlab_empty_) : decide(S, n);
     groups_.push_back(g);
     return static_cast<int32_t>(groups_.size()) - 1;
   }
+  std::vector<int32_t> dec_scratch_;
+  const std::vector<std::pair<int32_t, int32_t>> wlab_empty_;
 
-  void toggled(int32_t g, int32_t q, std::vector<int32_t>& out) const {
-    out.clear();
+  // The labels across a segment of primitive q (dw == 0: q clean, its label toggles) or of a
+  // self-intersecting q (its winding number changes by dw).
+  void toggled(int32_t g, int32_t q, int32_t dw, std::vector<int32_t>& out,
+               std::vector<std::pair<int32_t, int32_t>>& wout) const {
     const Group& x = groups_[g];
+    wout.assign(wpool_.begin() + x.wb, wpool_.begin() + x.we);
+    if (dw != 0) {
+      out.assign(pool_.begin() + x.lb, pool_.begin() + x.le);
+      auto it = std::lower_bound(wout.begin(), wout.end(), std::make_pair(q, INT32_MIN));
+      if (it != wout.end() && it->first == q) {
+        it->second += dw;
+        if (it->second == 0) wout.erase(it);
+      } else {
+        wout.insert(it, {q, dw});
+      }
+      return;
+    }
+    out.clear();
     bool done = false;
     for (int32_t i = x.lb; i < x.le; ++i) {
       int32_t v = pool_[i];
@@ -381,12 +524,14 @@ class PrimClassifier {
     if (!done) out.push_back(q);
   }
 
-  void check_flip(int32_t g, int32_t h, int32_t q) {
+  void check_flip(int32_t g, int32_t h, int32_t q, int32_t dw) {
     std::vector<int32_t>& t = flip_;
-    toggled(g, q, t);
+    toggled(g, q, dw, t, wflip_);
     const Group& y = groups_[h];
     bool ok = static_cast<int32_t>(t.size()) == y.le - y.lb &&
-              std::equal(t.begin(), t.end(), pool_.begin() + y.lb);
+              std::equal(t.begin(), t.end(), pool_.begin() + y.lb) &&
+              static_cast<int32_t>(wflip_.size()) == y.we - y.wb &&
+              std::equal(wflip_.begin(), wflip_.end(), wpool_.begin() + y.wb);
     if (!ok) inconsistent();
   }
 
@@ -434,12 +579,12 @@ class PrimClassifier {
       int32_t t2 = a / 3, k2 = a % 3, i2 = t2 - tb_;
       if ((*in_.dead)[t2]) return;  // trimmed: labels are not tracked there
       if (atom_base_[i2] < 0) {
-        emit(i2, -1);
+        emit(i2, -1, 0);
         return;
       }
       int32_t j = tess[tess_of[t2]].find_piece(k2, p, q);
       if (j < 0) throw InternalError("classify: no matching edge piece across a face edge");
-      emit(atom_base_[i2] + j, -1);
+      emit(atom_base_[i2] + j, -1, 0);
     };
     if (x < nf_) {
       int32_t t = tb_ + x;
@@ -452,10 +597,26 @@ class PrimClassifier {
     const SubTri& st = tess[tess_of[t]].tris[x - atom_base_[i]];
     for (int e = 0; e < 3; ++e) {
       int32_t tag = st.tag[e];
-      if (tag == kTagPlain) emit(atom_base_[i] + st.nb[e], -1);
-      else if (tag >= 0) emit(atom_base_[i] + st.nb[e], tag);
+      if (tag == kTagPlain) emit(atom_base_[i] + st.nb[e], -1, 0);
+      else if (tag >= soup_.n_prims) emit_winding(i, st, e, tag - soup_.n_prims, emit);
+      else if (tag >= 0) emit(atom_base_[i] + st.nb[e], tag, 0);
       else across(t, boundary_edge_of(tag), st.v[e], st.v[(e + 1) % 3]);
     }
+  }
+
+  // Across a segment cut by face gface of a self-intersecting primitive: its winding number
+  // drops by one entering the side gface faces (its front), rises by one entering its back;
+  // the side of the sub-triangle across is that of its vertex off the segment (exact).
+  template <class F>
+  void emit_winding(int32_t i, const SubTri& st, int e, int32_t gface, F&& emit) const {
+    const auto& ft = (*in_.tess)[(*in_.tess_of)[tb_ + i]];
+    const SubTri& y = ft.tris[st.nb[e]];
+    int32_t a = st.v[e], b = st.v[(e + 1) % 3], off = -1;
+    for (int k = 0; k < 3; ++k)
+      if (y.v[k] != a && y.v[k] != b) off = y.v[k];
+    int side = side_of_plane(*in_.pts, gface, off);
+    if (side == 0) throw InternalError("classify: a sub-triangle's vertex on its segment's plane");
+    emit(atom_base_[i] + st.nb[e], soup_.tri_prim[gface], side > 0 ? -1 : 1);
   }
 
   void flood(int32_t start, int32_t g) {
@@ -465,7 +626,7 @@ class PrimClassifier {
     while (!stack_.empty()) {
       int32_t x = stack_.back();
       stack_.pop_back();
-      neighbors(x, [&](int32_t y, int32_t q) {
+      neighbors(x, [&](int32_t y, int32_t q, int32_t dw) {
         if (q < 0) {
           if (group_of_[y] < 0) {
             group_of_[y] = g;
@@ -474,8 +635,8 @@ class PrimClassifier {
             inconsistent();
           }
         } else {
-          if (group_of_[y] < 0) cands_.push_back({y, g, q});
-          else check_flip(g, group_of_[y], q);
+          if (group_of_[y] < 0) cands_.push_back({y, g, q, dw});
+          else check_flip(g, group_of_[y], q, dw);
         }
       });
     }

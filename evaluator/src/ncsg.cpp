@@ -57,7 +57,7 @@ class Clock {
 void tessellate_intersected(const Soup& soup, const PointTable& pts, const Intersections& isx,
                             const std::vector<uint8_t>& dead,
                             std::vector<int32_t>& tess_of, std::vector<FaceTess>& tess,
-                            int threads) {
+                            int threads, const std::vector<uint8_t>* winding) {
   tess_of.assign(soup.n_tris(), -1);
   // dead faces (trim.hpp) are discarded whole: not tessellated
   std::vector<int32_t> faces;
@@ -90,11 +90,17 @@ void tessellate_intersected(const Soup& soup, const PointTable& pts, const Inter
       const Segment& s = isx.segs[isx.seg_list[i]];
       int32_t g = s.f == t ? s.g : s.f;
       for (int32_t p : s.p) {
+        // (an end at a corner: a segment of a self-intersecting primitive from a vertex
+        // its two faces share; corners are not inserted as points)
+        if (p == c[0] || p == c[1] || p == c[2]) continue;
         pl.push_back({p, soup.plane_id[g]});
         int e = on_edge(p);
         if (e >= 0) pl.push_back({p, edge_line(e)});
       }
-      in.cons.push_back({s.p[0], s.p[1], soup.tri_prim[g]});
+      // the tag: g's primitive; g itself (after the primitives) for a self-intersecting
+      // primitive, whose winding number changes by g's orientation (classify.cpp)
+      int32_t q = soup.tri_prim[g];
+      in.cons.push_back({s.p[0], s.p[1], winding && (*winding)[q] ? soup.n_prims + g : q});
     }
     for (int32_t i = isx.cross_begin[t]; i < isx.cross_begin[t + 1]; ++i) {
       int32_t p = isx.cross_list[i];
@@ -151,11 +157,16 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   std::vector<Bvh> bvhs;
   build_bvhs(soup, bvhs, threads);
   vlap("bvh");
-  if (opt.validate) check_self_intersections(soup, bvhs, threads);
+  // self-intersecting primitives (strict: refused) are evaluated by their winding numbers
+  SelfIntersections selfx;
+  if (opt.validate) find_self_intersections(soup, bvhs, threads, opt.strict, selfx);
+  const bool winding = selfx.any();
   vlap("self_intersection");
   EquivalentMap eqm;  // equivalent / complementary operands (equivalent.cpp)
   std::vector<std::pair<int32_t, int64_t>> eq_ops;
-  bool eq = merge_equivalent(prims, ops, soup, bvhs, threads, eqm, eq_ops);
+  // (the equivalence test needs surfaces whose coplanar triangles do not overlap; with
+  // self-intersections the general path resolves coincident faces instead)
+  bool eq = !winding && merge_equivalent(prims, ops, soup, bvhs, threads, eqm, eq_ops);
   vlap("equivalent");
   CsgTree tree;
   tree.build(eq ? eq_ops : ops, soup.n_prims, soup.inside_out);
@@ -176,6 +187,8 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   std::vector<int32_t> nb_begin, nb_list;
   std::vector<uint8_t> active;
   primitive_overlaps(soup, nb_begin, nb_list, active);
+  for (int p = 0; p < soup.n_prims && winding; ++p)
+    if (selfx.prim[p]) active[p] = 1;  // classified even when it meets no other primitive
   OctreeStats ost;
   std::vector<uint8_t> dead;
   TrimStats tst;
@@ -201,10 +214,16 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
     R.phases.push_back({"trim", trim_s});
     note_exact("octree");
   }
+  // the self-intersecting pairs join the intersection phase (never trimmed)
+  pairs.insert(pairs.end(), selfx.pairs.begin(), selfx.pairs.end());
+  const std::vector<uint8_t>* wind = winding ? &selfx.prim : nullptr;
 
   // The ordinary pipeline (general position, with the contacts tritri.cpp handles); a
   // configuration it does not handle (UnsupportedError) is evaluated again by the general
-  // path (general.hpp), from the untrimmed candidate pairs.
+  // path (general.hpp), from the untrimmed candidate pairs. Self-intersecting primitives
+  // take the same pipeline with their own intersecting face pairs added and labels that are
+  // winding numbers (classify.cpp; trimming's rays count them too, trim.cpp); a clean input
+  // passes null flags everywhere (no cost to it).
   PointTable pts(&soup);
   Intersections isx;
   IntersectStats ist;
@@ -215,36 +234,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   OutputStats os;
   GeneralStats gst;
   std::string general_reason;
-  try {
-    // intersect
-    compute_intersections(soup, pairs, pts, isx, ist, threads, &dead);
-    pairs.clear();
-    pairs.shrink_to_fit();
-    R.phases.push_back({"intersection", clk.lap()});
-    note_exact("intersection");
-
-    // tessellate
-    tessellate_intersected(soup, pts, isx, dead, tess_of, tess, threads);
-    isx = Intersections();  // (not needed later: lower peak memory)
-    for (auto& t : tess) subtris += static_cast<int64_t>(t.tris.size());
-    R.phases.push_back({"tessellate", clk.lap()});
-    note_exact("tessellate");
-
-    // classify
-    ClassifyInput cin{&soup, &pts, &tree, &bvhs, &active, &nb_begin, &nb_list, &tess_of, &tess, &dead};
-    ClassifyOutput cls;
-    classify(cin, cls, cst, threads);
-    R.unbounded = tree.eval_far();
-    R.phases.push_back({"classification", clk.lap()});
-    note_exact("classification");
-
-    // output
-    assemble_output(soup, pts, tess_of, tess, cls, R.V, R.F, os, threads);
-    R.phases.push_back({"output", clk.lap()});
-    note_exact("output");
-
-  } catch (const UnsupportedError& e) {
-    general_reason = e.what();
+  auto run_general = [&]() {
     R.V.clear();
     R.F.clear();
     pts.reset(nullptr);
@@ -256,14 +246,51 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
     double ts = 0;
     auto gpairs = trimmed_box_pairs(soup, tree, bvhs, nb_begin, nb_list, no_dead, no_trim, np,
                                     false, threads, ts);
-    evaluate_general(soup, bvhs, tree, gpairs, active, nb_begin, nb_list, threads, R.V, R.F, gst);
+    gpairs.insert(gpairs.end(), selfx.pairs.begin(), selfx.pairs.end());
+    evaluate_general(soup, bvhs, tree, gpairs, active, nb_begin, nb_list, threads, R.V, R.F, gst,
+                     winding ? &selfx.prim : nullptr);
     R.unbounded = tree.eval_far();
     os.out_triangles = static_cast<int64_t>(R.F.size() / 3);
     os.out_vertices = static_cast<int64_t>(R.V.size() / 3);
     R.phases.push_back({"general", clk.lap()});
     note_exact("general");
+  };
+  {
+    try {
+      // intersect
+      compute_intersections(soup, pairs, pts, isx, ist, threads, &dead, wind);
+      pairs.clear();
+      pairs.shrink_to_fit();
+      R.phases.push_back({"intersection", clk.lap()});
+      note_exact("intersection");
+
+      // tessellate
+      tessellate_intersected(soup, pts, isx, dead, tess_of, tess, threads, wind);
+      isx = Intersections();  // (not needed later: lower peak memory)
+      for (auto& t : tess) subtris += static_cast<int64_t>(t.tris.size());
+      R.phases.push_back({"tessellate", clk.lap()});
+      note_exact("tessellate");
+
+      // classify
+      ClassifyInput cin{&soup, &pts, &tree, &bvhs, &active, &nb_begin, &nb_list, &tess_of, &tess, &dead,
+                        wind};
+      ClassifyOutput cls;
+      classify(cin, cls, cst, threads);
+      R.unbounded = tree.eval_far();
+      R.phases.push_back({"classification", clk.lap()});
+      note_exact("classification");
+
+      // output
+      assemble_output(soup, pts, tess_of, tess, cls, R.V, R.F, os, threads);
+      R.phases.push_back({"output", clk.lap()});
+      note_exact("output");
+    } catch (const UnsupportedError& e) {
+      general_reason = e.what();
+      run_general();
+    }
   }
 
+  R.general_reason = general_reason;
   auto C = [&](const char* n, int64_t v) { R.counters.push_back({n, v}); };
   for (auto& e : exact_by_phase) C(e.first.c_str(), e.second);
   for (auto& e : vsub) C(e.first.c_str(), e.second);
@@ -305,6 +332,9 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   C("output_triangles", os.out_triangles);
   C("output_vertices", os.out_vertices);
   C("general_path", general_reason.empty() ? 0 : 1);
+  C("self_intersecting_primitives",
+    static_cast<int64_t>(std::count(selfx.prim.begin(), selfx.prim.end(), 1)));
+  C("self_intersecting_pairs", static_cast<int64_t>(selfx.pairs.size()));
   C("general_segments", gst.segments);
   C("general_coplanar_pieces", gst.coplanar_pieces);
   C("general_points", gst.points);
