@@ -7,6 +7,9 @@ STAMPS := .stamps
 # The folder of real models (others' files, never committed); a case whose model is missing is skipped.
 CSGBENCH_MODELS ?= $(abspath ../shared/models)
 export CSGBENCH_MODELS
+# Others' CSG scenes (thingiCSG: QuickCSG's scenes, OpenSCAD programs); missing: those cases are skipped.
+CSGBENCH_THINGICSG ?= $(abspath ../shared/thingicsg)
+export CSGBENCH_THINGICSG
 FULL ?=
 # The lock file of every Python package `make` installs (exact versions and hashes).
 LOCK := requirements.lock
@@ -24,6 +27,8 @@ RESULTS ?= results/bench.jsonl
 IDENTITIES ?= results/identities.jsonl
 
 APT_BUILD := g++ cmake libcgal-dev libgmp-dev libmpfr-dev libboost-dev libeigen3-dev libtbb-dev
+# openscad: flattens .scad programs, renders the nodes our front end does not read, and is an evaluator.
+APT_BUILD += openscad
 # Only the tests need these: LaTeX to compile the report's tables, Chromium to load its page.
 APT_TEST := texlive-latex-base texlive-latex-recommended chromium
 

@@ -4,3 +4,4 @@ from . import (  # noqa: F401,E402  (importing a case module registers its cases
     ring_spheres, bigcylinder, cube_sphere_sphere, equivalent, complementary, pair, files,
     cube_grid, degenerate,
 )
+from .openscad import kinds as _openscad_kinds  # noqa: F401,E402

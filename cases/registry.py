@@ -35,6 +35,9 @@ class CaseInstance:
     #: the known exact result ``(V, F)``, when the case has one (P op P is P itself): runs
     #: are then checked against it triangle for triangle (``exact_match`` in the record)
     exact_result: tuple | None = None
+    #: facts about the built case recorded beside its params but not part of its spec
+    #: (e.g. how many leaves of an OpenSCAD program the openscad program rendered)
+    facts: dict[str, Any] = field(default_factory=dict)
 
     @property
     def spec(self) -> str:

@@ -32,7 +32,7 @@ def load_job_tree(job: dict):
         from cases import build_case
         inst = build_case(job["case"])
         info = dict(inst.stats)
-        info.update(case=inst.name, case_spec=inst.spec, params=inst.params,
+        info.update(case=inst.name, case_spec=inst.spec, params={**inst.facts, **inst.params},
                     warnings=inst.warnings)
         return inst.tree, info
     tree = load_tree(job["tree_file"])
@@ -113,6 +113,9 @@ def evaluate_job(job: dict, evaluator: str, threads: int | None = None, warmup: 
         from cases import Skip
         if isinstance(exc, Skip):
             rec.update(status="skipped", error=str(exc))
+            return rec
+        if isinstance(exc, InvalidInput):  # a case whose source is malformed (a .scad file)
+            rec.update(status="invalid_input", error=str(exc))
             return rec
         raise
     rec.update(info)

@@ -22,6 +22,7 @@ EVALUATORS: dict[str, str] = {
     "libigl-nary": "baselines.libigl_nary:LibiglNary",
     "cgal-nef": "baselines.cgal_nef:CgalNef",
     "cgal-corefine": "baselines.cgal_corefine:CgalCorefine",
+    "openscad": "baselines.openscad:Openscad",
 }
 
 

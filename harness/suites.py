@@ -4,7 +4,30 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["Suite", "SUITES"]
+from .corpora import THINGICSG_PREFIX, thingicsg_dir
+
+__all__ = ["Suite", "SUITES", "QUICKCSG_CASES", "thingicsg_programs"]
+
+# The QuickCSG paper's benchmark scenes as the thingiCSG collection holds them.
+QUICKCSG_CASES = tuple(f"csg:file={THINGICSG_PREFIX}QuickCSG/{p}" for p in (
+    "T1/T1.csg", "Sprocket/sprocket.csg", "knots42/H.csg", "knots42/H0.csg",
+    "Organic/organic.csg", "Organic/dragon.csg")) + (
+    f"scad:file={THINGICSG_PREFIX}QuickCSG/TwoCylinders/two_cylinders_1.scad",)
+SPROCKET = QUICKCSG_CASES[1]
+# One small OpenSCAD program for the default suite: 3 primitives, coplanar faces.
+SMALL_SCAD = f"scad:file={THINGICSG_PREFIX}Basic/three_cubes.scad"
+
+
+def thingicsg_programs() -> tuple[str, ...]:
+    """``scad:`` specs of every program of the thingiCSG folder (not the ``lib/`` and
+    ``MCAD/`` files others include). A missing folder gives one spec, which is skipped with
+    the reason when run."""
+    root = thingicsg_dir()
+    if not root.is_dir():
+        return (f"scad:file={THINGICSG_PREFIX}",)
+    found = sorted(p.relative_to(root).as_posix() for p in root.rglob("*.scad")
+                   if not {"lib", "MCAD"} & set(p.relative_to(root).parts[:-1]))
+    return tuple(f"scad:file={THINGICSG_PREFIX}{p}" for p in found)
 
 
 @dataclass(frozen=True)
@@ -25,9 +48,11 @@ SUITES = {
             "cube_sphere_sphere",
             "pair:a=cheburashka,b=fandisk,op=union",
             "equivalent:model=spot,op=intersection",
+            SPROCKET, SMALL_SCAD,
         ),
         repeat=3, timeout_s=60.0, mem_limit_mb=8000.0, repeat_budget_s=40.0,
-        description="Sheng's scenes at laptop scale, one real-model pair, one equivalent pair"),
+        description="Sheng's scenes at laptop scale, one real-model pair, one equivalent pair, "
+                    "QuickCSG's Sprocket, one small OpenSCAD program"),
     "full": Suite(
         cases=tuple(f"ring_spheres:n={n}" for n in range(100, 801, 100)) + (
             "bigcylinder:n=28", "cube_sphere_sphere",
@@ -39,9 +64,11 @@ SUITES = {
             # horse and cow self-intersect: recorded to show what each evaluator does with that
             "pair:a=horse,b=cow,op=union",
         ) + tuple(f"equivalent:model={m},op=intersection"
-                  for m in ("spot", "homer", "fandisk", "cheburashka", "cow", "horse")),
+                  for m in ("spot", "homer", "fandisk", "cheburashka", "cow", "horse"))
+        + QUICKCSG_CASES + thingicsg_programs(),
         repeat=3, timeout_s=2000.0, mem_limit_mb=16000.0,
-        description="the papers' scale: Ring with 100..800 spheres, TLE at 2,000 s as in Sheng et al."),
+        description="the papers' scale: Ring with 100..800 spheres, TLE at 2,000 s as in Sheng "
+                    "et al.; the QuickCSG scenes and the thingiCSG programs"),
     "barki-table2": Suite(
         cases=tuple(f"equivalent:model={m},op=intersection"
                     for m in ("spot", "homer", "fandisk", "cheburashka", "horse", "cow",
@@ -49,4 +76,13 @@ SUITES = {
         repeat=3, timeout_s=600.0, mem_limit_mb=16000.0, repeat_budget_s=120.0,
         description="Barki Table 2: P ∩ P for every real model (P and an identical copy as two "
                     "primitives); each output checked against P triangle for triangle"),
+    "quickcsg": Suite(
+        cases=QUICKCSG_CASES, repeat=3, timeout_s=600.0, mem_limit_mb=16000.0,
+        repeat_budget_s=120.0,
+        description="QuickCSG's benchmark scenes (thingiCSG): T1, Sprocket, knots42 H and H0, "
+                    "Organic organic and dragon, TwoCylinders"),
+    "thingicsg": Suite(
+        cases=thingicsg_programs(), repeat=1, timeout_s=120.0, mem_limit_mb=8000.0,
+        description="every OpenSCAD program of the thingiCSG folder ($CSGBENCH_THINGICSG); "
+                    "programs whose object is a single leaf are skipped with the reason"),
 }
