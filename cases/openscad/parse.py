@@ -91,11 +91,11 @@ class _Parser:
         while pos < len(text):
             m = _TOKEN.match(text, pos)
             if not m:
-                raise self.error(pos, f"unexpected character {text[pos]!r}")
+                what = ("unclosed comment" if text.startswith("/*", pos)
+                        else f"unexpected character {text[pos]!r}")
+                raise self.error(pos, what)
             if m.lastgroup != "ws":
                 self.toks.append(_Tok(m.lastgroup, m.group(), pos))
-            elif m.group().startswith("/*") and not m.group().endswith("*/"):
-                raise self.error(pos, "unclosed comment")
             pos = m.end()
         self.toks.append(_Tok("end", "", len(text)))
         self.i = 0

@@ -123,13 +123,13 @@ def sphere(r: float, fn: float = 0.0, fs: float = 2.0, fa: float = 12.0) \
         phi = 180.0 * (i + 0.5) / rings
         rr, z = r * sin_degrees(phi), r * cos_degrees(phi)
         pts += [(x, y, z) for x, y in _circle(rr, n)]
-    polys = [list(range(n))[::-1]]                       # top cap
+    polys = [list(range(n))]                             # top cap, facing +z
     for i in range(rings - 1):
         a, b = i * n, (i + 1) * n
         for j in range(n):
             k = (j + 1) % n
             polys += [[a + j, b + j, b + k], [a + j, b + k, a + k]]
-    polys.append([(rings - 1) * n + j for j in range(n)])  # bottom cap
+    polys.append([(rings - 1) * n + j for j in range(n)][::-1])  # bottom cap, facing -z
     return _outward(*polygons_to_mesh(pts, polys))
 
 

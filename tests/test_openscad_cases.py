@@ -1,0 +1,185 @@
+"""OpenSCAD's tessellation of sphere/cylinder (the documented rule, and OpenSCAD's own output
+when the program is installed), and the ``scad:``/``csg:`` case kinds end to end."""
+from __future__ import annotations
+
+import math
+import shutil
+
+import numpy as np
+import pytest
+
+from cases.openscad import tessellate
+from cases.openscad.meshes import read_off
+from cases.openscad.render import run_openscad
+from harness.mesh import inspect_mesh, signed_volume
+
+HAVE_OPENSCAD = shutil.which("openscad") is not None
+needs_openscad = pytest.mark.skipif(not HAVE_OPENSCAD, reason="the openscad program is not "
+                                    "installed (Debian package openscad)")
+
+
+# ------------------------------------------------------------------ the documented rule
+@pytest.mark.parametrize("r, fn, fs, fa, expected", [
+    (10.0, 0, 2, 12, 30),        # 360/12 = 30 < 2 pi 10 / 2 = 31.4
+    (1.0, 0, 2, 12, 5),          # 2 pi / 2 = 3.14, at least 5
+    (5.0, 0, 0.5, 12, 30),       # min(30, 62.8)
+    (5.0, 0, 2, 5, 16),          # ceil(min(72, 15.7))
+    (5.0, 7.9, 2, 12, 7),        # $fn is truncated
+    (5.0, 2.0, 2, 12, 3),        # at least 3
+    (1e-7, 50, 2, 12, 3),        # below the grid: 3 whatever $fn says
+])
+def test_fragment_count_follows_openscads_rule(r, fn, fs, fa, expected):
+    assert tessellate.fragments(r, fn, fs, fa) == expected
+
+
+@pytest.mark.parametrize("fn", [3, 5, 8, 30, 33])
+def test_sphere_has_rings_of_fragments_and_no_pole_vertex(fn):
+    V, F = tessellate.sphere(2.0, fn=fn)
+    rings = (fn + 1) // 2
+    assert len(V) == fn * rings
+    assert len(F) == 2 * (fn - 2) + 2 * fn * (rings - 1)
+    assert np.abs(V[:, 2]).max() < 2.0                 # no vertex on a pole
+    np.testing.assert_allclose(np.linalg.norm(V, axis=1), 2.0)
+    rep = inspect_mesh(V, F)
+    assert rep.closed and rep.oriented and rep.volume > 0
+
+
+@pytest.mark.parametrize("r1, r2, center", [(1.0, 1.0, False), (2.0, 0.0, True), (0.0, 1.5, False),
+                                            (2.0, 1.0, True)])
+def test_cylinder_counts_and_extent(r1, r2, center):
+    n = tessellate.fragments(max(r1, r2), 0, 2, 12)
+    V, F = tessellate.cylinder(3.0, r1, r2, center)
+    rings = (r1 > 0) + (r2 > 0)
+    assert len(V) == n * rings + (2 - rings)           # an apex is one vertex
+    assert len(F) == rings * (n - 2) + n * (2 if r1 > 0 and r2 > 0 else 1)
+    assert (V[:, 2].min(), V[:, 2].max()) == ((-1.5, 1.5) if center else (0.0, 3.0))
+    rep = inspect_mesh(V, F)
+    assert rep.closed and rep.oriented and rep.volume > 0
+
+
+def test_a_square_circle_has_exact_corners():
+    V, _ = tessellate.cylinder(1.0, 1.0, 1.0, fn=4)
+    assert sorted(map(tuple, np.round(V[V[:, 2] == 0][:, :2], 0))) == \
+        [(-1.0, 0.0), (0.0, -1.0), (0.0, 1.0), (1.0, 0.0)]
+    assert set(V[:, :2].ravel().tolist()) <= {0.0, 1.0, -1.0}  # exactly, not 6e-17
+
+
+def test_degenerate_primitives_are_empty():
+    assert tessellate.cube([1, 0, 1]) is None
+    assert tessellate.sphere(0.0) is None
+    assert tessellate.cylinder(0.0, 1, 1) is None
+    assert tessellate.cylinder(1.0, 0, 0) is None
+
+
+# ------------------------------------------------------------------ against OpenSCAD itself
+def _openscad_off(tmp_path, body: str) -> tuple[np.ndarray, int]:
+    src = tmp_path / "prim.scad"
+    src.write_text(body + "\n")
+    out = tmp_path / "prim.off"
+    run_openscad([str(src)], out)
+    lines = [ln.split() for ln in out.read_text().splitlines() if ln.strip()]
+    head = lines[0]
+    nv, nf = (int(head[1]), int(head[2])) if len(head) > 1 else (int(lines[1][0]), int(lines[1][1]))
+    start = 1 if len(head) > 1 else 2
+    V = np.array([[float(x) for x in ln[:3]] for ln in lines[start:start + nv]])
+    tris = sum(int(ln[0]) - 2 for ln in lines[start + nv:start + nv + nf])
+    return V, tris
+
+
+def _six_digits(V: np.ndarray) -> set:
+    # OpenSCAD's OFF prints 6 significant digits; compare positions at that precision
+    return {tuple(float(f"{c:.6g}") + 0.0 for c in v) for v in np.asarray(V)}
+
+
+@needs_openscad
+@pytest.mark.parametrize("scad, ours", [
+    ("sphere(r = 10);", lambda: tessellate.sphere(10.0)),
+    ("sphere(r = 1, $fn = 7);", lambda: tessellate.sphere(1.0, fn=7)),
+    ("sphere(r = 3, $fa = 5, $fs = 0.5);", lambda: tessellate.sphere(3.0, fs=0.5, fa=5)),
+    ("sphere(r = 0.5, $fs = 0.1);", lambda: tessellate.sphere(0.5, fs=0.1)),
+    ("cylinder(h = 4, r = 10);", lambda: tessellate.cylinder(4.0, 10.0, 10.0)),
+    ("cylinder(h = 4, r1 = 3, r2 = 0, center = true, $fn = 9);",
+     lambda: tessellate.cylinder(4.0, 3.0, 0.0, True, fn=9)),
+    ("cylinder(h = 2, r1 = 1, r2 = 4, $fa = 7, $fs = 1);",
+     lambda: tessellate.cylinder(2.0, 1.0, 4.0, fs=1, fa=7)),
+    ("cube(size = [1, 2, 3], center = true);", lambda: tessellate.cube([1, 2, 3], True)),
+])
+def test_tessellation_equals_openscads(tmp_path, scad, ours):
+    V_ref, tris_ref = _openscad_off(tmp_path, scad)
+    V, F = ours()
+    assert len(V) == len(V_ref)
+    assert len(F) == tris_ref
+    assert _six_digits(V) == _six_digits(V_ref)
+
+
+# ------------------------------------------------------------------ the case kinds
+SCAD = """
+difference() {
+    cube([20, 20, 10], center = true);
+    cylinder(h = 30, r = 5, center = true, $fn = 24);
+    hull() { translate([8, 8, 0]) sphere(r = 1, $fn = 8); translate([-8, 8, 0]) sphere(r = 1, $fn = 8); }
+}
+"""
+
+
+@pytest.fixture
+def cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("CSGBENCH_OPENSCAD_CACHE", str(tmp_path / "cache"))
+    return tmp_path / "cache"
+
+
+@needs_openscad
+def test_scad_case_end_to_end(tmp_path, cache):
+    from cases import build_case
+    from harness.measure import evaluate_job
+    src = tmp_path / "part.scad"
+    src.write_text(SCAD)
+    spec = f"scad:file={src}"
+    inst = build_case(spec)
+    assert inst.stats["n_primitives"] == 3
+    assert inst.facts["rendered_leaves"] == 1 and inst.facts["rendered_kinds"] == {"hull": 1}
+    assert any(cache.rglob("*.csg")) and any(cache.rglob("*.npz"))   # cached under the cache dir
+    ours = evaluate_job({"case": spec}, "manifold3d", warmup=0)
+    theirs = evaluate_job({"case": spec}, "openscad", warmup=0)
+    assert ours["status"] == "ok" and theirs["status"] == "ok", (ours.get("error"), theirs.get("error"))
+    assert ours["params"]["rendered_leaves"] == 1
+    # a box minus a 24-gon prism minus a hull: the same solid from both engines
+    prism = 0.5 * 24 * 25 * math.sin(2 * math.pi / 24) * 10
+    assert 4000 - prism - 200 < ours["volume"] < 4000 - prism
+    assert theirs["volume"] == pytest.approx(ours["volume"], rel=1e-6)
+
+
+@needs_openscad
+def test_a_program_openscad_rejects_is_invalid_input_with_its_message(tmp_path, cache):
+    from harness.measure import evaluate_job
+    src = tmp_path / "broken.scad"
+    src.write_text("cube([1, 2, 3]\n")
+    rec = evaluate_job({"case": f"scad:file={src}"}, "manifold3d", warmup=0)
+    assert rec["status"] == "invalid_input"
+    assert "openscad rejects" in rec["error"] and "Parser error" in rec["error"]
+
+
+def test_missing_file_and_single_leaf_are_skipped(tmp_path, cache):
+    from cases import Skip, build_case
+    with pytest.raises(Skip, match="not found"):
+        build_case(f"csg:file={tmp_path / 'nope.csg'}")
+    one = tmp_path / "one.csg"
+    one.write_text("group() { multmatrix([[1, 0, 0, 1], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]) "
+                   "{ cube(size = 1); } }")
+    with pytest.raises(Skip, match="single leaf"):
+        build_case(f"csg:file={one}")
+
+
+def test_csg_imports_off_polygons_as_fans_relative_to_the_file(tmp_path, cache):
+    from cases import build_case
+    (tmp_path / "sub").mkdir()
+    quad_box = ["OFF", "8 6 0"] + [f"{x} {y} {z}" for z in (0, 1) for y in (0, 1) for x in (0, 1)] + [
+        "4 0 2 3 1", "4 4 5 7 6", "4 0 1 5 4", "4 2 6 7 3", "4 0 4 6 2", "4 1 3 7 5"]
+    (tmp_path / "sub" / "box.off").write_text("\n".join(quad_box) + "\n")
+    V, F = read_off(tmp_path / "sub" / "box.off")
+    assert len(F) == 12 and signed_volume(V, F) == pytest.approx(1.0)
+    scene = tmp_path / "sub" / "scene.csg"
+    scene.write_text('difference() { cube(size = [3, 3, 3]); import(file = "box.off"); }')
+    inst = build_case(f"csg:file={scene}")
+    assert inst.stats == {"n_primitives": 2, "faces_total": 24, "faces_min": 12, "faces_max": 12}
+    assert inst.facts["rendered_leaves"] == 0
