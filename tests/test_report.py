@@ -36,6 +36,7 @@ TABLES = [
     "barki_table2", "barki_table2_exact", "barki_table2_published", "barki_table2_ratios",
     "barki_table4", "barki_table4_published",
     "barki_table5", "barki_table5_published", "barki_table5_comparison",
+    "real_scenes", "real_scenes_published",
     "identity_laws", "identity_families", "summary",
 ]
 FIGURES = ["ring_scaling", "scene_times", "scene_memory", "ncsg_phases", "tris_out",

@@ -47,6 +47,8 @@ SECTIONS = [
      [["barki_table4", "barki_table4_published"]], []),
     ("barki5", "Barki Table 5: topology",
      [["barki_table5", "barki_table5_published"], ["barki_table5_comparison"]], []),
+    ("real", "Real scenes: CSG written by others (OpenSCAD, QuickCSG)",
+     [["real_scenes"], ["real_scenes_published"]], []),
     ("identities", "Boolean identities (Barki Table 3 laws)",
      [["identity_laws"], ["identity_families"]], ["identity_pass_rates"]),
 ]

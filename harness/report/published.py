@@ -36,6 +36,9 @@ PAPERS = {
                        "Intel i5-4200D at 1.5 GHz, 8 GB RAM", time_limit_s=2000.0),
     "barki2015": Paper("barki2015", "Barki et al. 2015 (Comput. Math. Appl. 70)",
                        "Intel Core i7 at 3.4 GHz, 16 GB RAM"),
+    "quickcsg2017": Paper("quickcsg2017", "Douze, Franco, Raffin, QuickCSG (arXiv 1706.01558)",
+                          "Intel i5 CPU 750 at 2.7 GHz (4 cores), 4 GB RAM, unless a row says "
+                          "otherwise"),
 }
 
 # Column of a published table -> the system's name as the paper prints it.

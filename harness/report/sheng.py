@@ -27,6 +27,7 @@ PHASE_GROUPS = (
 )
 # Cases reported in tables of their own, not in Table 1 (unless they reproduce a Table 1 scene).
 _NOT_TABLE1 = {"ring_spheres", "pair", "equivalent", "cube_grid", "complementary", "disjoint",
+               "csg", "scad",   # others' scenes: the "Real scenes" table
                "non_manifold", "unbounded", "intra_mesh_disjoint", "inter_mesh_disjoint"}
 _TIME_LIMIT = PAPERS["sheng2018"].time_limit_s
 

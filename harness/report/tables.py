@@ -10,6 +10,7 @@ from .context import Context
 from .html import table_fragment
 from .identities import identity_tables
 from .latex import to_latex
+from .real_scenes import real_scene_tables
 from .sheng import sheng_tables
 from .table import Table, to_markdown
 
@@ -67,7 +68,8 @@ def summary_table(ctx: Context) -> Table:
 
 def build_tables(ctx: Context) -> list[Table]:
     """Every table of the report, in the order of the page."""
-    return sheng_tables(ctx) + barki_tables(ctx) + identity_tables(ctx) + [summary_table(ctx)]
+    return (sheng_tables(ctx) + barki_tables(ctx) + real_scene_tables(ctx) + identity_tables(ctx)
+            + [summary_table(ctx)])
 
 
 def write_table(table: Table, out_dir: Path) -> dict[str, Path]:
