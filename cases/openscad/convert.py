@@ -51,6 +51,7 @@ class Conversion:
     tree : the csgbench tree, or None when the program's object is empty.
     n_rendered : leaves rendered by the openscad program.
     n_inverted : inside-out leaves, taken as the complement of their reversed mesh.
+    rendered_kinds : the kinds of the rendered nodes, with their numbers.
     node_counts : how many nodes of each kind the program has.
     """
     tree: Node | None
@@ -58,6 +59,8 @@ class Conversion:
     n_inverted: int = 0
     node_counts: dict[str, int] = field(default_factory=dict)
     rendered_kinds: dict[str, int] = field(default_factory=dict)
+    #: 2-D nodes at the top of a 3-D object, left out as OpenSCAD does
+    ignored_2d: list[str] = field(default_factory=list)
 
 
 def _matrix(node: CsgNode) -> np.ndarray:
@@ -183,7 +186,7 @@ class _Converter:
         return self.leaf("polyhedron", V, F, M, take_orientation=True)
 
     def rendered(self, n: CsgNode, M: np.ndarray) -> Node | None:
-        from .render import render_csg_text
+        from .render import NotSolid, render_csg_text
         if not self.render:
             raise CsgError(f"{n.name} at {n.where} needs the openscad program to render it")
         replace, deps = {}, []
@@ -194,7 +197,12 @@ class _Converter:
                 replace[(id(sub), arg if sub.arg(arg) is not None else "")] = str(p)
                 if p.is_file():
                     deps.append(p)
-        mesh = render_csg_text(format_node(n, replace) + "\n", deps)
+        try:
+            mesh = render_csg_text(format_node(n, replace) + "\n", deps)
+        except NotSolid:
+            # OpenSCAD ignores a 2-D object among 3-D ones ("mixing 2D and 3D objects")
+            self.out.ignored_2d.append(f"{n.name} at {n.where}")
+            return None
         self.out.n_rendered += 1
         self.out.rendered_kinds[n.name] = self.out.rendered_kinds.get(n.name, 0) + 1
         if mesh is None:

@@ -46,7 +46,8 @@ def _instance(name: str, file: str, csg_text: str, source: Path, base_dir: Path,
         raise InvalidInput(f"{source}: openscad could not render a node: {exc}") from exc
     tree = conv.tree
     if tree is None:
-        raise Skip(f"{source}: the program's object is empty")
+        flat = f" (2-D: {', '.join(conv.ignored_2d)})" if conv.ignored_2d else ""
+        raise Skip(f"{source}: the program's 3-D object is empty{flat}")
     if isinstance(tree, Primitive) or (isinstance(tree, Complement)
                                        and isinstance(tree.child, Primitive)):
         what = "rendered by openscad" if conv.n_rendered else "a primitive"
@@ -54,6 +55,9 @@ def _instance(name: str, file: str, csg_text: str, source: Path, base_dir: Path,
     inst = CaseInstance(name, {"file": file}, tree, description, warnings=list(warnings))
     inst.facts = {"rendered_leaves": conv.n_rendered, "inverted_leaves": conv.n_inverted,
                   "rendered_kinds": dict(conv.rendered_kinds)}
+    if conv.ignored_2d:
+        inst.warnings.append(f"{source}: 2-D nodes left out of the 3-D object, as OpenSCAD "
+                             f"does: {', '.join(conv.ignored_2d)}")
     if conv.n_inverted:
         inst.warnings.append(f"{source}: {conv.n_inverted} inside-out leaves taken as the "
                              f"complement of their reversed mesh")

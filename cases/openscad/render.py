@@ -21,7 +21,7 @@ import numpy as np
 
 from harness.atomic import atomic_write, file_lock
 
-__all__ = ["OpenscadMissing", "OpenscadError", "openscad_binary", "openscad_version",
+__all__ = ["OpenscadMissing", "OpenscadError", "NotSolid", "openscad_binary", "openscad_version",
            "cache_dir", "flatten_scad", "render_csg_text", "run_openscad"]
 
 #: seconds one openscad call may take before it is given up (a minkowski can be slow)
@@ -34,6 +34,10 @@ class OpenscadMissing(RuntimeError):
 
 class OpenscadError(ValueError):
     """``openscad`` rejected its input; the message is OpenSCAD's own."""
+
+
+class NotSolid(OpenscadError):
+    """The rendered object is 2-D (OpenSCAD ignores a 2-D object among 3-D ones)."""
 
 
 def openscad_binary() -> str:
@@ -126,13 +130,15 @@ def flatten_scad(path: str | os.PathLike) -> tuple[str, str]:
 
 
 _EMPTY = re.compile(r"top level object is empty", re.IGNORECASE)
+_NOT_3D = re.compile(r"not a 3D object", re.IGNORECASE)
 
 
 def render_csg_text(text: str, depends_on: list[Path] = ()) -> tuple[np.ndarray, np.ndarray] | None:
     """The mesh openscad renders for a CSG text (its own CGAL engine), cached.
 
     ``depends_on`` are the files the text reads (imports), part of the cache key. Returns
-    ``None`` when the object is empty. Vertices come through binary STL (float32): OpenSCAD's
+    ``None`` when the object is empty; raises :class:`NotSolid` when it is 2-D (not cached:
+    openscad says so in a tenth of a second). Vertices come through binary STL (float32): OpenSCAD's
     text exports keep only 6 significant digits.
     """
     from cases.models import read_mesh_file
@@ -149,6 +155,8 @@ def render_csg_text(text: str, depends_on: list[Path] = ()) -> tuple[np.ndarray,
                 run_openscad(["--export-format", "binstl", str(src)], stl)
                 V, F = read_mesh_file(stl)
             except OpenscadError as exc:
+                if _NOT_3D.search(str(exc)):
+                    raise NotSolid(str(exc)) from exc
                 if not _EMPTY.search(str(exc)):
                     raise
                 V, F = np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
