@@ -183,3 +183,37 @@ def test_csg_imports_off_polygons_as_fans_relative_to_the_file(tmp_path, cache):
     inst = build_case(f"csg:file={scene}")
     assert inst.stats == {"n_primitives": 2, "faces_total": 24, "faces_min": 12, "faces_max": 12}
     assert inst.facts["rendered_leaves"] == 0
+
+
+# ------------------------------------------------------------------ the report's table
+def test_real_scenes_table_has_every_scene_with_each_evaluators_cell(tmp_path):
+    import json
+    from harness.report.context import Context
+    from harness.report.load import load_results
+    from harness.report.real_scenes import real_scene_tables
+    sprocket = "csg:file=thingicsg/QuickCSG/Sprocket/sprocket.csg"
+    flat = "scad:file=thingicsg/OpenSCAD/example015.scad"
+    base = {"kind": "run", "repeat": 0, "timeout_s": 60.0}
+    recs = [
+        dict(base, case="csg", case_spec=sprocket, evaluator="ncsg", status="ok", wall_s=0.25,
+             tris_out=19064, n_primitives=52, faces_total=11808,
+             params={"file": sprocket[9:], "rendered_leaves": 0}),
+        dict(base, case="csg", case_spec=sprocket, evaluator="cgal-nef", status="tle",
+             error="over the time limit", n_primitives=52, faces_total=11808,
+             params={"file": sprocket[9:], "rendered_leaves": 0}),
+        dict(base, case="scad", case_spec=flat, evaluator="ncsg", status="skipped",
+             error="the program's 3-D object is empty (2-D: ...)"),
+    ]
+    path = tmp_path / "r.jsonl"
+    path.write_text("".join(json.dumps(r) + "\n" for r in recs))
+    ours, published = real_scene_tables(Context.from_data(load_results([path])))
+    rows = {r[0]: dict(zip(ours.columns, r)) for r in ours.rows}
+    assert set(rows) == {"QuickCSG/Sprocket/sprocket.csg", "OpenSCAD/example015.scad"}
+    s = rows["QuickCSG/Sprocket/sprocket.csg"]
+    assert (s["Primitives"], s["Input triangles"], s["Rendered leaves"]) == ("52", "11808", "0")
+    assert s["ncsg"] == "0.25 s, 19064 tris" and s["cgal-nef"] == "TLE"
+    assert "0.069 (QuickCSG (single core))" in s["QuickCSG published (s)"]
+    skipped = rows["OpenSCAD/example015.scad"]       # no evaluator ran it: still a row
+    assert skipped["ncsg"] == "skipped" and "2-D" in skipped["Not run because"]
+    assert published.published and "2.7 GHz" in published.caption
+    assert {r[0] for r in published.rows} >= {"Sprocket", "T1 (thingiCSG T1)", "Organic"}

@@ -70,11 +70,11 @@ def _skip_reason(ctx: Context, spec: str) -> str:
     reasons: list[str] = []
     for col in ctx.columns:
         cell = ctx.cell(spec, col)
-        if cell.n_repeats and all(r.get("status") in ("skipped", "invalid_input")
-                                  for r in cell.records):
-            reasons += [x for x in cell.reasons if x not in reasons]
-        else:
+        if not cell.n_repeats:
+            continue
+        if not all(r.get("status") in ("skipped", "invalid_input") for r in cell.records):
             return ""
+        reasons += [x for x in cell.reasons if x not in reasons]
     return "; ".join(reasons)
 
 
@@ -99,7 +99,7 @@ def _ours(ctx: Context) -> Table:
     return Table(
         name="real_scenes", title="Real scenes — CSG written by others: median time, output triangles",
         columns=["Scene", "Kind", "Primitives", "Input triangles", "Rendered leaves"]
-        + list(ctx.columns) + ["QuickCSG published (s)", "Skipped because"],
+        + list(ctx.columns) + ["QuickCSG published (s)", "Not run because"],
         rows=rows,
         caption=(f"{ours_hardware_note(ctx)} Scenes of the thingiCSG collection and the user's "
                  "own .csg/.scad files. Rendered leaves: nodes our front end does not read "
