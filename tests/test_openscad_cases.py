@@ -217,3 +217,17 @@ def test_real_scenes_table_has_every_scene_with_each_evaluators_cell(tmp_path):
     assert skipped["ncsg"] == "skipped" and "2-D" in skipped["Not run because"]
     assert published.published and "2.7 GHz" in published.caption
     assert {r[0] for r in published.rows} >= {"Sprocket", "T1 (thingiCSG T1)", "Organic"}
+
+
+def test_without_openscad_scad_cases_are_skipped_and_the_evaluator_unavailable(tmp_path, cache,
+                                                                             monkeypatch):
+    from cases import Skip, build_case
+    from harness.evaluator import Unavailable
+    from harness.registry import get_evaluator
+    monkeypatch.setenv("CSGBENCH_OPENSCAD", str(tmp_path / "no-such-openscad"))
+    src = tmp_path / "p.scad"
+    src.write_text("union() { cube(1); sphere(1); }\n")
+    with pytest.raises(Skip, match="openscad program is not installed"):
+        build_case(f"scad:file={src}")
+    with pytest.raises(Unavailable, match="openscad program is not installed"):
+        get_evaluator("openscad").check_available()
