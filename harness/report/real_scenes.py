@@ -32,10 +32,13 @@ def _file(ref: CaseRef) -> str:
 
 
 def scene_label(ref: CaseRef) -> str:
-    """``QuickCSG/Sprocket/sprocket.csg`` for a thingiCSG file, else the file's name."""
+    """``QuickCSG/Sprocket/sprocket.csg`` for a file of the thingiCSG folder (named
+    ``thingicsg/...`` or by a path through it), else the file's name."""
     f = _file(ref)
     if f.startswith("thingicsg/"):
         return f[len("thingicsg/"):]
+    if "/thingicsg/" in f:
+        return f.rsplit("/thingicsg/", 1)[1]
     return PurePosixPath(f).name or f
 
 
