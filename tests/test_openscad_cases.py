@@ -231,3 +231,23 @@ def test_without_openscad_scad_cases_are_skipped_and_the_evaluator_unavailable(t
         build_case(f"scad:file={src}")
     with pytest.raises(Unavailable, match="openscad program is not installed"):
         get_evaluator("openscad").check_available()
+
+
+def test_thingicsg_suite_lists_programs_but_not_included_files(tmp_path, monkeypatch):
+    from cases import Skip, build_case
+    from harness.suites import QUICKCSG_CASES, SUITES, thingicsg_programs
+    for rel in ("Basic/a.scad", "Basic/lib/inc.scad", "Presentation/MCAD/gears.scad", "b.scad",
+                "Basic/notes.txt"):
+        (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / rel).write_text("cube(1);\n")
+    monkeypatch.setenv("CSGBENCH_THINGICSG", str(tmp_path))
+    assert thingicsg_programs() == ("scad:file=thingicsg/Basic/a.scad", "scad:file=thingicsg/b.scad")
+    monkeypatch.setenv("CSGBENCH_THINGICSG", str(tmp_path / "missing"))
+    (only,) = thingicsg_programs()
+    with pytest.raises(Skip, match="thingiCSG folder .*missing.*CSGBENCH_THINGICSG"):
+        build_case(only)
+    with pytest.raises(Skip, match="thingiCSG folder"):
+        build_case(QUICKCSG_CASES[0])
+    assert len(QUICKCSG_CASES) == 7 and set(QUICKCSG_CASES) <= set(SUITES["full"].cases)
+    assert QUICKCSG_CASES[1] in SUITES["default"].cases
+    assert any(c.startswith("scad:") for c in SUITES["default"].cases)
