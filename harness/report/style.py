@@ -8,7 +8,8 @@ __all__ = ["EVALUATOR_COLORS", "EVALUATOR_MARKERS", "evaluator_order", "color_of
            "marker_of", "base_evaluator"]
 
 # The registry's evaluators (harness.registry.EVALUATORS), in its column order.
-KNOWN_EVALUATORS = ("ncsg", "manifold3d", "libigl", "libigl-nary", "cgal-nef", "cgal-corefine")
+KNOWN_EVALUATORS = ("ncsg", "manifold3d", "libigl", "libigl-nary", "cgal-nef", "cgal-corefine",
+                    "openscad")
 
 EVALUATOR_COLORS = {
     "ncsg": "#d62728",          # red: the evaluator under test
@@ -17,6 +18,7 @@ EVALUATOR_COLORS = {
     "libigl-nary": "#98df8a",
     "cgal-nef": "#9467bd",
     "cgal-corefine": "#ff7f0e",
+    "openscad": "#f0c808",
 }
 EVALUATOR_MARKERS = {
     "ncsg": "o",
@@ -25,6 +27,7 @@ EVALUATOR_MARKERS = {
     "libigl-nary": "v",
     "cgal-nef": "D",
     "cgal-corefine": "P",
+    "openscad": "8",
 }
 # For evaluators outside the registry (plug-ins, test doubles): picked by a hash of the name
 # so that a name keeps its colour from one report to the next.
