@@ -86,7 +86,7 @@ class Openscad(Evaluator):
             run_openscad(["--export-format", "binstl", str(job.source)], job.output,
                          timeout_s=None)   # the harness's worker enforces the limit
         except OpenscadError as exc:
-            if "top level object is empty" not in str(exc).lower():
+            if "top level object is empty" not in exc.output.lower():
                 shutil.rmtree(job.folder, ignore_errors=True)
                 raise EvaluationError(f"{_WHO}: {exc}") from exc
         return job

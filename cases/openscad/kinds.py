@@ -47,7 +47,8 @@ def _instance(name: str, file: str, csg_text: str, source: Path, base_dir: Path,
     tree = conv.tree
     if tree is None:
         flat = f" (2-D: {', '.join(conv.ignored_2d)})" if conv.ignored_2d else ""
-        raise Skip(f"{source}: the program's 3-D object is empty{flat}")
+        said = f"; {'; '.join(warnings[:3])}" if warnings else ""
+        raise Skip(f"{source}: the program's 3-D object is empty{flat}{said}")
     if isinstance(tree, Primitive) or (isinstance(tree, Complement)
                                        and isinstance(tree.child, Primitive)):
         what = "rendered by openscad" if conv.n_rendered else "a primitive"

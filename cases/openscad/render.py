@@ -33,7 +33,12 @@ class OpenscadMissing(RuntimeError):
 
 
 class OpenscadError(ValueError):
-    """``openscad`` rejected its input; the message is OpenSCAD's own."""
+    """``openscad`` rejected its input; the message is OpenSCAD's own (``output``: all it
+    printed)."""
+
+    def __init__(self, message: str, output: str = "") -> None:
+        super().__init__(message)
+        self.output = output or message
 
 
 class NotSolid(OpenscadError):
@@ -91,8 +96,9 @@ def run_openscad(args: list[str], output: Path, timeout_s: float | None = DEFAUL
     except subprocess.TimeoutExpired as exc:
         raise OpenscadError(f"openscad took longer than {exc.timeout:g} s") from exc
     if done.returncode != 0 or not output.is_file():
-        raise OpenscadError(_messages(done.stderr + done.stdout) or
-                            f"openscad exited with status {done.returncode}")
+        said = done.stderr + done.stdout
+        raise OpenscadError(_messages(said) or f"openscad exited with status {done.returncode}",
+                            said)
     return done
 
 
@@ -155,9 +161,9 @@ def render_csg_text(text: str, depends_on: list[Path] = ()) -> tuple[np.ndarray,
                 run_openscad(["--export-format", "binstl", str(src)], stl)
                 V, F = read_mesh_file(stl)
             except OpenscadError as exc:
-                if _NOT_3D.search(str(exc)):
-                    raise NotSolid(str(exc)) from exc
-                if not _EMPTY.search(str(exc)):
+                if _NOT_3D.search(exc.output):
+                    raise NotSolid("the object is 2-D", exc.output) from exc
+                if not _EMPTY.search(exc.output):
                     raise
                 V, F = np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
             finally:
