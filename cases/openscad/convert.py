@@ -20,6 +20,7 @@
 """
 from __future__ import annotations
 
+import functools
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -102,7 +103,7 @@ class _Converter:
         V = V @ M[:3, :3].T + M[:3, 3]
         if np.linalg.det(M[:3, :3]) < 0:  # a mirror turns the faces inside-out: undo that
             F = F[:, ::-1]
-        F = np.ascontiguousarray(F)
+        F = np.array(F)   # each leaf its own faces (tessellations are shared, see _tessellated)
         name = self.name(stem)
         if take_orientation and signed_volume(V, F) < 0:
             # An inside-out mesh bounds the complement of its reversed self.
@@ -133,17 +134,20 @@ class _Converter:
                 return None
             return kids[0] if len(kids) == 1 else Intersection(*kids)
         if kind == "cube":
-            mesh = tessellate.cube(n.arg("size", 1.0, 0), bool(n.arg("center", False, 1)))
+            size = n.arg("size", 1.0, 0)
+            mesh = _tessellated("cube", tuple(size) if isinstance(size, list) else size,
+                                bool(n.arg("center", False, 1)))
             return None if mesh is None else self.leaf("cube", *mesh, M, take_orientation=False)
         if kind == "sphere":
-            mesh = tessellate.sphere(_num(n, "r", 1.0, 0), **self.resolution(n))
+            mesh = _tessellated("sphere", _num(n, "r", 1.0, 0), *self.resolution(n))
             return None if mesh is None else self.leaf("sphere", *mesh, M, take_orientation=False)
         if kind == "cylinder":
             h = _num(n, "h", 1.0, 0)
             r = n.arg("r", None)
             r1 = _num(n, "r1", 1.0 if r is None else float(r))
             r2 = _num(n, "r2", 1.0 if r is None else float(r))
-            mesh = tessellate.cylinder(h, r1, r2, bool(n.arg("center", False)), **self.resolution(n))
+            mesh = _tessellated("cylinder", h, r1, r2, bool(n.arg("center", False)),
+                                *self.resolution(n))
             return None if mesh is None else self.leaf("cylinder", *mesh, M, take_orientation=False)
         if kind == "polyhedron":
             return self.polyhedron(n, M)
@@ -156,8 +160,9 @@ class _Converter:
             return self.leaf(path.name, V, F, M, take_orientation=True)
         return self.rendered(n, M)
 
-    def resolution(self, n: CsgNode) -> dict[str, float]:
-        return {"fn": _num(n, "$fn", 0.0), "fs": _num(n, "$fs", 2.0), "fa": _num(n, "$fa", 12.0)}
+    def resolution(self, n: CsgNode) -> tuple[float, float, float]:
+        """``($fn, $fs, $fa)``, in the order of the tessellators' parameters."""
+        return _num(n, "$fn", 0.0), _num(n, "$fs", 2.0), _num(n, "$fa", 12.0)
 
     def path(self, n: CsgNode) -> Path:
         p = Path(str(n.arg("file", "", 0)))
@@ -208,6 +213,13 @@ class _Converter:
         if mesh is None:
             return None
         return self.leaf(f"{n.name}", *mesh, M, take_orientation=False)
+
+
+@functools.lru_cache(maxsize=4096)
+def _tessellated(kind: str, *args):
+    """A primitive's mesh, made once per distinct arguments (a program repeats its spheres
+    thousands of times, transformed)."""
+    return getattr(tessellate, kind)(*args)
 
 
 def _walk(n: CsgNode):

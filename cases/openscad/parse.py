@@ -10,6 +10,7 @@ Every error names the line and column of the offending character.
 """
 from __future__ import annotations
 
+import bisect
 import json
 import math
 import re
@@ -70,6 +71,7 @@ _TOKEN = re.compile(r"""
   | (?P<string>"(?:[^"\\]|\\.)*")
   | (?P<ident>\$?[A-Za-z_][A-Za-z0-9_]*)
   | (?P<punct>[(){}\[\],;=:\-+#%!*])
+  | (?P<bad>.)
 """, re.VERBOSE | re.DOTALL)
 
 _WORDS = {"true": True, "false": False, "undef": None, "inf": math.inf, "nan": math.nan}
@@ -86,25 +88,24 @@ class _Parser:
     def __init__(self, text: str, source: str) -> None:
         self.text = text
         self.source = source
+        self.lines = [0] + [m.end() for m in re.finditer("\n", text)]  # offsets of line starts
         self.toks: list[_Tok] = []
-        pos = 0
-        while pos < len(text):
-            m = _TOKEN.match(text, pos)
-            if not m:
+        for m in _TOKEN.finditer(text):
+            kind = m.lastgroup
+            if kind == "bad":
+                pos = m.start()
                 what = ("unclosed comment" if text.startswith("/*", pos)
                         else f"unexpected character {text[pos]!r}")
                 raise self.error(pos, what)
-            if m.lastgroup != "ws":
-                self.toks.append(_Tok(m.lastgroup, m.group(), pos))
-            pos = m.end()
+            if kind != "ws":
+                self.toks.append(_Tok(kind, m.group(), m.start()))
         self.toks.append(_Tok("end", "", len(text)))
         self.i = 0
 
     # -- positions and errors
     def line_col(self, pos: int) -> tuple[int, int]:
-        line = self.text.count("\n", 0, pos) + 1
-        col = pos - (self.text.rfind("\n", 0, pos) + 1) + 1
-        return line, col
+        line = bisect.bisect_right(self.lines, pos)
+        return line, pos - self.lines[line - 1] + 1
 
     def error(self, pos: int, what: str) -> CsgSyntaxError:
         line, col = self.line_col(pos)
