@@ -25,6 +25,7 @@ EVALUATORS: dict[str, str] = {
     "kigumi": "baselines.kigumi:Kigumi",
     "meshlib": "baselines.meshlib:Meshlib",
     "trueform": "baselines.trueform:Trueform",
+    "openscad": "baselines.openscad:Openscad",
 }
 
 # Variants of a registered evaluator with an option set (named by the record's evaluator

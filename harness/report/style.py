@@ -9,7 +9,7 @@ __all__ = ["EVALUATOR_COLORS", "EVALUATOR_MARKERS", "evaluator_order", "color_of
 
 # The registry's evaluators (harness.registry.EVALUATORS), in its column order.
 KNOWN_EVALUATORS = ("ncsg", "manifold3d", "libigl", "libigl-nary", "cgal-nef", "cgal-corefine",
-                    "kigumi", "meshlib", "trueform")
+                    "kigumi", "meshlib", "trueform", "openscad")
 
 EVALUATOR_COLORS = {
     "ncsg": "#d62728",          # red: the evaluator under test
@@ -21,6 +21,7 @@ EVALUATOR_COLORS = {
     "kigumi": "#8c564b",
     "meshlib": "#17becf",
     "trueform": "#e377c2",
+    "openscad": "#f0c808",
 }
 EVALUATOR_MARKERS = {
     "ncsg": "o",
@@ -32,6 +33,7 @@ EVALUATOR_MARKERS = {
     "kigumi": "X",
     "meshlib": "*",
     "trueform": "h",
+    "openscad": "8",
 }
 # For evaluators outside the registry (plug-ins, test doubles): picked by a hash of the name
 # so that a name keeps its colour from one report to the next.
