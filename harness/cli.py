@@ -151,7 +151,8 @@ def cmd_bench(args) -> int:
     name = args.suite or ("full" if args.full else "default")
     suite = SUITES[name]
     print(f"csgbench bench ({name}): {suite.description}")
-    recs = run_sweep(list(suite.cases), args.evaluator or ["all"], _settings(args, suite),
+    evaluators = args.evaluator or list(suite.evaluators or ("all",))
+    recs = run_sweep(list(suite.cases), evaluators, _settings(args, suite),
                      progress=not args.no_progress)
     _print_summary(recs)
     print(f"results appended to {args.out}")

@@ -38,6 +38,8 @@ class Suite:
     mem_limit_mb: float
     description: str
     repeat_budget_s: float | None = None  # see RunSettings.repeat_budget_s
+    #: the evaluators run when none is named on the command line (None: all of them)
+    evaluators: tuple[str, ...] | None = None
 
 
 SUITES = {
@@ -51,6 +53,10 @@ SUITES = {
             SPROCKET, SMALL_SCAD,
         ),
         repeat=3, timeout_s=60.0, mem_limit_mb=8000.0, repeat_budget_s=40.0,
+        # openscad's CGAL Nef render takes minutes on the ring scenes: it runs in the quickcsg
+        # and thingicsg suites (and when named), so that this suite stays minutes long
+        evaluators=("ncsg", "manifold3d", "libigl", "libigl-nary", "cgal-nef", "cgal-corefine",
+                    "kigumi", "meshlib", "trueform"),
         description="Sheng's scenes at laptop scale, one real-model pair, one equivalent pair, "
                     "QuickCSG's Sprocket, one small OpenSCAD program"),
     "full": Suite(
