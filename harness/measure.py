@@ -118,7 +118,7 @@ def evaluate_job(job: dict, evaluator: str, threads: int | None = None, warmup: 
         return rec
     try:
         tree, info = load_job_tree(job)
-    except InputFileError as exc:  # a file the readers refuse: there is no mesh to evaluate
+    except InputFileError as exc:  # a file the readers (or openscad) refuse: no mesh to evaluate
         rec.update(status="invalid_input", error=str(exc), input_check="read",
                    evaluator_status=None, evaluator_error="not run: no mesh was read")
         return rec
@@ -126,9 +126,6 @@ def evaluate_job(job: dict, evaluator: str, threads: int | None = None, warmup: 
         from cases import Skip
         if isinstance(exc, Skip):
             rec.update(status="skipped", error=str(exc))
-            return rec
-        if isinstance(exc, InvalidInput):  # a case whose source is malformed (a .scad file)
-            rec.update(status="invalid_input", error=str(exc))
             return rec
         raise
     rec.update(info)

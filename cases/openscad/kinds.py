@@ -9,7 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from harness.corpora import THINGICSG_PREFIX, thingicsg_dir
-from harness.mesh import InvalidInput
+from harness.input_checks import InputFileError
 from harness.tree import Complement, Primitive
 
 from ..registry import Case, CaseInstance, Skip, register
@@ -39,11 +39,11 @@ def _instance(name: str, file: str, csg_text: str, source: Path, base_dir: Path,
     try:
         conv = to_tree(parse_csg(csg_text, str(source)), base_dir, str(source))
     except (CsgSyntaxError, CsgError) as exc:
-        raise InvalidInput(str(exc)) from exc
+        raise InputFileError(str(exc)) from exc
     except OpenscadMissing as exc:
         raise Skip(f"{source}: a node needs rendering by openscad: {exc}") from exc
     except OpenscadError as exc:
-        raise InvalidInput(f"{source}: openscad could not render a node: {exc}") from exc
+        raise InputFileError(f"{source}: openscad could not render a node: {exc}") from exc
     tree = conv.tree
     if tree is None:
         flat = f" (2-D: {', '.join(conv.ignored_2d)})" if conv.ignored_2d else ""
@@ -104,7 +104,7 @@ class ScadFile(Case):
         except OpenscadMissing as exc:
             raise Skip(str(exc)) from exc
         except OpenscadError as exc:
-            raise InvalidInput(f"openscad rejects {path}: {exc}") from exc
+            raise InputFileError(f"openscad rejects {path}: {exc}") from exc
         warnings = [f"openscad: {ln.strip()}" for ln in log.splitlines()
                     if ln.strip().startswith("WARNING")]
         return _instance(self.name, file, text, path, path.parent, self.description, warnings)
