@@ -30,7 +30,11 @@ CUBE_F = np.array([[0, 2, 1], [0, 3, 2], [4, 5, 6], [4, 6, 7], [0, 1, 5], [0, 5,
                    [1, 2, 6], [1, 6, 5], [2, 3, 7], [2, 7, 6], [3, 0, 4], [3, 4, 7]])
 
 EVALUATORS = ("ncsg", "manifold3d", "libigl", "libigl-nary", "cgal-nef", "cgal-corefine")
-WINDING = ("libigl-nary",)        # self_intersecting_input: solids by winding numbers
+WINDING = ("ncsg", "libigl-nary")  # self_intersecting_input: solids by winding numbers
+# ... and of those, the ones that also take an edge whose faces do not alternate in
+# orientation (faces repeated over the same vertices, a two-sided fin); ncsg refuses such an
+# edge with its own message (evaluator/README.md, "Winding numbers")
+FOLDED_EDGES = ("libigl-nary",)
 UNBOUNDED = ("ncsg",)             # unbounded_input: an inside-out primitive is its complement
 NONMANIFOLD = ("ncsg",)           # nonmanifold_input
 
@@ -176,7 +180,7 @@ def main() -> int:
     add("all_vertices_equal", "all_vertices_equal.obj * box.obj", expect("error"),
         defect="repeated vertex")
     write_obj("duplicate_faces.obj", CUBE_V, np.vstack([CUBE_F, CUBE_F]))
-    add("duplicate_faces", "duplicate_faces.obj * box.obj", only(WINDING, "ok", "error"),
+    add("duplicate_faces", "duplicate_faces.obj * box.obj", only(FOLDED_EDGES, "ok", "error"),
         volume=1.0, defect="duplicated faces", note="winding number 2 inside: the cube")
     sheet_V = np.vstack([CUBE_V, [[0.2, 0.2, 0.5], [0.8, 0.2, 0.5], [0.5, 0.8, 0.5]]])
     write_obj("opposite_faces.obj", sheet_V, np.vstack([CUBE_F, [[8, 9, 10], [8, 10, 9]]]))
@@ -194,7 +198,7 @@ def main() -> int:
         defect="inconsistently oriented")
     fin_V = np.vstack([CUBE_V, [[2.0, 1.5, 0.5]]])
     write_obj("nonmanifold_fin.obj", fin_V, np.vstack([CUBE_F, [[1, 2, 8], [2, 1, 8]]]))
-    add("nonmanifold_fin", "nonmanifold_fin.obj * box.obj", only(WINDING, "ok", "error"),
+    add("nonmanifold_fin", "nonmanifold_fin.obj * box.obj", only(FOLDED_EDGES, "ok", "error"),
         volume=1.0, defect="opposite faces",
         note="a two-sided fin on an edge: opposite faces, a non-manifold edge; winding "
              "numbers see the cube")
