@@ -138,7 +138,8 @@ def test_each_input_gives_its_expected_outcome(corpus_runs, item):
         r = recs[(item["name"], e)]
         assert r is not None, f"{e}: no record"
         got = outcome_class(r)
-        assert got == item["expected"][e], (e, got, r.get("error"))
+        want = item["expected"][e]
+        assert got in (want if isinstance(want, list) else [want]), (e, got, r.get("error"))
         assert not r.get("traceback"), (e, r["traceback"])
         if got == "error":
             # names the primitive (the file) and the defect, in one line
@@ -167,7 +168,8 @@ if __name__ == "__main__":
         ref = reference_volume(i, recs, evs)
         for e in evs:
             r = recs[(i["name"], e)]
-            if r and outcome_class(r) != i["expected"][e]:
+            want = i["expected"][e]
+            if r and outcome_class(r) not in (want if isinstance(want, list) else [want]):
                 print(f"UNEXPECTED {i['name']} {e}: {outcome_class(r)} (expected "
                       f"{i['expected'][e]}): {str(r.get('error'))[:200]}")
             elif r and r["status"] == "ok" and ref and abs(r["volume"] - ref) > VOLUME_RTOL * abs(ref):
