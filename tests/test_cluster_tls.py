@@ -1,20 +1,13 @@
 """Who may run code on our workers: `csgbench cluster certs`, `cluster local --tls`, and a
 sweep that connects with `--tls`; a client without the cluster's certificates is refused."""
 import os
-import re
 import signal
 import subprocess
 import sys
-import time
-from pathlib import Path
 
 import pytest
 
-REPO = Path(__file__).resolve().parent.parent
-
-
-def _env():
-    return {**os.environ, "PYTHONPATH": str(REPO)}
+from tests.local_cluster import repo_env, start_local_cluster
 
 
 @pytest.mark.slow
@@ -24,18 +17,10 @@ def test_a_tls_cluster_takes_only_holders_of_its_certificates(tmp_path):
     from harness.cluster_tls import make_certs, security
     certs = make_certs(tmp_path / "tls")
     other = make_certs(tmp_path / "other")   # another CA: not this cluster's
-    log = tmp_path / "cluster.log"
-    fh = open(log, "wb")
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "harness.cli", "cluster", "local", "--workers", "1", "--port",
-         "0", "--tls", str(certs)], env=_env(), cwd=tmp_path, stdout=fh,
-        stderr=subprocess.STDOUT, start_new_session=True)
+    proc, address, log = start_local_cluster(
+        tmp_path, ["--workers", "1", "--port", "0", "--tls", str(certs)], scheme="tls",
+        timeout_s=120)
     try:
-        address, deadline = None, time.time() + 120
-        while address is None and time.time() < deadline and proc.poll() is None:
-            m = re.search(r"scheduler (tls://127\.0\.0\.1:\d+)", log.read_text())
-            address = m.group(1) if m else None
-            time.sleep(0.2)
         assert address, log.read_text()[-3000:]   # loopback, TLS
         with Client(address, security=security(certs), timeout="30s") as c:
             assert c.submit(sum, [1, 2]).result(timeout=60) == 3
@@ -49,9 +34,9 @@ def test_a_tls_cluster_takes_only_holders_of_its_certificates(tmp_path):
         base = [sys.executable, "-m", "harness.cli", "run", "--case", "cube_sphere_sphere:res=8",
                 "--evaluator", "manifold3d", "--no-reference", "--no-progress", "--warmup", "0",
                 "--executor", "dask", "--scheduler", address, "--out", str(out)]
-        p = subprocess.run(base, env=_env(), capture_output=True, text=True, timeout=300)
+        p = subprocess.run(base, env=repo_env(), capture_output=True, text=True, timeout=300)
         assert p.returncode == 2 and "give --tls DIR" in p.stderr and "Traceback" not in p.stderr
-        p = subprocess.run(base + ["--tls", str(certs)], env=_env(), capture_output=True,
+        p = subprocess.run(base + ["--tls", str(certs)], env=repo_env(), capture_output=True,
                            text=True, timeout=300)
         assert p.returncode == 0, p.stderr[-2000:]
         from harness.records import read_records
@@ -59,4 +44,3 @@ def test_a_tls_cluster_takes_only_holders_of_its_certificates(tmp_path):
     finally:
         os.killpg(proc.pid, signal.SIGTERM)
         proc.wait(timeout=60)
-        fh.close()

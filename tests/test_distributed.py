@@ -18,6 +18,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tests.local_cluster import repo_env, start_local_cluster
+
 REPO = Path(__file__).resolve().parent.parent
 CASES = ["ring_spheres:n=2", "cube_sphere_sphere:res=8"]
 EVALUATORS = ["manifold3d", "libigl"]
@@ -50,11 +52,6 @@ def square(x: int) -> dict:
 
 # --- clusters
 
-def _env(**extra):
-    env = dict(os.environ, PYTHONPATH=str(REPO), **extra)
-    return env
-
-
 def _wait_workers(address: str, n: int, timeout: float = 90) -> None:
     from distributed import Client
     with Client(address, timeout="30s", set_as_default=False) as c:
@@ -81,7 +78,7 @@ def dask_cli_cluster(tmp_path):
     real cluster; a task whose worker dies is run once more (allowed-failures 1)."""
     pytest.importorskip("distributed")
     sched_file = tmp_path / "scheduler.json"
-    env = _env(DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES="1")
+    env = repo_env(DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES="1")
     log = open(tmp_path / "cluster.log", "wb")
     procs = [subprocess.Popen(
         [sys.executable, "-m", "dask", "scheduler", "--host", "127.0.0.1", "--port", "0",
@@ -112,23 +109,13 @@ def dask_cli_cluster(tmp_path):
 def csgbench_local_cluster(tmp_path):
     """``csgbench cluster local --workers 2 --port 0`` (nannies restart dead workers)."""
     pytest.importorskip("distributed")
-    log = tmp_path / "cluster.log"
-    fh = open(log, "wb")
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "harness.cli", "cluster", "local", "--workers", "2", "--port", "0"],
-        env=_env(), cwd=tmp_path, stdout=fh, stderr=subprocess.STDOUT, start_new_session=True)
+    proc, address, log = start_local_cluster(tmp_path, ["--workers", "2", "--port", "0"])
     try:
-        address, deadline = None, time.time() + 90
-        while address is None and time.time() < deadline and proc.poll() is None:
-            m = re.search(r"csgbench cluster: scheduler (tcp://[0-9.]+:\d+)", log.read_text())
-            address = m.group(1) if m else None
-            time.sleep(0.2)
         assert address, log.read_text()[-3000:]
         _wait_workers(address, 2)
         yield address
     finally:
         _stop(proc, signal.SIGTERM, wait=60)
-        fh.close()
     assert "csgbench cluster: stopping" in log.read_text()
 
 
@@ -290,7 +277,7 @@ def test_executor_files_dead_workers_and_a_killed_client(tmp_path, csgbench_loca
     cmd = [sys.executable, "-m", "harness.cli", "run", "--case", CASES[0], "--evaluator",
            ",".join(EVALUATORS), "--repeat", "2", "--warmup", "0", "--no-progress",
            "--executor", "dask", "--scheduler", address, "--out", str(out)]
-    client = subprocess.Popen(cmd, env=_env(), stdout=subprocess.DEVNULL,
+    client = subprocess.Popen(cmd, env=repo_env(), stdout=subprocess.DEVNULL,
                               stderr=subprocess.DEVNULL, start_new_session=True)
     try:
         deadline = time.time() + 120
