@@ -12,14 +12,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from harness.evaluator import Capabilities, EvaluationError, Evaluator, Result, Unavailable
-from harness.tree import Difference, Intersection, Node, Primitive, Union
+from harness.tree import Node
 
-from ._tree_ops import bounded_tree, check_bound, package_version, require
+from ._tree_ops import bounded_tree, check_bound, fold_pairwise, package_version, require
 
 __all__ = ["Libigl"]
 
 _WHO = "libigl"
-_OPS = {Union: "union", Intersection: "intersect", Difference: "minus"}
+# fold_pairwise's operation names -> mesh_boolean's
+_OPS = {"union": "union", "intersection": "intersect", "difference": "minus"}
 
 
 @dataclass
@@ -52,26 +53,17 @@ class Libigl(Evaluator):
 
     def compute(self, prepared: _Prepared) -> tuple[np.ndarray, np.ndarray, dict]:
         cg = require("igl.copyleft.cgal", _WHO)
-        steps = 0
 
-        def ev(node: Node) -> tuple[np.ndarray, np.ndarray]:
-            nonlocal steps
-            if isinstance(node, Primitive):
-                return node.V, node.F
-            V, F = ev(node.children[0])
-            for c in node.children[1:]:
-                V2, F2 = ev(c)
-                try:
-                    V, F, _ = cg.mesh_boolean(V, F, V2, F2, _OPS[type(node)])
-                except Exception as exc:  # libigl reports failures as exceptions
-                    raise EvaluationError(f"{_WHO}: mesh_boolean {_OPS[type(node)]!r} failed: "
-                                          f"{type(exc).__name__}: {exc}") from exc
-                steps += 1
-                V = np.asarray(V, dtype=np.float64).reshape(-1, 3)
-                F = np.asarray(F, dtype=np.int64).reshape(-1, 3)
-            return V, F
+        def combine(op: str, a, b) -> tuple[np.ndarray, np.ndarray]:
+            try:
+                V, F, _ = cg.mesh_boolean(*a, *b, _OPS[op])
+            except Exception as exc:  # libigl reports failures as exceptions
+                raise EvaluationError(f"{_WHO}: mesh_boolean {_OPS[op]!r} failed: "
+                                      f"{type(exc).__name__}: {exc}") from exc
+            return (np.asarray(V, dtype=np.float64).reshape(-1, 3),
+                    np.asarray(F, dtype=np.int64).reshape(-1, 3))
 
-        V, F = ev(prepared.tree)
+        (V, F), steps = fold_pairwise(prepared.tree, lambda p: (p.V, p.F), combine)
         return V, F, {"binary_booleans": steps}
 
     def finish(self, computed: tuple[np.ndarray, np.ndarray, dict]) -> Result:
