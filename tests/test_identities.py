@@ -7,6 +7,7 @@ evaluators that cannot be imported here are skipped.
 from __future__ import annotations
 
 import csv
+import json
 import shlex
 from pathlib import Path
 
@@ -456,3 +457,23 @@ def test_cli_lists_laws_and_families(capsys):
     text = capsys.readouterr().out
     for name in list(LAWS) + list(FAMILIES):
         assert name in text
+
+
+@pytest.mark.slow
+def test_resume_reuses_cached_sides_only_from_the_same_code(tmp_path):
+    if not _available("manifold3d"):
+        pytest.skip("manifold3d unavailable")
+    argv = ["identities", "--count", "1", "--seed", "2", "--laws", "idempotent_union",
+            "--family", "primitives", "--evaluator", "manifold3d", "--keep-work",
+            "--out", str(tmp_path / "r.jsonl"), "--no-progress"]
+    assert cli_main(argv) == 0
+    work = tmp_path / "r.work"
+    marker = work / "sides" / "marker"
+    marker.write_text("a side cached by this code")
+    assert cli_main(argv + ["--resume"]) == 0
+    assert marker.exists()                      # same code: the cache is kept
+    stamp = json.loads((work / "code.json").read_text())
+    (work / "code.json").write_text(json.dumps(dict(stamp, git_commit="0" * 40)))
+    assert cli_main(argv + ["--resume"]) == 0
+    assert not marker.exists()                  # other code: its sides are not reused
+    assert json.loads((work / "code.json").read_text()) == stamp

@@ -469,13 +469,32 @@ def run_identities(settings: IdentitySettings, progress: bool = True,
         return _run_identities(settings, usable, caps, progress, on_record)
 
 
+def _read_stamp(path: Path) -> dict | None:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError):
+        return None
+
+
 def _run_identities(settings: IdentitySettings, usable: list[str], caps: dict, progress: bool,
                     on_record: Callable[[dict], None] | None) -> list[dict]:
     config = _config(settings, caps)
     work = Path(config["work"])
     out = Path(settings.out)
-    if not settings.resume and work.exists():
-        shutil.rmtree(work)  # results cached by an earlier sweep may be of other code
+    env = {"machine": machine_info(), "host": machine_info()["host"],
+           "libs": library_versions(), "git_commit": git_commit()}
+    # The work folder caches operand trees and evaluated sides; they are reused by --resume
+    # only if made by the same code and libraries (a fixed evaluator must not get its old
+    # sides back).
+    stamp_path = work / "code.json"
+    stamp = {"git_commit": env["git_commit"], "libs": env["libs"]}
+    if work.exists() and (not settings.resume or _read_stamp(stamp_path) != stamp):
+        if settings.resume:
+            print(f"identities: {work} was made by other code or libraries; recomputing "
+                  f"its cached sides")
+        shutil.rmtree(work)
+    work.mkdir(parents=True, exist_ok=True)
+    atomic_write(stamp_path, lambda tmp: tmp.write_text(json.dumps(stamp, sort_keys=True)))
     done = set()
     if settings.resume:
         done = {identity_key(r) for r in read_records(out) if r.get("kind") == "identity"}
@@ -484,8 +503,6 @@ def _run_identities(settings: IdentitySettings, usable: list[str], caps: dict, p
     if len(tasks) != len(todo):
         print(f"identities: resuming, {len(tasks) - len(todo)} of {len(tasks)} verdicts "
               f"already in {out}")
-    env = {"machine": machine_info(), "host": machine_info()["host"],
-           "libs": library_versions(), "git_commit": git_commit()}
     new: list[dict] = []
     lock = threading.Lock()
     bar = None
