@@ -36,13 +36,31 @@ def _polyhedron(p: Primitive) -> str:
 
 
 def tree_to_csg(tree: Node) -> str:
-    """A complement-free tree as OpenSCAD CSG text, leaves as polyhedra."""
-    if isinstance(tree, Primitive):
-        return _polyhedron(tree)
-    op = _OPS.get(type(tree))
-    if op is None:
-        raise TypeError(f"{_WHO}: cannot write a {type(tree).__name__} node")
-    return op + "() {\n" + "\n".join(tree_to_csg(c) for c in tree.children) + "\n}"
+    """A complement-free tree as OpenSCAD CSG text, leaves as polyhedra.
+
+    Written with an explicit stack, not recursion: a user's tree may nest hundreds deep."""
+    parts: list[str] = []
+    stack: list[Node | str] = [tree]
+    while stack:
+        item = stack.pop()
+        if isinstance(item, str):        # a closing brace, queued after the children
+            parts.append(item)
+        elif isinstance(item, Primitive):
+            parts.append(_polyhedron(item) + "\n")
+        elif type(item) in _OPS:
+            parts.append(_OPS[type(item)] + "() {\n")
+            stack.append("}\n")
+            stack.extend(reversed(item.children))
+        else:
+            raise TypeError(f"{_WHO}: cannot write a {type(item).__name__} node")
+    return "".join(parts).rstrip("\n")
+
+
+def _stl_triangle_count(path: Path) -> int:
+    """The triangle count a binary STL declares (bytes 80..84)."""
+    with open(path, "rb") as fh:
+        head = fh.read(84)
+    return int.from_bytes(head[80:84], "little") if len(head) == 84 else 0
 
 
 @dataclass
@@ -94,6 +112,12 @@ class Openscad(Evaluator):
     def finish(self, job: _Job) -> Result:
         from cases.models import read_mesh_file
         try:
+            if job.output.is_file() and _stl_triangle_count(job.output) == 0:
+                # openscad says "top level object is empty" (and writes nothing) when the
+                # result is empty; a file of 0 triangles means its export lost a non-empty
+                # result (seen with coordinates near 1e9: the float32 STL collapses it)
+                raise EvaluationError(f"{_WHO}: exported 0 triangles, although it did not "
+                                      "report an empty result (its export lost the geometry)")
             if job.output.is_file():
                 V, F = read_mesh_file(job.output)
             else:   # openscad writes nothing for an empty object

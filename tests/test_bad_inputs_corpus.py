@@ -24,12 +24,16 @@ VOLUME_RTOL = 1e-6
 
 
 def outcome_class(rec: dict) -> str:
-    """error / ok / unsupported, or what went wrong (crash, fail, tle, ...)."""
+    """error / ok / unsupported / tle / fail (the evaluator's own one-line reason, no
+    traceback), or what went wrong (a crash, a traceback, ...)."""
     st = rec.get("status")
     if st == "invalid_input":
         return "error"
     if st in ("ok", "unsupported", "tle"):
         return st
+    if st == "fail" and rec.get("error") and "\n" not in rec["error"] \
+            and not rec.get("traceback"):
+        return "fail"
     return f"{st}: {str(rec.get('error'))[:80]}"
 
 
@@ -139,7 +143,15 @@ def test_each_input_gives_its_expected_outcome(corpus_runs, item):
         assert r is not None, f"{e}: no record"
         got = outcome_class(r)
         want = item["expected"][e]
-        assert got in (want if isinstance(want, list) else [want]), (e, got, r.get("error"))
+        wants = want if isinstance(want, list) else [want]
+        if wants == ["wrong"]:
+            # a float library's known wrong answer: still ok, closed; the volume must be seen
+            # to differ, so that a fixed library (or a broken reference) is noticed
+            assert got == "ok", (e, got, r.get("error"))
+            assert ref is not None and r["volume"] != pytest.approx(ref, rel=VOLUME_RTOL), \
+                (e, r["volume"], ref)
+            continue
+        assert got in wants, (e, got, r.get("error"))
         assert not r.get("traceback"), (e, r["traceback"])
         if got == "error":
             # names the primitive (the file) and the defect, in one line
@@ -169,6 +181,8 @@ if __name__ == "__main__":
         for e in evs:
             r = recs[(i["name"], e)]
             want = i["expected"][e]
+            if want == "wrong":
+                continue
             if r and outcome_class(r) not in (want if isinstance(want, list) else [want]):
                 print(f"UNEXPECTED {i['name']} {e}: {outcome_class(r)} (expected "
                       f"{i['expected'][e]}): {str(r.get('error'))[:200]}")

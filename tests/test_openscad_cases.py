@@ -251,3 +251,38 @@ def test_thingicsg_suite_lists_programs_but_not_included_files(tmp_path, monkeyp
     assert len(QUICKCSG_CASES) == 7 and set(QUICKCSG_CASES) <= set(SUITES["full"].cases)
     assert QUICKCSG_CASES[1] in SUITES["default"].cases
     assert any(c.startswith("scad:") for c in SUITES["default"].cases)
+
+
+def test_the_evaluator_writes_a_tree_nested_500_deep_without_recursion():
+    from baselines.openscad import tree_to_csg
+    from harness.tree import Primitive, Union
+    V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float)
+    F = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
+    tree = Primitive("t0", V, F)
+    for k in range(1, 500):
+        tree = Union([tree, Primitive(f"t{k}", V + k, F)])
+    text = tree_to_csg(tree)
+    assert text.count("union() {") == 499 and text.count("polyhedron(") == 500
+    assert text.count("{") == text.count("}")
+    # the first leaf is innermost: all 499 unions open before it
+    assert text[:text.index("polyhedron(")].count("union() {") == 499
+
+
+@pytest.mark.skipif(shutil.which("openscad") is None, reason="needs the openscad program")
+def test_the_evaluator_fails_with_a_reason_when_openscads_export_loses_the_result(tmp_path):
+    from baselines.openscad import Openscad
+    from harness.evaluator import EvaluationError
+    from harness.tree import Intersection, Primitive
+    # a unit cube and a small tetrahedron inside it, 1e9 from the origin: openscad's Nef
+    # result is not empty, but its float32 STL export collapses every triangle
+    cube_V = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0],
+                       [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]], float) + 1e9
+    cube_F = np.array([[0, 2, 1], [0, 3, 2], [4, 5, 6], [4, 6, 7], [0, 1, 5], [0, 5, 4],
+                       [1, 2, 6], [1, 6, 5], [2, 3, 7], [2, 7, 6], [3, 0, 4], [3, 4, 7]])
+    tet_V = np.array([[0, 0, 0], [0.5, 0, 0], [0, 0.5, 0], [0, 0, 0.5]]) + 1e9 + 0.25
+    tet_F = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
+    ev = Openscad()
+    job = ev.compute(ev.prepare(Intersection([Primitive("cube", cube_V, cube_F),
+                                              Primitive("tet", tet_V, tet_F)])))
+    with pytest.raises(EvaluationError, match="exported 0 triangles"):
+        ev.finish(job)

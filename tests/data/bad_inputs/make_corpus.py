@@ -31,14 +31,18 @@ CUBE_V = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0],
 CUBE_F = np.array([[0, 2, 1], [0, 3, 2], [4, 5, 6], [4, 6, 7], [0, 1, 5], [0, 5, 4],
                    [1, 2, 6], [1, 6, 5], [2, 3, 7], [2, 7, 6], [3, 0, 4], [3, 4, 7]])
 
-EVALUATORS = ("ncsg", "manifold3d", "libigl", "libigl-nary", "cgal-nef", "cgal-corefine")
+EVALUATORS = ("ncsg", "manifold3d", "libigl", "libigl-nary", "cgal-nef", "cgal-corefine",
+              "kigumi", "meshlib", "openscad")
 WINDING = ("ncsg", "libigl-nary")  # self_intersecting_input: solids by winding numbers
 # ... and of those, the ones that also take an edge whose faces do not alternate in
 # orientation (faces repeated over the same vertices, a two-sided fin); ncsg refuses such an
 # edge with its own message (evaluator/README.md, "Winding numbers")
 FOLDED_EDGES = ("libigl-nary",)
-UNBOUNDED = ("ncsg",)             # unbounded_input: an inside-out primitive is its complement
-NONMANIFOLD = ("ncsg",)           # nonmanifold_input
+UNBOUNDED = ("ncsg", "kigumi")    # unbounded_input: an inside-out primitive is its complement
+NONMANIFOLD = ("ncsg", "kigumi")  # nonmanifold_input
+# Besides ok / error / unsupported / tle, an expectation may be "fail" (the evaluator fails
+# with its own one-line reason) or "wrong" (it returns ok, closed, with a volume that is not
+# the solid's: a library that rounds to float32 on the way).
 
 
 def _ico(subdiv: int = 2):
@@ -244,16 +248,19 @@ def main() -> int:
         leaves.append(write_obj(f"many/t{k:03d}.obj", tet_V + [k % 25, k // 25, 0], tet_F))
     tets = 500 * 0.5 ** 3 / 6
     add("deep_500", "(" * 499 + leaves[0] + "".join(f" + {t})" for t in leaves[1:]),
-        expect("ok", cgal_nef=["ok", "tle"]), volume=tets,
+        expect("ok", cgal_nef=["ok", "tle"], openscad=["ok", "tle"]), volume=tets,
         note="500 levels of binary unions of disjoint tetrahedra; cgal-nef's 499 pairwise Nef "
              "unions take about the test's time limit (ok on a quiet machine, tle on a "
-             "loaded one)")
-    add("wide_500", " + ".join(leaves), expect("ok", cgal_nef=["ok", "tle"]), volume=tets,
-        note="one union of 500 disjoint tetrahedra (cgal-nef: as deep_500)")
+             "loaded one); openscad's Nef render of the 500 nested unions takes longer")
+    add("wide_500", " + ".join(leaves), expect("ok", cgal_nef=["ok", "tle"],
+                                               openscad=["ok", "tle"]), volume=tets,
+        note="one union of 500 disjoint tetrahedra (cgal-nef, openscad: as deep_500)")
     write_obj("ball_offset_1e9.obj", BV + 1e9, BF)
     write_obj("cube_offset_1e9.obj", CUBE_V + 1e9, CUBE_F)
-    add("offset_1e9", "ball_offset_1e9.obj * cube_offset_1e9.obj", expect("ok"),
-        note="a unit-size scene 1e9 away from the origin")
+    add("offset_1e9", "ball_offset_1e9.obj * cube_offset_1e9.obj",
+        expect("ok", meshlib="wrong", openscad="fail"),
+        note="a unit-size scene 1e9 away from the origin: meshlib's float32 coordinates lose "
+             "it (ok, volume 0); openscad computes it but its export writes 0 triangles")
     (HERE / "manifest.json").write_text(json.dumps({"inputs": inputs}, indent=1,
                                                    ensure_ascii=False) + "\n", encoding="utf-8")
     print(f"{len(inputs)} inputs written to {HERE}")
