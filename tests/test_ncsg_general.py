@@ -136,7 +136,24 @@ COPIES = {
     "fan": lambda: (box(), box_fan()),
     "fan-diagonals": lambda: (box_fan(), box(diag=1)),
     "sphere": lambda: (uv_sphere(), uv_sphere()),
+    # the same triangles, renumbered, in another order, corners rotated: decided by the
+    # exact triangle match before any area is computed
+    "reordered": lambda: (uv_sphere(), reordered(uv_sphere())),
 }
+
+
+def reordered(VF, seed=0):
+    """The same oriented triangles with vertices renumbered, faces shuffled and each face's
+    corners rotated."""
+    V, F = VF
+    rng = np.random.default_rng(seed)
+    perm = rng.permutation(len(V))
+    new_index = np.empty_like(perm)
+    new_index[perm] = np.arange(len(V))
+    F2 = new_index[F][rng.permutation(len(F))]
+    rows = np.arange(len(F2))[:, None]
+    F2 = F2[rows, (np.arange(3)[None, :] + rng.integers(0, 3, len(F2))[:, None]) % 3]
+    return np.ascontiguousarray(V[perm]), np.ascontiguousarray(F2)
 
 
 @pytest.mark.parametrize("kind", list(COPIES))
@@ -210,6 +227,19 @@ def test_not_equivalent_when_different():
         assert "not supported yet" in str(exc)
     if r is not None:
         assert dict(r["counters"])["equivalent_operands"] == 0
+
+
+def test_a_copy_sharing_all_but_the_triangles_of_one_moved_vertex_is_not_equivalent():
+    # the exact triangle match covers every other triangle; the six around the moved vertex
+    # (inside the box: the bounding boxes stay equal) must still be found uncovered
+    A = uv_sphere()
+    V, F = reordered(A)
+    V = V.copy()
+    # a vertex extreme in no coordinate (so the bounding boxes stay equal)
+    k = int(np.argmin(np.linalg.norm(V - np.array([0.5, 0.5, 0.5]) / np.sqrt(0.75), axis=1)))
+    V[k] *= 1 - 2.0 ** -20
+    r = raw([A, (V, F)], [(OP_PUSH, 0), (OP_PUSH, 1), (OP_UNION, 2)])
+    assert dict(r["counters"])["equivalent_operands"] == 0
 
 
 def test_equivalent_via_harness(ev):

@@ -66,11 +66,57 @@ bool box_equal(const Box& a, const Box& b) {
   return true;
 }
 
+// A triangle as its three corners' coordinates, rotated so that the lexicographically
+// smallest corner comes first: two triangles have the same key iff they have the same
+// corners in the same cyclic order (the same oriented triangle), whatever their vertex
+// indices or their place in the mesh.
+using TriKey = std::array<double, 9>;
+
+TriKey tri_key(const Soup& soup, int32_t t, bool reversed) {
+  const int32_t* c = soup.tv(t);
+  std::array<std::array<double, 3>, 3> v;
+  for (int i = 0; i < 3; ++i) {
+    const double* x = soup.vp(c[reversed ? 2 - i : i]);
+    v[i] = {x[0], x[1], x[2]};
+  }
+  int first = 0;
+  for (int i = 1; i < 3; ++i)
+    if (v[i] < v[first]) first = i;
+  TriKey k;
+  for (int i = 0; i < 3; ++i)
+    for (int a = 0; a < 3; ++a) k[3 * i + a] = v[(first + i) % 3][a];
+  return k;
+}
+
+// The sorted keys of q's triangles: the exact-match test before any clipping.
+std::vector<TriKey> sorted_keys(const Soup& soup, int32_t q) {
+  std::vector<TriKey> keys;
+  keys.reserve(soup.prim_tbegin[q + 1] - soup.prim_tbegin[q]);
+  for (int32_t t = soup.prim_tbegin[q]; t < soup.prim_tbegin[q + 1]; ++t)
+    keys.push_back(tri_key(soup, t, false));
+  std::sort(keys.begin(), keys.end());
+  return keys;
+}
+
 // Every triangle of p covered by coplanar triangles of q: 1 all same orientation, -1 all
 // opposite, 0 otherwise.
-int covered(const Soup& soup, const Bvh& bq, int32_t p) {
+//
+// A triangle of p that q also has (the same corners: tri_key) is covered by it alone, with
+// that orientation: q's coplanar triangles have disjoint interiors, so no other triangle of
+// q overlaps it in area. This decides, without rational arithmetic, every triangle of a copy
+// whose triangles were reordered or renumbered; the exact area test below is for the rest
+// (another triangulation of the same surface).
+int covered(const Soup& soup, const Bvh& bq, const std::vector<TriKey>& q_keys, int32_t p) {
   int orient = 0;
   for (int32_t t = soup.prim_tbegin[p]; t < soup.prim_tbegin[p + 1]; ++t) {
+    int known = 0;
+    if (std::binary_search(q_keys.begin(), q_keys.end(), tri_key(soup, t, false))) known = 1;
+    else if (std::binary_search(q_keys.begin(), q_keys.end(), tri_key(soup, t, true))) known = -1;
+    if (known != 0) {
+      if (orient != 0 && known != orient) return 0;
+      orient = known;
+      continue;
+    }
     const int32_t* c = soup.tv(t);
     const double* A[3] = {soup.vp(c[0]), soup.vp(c[1]), soup.vp(c[2])};
     int k = dominant_axis(A[0], A[1], A[2]);
@@ -116,9 +162,9 @@ int same_surface(const Soup& soup, const std::vector<Bvh>& bvhs, int32_t p, int3
   if (soup.prim_tbegin[p] == soup.prim_tbegin[p + 1] || soup.prim_tbegin[q] == soup.prim_tbegin[q + 1])
     return 0;
   if (!box_equal(prim_tri_box(soup, p), prim_tri_box(soup, q))) return 0;
-  int a = covered(soup, bvhs[q], p);
+  int a = covered(soup, bvhs[q], sorted_keys(soup, q), p);
   if (a == 0) return 0;
-  int b = covered(soup, bvhs[p], q);
+  int b = covered(soup, bvhs[p], sorted_keys(soup, p), q);
   return a == b ? a : 0;
 }
 
