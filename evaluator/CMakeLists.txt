@@ -4,6 +4,8 @@ find_path(NCSG_GMP_INCLUDE_DIR gmpxx.h REQUIRED)
 find_library(NCSG_GMP_LIBRARY gmp REQUIRED)
 find_library(NCSG_GMPXX_LIBRARY gmpxx REQUIRED)
 find_package(Threads REQUIRED)
+# oneTBB: the work-stealing scheduler of parallel.hpp (libtbb-dev)
+find_package(TBB REQUIRED)
 
 set(NCSG_SOURCES
   src/predicates.cpp
@@ -27,7 +29,7 @@ set(NCSG_SOURCES
 
 add_library(ncsg_core STATIC ${NCSG_SOURCES})
 target_include_directories(ncsg_core PUBLIC src ${NCSG_GMP_INCLUDE_DIR})
-target_link_libraries(ncsg_core PUBLIC ${NCSG_GMPXX_LIBRARY} ${NCSG_GMP_LIBRARY} Threads::Threads)
+target_link_libraries(ncsg_core PUBLIC ${NCSG_GMPXX_LIBRARY} ${NCSG_GMP_LIBRARY} TBB::tbb Threads::Threads)
 # Exactness relies on IEEE arithmetic as written: no fast-math, no contraction into FMA
 # (the filters' error bounds are derived for separately rounded operations).
 target_compile_options(ncsg_core PUBLIC -fno-fast-math -ffp-contract=off)
@@ -42,7 +44,7 @@ target_link_libraries(_ncsg_bench PRIVATE ncsg_core)
 csgbench_python_module(_ncsg_bench evaluator)
 
 # C++ unit tests
-foreach(t predicates tessellate)
+foreach(t predicates tessellate implicit_expansion)
   add_executable(ncsg_test_${t} tests/test_${t}.cpp)
   target_link_libraries(ncsg_test_${t} PRIVATE ncsg_core)
   add_test(NAME ncsg_${t} COMMAND ncsg_test_${t})

@@ -2,65 +2,139 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+
+#include "parallel.hpp"
 
 namespace ncsg {
 
-void Bvh::build(const std::vector<Box>& boxes, int32_t begin, int32_t end) {
+namespace {
+
+// 21 bits of x spread to every third bit of 63.
+inline uint64_t spread3(uint64_t x) {
+  x &= 0x1fffff;
+  x = (x | x << 32) & 0x1f00000000ffffULL;
+  x = (x | x << 16) & 0x1f0000ff0000ffULL;
+  x = (x | x << 8) & 0x100f00f00f00f00fULL;
+  x = (x | x << 4) & 0x10c30c30c30c30c3ULL;
+  x = (x | x << 2) & 0x1249249249249249ULL;
+  return x;
+}
+
+}  // namespace
+
+// Morton order of the box centres (21 bits per axis over the centres' box), ties by item id:
+// one sort, then the tree is the balanced halving of that order (a node's items are a
+// contiguous range of it), so no per-node partitioning pass is needed. The order is a filter
+// only: any tree over the same boxes gives the same query answers.
+void Bvh::build(const std::vector<Box>& boxes, int32_t begin, int32_t end, int threads) {
   nodes_.clear();
   items_.clear();
   if (end <= begin) return;
-  items_.resize(end - begin);
-  for (int32_t i = begin; i < end; ++i) items_[i - begin] = i;
-  nodes_.reserve(2 * (end - begin) / 2 + 2);
-  nodes_.push_back(Node());
-  build_rec(boxes, 0, end - begin, 0);
-}
-
-int32_t Bvh::build_rec(const std::vector<Box>& boxes, int32_t lo, int32_t hi, int depth) {
-  // node 0 (or the slot reserved by the parent) is filled here; returns nothing useful
-  // Implementation: iterative-ish recursion with explicit slots.
-  struct Task { int32_t node, lo, hi, depth; };
-  std::vector<Task> tasks;
-  tasks.push_back({0, lo, hi, depth});
-  while (!tasks.empty()) {
-    Task t = tasks.back();
-    tasks.pop_back();
-    Box b = Box::empty();
-    Box cb = Box::empty();  // box of centroids
-    for (int32_t i = t.lo; i < t.hi; ++i) {
-      const Box& x = boxes[items_[i]];
-      b.add(x);
-      double c[3] = {0.5 * (x.lo[0] + x.hi[0]), 0.5 * (x.lo[1] + x.hi[1]),
-                     0.5 * (x.lo[2] + x.hi[2])};
-      cb.add(c);
+  const int32_t n = end - begin;
+  // box of the doubled centres (lo + hi: no rounding concerns, a filter only)
+  double clo[3], chi[3];
+  for (int k = 0; k < 3; ++k) {
+    clo[k] = std::numeric_limits<double>::infinity();
+    chi[k] = -std::numeric_limits<double>::infinity();
+  }
+  for (int32_t i = begin; i < end; ++i)
+    for (int k = 0; k < 3; ++k) {
+      double c = boxes[i].lo[k] + boxes[i].hi[k];
+      clo[k] = std::min(clo[k], c);
+      chi[k] = std::max(chi[k], c);
     }
-    nodes_[t.node].box = b;
-    int32_t n = t.hi - t.lo;
-    int axis = 0;
-    double ext = cb.hi[0] - cb.lo[0];
-    for (int k = 1; k < 3; ++k)
-      if (cb.hi[k] - cb.lo[k] > ext) { ext = cb.hi[k] - cb.lo[k]; axis = k; }
-    if (n <= 4 || t.depth >= 100 || !(ext > 0)) {
-      nodes_[t.node].first = t.lo;
-      nodes_[t.node].count = n;
+  double scale[3];
+  for (int k = 0; k < 3; ++k) {
+    double ext = chi[k] - clo[k];
+    scale[k] = ext > 0 && std::isfinite(ext) ? 2097151.0 / ext : 0.0;
+  }
+  std::vector<std::pair<uint64_t, int32_t>> order(n);
+  parallel_for(n, threads, [&](int64_t i) {
+    const Box& b = boxes[begin + i];
+    uint64_t code = 0;
+    for (int k = 0; k < 3; ++k) {
+      double q = (b.lo[k] + b.hi[k] - clo[k]) * scale[k];
+      uint64_t u = q > 0 ? static_cast<uint64_t>(std::min(q, 2097151.0)) : 0;
+      code |= spread3(u) << k;
+    }
+    order[i] = {code, begin + static_cast<int32_t>(i)};
+  }, 4096);
+  parallel_sort(order, threads);
+  items_.resize(n);
+  for (int32_t i = 0; i < n; ++i) items_[i] = order[i].second;
+  // nodes: children after their parent (left = first, right = first + 1), leaves of <= 4
+  struct Range { int32_t lo, hi; };
+  std::vector<Range> range;
+  nodes_.reserve(n / 2 + 2);
+  range.reserve(n / 2 + 2);
+  nodes_.push_back(Node());
+  range.push_back({0, n});
+  for (size_t x = 0; x < nodes_.size(); ++x) {
+    Range r = range[x];
+    int32_t m = r.hi - r.lo;
+    if (m <= 4) {
+      nodes_[x].first = r.lo;
+      nodes_[x].count = m;
       continue;
     }
-    int32_t mid = t.lo + n / 2;
-    std::nth_element(items_.begin() + t.lo, items_.begin() + mid, items_.begin() + t.hi,
-                     [&](int32_t x, int32_t y) {
-                       double cx = boxes[x].lo[axis] + boxes[x].hi[axis];
-                       double cy = boxes[y].lo[axis] + boxes[y].hi[axis];
-                       return cx != cy ? cx < cy : x < y;
-                     });
+    int32_t mid = r.lo + m / 2;
     int32_t left = static_cast<int32_t>(nodes_.size());
+    nodes_[x].first = left;
+    nodes_[x].count = 0;
     nodes_.push_back(Node());
     nodes_.push_back(Node());
-    nodes_[t.node].first = left;
-    nodes_[t.node].count = 0;
-    tasks.push_back({left, t.lo, mid, t.depth + 1});
-    tasks.push_back({left + 1, mid, t.hi, t.depth + 1});
+    range.push_back({r.lo, mid});
+    range.push_back({mid, r.hi});
   }
-  return 0;
+  // boxes bottom-up (a child's index is larger than its parent's)
+  for (size_t x = nodes_.size(); x-- > 0;) {
+    Node& nd = nodes_[x];
+    Box b = Box::empty();
+    if (nd.count) {
+      for (int32_t i = 0; i < nd.count; ++i) b.add(boxes[items_[nd.first + i]]);
+    } else {
+      b = nodes_[nd.first].box;
+      b.add(nodes_[nd.first + 1].box);
+    }
+    nd.box = b;
+  }
+}
+
+void Bvh::self_pair_tasks(size_t want, std::vector<NodePair>& tasks) const {
+  tasks.clear();
+  if (nodes_.empty()) return;
+  // breadth-first over the self traversal (the expansion rules of self_pairs_from), one
+  // level at a time, until there are enough parts or only leaf pairs are left
+  std::vector<NodePair> next;
+  tasks.push_back({0, 0});
+  for (;;) {
+    bool grew = false;
+    next.clear();
+    for (auto [a, b] : tasks) {
+      const Node &na = nodes_[a], &nb = nodes_[b];
+      if (!na.box.overlaps(nb.box)) continue;
+      if (na.count && nb.count) {
+        next.push_back({a, b});
+        continue;
+      }
+      grew = true;
+      if (a == b) {
+        int32_t l = na.first, r = na.first + 1;
+        next.push_back({l, l});
+        next.push_back({r, r});
+        next.push_back({l, r});
+      } else if (na.count) {
+        next.push_back({a, nb.first});
+        next.push_back({a, nb.first + 1});
+      } else {
+        next.push_back({na.first, b});
+        next.push_back({na.first + 1, b});
+      }
+    }
+    tasks.swap(next);
+    if (!grew || tasks.size() >= want) return;
+  }
 }
 
 bool Bvh::segment_meets_box(const double* p, const double* q, const Box& b, double slack) {

@@ -21,7 +21,7 @@ class Bvh {
   };
 
   // Build over items[begin, end) with their boxes (indexed by item id).
-  void build(const std::vector<Box>& boxes, int32_t begin, int32_t end);
+  void build(const std::vector<Box>& boxes, int32_t begin, int32_t end, int threads = 1);
   bool empty() const { return nodes_.empty(); }
 
   // Calls fn(item) for every item whose box meets the closed box b.
@@ -68,7 +68,17 @@ class Bvh {
 
   // Calls fn(a, b) once for every unordered pair of distinct items whose boxes meet.
   template <class F>
-  void self_pairs(const std::vector<Box>& boxes, F&& fn) const;
+  void self_pairs(const std::vector<Box>& boxes, F&& fn) const {
+    if (!nodes_.empty()) self_pairs_from({0, 0}, boxes, fn);
+  }
+
+  // The same split into independent parts (for threads): the node pairs of the first levels
+  // of the self traversal whose boxes meet, at least `want` of them where the tree has that
+  // many; self_pairs_from over all of them reports every pair exactly once.
+  using NodePair = std::pair<int32_t, int32_t>;
+  void self_pair_tasks(size_t want, std::vector<NodePair>& tasks) const;
+  template <class F>
+  void self_pairs_from(NodePair start, const std::vector<Box>& boxes, F&& fn) const;
 
   // Calls fn(x, y) for every item x of this tree and y of `o` whose boxes meet (dual
   // traversal, deterministic order).
@@ -80,14 +90,12 @@ class Bvh {
  private:
   std::vector<Node> nodes_;
   std::vector<int32_t> items_;
-  int32_t build_rec(const std::vector<Box>& boxes, int32_t lo, int32_t hi, int depth);
 };
 
 template <class F>
-void Bvh::self_pairs(const std::vector<Box>& boxes, F&& fn) const {
-  if (nodes_.empty()) return;
+void Bvh::self_pairs_from(NodePair start, const std::vector<Box>& boxes, F&& fn) const {
   std::vector<std::pair<int32_t, int32_t>> stack;
-  stack.push_back({0, 0});
+  stack.push_back(start);
   while (!stack.empty()) {
     auto [a, b] = stack.back();
     stack.pop_back();

@@ -5,6 +5,9 @@
 // overflow (callers guarantee the input range, see predicates.hpp).
 #pragma once
 
+#include <cstring>
+#include <vector>
+
 namespace ncsg {
 namespace xp {
 
@@ -141,6 +144,125 @@ inline int sign(const double* e, int n) {
   double top = e[n - 1];
   return top > 0 ? 1 : (top < 0 ? -1 : 0);
 }
+
+// h = e, with as few components as possible (Shewchuk's Compress); h may alias e. Returns
+// the length of h (>= 1).
+inline int compress(const double* e, int n, double* h) {
+  int bottom = n - 1;
+  double Q = e[bottom];
+  for (int i = n - 2; i >= 0; --i) {
+    double Qn, q;
+    fast_two_sum(Q, e[i], Qn, q);
+    if (q != 0) {
+      h[bottom--] = Qn;
+      Q = q;
+    } else {
+      Q = Qn;
+    }
+  }
+  int top = 0;
+  for (int i = bottom + 1; i < n; ++i) {
+    double Qn, q;
+    fast_two_sum(h[i], Q, Qn, q);
+    if (q != 0) h[top++] = q;
+    Q = Qn;
+  }
+  h[top++] = Q;
+  return top;
+}
+
+// An exact real number as an expansion (a value type for the predicate templates, like
+// Interval and Exact in arith.hpp): +, -, * are exact. Short expansions live inline, longer
+// ones on the heap. Valid only while no product underflows or overflows: the callers check
+// the exponent range of the inputs first (implicit_point.cpp, expansion_scale).
+class Num {
+ public:
+  Num() { buf_[0] = 0; }
+  explicit Num(double v) { buf_[0] = v; }
+  Num(const Num& o) { assign(o.data(), o.n_); }
+  Num& operator=(const Num& o) {
+    if (this != &o) assign(o.data(), o.n_);
+    return *this;
+  }
+  int size() const { return n_; }
+  const double* data() const { return n_ <= kInline ? buf_ : heap_.data(); }
+  int sign() const { return xp::sign(data(), n_); }
+
+  // this = the expansion h[0, n)
+  void assign(const double* h, int n) {
+    if (n <= kInline) {
+      std::memmove(buf_, h, sizeof(double) * n);
+    } else {
+      heap_.assign(h, h + n);
+    }
+    n_ = n;
+  }
+
+  friend Num operator+(const Num& a, const Num& b) { return add(a, b, false); }
+  friend Num operator-(const Num& a, const Num& b) { return add(a, b, true); }
+  friend Num operator-(const Num& a) {
+    Num r(a);
+    double* d = r.n_ <= kInline ? r.buf_ : r.heap_.data();
+    negate(d, r.n_);
+    return r;
+  }
+  friend Num operator*(const Num& a, const Num& b) {
+    const Num& s = a.n_ <= b.n_ ? a : b;  // the shorter one is scanned
+    const Num& l = a.n_ <= b.n_ ? b : a;
+    Num r;
+    if (s.n_ == 1) {
+      if (s.data()[0] == 0) return r;
+      std::vector<double>& h = scratch(0, 2 * l.n_);
+      int n = scale(l.data(), l.n_, s.data()[0], h.data());
+      r.assign(h.data(), n > 8 ? compress(h.data(), n, h.data()) : n);
+      return r;
+    }
+    // sum over the components of s of l * s[i]
+    size_t cap = 2 * static_cast<size_t>(l.n_) * s.n_;
+    std::vector<double>& acc = scratch(0, cap);
+    std::vector<double>& t = scratch(1, 2 * l.n_);
+    std::vector<double>& tmp = scratch(2, cap);
+    const double* sd = s.data();
+    int an = scale(l.data(), l.n_, sd[0], acc.data());
+    for (int i = 1; i < s.n_; ++i) {
+      int tn = scale(l.data(), l.n_, sd[i], t.data());
+      int nn = sum(acc.data(), an, t.data(), tn, tmp.data());
+      std::memcpy(acc.data(), tmp.data(), sizeof(double) * nn);
+      an = nn;
+    }
+    r.assign(acc.data(), an > 8 ? compress(acc.data(), an, acc.data()) : an);
+    return r;
+  }
+
+ private:
+  static constexpr int kInline = 12;
+  double buf_[kInline];
+  std::vector<double> heap_;
+  int n_ = 1;
+
+  // Per-thread scratch buffers (no allocation once grown).
+  static std::vector<double>& scratch(int which, size_t n) {
+    thread_local std::vector<double> bufs[3];
+    if (bufs[which].size() < n) bufs[which].resize(n);
+    return bufs[which];
+  }
+
+  static Num add(const Num& a, const Num& b, bool subtract) {
+    const double* bd = b.data();
+    std::vector<double>& neg = scratch(1, b.n_);
+    if (subtract) {
+      for (int i = 0; i < b.n_; ++i) neg[i] = -bd[i];
+      bd = neg.data();
+    }
+    std::vector<double>& h = scratch(0, a.n_ + b.n_);
+    int n = sum(a.data(), a.n_, bd, b.n_, h.data());
+    Num r;
+    r.assign(h.data(), n);
+    return r;
+  }
+};
+
+inline int sign_of(const Num& a) { return a.sign(); }
 
 }  // namespace xp
 }  // namespace ncsg

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "expansion.hpp"
 #include "parallel.hpp"
 
 namespace ncsg {
@@ -168,6 +169,150 @@ Box PointTable::box_any(int32_t id) const {
   return b;
 }
 
+// ---------------------------------------------------------------- expansion stage
+
+// The exact stage of the predicates on implicit points, in floating-point expansions
+// (expansion.hpp) instead of GMP integers. Every predicate is a homogeneous polynomial of
+// degree D in the input coordinates the points are built from (a coordinate of an LPI is of
+// degree 4, its W of 3; of a TPI 7 and 6; of an input point 1 and 0), so multiplying all those
+// coordinates by 2^s (exact) multiplies the value by 2^(sD) and keeps its sign. Expansion
+// arithmetic is exact while no product underflows or overflows: if every coordinate x
+// involved is a multiple of 2^lo (its lowest set bit) and |x| < 2^hi, every intermediate of
+// degree d <= D is a multiple of 2^(d (lo + s)) (two_sum and two_prod keep multiples of the
+// operands' common power of two) and below 2^(d (hi + s + 3)) (a factor 4 per degree covers
+// the sums and differences). expansion_scale picks s with both within the double range with
+// margin, or reports that none exists (then the GMP path runs).
+namespace {
+
+struct XRange {
+  int hi = -100000, lo = 100000;  // over the nonzero coordinates added
+  void add(const double* p) {
+    for (int k = 0; k < 3; ++k) {
+      double x = p[k];
+      if (x == 0) continue;
+      int e;
+      double f = std::frexp(x, &e);  // |x| < 2^e
+      long long m = static_cast<long long>(std::ldexp(std::fabs(f), 53));
+      int lsb = e - 53 + __builtin_ctzll(static_cast<unsigned long long>(m));
+      hi = std::max(hi, e);
+      lo = std::min(lo, lsb);
+    }
+  }
+};
+
+// The scale exponent s for a predicate of degree D over the range r; false: none fits.
+bool expansion_scale(const XRange& r, int D, int& s) {
+  if (!input_filters_enabled()) return false;
+  if (r.hi < r.lo) {  // all coordinates zero
+    s = 0;
+    return true;
+  }
+  // need D (lo + s) >= -1000 and D (hi + s + 3) <= 960
+  int smin = -(1000 / D) - r.lo;
+  int smax = 960 / D - r.hi - 3;
+  if (smin > smax) return false;
+  s = std::max(smin, std::min(0, smax));
+  return true;
+}
+
+int degree_of(const PointTable& pts, int32_t id) {
+  if (pts.is_input(id)) return 0;
+  return pts.key(id).kind == static_cast<uint8_t>(PKind::LPI) ? 3 : 6;
+}
+
+// The input points (up to 9) that point id is built from.
+int defining_points(const PointTable& pts, int32_t id, const double* out[9]) {
+  const Soup& s = pts.soup();
+  if (pts.is_input(id)) {
+    out[0] = s.vp(id);
+    return 1;
+  }
+  const PointKey& k = pts.key(id);
+  if (k.kind == static_cast<uint8_t>(PKind::LPI)) {
+    out[0] = s.vp(k.a);
+    out[1] = s.vp(k.b);
+    pts.plane_points(k.c, out + 2);
+    return 5;
+  }
+  pts.plane_points(k.a, out);
+  pts.plane_points(k.b, out + 3);
+  pts.plane_points(k.c, out + 6);
+  return 9;
+}
+
+void add_range(const PointTable& pts, int32_t id, XRange& r) {
+  const double* q[9];
+  int n = defining_points(pts, id, q);
+  for (int i = 0; i < n; ++i) r.add(q[i]);
+}
+
+struct Scaled {
+  double c[3];
+  explicit Scaled(const double* p, int s) {
+    for (int k = 0; k < 3; ++k) c[k] = std::ldexp(p[k], s);
+  }
+};
+
+// Homogeneous coordinates (W > 0) of point id with every input coordinate scaled by 2^s.
+HP<xp::Num> scaled_point(const PointTable& pts, int32_t id, int s) {
+  const double* q[9];
+  int n = defining_points(pts, id, q);
+  double sc[9][3];
+  for (int i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k) sc[i][k] = std::ldexp(q[i][k], s);
+  HP<xp::Num> r;
+  if (n == 1) {
+    r = hp_input<xp::Num>(sc[0]);
+  } else if (n == 5) {
+    r = hp_lpi<xp::Num>(sc[0], sc[1], sc[2], sc[3], sc[4]);
+  } else {
+    const double* P1[3] = {sc[0], sc[1], sc[2]};
+    const double* P2[3] = {sc[3], sc[4], sc[5]};
+    const double* P3[3] = {sc[6], sc[7], sc[8]};
+    r = hp_tpi<xp::Num>(P1, P2, P3);
+  }
+  int sw = r.v[3].sign();
+  if (sw == 0) throw InternalError("implicit point at infinity");
+  if (sw < 0) hp_negate(r);
+  return r;
+}
+
+}  // namespace
+
+int side_of_plane_expansion(const PointTable& pts, int32_t t, int32_t id) {
+  const Soup& so = pts.soup();
+  const int32_t* v = so.tv(t);
+  XRange r;
+  add_range(pts, id, r);
+  for (int i = 0; i < 3; ++i) r.add(so.vp(v[i]));
+  int s;
+  if (!expansion_scale(r, degree_of(pts, id) + 3, s)) return kUncertain;
+  Scaled a(so.vp(v[0]), s), b(so.vp(v[1]), s), c(so.vp(v[2]), s);
+  return plane_side_expr(a.c, b.c, c.c, scaled_point(pts, id, s)).sign();
+}
+
+int orient2d_expansion(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r3) {
+  XRange r;
+  add_range(pts, p, r);
+  add_range(pts, q, r);
+  add_range(pts, r3, r);
+  int s;
+  int D = degree_of(pts, p) + degree_of(pts, q) + degree_of(pts, r3) + 2;
+  if (!expansion_scale(r, D, s)) return kUncertain;
+  return orient2d_h_expr(k, scaled_point(pts, p, s), scaled_point(pts, q, s), scaled_point(pts, r3, s))
+      .sign();
+}
+
+int compare_expansion(const PointTable& pts, int k, int32_t p, int32_t q) {
+  XRange r;
+  add_range(pts, p, r);
+  add_range(pts, q, r);
+  int s;
+  if (!expansion_scale(r, degree_of(pts, p) + degree_of(pts, q) + 1, s)) return kUncertain;
+  HP<xp::Num> P = scaled_point(pts, p, s), Q = scaled_point(pts, q, s);
+  return (P.v[k] * Q.v[3] - Q.v[k] * P.v[3]).sign();
+}
+
 // ---------------------------------------------------------------- predicates
 
 // Stage 1 of the implicit predicates: the certified coordinate box of each point (it encloses
@@ -194,6 +339,14 @@ int side_of_plane(const PointTable& pts, int32_t t, int32_t id) {
   int r = sign_of(plane_side_expr(s.vp(v[0]), s.vp(v[1]), s.vp(v[2]), pts.ival(id)));
   if (r != kUncertain) return r;
   predicate_counters().implicit_exact.fetch_add(1, std::memory_order_relaxed);
+  r = side_of_plane_expansion(pts, t, id);
+  if (r != kUncertain) return r;
+  return side_of_plane_gmp(pts, t, id);
+}
+
+int side_of_plane_gmp(const PointTable& pts, int32_t t, int32_t id) {
+  const Soup& s = pts.soup();
+  const int32_t* v = s.tv(t);
   HP<Exact> tmp;
   return sign_of(plane_side_expr(s.vp(v[0]), s.vp(v[1]), s.vp(v[2]), pts.exact(id, tmp)));
 }
@@ -202,6 +355,12 @@ int orient2d_points(const PointTable& pts, int k, int32_t p, int32_t q, int32_t 
   int sg = orient2d_points_filtered(pts, k, p, q, r);
   if (sg != kUncertain) return sg;
   predicate_counters().implicit_exact.fetch_add(1, std::memory_order_relaxed);
+  sg = orient2d_expansion(pts, k, p, q, r);
+  if (sg != kUncertain) return sg;
+  return orient2d_gmp(pts, k, p, q, r);
+}
+
+int orient2d_gmp(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r) {
   HP<Exact> t1, t2, t3;
   return sign_of(orient2d_h_expr(k, pts.exact(p, t1), pts.exact(q, t2), pts.exact(r, t3)));
 }
@@ -225,15 +384,24 @@ int orient2d_points_filtered(const PointTable& pts, int k, int32_t p, int32_t q,
   return sign_of(orient2d_h_expr(k, pts.ival(p), pts.ival(q), pts.ival(r)));
 }
 
-bool same_point(const PointTable& pts, int32_t p, int32_t q) {
-  if (p == q) return true;
-  Box a = pts.box_any(p), b = pts.box_any(q);
-  if (!a.overlaps(b)) return false;
+bool same_point_gmp(const PointTable& pts, int32_t p, int32_t q) {
   HP<Exact> t1, t2;
   const HP<Exact>& P = pts.exact(p, t1);
   const HP<Exact>& Q = pts.exact(q, t2);
   for (int k = 0; k < 3; ++k)
     if (sign_of(P.v[k] * Q.v[3] - Q.v[k] * P.v[3]) != 0) return false;
+  return true;
+}
+
+bool same_point(const PointTable& pts, int32_t p, int32_t q) {
+  if (p == q) return true;
+  Box a = pts.box_any(p), b = pts.box_any(q);
+  if (!a.overlaps(b)) return false;
+  for (int k = 0; k < 3; ++k) {
+    int c = compare_expansion(pts, k, p, q);
+    if (c == kUncertain) return same_point_gmp(pts, p, q);
+    if (c != 0) return false;
+  }
   return true;
 }
 
@@ -250,6 +418,12 @@ int compare_coord(const PointTable& pts, int k, int32_t p, int32_t q) {
   int r = sign_of(P.v[k] * Q.v[3] - Q.v[k] * P.v[3]);
   if (r != kUncertain) return r;
   predicate_counters().implicit_exact.fetch_add(1, std::memory_order_relaxed);
+  r = compare_expansion(pts, k, p, q);
+  if (r != kUncertain) return r;
+  return compare_gmp(pts, k, p, q);
+}
+
+int compare_gmp(const PointTable& pts, int k, int32_t p, int32_t q) {
   HP<Exact> t1, t2;
   const HP<Exact>& X = pts.exact(p, t1);
   const HP<Exact>& Y = pts.exact(q, t2);

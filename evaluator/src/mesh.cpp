@@ -12,29 +12,6 @@
 
 namespace ncsg {
 
-Box Box::empty() {
-  Box b;
-  for (int k = 0; k < 3; ++k) {
-    b.lo[k] = std::numeric_limits<double>::infinity();
-    b.hi[k] = -std::numeric_limits<double>::infinity();
-  }
-  return b;
-}
-
-void Box::add(const double* p) {
-  for (int k = 0; k < 3; ++k) {
-    lo[k] = std::min(lo[k], p[k]);
-    hi[k] = std::max(hi[k], p[k]);
-  }
-}
-
-void Box::add(const Box& b) {
-  for (int k = 0; k < 3; ++k) {
-    lo[k] = std::min(lo[k], b.lo[k]);
-    hi[k] = std::max(hi[k], b.hi[k]);
-  }
-}
-
 std::string Soup::who(int prim) const {
   std::ostringstream s;
   s << "primitive " << prim << " '" << names[prim] << "'";
@@ -204,11 +181,12 @@ bool pair_fan(const double* V, const std::vector<LFace>& faces, int32_t u, int32
 }
 
 // Topology on indices: every undirected edge used once in each direction.
-Topo topology(const std::vector<LFace>& faces, const double* V) {
+Topo topology(const std::vector<LFace>& faces, const double* V, int threads) {
   struct E {
     uint64_t key;  // (lo << 32) | hi
     int32_t slot;  // 3 * face + edge
     bool fwd;      // used as lo -> hi
+    bool operator<(const E& o) const { return key != o.key ? key < o.key : slot < o.slot; }
   };
   std::vector<E> edges;
   edges.reserve(3 * faces.size());
@@ -219,9 +197,7 @@ Topo topology(const std::vector<LFace>& faces, const double* V) {
       uint64_t lo = fwd ? u : v, hi = fwd ? v : u;
       edges.push_back({(lo << 32) | hi, static_cast<int32_t>(3 * i + k), fwd});
     }
-  std::sort(edges.begin(), edges.end(), [](const E& a, const E& b) {
-    return a.key != b.key ? a.key < b.key : a.slot < b.slot;
-  });
+  parallel_sort(edges, threads);  // (slots are unique: one order for any thread count)
   Topo t;
   t.adj.assign(3 * faces.size(), -1);
   t.ring.assign(3 * faces.size(), -1);
@@ -374,7 +350,7 @@ void merge_coincident(const PrimInput& p, std::vector<LFace>& faces) {
   faces.swap(out);
 }
 
-void check_prim(int index, const PrimInput& p, LocalPrim& out) {
+void check_prim(int index, const PrimInput& p, LocalPrim& out, int threads) {
   const std::string who = who_of(index, p.name);
   if (p.nf == 0) throw InputError(who + ": no faces");
   int64_t oob = 0;
@@ -402,7 +378,7 @@ void check_prim(int index, const PrimInput& p, LocalPrim& out) {
                      static_cast<int32_t>(f)});
   }
   if (faces.empty()) throw InputError(who + ": no faces (all degenerate)");
-  Topo t0 = topology(faces, p.V);
+  Topo t0 = topology(faces, p.V, threads);
   if (!t0.boundary && t0.unpaired) {
     std::ostringstream s;
     s << who << ": inconsistently oriented, " << t0.unpaired
@@ -413,17 +389,25 @@ void check_prim(int index, const PrimInput& p, LocalPrim& out) {
   // leaves the surface combinatorially open although it is geometrically closed (T-junctions,
   // split vertices), repair it exactly.
   size_t before = faces.size();
-  faces.erase(std::remove_if(faces.begin(), faces.end(), [&](const LFace& f) {
-                return collinear3d(p.V + 3 * static_cast<int64_t>(f.v[0]), p.V + 3 * static_cast<int64_t>(f.v[1]),
-                                   p.V + 3 * static_cast<int64_t>(f.v[2]));
-              }), faces.end());
+  std::vector<uint8_t> flat(faces.size());
+  parallel_for(static_cast<int64_t>(faces.size()), threads, [&](int64_t i) {
+    const LFace& f = faces[i];
+    flat[i] = collinear3d(p.V + 3 * static_cast<int64_t>(f.v[0]), p.V + 3 * static_cast<int64_t>(f.v[1]),
+                          p.V + 3 * static_cast<int64_t>(f.v[2]));
+  }, 1024);
+  {
+    size_t w = 0;
+    for (size_t i = 0; i < faces.size(); ++i)
+      if (!flat[i]) faces[w++] = faces[i];
+    faces.resize(w);
+  }
   out.dropped += static_cast<int64_t>(before - faces.size());
   if (faces.empty()) throw InputError(who + ": no faces (all degenerate)");
   Topo t = t0;
   if (t0.boundary || faces.size() != before) {
     if (t0.boundary) merge_coincident(p, faces);
     close_t_junctions(p, faces);
-    t = topology(faces, p.V);
+    t = topology(faces, p.V, threads);
     out.repaired = true;
   }
   if (t.boundary) {
@@ -484,7 +468,7 @@ void build_soup(const std::vector<PrimInput>& prims, Soup& soup, int threads) {
     amax = std::max(amax, l.abs_max);
   }
   if (amax > 0) note_input_range(amin, amax);
-  parallel_for(n, threads, [&](int64_t i) { check_prim(static_cast<int>(i), prims[i], local[i]); });
+  parallel_for(n, threads, [&](int64_t i) { check_prim(static_cast<int>(i), prims[i], local[i], threads); });
 
   soup = Soup();
   soup.n_prims = n;
@@ -534,7 +518,22 @@ void build_soup(const std::vector<PrimInput>& prims, Soup& soup, int threads) {
     }
     soup.prim_box[i] = pb;
   });
-  // coplanar neighbour classes (union-find within each primitive)
+  // coplanar neighbour classes: the exact tests per edge in parallel, then union-find within
+  // each primitive
+  const int32_t ntris = soup.n_tris();
+  std::vector<uint8_t> coplanar_edge(3 * static_cast<size_t>(ntris), 0);
+  parallel_for(ntris, threads, [&](int64_t t) {
+    for (int k = 0; k < 3; ++k) {
+      int32_t a = soup.adj[3 * t + k];
+      if (a < 0 || a / 3 < t) continue;
+      int32_t u = a / 3;
+      const int32_t* v = soup.tv(static_cast<int32_t>(t));
+      int32_t w2 = soup.T[3 * u + (a % 3 + 2) % 3];
+      coplanar_edge[3 * t + k] =
+          axis_coplanar(soup.vp(v[0]), soup.vp(v[1]), soup.vp(v[2]), soup.vp(w2)) ||
+          orient3d(soup.vp(v[0]), soup.vp(v[1]), soup.vp(v[2]), soup.vp(w2)) == 0;
+    }
+  }, 1024);
   parallel_for(n, threads, [&](int64_t i) {
     int32_t tb = soup.prim_tbegin[i], te = soup.prim_tbegin[i + 1];
     auto find = [&](int32_t x) {
@@ -546,14 +545,8 @@ void build_soup(const std::vector<PrimInput>& prims, Soup& soup, int threads) {
     };
     for (int32_t t = tb; t < te; ++t)
       for (int k = 0; k < 3; ++k) {
-        int32_t a = soup.adj[3 * t + k];
-        if (a < 0 || a / 3 < t) continue;
-        int32_t u = a / 3;
-        const int32_t* v = soup.tv(t);
-        int32_t w2 = soup.T[3 * u + (a % 3 + 2) % 3];
-        if (!axis_coplanar(soup.vp(v[0]), soup.vp(v[1]), soup.vp(v[2]), soup.vp(w2)) &&
-            orient3d(soup.vp(v[0]), soup.vp(v[1]), soup.vp(v[2]), soup.vp(w2)) != 0)
-          continue;
+        if (!coplanar_edge[3 * t + k]) continue;
+        int32_t u = soup.adj[3 * t + k] / 3;
         int32_t ra = find(t), rb = find(u);
         if (ra != rb) soup.plane_id[std::max(ra, rb)] = std::min(ra, rb);
       }

@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -25,9 +26,26 @@ struct InternalError : std::runtime_error {
 
 struct Box {
   double lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
-  static Box empty();
-  void add(const double* p);
-  void add(const Box& b);
+  static Box empty() {
+    Box b;
+    for (int k = 0; k < 3; ++k) {
+      b.lo[k] = std::numeric_limits<double>::infinity();
+      b.hi[k] = -std::numeric_limits<double>::infinity();
+    }
+    return b;
+  }
+  void add(const double* p) {
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = p[k] < lo[k] ? p[k] : lo[k];
+      hi[k] = p[k] > hi[k] ? p[k] : hi[k];
+    }
+  }
+  void add(const Box& b) {
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = b.lo[k] < lo[k] ? b.lo[k] : lo[k];
+      hi[k] = b.hi[k] > hi[k] ? b.hi[k] : hi[k];
+    }
+  }
   bool overlaps(const Box& b) const {  // closed boxes
     return lo[0] <= b.hi[0] && b.lo[0] <= hi[0] && lo[1] <= b.hi[1] && b.lo[1] <= hi[1] &&
            lo[2] <= b.hi[2] && b.lo[2] <= hi[2];

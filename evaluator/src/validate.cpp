@@ -12,8 +12,9 @@ namespace ncsg {
 
 void build_bvhs(const Soup& soup, std::vector<Bvh>& bvhs, int threads) {
   bvhs.assign(soup.n_prims, Bvh());
+  // (many small primitives in parallel; a large one sorts and splits in parallel inside)
   parallel_for(soup.n_prims, threads, [&](int64_t p) {
-    bvhs[p].build(soup.tri_box, soup.prim_tbegin[p], soup.prim_tbegin[p + 1]);
+    bvhs[p].build(soup.tri_box, soup.prim_tbegin[p], soup.prim_tbegin[p + 1], threads);
   });
 }
 
@@ -32,7 +33,7 @@ int quadrant(int k, const double* v, const double* x, bool flip) {
   return -1;
 }
 
-// Per vertex of primitive p: is its umbrella (the triangles around it) certified to be a
+// Is the umbrella of vertex v (the triangles around it) certified to be a
 // height field over one coordinate plane? Then two of its triangles sharing only that vertex
 // meet only there, with no predicate per pair. Certificate: the triangles around v form one
 // cycle through the adjacency (every incident triangle), each projects (dropping coordinate
@@ -42,82 +43,82 @@ int quadrant(int k, const double* v, const double* x, bool flip) {
 // (q_end - q_start) mod 4; the steps sum to 4 times the winding number). Wedges of positive
 // angle winding once tile the plane, so non-consecutive ones (the triangles sharing only v)
 // meet only at v's projection, and a non-degenerate projection is injective on a triangle.
-void certify_umbrellas(const Soup& s, int32_t p, std::vector<uint8_t>& cert) {
-  const int32_t vb = s.prim_vbegin[p], nv = s.prim_vbegin[p + 1] - vb;
-  const int32_t tb = s.prim_tbegin[p], te = s.prim_tbegin[p + 1];
-  cert.assign(nv, 0);
-  std::vector<int32_t> deg(nv, 0), first(nv, -1);
-  for (int32_t t = tb; t < te; ++t)
-    for (int c = 0; c < 3; ++c) {
-      int32_t v = s.T[3 * t + c] - vb;
-      if (deg[v]++ == 0) first[v] = 3 * t + c;  // slot: triangle and corner
-    }
-  std::vector<std::pair<int32_t, int32_t>> wedges;  // (x, y) of (v, x, y), in cycle order
-  for (int32_t lv = 0; lv < nv; ++lv) {
-    if (deg[lv] < 3) continue;
-    const int32_t v = vb + lv;
-    wedges.clear();
-    int32_t t = first[lv] / 3, c = first[lv] % 3;
-    const int32_t t0 = t;
-    bool ok = true;
-    for (int32_t step = 0; step < deg[lv]; ++step) {
-      int32_t x = s.T[3 * t + (c + 1) % 3], y = s.T[3 * t + (c + 2) % 3];
-      if (!wedges.empty() && wedges.back().second != x) {
-        ok = false;
-        break;
-      }
-      wedges.push_back({x, y});
-      int32_t a = s.adj[3 * t + (c + 2) % 3];  // across edge y -> v
-      if (a < 0) {
-        ok = false;
-        break;
-      }
-      t = a / 3;
-      c = -1;
-      for (int k = 0; k < 3; ++k)
-        if (s.T[3 * t + k] == v) c = k;
-      if (c < 0) {
-        ok = false;
-        break;
-      }
-    }
-    if (!ok || t != t0 || static_cast<int32_t>(wedges.size()) != deg[lv] ||
-        wedges.back().second != wedges.front().first)
-      continue;
-    const double* pv = s.vp(v);
-    int k0 = dominant_axis(pv, s.vp(wedges[0].first), s.vp(wedges[0].second));
-    for (int kk = 0; kk < 3 && !cert[lv]; ++kk) {
-      int k = (k0 + kk) % 3;
-      int sgn = 0;
-      bool good = true;
-      int i2 = (k + 1) % 3, j2 = (k + 2) % 3;
-      auto same2 = [&](const double* p, const double* q) { return p[i2] == q[i2] && p[j2] == q[j2]; };
-      for (auto& w : wedges) {
-        const double *px = s.vp(w.first), *py = s.vp(w.second);
-        if (same2(pv, px) || same2(pv, py) || same2(px, py)) {  // degenerate projection
-          good = false;
-          break;
-        }
-        int o = orient2d_axis(k, pv, px, py);
-        if (o == 0 || (sgn != 0 && o != sgn)) {
-          good = false;
-          break;
-        }
-        sgn = o;
-      }
-      if (!good) continue;
-      int total = 0;
-      for (auto& w : wedges) {
-        int qa = quadrant(k, pv, s.vp(w.first), sgn < 0), qb = quadrant(k, pv, s.vp(w.second), sgn < 0);
-        if (qa < 0 || qb < 0) {
-          good = false;
-          break;
-        }
-        total += (qb - qa + 4) % 4;
-      }
-      if (good && total == 4) cert[lv] = 1;
-    }
+// slot: 3 * triangle + corner of one incident triangle; deg: the number of incident
+// triangles; wedges: scratch.
+bool umbrella_certified(const Soup& s, int32_t v, int32_t slot, int32_t deg,
+                        std::vector<std::pair<int32_t, int32_t>>& wedges) {
+  if (deg < 3) return false;
+  wedges.clear();  // (x, y) of (v, x, y), in cycle order
+  int32_t t = slot / 3, c = slot % 3;
+  const int32_t t0 = t;
+  for (int32_t step = 0; step < deg; ++step) {
+    int32_t x = s.T[3 * t + (c + 1) % 3], y = s.T[3 * t + (c + 2) % 3];
+    if (!wedges.empty() && wedges.back().second != x) return false;
+    wedges.push_back({x, y});
+    int32_t a = s.adj[3 * t + (c + 2) % 3];  // across edge y -> v
+    if (a < 0) return false;
+    t = a / 3;
+    c = -1;
+    for (int k = 0; k < 3; ++k)
+      if (s.T[3 * t + k] == v) c = k;
+    if (c < 0) return false;
   }
+  if (t != t0 || static_cast<int32_t>(wedges.size()) != deg ||
+      wedges.back().second != wedges.front().first)
+    return false;
+  const double* pv = s.vp(v);
+  int k0 = dominant_axis(pv, s.vp(wedges[0].first), s.vp(wedges[0].second));
+  for (int kk = 0; kk < 3; ++kk) {
+    int k = (k0 + kk) % 3;
+    int sgn = 0;
+    bool good = true;
+    int i2 = (k + 1) % 3, j2 = (k + 2) % 3;
+    auto same2 = [&](const double* p, const double* q) { return p[i2] == q[i2] && p[j2] == q[j2]; };
+    for (auto& w : wedges) {
+      const double *px = s.vp(w.first), *py = s.vp(w.second);
+      if (same2(pv, px) || same2(pv, py) || same2(px, py)) {  // degenerate projection
+        good = false;
+        break;
+      }
+      int o = orient2d_axis(k, pv, px, py);
+      if (o == 0 || (sgn != 0 && o != sgn)) {
+        good = false;
+        break;
+      }
+      sgn = o;
+    }
+    if (!good) continue;
+    int total = 0;
+    for (auto& w : wedges) {
+      int qa = quadrant(k, pv, s.vp(w.first), sgn < 0), qb = quadrant(k, pv, s.vp(w.second), sgn < 0);
+      if (qa < 0 || qb < 0) {
+        good = false;
+        break;
+      }
+      total += (qb - qa + 4) % 4;
+    }
+    if (good && total == 4) return true;
+  }
+  return false;
+}
+
+// Per vertex (global ids): is its umbrella certified (umbrella_certified)?
+void certify_umbrellas(const Soup& s, int threads, std::vector<uint8_t>& cert) {
+  const int32_t nv = s.n_verts();
+  std::vector<int32_t> deg(nv, 0), first(nv, -1);
+  for (int32_t t = 0; t < s.n_tris(); ++t)
+    for (int c = 0; c < 3; ++c) {
+      int32_t v = s.T[3 * t + c];
+      if (deg[v]++ == 0) first[v] = 3 * t + c;
+    }
+  cert.assign(nv, 0);
+  const int64_t chunk = 1024;
+  parallel_for((nv + chunk - 1) / chunk, threads, [&](int64_t ci) {
+    std::vector<std::pair<int32_t, int32_t>> wedges;
+    int32_t e = static_cast<int32_t>(std::min<int64_t>(nv, (ci + 1) * chunk));
+    for (int32_t v = static_cast<int32_t>(ci * chunk); v < e; ++v)
+      cert[v] = umbrella_certified(s, v, first[v], deg[v], wedges);
+  });
 }
 
 // Closed segments p1p2 and q1q2 in the projection dropping k meet; q1 == q2 (a point) is
@@ -203,9 +204,8 @@ int touching_boxes_meet(const Soup& s, int32_t x, int32_t y) {
   return segs_meet_2d(k, A[0], A[na - 1], B[0], B[nb - 1]);
 }
 
-// Do triangles x and y of the same primitive intersect improperly? cert: certify_umbrellas
-// of their primitive (local vertex ids from vb).
-bool bad_pair(const Soup& s, int32_t x, int32_t y, const std::vector<uint8_t>& cert, int32_t vb) {
+// Do triangles x and y of the same primitive intersect improperly? cert: certify_umbrellas.
+bool bad_pair(const Soup& s, int32_t x, int32_t y, const std::vector<uint8_t>& cert) {
   const int32_t* a = s.tv(x);
   const int32_t* b = s.tv(y);
   int shared = 0, ia = -1, ib = -1;
@@ -216,7 +216,7 @@ bool bad_pair(const Soup& s, int32_t x, int32_t y, const std::vector<uint8_t>& c
         ia = i;
         ib = j;
       }
-  if (shared == 1 && cert[a[ia] - vb]) return false;  // meet only at the shared vertex
+  if (shared == 1 && cert[a[ia]]) return false;  // meet only at the shared vertex
   // exactly coplanar (certified by the plane classes): straight to the 2D tests
   bool coplanar = s.plane_id[x] == s.plane_id[y];
   if (shared == 2 && !coplanar) {
@@ -271,31 +271,45 @@ void find_self_intersections(const Soup& soup, const std::vector<Bvh>& bvhs, int
                              bool strict, SelfIntersections& out) {
   out.prim.assign(soup.n_prims, 0);
   out.pairs.clear();
-  std::vector<std::vector<std::pair<int32_t, int32_t>>> found(soup.n_prims);
-  parallel_for(soup.n_prims, threads, [&](int64_t p) {
-    std::vector<uint8_t> cert;
-    certify_umbrellas(soup, static_cast<int32_t>(p), cert);
-    const int32_t vb = soup.prim_vbegin[p];
-    auto& mine = found[p];
-    // (strict: the first pair is enough; otherwise every pair joins the intersection phase.
-    // A clean primitive costs the same either way: every pair is tested once.)
-    bvhs[p].self_pairs(soup.tri_box, [&](int32_t x, int32_t y) {
-      if (strict && !mine.empty()) return;
-      if (bad_pair(soup, x, y, cert, vb)) mine.push_back({std::min(x, y), std::max(x, y)});
+  std::vector<uint8_t> cert;
+  certify_umbrellas(soup, threads, cert);
+  // independent parts of every primitive's self traversal (a large primitive in many), all
+  // run by one parallel loop; each part keeps its own pairs. (A clean primitive costs the
+  // same with strict or not: every pair is tested once. With strict, all pairs are found
+  // too, so that the one reported, the smallest, does not depend on the schedule.)
+  struct Task {
+    int32_t prim;
+    Bvh::NodePair start;
+  };
+  std::vector<Task> tasks;
+  std::vector<Bvh::NodePair> parts;
+  const size_t want = threads > 1 ? 32 * static_cast<size_t>(threads) : 1;
+  for (int32_t p = 0; p < soup.n_prims; ++p) {
+    bvhs[p].self_pair_tasks(soup.prim_tbegin[p + 1] - soup.prim_tbegin[p] > 2048 ? want : 1, parts);
+    for (auto& np : parts) tasks.push_back({p, np});
+  }
+  std::vector<std::vector<std::pair<int32_t, int32_t>>> found(tasks.size());
+  parallel_for(static_cast<int64_t>(tasks.size()), threads, [&](int64_t i) {
+    auto& mine = found[i];
+    bvhs[tasks[i].prim].self_pairs_from(tasks[i].start, soup.tri_box, [&](int32_t x, int32_t y) {
+      if (bad_pair(soup, x, y, cert)) mine.push_back({std::min(x, y), std::max(x, y)});
     });
-    if (strict && !mine.empty()) {
-      int32_t ox = soup.tri_orig[mine[0].first], oy = soup.tri_orig[mine[0].second];
+  });
+  std::vector<std::vector<std::pair<int32_t, int32_t>>> per(soup.n_prims);
+  for (size_t i = 0; i < tasks.size(); ++i)
+    per[tasks[i].prim].insert(per[tasks[i].prim].end(), found[i].begin(), found[i].end());
+  for (int p = 0; p < soup.n_prims; ++p) {
+    if (per[p].empty()) continue;
+    std::sort(per[p].begin(), per[p].end());
+    if (strict) {
+      int32_t ox = soup.tri_orig[per[p][0].first], oy = soup.tri_orig[per[p][0].second];
       std::ostringstream s;
-      s << soup.who(static_cast<int>(p)) << ": self-intersecting (faces " << std::min(ox, oy)
-        << " and " << std::max(ox, oy) << " intersect)";
+      s << soup.who(p) << ": self-intersecting (faces " << std::min(ox, oy) << " and "
+        << std::max(ox, oy) << " intersect)";
       throw InputError(s.str());
     }
-  });
-  for (int p = 0; p < soup.n_prims; ++p) {
-    if (found[p].empty()) continue;
     out.prim[p] = 1;
-    std::sort(found[p].begin(), found[p].end());
-    out.pairs.insert(out.pairs.end(), found[p].begin(), found[p].end());
+    out.pairs.insert(out.pairs.end(), per[p].begin(), per[p].end());
   }
 }
 
