@@ -24,8 +24,9 @@ inline uint64_t spread3(uint64_t x) {
 }  // namespace
 
 // Morton order of the box centres (21 bits per axis over the centres' box), ties by item id:
-// one sort, then the tree is the balanced halving of that order (a node's items are a
-// contiguous range of it), so no per-node partitioning pass is needed. The order is a filter
+// one sort, then every node is a contiguous range of that order split at its highest
+// differing code bit (a radix tree, as in LBVH builds; depth <= 63 + log2 of the items
+// sharing one code), so no per-node partitioning pass is needed. The order is a filter
 // only: any tree over the same boxes gives the same query answers.
 void Bvh::build(const std::vector<Box>& boxes, int32_t begin, int32_t end, int threads) {
   nodes_.clear();
@@ -78,7 +79,17 @@ void Bvh::build(const std::vector<Box>& boxes, int32_t begin, int32_t end, int t
       nodes_[x].count = m;
       continue;
     }
+    // split where the highest differing bit of the range's codes changes (a spatial split:
+    // each child is one half of an octree-like cell, so boxes stay compact); equal codes: halve
+    uint64_t ca = order[r.lo].first, cb = order[r.hi - 1].first;
     int32_t mid = r.lo + m / 2;
+    if (ca != cb) {
+      int bit = 63 - __builtin_clzll(ca ^ cb);
+      mid = static_cast<int32_t>(
+          std::partition_point(order.begin() + r.lo, order.begin() + r.hi,
+                               [&](const std::pair<uint64_t, int32_t>& e) { return !((e.first >> bit) & 1); }) -
+          order.begin());
+    }
     int32_t left = static_cast<int32_t>(nodes_.size());
     nodes_[x].first = left;
     nodes_[x].count = 0;
