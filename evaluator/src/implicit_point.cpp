@@ -181,7 +181,13 @@ Box PointTable::box_any(int32_t id) const {
 // degree d <= D is a multiple of 2^(d (lo + s)) (two_sum and two_prod keep multiples of the
 // operands' common power of two) and below 2^(d (hi + s + 3)) (a factor 4 per degree covers
 // the sums and differences). expansion_scale picks s with both within the double range with
-// margin, or reports that none exists (then the GMP path runs).
+// margin, or reports that none exists.
+//
+// NOT the exact stage of the predicates (they use the GMP coordinates, cached per point):
+// measured on Ring - 100 spheres (callgrind, 1 thread) this stage, which rebuilds the points'
+// coordinates for every predicate, made the run 896 M -> 1259 M instructions (orient2d's exact
+// stage 107 M -> 500 M, det3 of long expansions). It is kept, tested against GMP
+// (tests/test_implicit_expansion.cpp), for a version that caches expanded coordinates.
 namespace {
 
 struct XRange {
@@ -339,8 +345,6 @@ int side_of_plane(const PointTable& pts, int32_t t, int32_t id) {
   int r = sign_of(plane_side_expr(s.vp(v[0]), s.vp(v[1]), s.vp(v[2]), pts.ival(id)));
   if (r != kUncertain) return r;
   predicate_counters().implicit_exact.fetch_add(1, std::memory_order_relaxed);
-  r = side_of_plane_expansion(pts, t, id);
-  if (r != kUncertain) return r;
   return side_of_plane_gmp(pts, t, id);
 }
 
@@ -355,8 +359,6 @@ int orient2d_points(const PointTable& pts, int k, int32_t p, int32_t q, int32_t 
   int sg = orient2d_points_filtered(pts, k, p, q, r);
   if (sg != kUncertain) return sg;
   predicate_counters().implicit_exact.fetch_add(1, std::memory_order_relaxed);
-  sg = orient2d_expansion(pts, k, p, q, r);
-  if (sg != kUncertain) return sg;
   return orient2d_gmp(pts, k, p, q, r);
 }
 
@@ -397,12 +399,7 @@ bool same_point(const PointTable& pts, int32_t p, int32_t q) {
   if (p == q) return true;
   Box a = pts.box_any(p), b = pts.box_any(q);
   if (!a.overlaps(b)) return false;
-  for (int k = 0; k < 3; ++k) {
-    int c = compare_expansion(pts, k, p, q);
-    if (c == kUncertain) return same_point_gmp(pts, p, q);
-    if (c != 0) return false;
-  }
-  return true;
+  return same_point_gmp(pts, p, q);
 }
 
 int compare_coord(const PointTable& pts, int k, int32_t p, int32_t q) {
@@ -418,8 +415,6 @@ int compare_coord(const PointTable& pts, int k, int32_t p, int32_t q) {
   int r = sign_of(P.v[k] * Q.v[3] - Q.v[k] * P.v[3]);
   if (r != kUncertain) return r;
   predicate_counters().implicit_exact.fetch_add(1, std::memory_order_relaxed);
-  r = compare_expansion(pts, k, p, q);
-  if (r != kUncertain) return r;
   return compare_gmp(pts, k, p, q);
 }
 
