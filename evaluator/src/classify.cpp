@@ -20,6 +20,20 @@ int32_t FaceTess::find_piece(int k, int32_t p, int32_t q) const {
   return (*it)[3];
 }
 
+void FaceTess::index_boundary_pieces() {
+  bpieces.clear();
+  for (size_t j = 0; j < tris.size(); ++j) {
+    const SubTri& s = tris[j];
+    for (int e = 0; e < 3; ++e)
+      if (is_boundary_tag(s.tag[e])) {
+        int32_t p = s.v[e], q = s.v[(e + 1) % 3];
+        bpieces.push_back({boundary_edge_of(s.tag[e]), std::min(p, q), std::max(p, q),
+                           static_cast<int32_t>(j)});
+      }
+  }
+  std::sort(bpieces.begin(), bpieces.end());
+}
+
 namespace {
 
 using MakeExact = std::function<void(LoosePoint&)>;
@@ -147,7 +161,14 @@ ShootResult shoot(const Ctx& c, int32_t P, LoosePoint& o, const MakeExact& mk,
         if (wq && t == wq->face) return;  // the origin's own face
         const int32_t* v = soup.tv(t);
         const double *a = soup.vp(v[0]), *b = soup.vp(v[1]), *cc = soup.vp(v[2]);
-        int so = side_of_plane_loose(a, b, cc, o, mk);
+        // (general path: the origin lies on its face, so on the plane of every triangle
+        // coplanar with that face -- decided on input points, without the origin's exact
+        // coordinates, which an interval never proves to be on a plane)
+        const int32_t* f = cq ? cq->corners : nullptr;
+        const bool coplanar_face = f && orient3d(a, b, cc, soup.vp(f[0])) == 0 &&
+                                   orient3d(a, b, cc, soup.vp(f[1])) == 0 &&
+                                   orient3d(a, b, cc, soup.vp(f[2])) == 0;
+        int so = coplanar_face ? 0 : side_of_plane_loose(a, b, cc, o, mk);
         int sq = orient3d(a, b, cc, q);
         if (so == 0) {
           int k = dominant_axis(a, b, cc);
@@ -155,11 +176,9 @@ ShootResult shoot(const Ctx& c, int32_t P, LoosePoint& o, const MakeExact& mk,
           int e1 = orient2d_loose(k, a, b, o, mk) * s, e2 = orient2d_loose(k, b, cc, o, mk) * s,
               e3 = orient2d_loose(k, cc, a, o, mk) * s;
           if (e1 >= 0 && e2 >= 0 && e3 >= 0) {  // the origin is on Q's surface
-            const int32_t* f = cq ? cq->corners : nullptr;
             // (on the boundary of a coplanar triangle the origin would be counted on both
             // triangles of an edge: another sample point is taken)
-            if (f && e1 > 0 && e2 > 0 && e3 > 0 && orient3d(a, b, cc, soup.vp(f[0])) == 0 &&
-                orient3d(a, b, cc, soup.vp(f[1])) == 0 && orient3d(a, b, cc, soup.vp(f[2])) == 0) {
+            if (coplanar_face && e1 > 0 && e2 > 0 && e3 > 0) {
               bool same = orient2d_axis(k, soup.vp(f[0]), soup.vp(f[1]), soup.vp(f[2])) * s > 0;
               net += same ? 1 : -1;
               min_tri = std::min(min_tri, t);
@@ -319,11 +338,14 @@ class PrimClassifier {
   // a coplanar primitive with the same orientation is outside in front and inside behind,
   // one with the opposite orientation the reverse. Of coincident kept atoms only the one of
   // the lowest primitive is kept.
+  // sample atoms per group tried, with each of the 4 sample points (origin())
+  static constexpr int kSampleAtoms = 16;
   void run_general() {
     if (!setup()) return;
     std::vector<int8_t> dec(natoms_, -1);
+    // (unused ids; dead faces, trim.hpp, are discarded whole and never seed or join a group)
     for (int32_t i = 0; i < nf_; ++i)
-      if (atom_base_[i] >= 0) dec[i] = kDiscard;  // unused ids
+      if (atom_base_[i] >= 0 || (*in_.dead)[tb_ + i]) dec[i] = kDiscard;
     std::vector<int32_t> comp, S;
     CopQuery cq;
     for (int32_t seed = 0; seed < natoms_; ++seed) {
@@ -340,23 +362,32 @@ class PrimClassifier {
           }
         };
         if (x < nf_) {
+          const int32_t* v = soup_.tv(tb_ + x);
           for (int k = 0; k < 3; ++k) {
             int32_t a = soup_.adj[3 * (tb_ + x) + k];
-            if (a >= 0 && atom_base_[a / 3 - tb_] < 0) visit(a / 3 - tb_);
+            if (a < 0) continue;
+            if (atom_base_[a / 3 - tb_] < 0) visit(a / 3 - tb_);
+            else visit_across(3 * (tb_ + x) + k, v[k], v[(k + 1) % 3], visit);
           }
         } else {
           int32_t i = face_of_atom(x);
           const SubTri& st = (*in_.tess)[(*in_.tess_of)[tb_ + i]].tris[x - atom_base_[i]];
-          for (int e = 0; e < 3; ++e)
+          for (int e = 0; e < 3; ++e) {
             if (st.tag[e] == kTagPlain) visit(atom_base_[i] + st.nb[e]);
+            else if (is_boundary_tag(st.tag[e]))
+              visit_across(3 * (tb_ + i) + boundary_edge_of(st.tag[e]), st.v[e], st.v[(e + 1) % 3],
+                           visit);
+          }
         }
       }
       bool ok = false;
-      for (size_t h = 0; h < comp.size() && h < 16 && !ok; ++h) {
-        int32_t x = comp[h];
+      for (int h = 0; h < 4 * kSampleAtoms && !ok; ++h) {
+        const size_t j = h % kSampleAtoms;
+        if (j >= comp.size()) continue;
+        int32_t x = comp[j];
         LoosePoint o;
         MakeExact mk;
-        origin(x, o, mk);
+        origin(x, o, mk, h / kSampleAtoms);
         cq.face = tb_ + (x < nf_ ? x : face_of_atom(x));
         cq.corners = soup_.tv(cq.face);
         cq.self = in_.winding && (*in_.winding)[P_];
@@ -385,6 +416,31 @@ class PrimClassifier {
   }
 
  private:
+  // The general path's groups extend across a face edge piece p-q (face edge slot s = 3t + k)
+  // when no other surface lies along that edge on either side (edge_barrier): moving across
+  // it along P's surface, no other primitive is entered, left or touched (a surface meeting
+  // the open piece would leave a piece along the edge on both faces, a coplanar surface
+  // reaching it one on the face it bends away from), so the labels are the same. The atom
+  // across is the sub-triangle with the same edge piece (find_piece; none when the two faces
+  // split the edge at different points: then it stays a barrier) or the whole face. Not for a
+  // self-intersecting P, whose coincident faces are told apart by their triangles.
+  template <class Visit>
+  void visit_across(int32_t s, int32_t p, int32_t q, Visit&& visit) const {
+    const auto* bar = in_.edge_barrier;
+    if (!bar || (*bar)[s] || (in_.winding && (*in_.winding)[P_])) return;
+    int32_t a = soup_.adj[s];
+    if (a < 0 || (*bar)[a] || (*in_.dead)[a / 3]) return;
+    int32_t t2 = a / 3, i2 = t2 - tb_;
+    if (atom_base_[i2] < 0) {
+      const int32_t* v = soup_.tv(t2);
+      int k2 = a % 3;
+      if (std::minmax(p, q) == std::minmax(v[k2], v[(k2 + 1) % 3])) visit(i2);
+      return;
+    }
+    int32_t j = (*in_.tess)[(*in_.tess_of)[t2]].find_piece(a % 3, p, q);
+    if (j >= 0) visit(atom_base_[i2] + j);
+  }
+
   struct Cand {
     int32_t atom, parent, q, dw;  // dw: the winding number's change (self-intersecting q)
   };
@@ -542,13 +598,24 @@ class PrimClassifier {
     throw UnsupportedError(s.str());
   }
 
-  void origin(int32_t atom, LoosePoint& o, MakeExact& mk) const {
+  // An exact point strictly inside the atom: its centroid (variant 0), or for variants 1-3
+  // (the general path's further samples, when the centroid lies on another surface, e.g. on
+  // an edge of a coincident face) the centroid of the centroid and two of its corners.
+  template <class T>
+  static HP<T> sample(const HP<T>& a, const HP<T>& b, const HP<T>& c, int variant) {
+    HP<T> m = hp_centroid(a, b, c);
+    if (variant == 1) return hp_centroid(m, a, b);
+    if (variant == 2) return hp_centroid(m, b, c);
+    if (variant == 3) return hp_centroid(m, c, a);
+    return m;
+  }
+  void origin(int32_t atom, LoosePoint& o, MakeExact& mk, int variant = 0) const {
     if (atom < nf_) {
       const int32_t* v = soup_.tv(tb_ + atom);
       const double *a = soup_.vp(v[0]), *b = soup_.vp(v[1]), *cc = soup_.vp(v[2]);
-      o.iv = hp_centroid(hp_input<Interval>(a), hp_input<Interval>(b), hp_input<Interval>(cc));
-      mk = [a, b, cc](LoosePoint& p) {
-        p.ex = hp_centroid(hp_input<Exact>(a), hp_input<Exact>(b), hp_input<Exact>(cc));
+      o.iv = sample(hp_input<Interval>(a), hp_input<Interval>(b), hp_input<Interval>(cc), variant);
+      mk = [a, b, cc, variant](LoosePoint& p) {
+        p.ex = sample(hp_input<Exact>(a), hp_input<Exact>(b), hp_input<Exact>(cc), variant);
         p.has_exact = true;
       };
       return;
@@ -558,11 +625,11 @@ class PrimClassifier {
     int32_t tix = (*in_.tess_of)[tb_ + i];
     const SubTri& st = (*in_.tess)[tix].tris[atom - atom_base_[i]];
     const PointTable* pts = in_.pts;
-    o.iv = hp_centroid(pts->ival(st.v[0]), pts->ival(st.v[1]), pts->ival(st.v[2]));
+    o.iv = sample(pts->ival(st.v[0]), pts->ival(st.v[1]), pts->ival(st.v[2]), variant);
     int32_t p0 = st.v[0], p1 = st.v[1], p2 = st.v[2];
-    mk = [pts, p0, p1, p2](LoosePoint& p) {
+    mk = [pts, p0, p1, p2, variant](LoosePoint& p) {
       HP<Exact> t0, t1, t2;
-      p.ex = hp_centroid(pts->exact(p0, t0), pts->exact(p1, t1), pts->exact(p2, t2));
+      p.ex = sample(pts->exact(p0, t0), pts->exact(p1, t1), pts->exact(p2, t2), variant);
       p.has_exact = true;
     };
   }

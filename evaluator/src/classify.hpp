@@ -34,6 +34,9 @@ struct ClassifyInput {
   const std::vector<uint8_t>* dead;       // per triangle: discarded whole (trim.hpp), not flooded
   // general path, per primitive: classified by its own winding number (it self-intersects)
   const std::vector<uint8_t>* winding = nullptr;
+  // general path, per face edge 3t + k: a piece of another surface lies along it (a label may
+  // change across it); null: every face edge of an intersected face is a barrier
+  const std::vector<uint8_t>* edge_barrier = nullptr;
 };
 
 struct ClassifyOutput {

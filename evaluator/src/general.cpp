@@ -77,6 +77,32 @@ bool inside_segment(const PointTable& pts, int32_t p, int32_t q, int32_t r) {
   return false;
 }
 
+// Whether edge (u, w) of triangle y is inside a flat patch of y's surface: the edge is
+// manifold (exactly two faces) and the face across it is exactly coplanar with y and lies on
+// the other side of the edge (so both have the same orientation: no fold). A coplanar piece
+// of such an edge on another primitive's face f separates two parts of f that are both on
+// y's coplanar surface, with the same orientation and the same winding number of y's
+// primitive around them: no label differs across it, so it is not a constraint (the points
+// the output needs there are restored by the T-junction split). A self-intersecting
+// primitive (flags) keeps every piece: its coincident faces are told apart by triangle ids.
+bool inside_flat_patch(const Soup& soup, int32_t y, int32_t u, int32_t w,
+                       const std::vector<uint8_t>* winding) {
+  if (winding && (*winding)[soup.tri_prim[y]]) return false;
+  const int32_t* v = soup.tv(y);
+  int j = 0;
+  while (j < 3 && !((v[j] == u && v[(j + 1) % 3] == w) || (v[j] == w && v[(j + 1) % 3] == u))) ++j;
+  if (j == 3) return false;
+  int32_t s = 3 * y + j, a = soup.adj[s];
+  if (a < 0 || soup.fan_next[s] != a || soup.fan_next[a] != s) return false;
+  int32_t y2 = a / 3;
+  const double *p0 = soup.vp(v[0]), *p1 = soup.vp(v[1]), *p2 = soup.vp(v[2]);
+  const double* far = soup.vp(soup.T[3 * y2 + (a % 3 + 2) % 3]);
+  if (orient3d(p0, p1, p2, far) != 0) return false;
+  int k = dominant_axis(p0, p1, p2);
+  const double *e0 = soup.vp(v[j]), *e1 = soup.vp(v[(j + 1) % 3]), *own = soup.vp(v[(j + 2) % 3]);
+  return orient2d_axis(k, e0, e1, own) * orient2d_axis(k, e0, e1, far) < 0;
+}
+
 std::string face_name(const Soup& s, int32_t t) {
   std::ostringstream o;
   o << s.who(s.tri_prim[t]) << " (face " << s.tri_orig[t] << ")";
@@ -88,19 +114,32 @@ std::string face_name(const Soup& s, int32_t t) {
 void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgTree& tree,
                       const std::vector<std::pair<int32_t, int32_t>>& pairs,
                       const std::vector<uint8_t>& active, const std::vector<int32_t>& nb_begin,
-                      const std::vector<int32_t>& nb_list, int threads, std::vector<double>& V,
-                      std::vector<int64_t>& F, GeneralStats& st,
-                      const std::vector<uint8_t>* winding) {
+                      const std::vector<int32_t>& nb_list, const std::vector<uint8_t>& dead,
+                      int threads, std::vector<double>& V, std::vector<int64_t>& F,
+                      GeneralStats& st, const std::vector<uint8_t>* winding) {
   const int32_t nt = soup.n_tris();
   PointTable pts(&soup);
 
   // 1. the pieces of every pair's closed intersection
+  // (pieces on dead faces are not needed: those faces are discarded whole; coplanar pieces
+  // inside flat patches of the other surface are not constraints, inside_flat_patch)
   std::vector<std::vector<GSeg>> res(pairs.size());
+  std::vector<int64_t> flat_pieces(pairs.size(), 0);
   parallel_for(static_cast<int64_t>(pairs.size()), threads, [&](int64_t i) {
     GSeg g[8];
-    int n = tri_tri_general(soup, pairs[i].first, pairs[i].second, g);
-    if (n) res[i].assign(g, g + n);
+    auto [t1, t2] = pairs[i];
+    int n = tri_tri_general(soup, t1, t2, g);
+    for (int j = 0; j < n; ++j) {
+      if (dead[g[j].face]) continue;
+      if (g[j].cut.tri < 0 &&
+          inside_flat_patch(soup, g[j].face == t1 ? t2 : t1, g[j].cut.c, g[j].cut.d, winding)) {
+        ++flat_pieces[i];
+        continue;
+      }
+      res[i].push_back(g[j]);
+    }
   }, 64);
+  for (int64_t x : flat_pieces) st.flat_patch_pieces += x;
 
   // 2. extra planes (through an edge, off its face's plane) and the implicit points
   std::map<std::tuple<int32_t, int32_t, int32_t>, int32_t> xplane;
@@ -223,6 +262,8 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   // 4. tessellation of every touched face
   std::vector<int32_t> tess_of(nt, -1);
   std::vector<FaceTess> tess(faces.size());
+  // per face edge: a piece lies along it (classification carries no label across it)
+  std::vector<uint8_t> edge_barrier(3 * static_cast<size_t>(nt), 0);
   for (size_t i = 0; i < faces.size(); ++i) tess_of[faces[i]] = static_cast<int32_t>(i);
   parallel_for(static_cast<int64_t>(faces.size()), threads, [&](int64_t fi) {
     int32_t f = faces[fi];
@@ -244,8 +285,10 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
       in.points.push_back(a);
       in.points.push_back(b);
       bool boundary = false;
-      for (int e = 0; e < 3 && !boundary; ++e)
+      for (int e = 0; e < 3 && !boundary; ++e) {
         boundary = on_edge_line(pts, k, c, e, a) && on_edge_line(pts, k, c, e, b);
+        if (boundary) edge_barrier[3 * static_cast<size_t>(f) + e] = 1;
+      }
       if (!boundary) in.cons.push_back({std::min(a, b), std::max(a, b), 0});
     }
     for (const PointKey& key : fcross[fi])
@@ -265,13 +308,13 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     ft.face = f;
     ft.axis = k;
     tessellate_face(pts, in, ft.tris);
+    ft.index_boundary_pieces();
   }, 4);
   fcross.clear();
 
   // 5. classification
-  std::vector<uint8_t> dead(nt, 0);
   ClassifyInput cin{&soup, &pts, &tree, &bvhs, &active, &nb_begin, &nb_list, &tess_of, &tess, &dead,
-                    winding};
+                    winding, &edge_barrier};
   ClassifyOutput cls;
   ClassifyStats cst;
   classify_general(cin, cls, cst, threads);

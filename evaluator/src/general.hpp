@@ -16,6 +16,10 @@
 //    allowed), classification by classify_general, output with coincident copies once,
 //    pseudo-intersections dropped (prune_faces) and T-junctions split exactly (a point lying
 //    inside an output edge splits it).
+//  * Trimming: `pairs` are the ordinary path's trimmed candidate pairs and `dead` its dead
+//    triangles (trim.hpp: every part of them is discarded, whatever the configuration, since
+//    their labels come from primitives whose triangles their boxes do not meet); dead faces
+//    get no pieces, are not tessellated and are discarded.
 //  * Winding numbers: primitives flagged in `winding` (self-intersecting; their own face
 //    pairs are among `pairs`) are ray-tested against themselves too, and every label is a
 //    winding number compared with the primitive's threshold (classify.cpp).
@@ -33,6 +37,7 @@ namespace ncsg {
 
 struct GeneralStats {
   int64_t segments = 0;         // pieces from the pair tests (on faces)
+  int64_t flat_patch_pieces = 0;  // coplanar pieces inside a flat patch of the other surface (dropped)
   int64_t coplanar_pieces = 0;  // of them from coplanar pairs
   int64_t points = 0;           // implicit points constructed
   int64_t merged_points = 0;    // points equal to another (ids merged)
@@ -48,8 +53,8 @@ struct GeneralStats {
 void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgTree& tree,
                       const std::vector<std::pair<int32_t, int32_t>>& pairs,
                       const std::vector<uint8_t>& active, const std::vector<int32_t>& nb_begin,
-                      const std::vector<int32_t>& nb_list, int threads, std::vector<double>& V,
-                      std::vector<int64_t>& F, GeneralStats& st,
-                      const std::vector<uint8_t>* winding = nullptr);
+                      const std::vector<int32_t>& nb_list, const std::vector<uint8_t>& dead,
+                      int threads, std::vector<double>& V, std::vector<int64_t>& F,
+                      GeneralStats& st, const std::vector<uint8_t>* winding = nullptr);
 
 }  // namespace ncsg

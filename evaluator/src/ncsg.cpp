@@ -119,16 +119,7 @@ void tessellate_intersected(const Soup& soup, const PointTable& pts, const Inter
     tessellate_face(pts, in, ft.tris);
     ft.pids = in.points;
     ft.plines = in.lines;
-    for (size_t j = 0; j < ft.tris.size(); ++j) {
-      const SubTri& s = ft.tris[j];
-      for (int e = 0; e < 3; ++e)
-        if (is_boundary_tag(s.tag[e])) {
-          int32_t p = s.v[e], q = s.v[(e + 1) % 3];
-          ft.bpieces.push_back({boundary_edge_of(s.tag[e]), std::min(p, q), std::max(p, q),
-                                static_cast<int32_t>(j)});
-        }
-    }
-    std::sort(ft.bpieces.begin(), ft.bpieces.end());
+    ft.index_boundary_pieces();
   }, 4);
 }
 
@@ -220,7 +211,8 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
 
   // The ordinary pipeline (general position, with the contacts tritri.cpp handles); a
   // configuration it does not handle (UnsupportedError) is evaluated again by the general
-  // path (general.hpp), from the untrimmed candidate pairs. Self-intersecting primitives
+  // path (general.hpp), from the same trimmed candidate pairs and dead triangles (kept until
+  // the ordinary path has succeeded). Self-intersecting primitives
   // take the same pipeline with their own intersecting face pairs added and labels that are
   // winding numbers (classify.cpp; trimming's rays count them too, trim.cpp); a clean input
   // passes null flags everywhere (no cost to it).
@@ -240,15 +232,10 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
     pts.reset(nullptr);
     isx = Intersections();
     tess.clear();
-    std::vector<uint8_t> no_dead;
-    TrimStats no_trim;
-    int64_t np = 0;
-    double ts = 0;
-    auto gpairs = trimmed_box_pairs(soup, tree, bvhs, nb_begin, nb_list, no_dead, no_trim, np,
-                                    false, threads, ts);
-    gpairs.insert(gpairs.end(), selfx.pairs.begin(), selfx.pairs.end());
-    evaluate_general(soup, bvhs, tree, gpairs, active, nb_begin, nb_list, threads, R.V, R.F, gst,
-                     winding ? &selfx.prim : nullptr);
+    evaluate_general(soup, bvhs, tree, pairs, active, nb_begin, nb_list, dead, threads, R.V, R.F,
+                     gst, wind);
+    pairs.clear();
+    pairs.shrink_to_fit();
     R.unbounded = tree.eval_far();
     os.out_triangles = static_cast<int64_t>(R.F.size() / 3);
     os.out_vertices = static_cast<int64_t>(R.V.size() / 3);
@@ -259,8 +246,6 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
     try {
       // intersect
       compute_intersections(soup, pairs, pts, isx, ist, threads, &dead, wind);
-      pairs.clear();
-      pairs.shrink_to_fit();
       R.phases.push_back({"intersection", clk.lap()});
       note_exact("intersection");
 
@@ -281,6 +266,8 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
       note_exact("classification");
 
       // output
+      pairs.clear();  // (the general path's input, needed no more)
+      pairs.shrink_to_fit();
       assemble_output(soup, pts, tess_of, tess, cls, R.V, R.F, os, threads);
       R.phases.push_back({"output", clk.lap()});
       note_exact("output");
@@ -336,6 +323,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
     static_cast<int64_t>(std::count(selfx.prim.begin(), selfx.prim.end(), 1)));
   C("self_intersecting_pairs", static_cast<int64_t>(selfx.pairs.size()));
   C("general_segments", gst.segments);
+  C("general_flat_patch_pieces", gst.flat_patch_pieces);
   C("general_coplanar_pieces", gst.coplanar_pieces);
   C("general_points", gst.points);
   C("general_merged_points", gst.merged_points);

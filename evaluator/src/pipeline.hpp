@@ -26,6 +26,8 @@ struct FaceTess {
   std::vector<PointLines> plines;
 
   int32_t find_piece(int k, int32_t p, int32_t q) const;
+  // bpieces from tris (after the tessellation)
+  void index_boundary_pieces();
 };
 
 struct ClassifyStats {
