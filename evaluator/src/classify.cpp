@@ -69,8 +69,8 @@ enum ShootResult { kShootOk, kShootBadOrigin };
 // signed count of crossings, faces containing the origin left out) and, when triangles of Q
 // coplanar with the face contain the origin (coplanar contacts, P's own face included when
 // P itself is ray-tested), their net orientation relative to the face (+1 per triangle of the
-// same orientation, -1 per opposite one) and the smallest of their ids. q_side: the side of
-// the face's plane the ray leaves to (+1 front, -1 behind).
+// same orientation, -1 per opposite one) and the smallest of their ids not dead (trim.hpp).
+// q_side: the side of the face's plane the ray leaves to (+1 front, -1 behind).
 struct CopHit {
   int32_t prim, wind, net, min_tri;
   bool on;
@@ -181,7 +181,10 @@ ShootResult shoot(const Ctx& c, int32_t P, LoosePoint& o, const MakeExact& mk,
             if (coplanar_face && e1 > 0 && e2 > 0 && e3 > 0) {
               bool same = orient2d_axis(k, soup.vp(f[0]), soup.vp(f[1]), soup.vp(f[2])) * s > 0;
               net += same ? 1 : -1;
-              min_tri = std::min(min_tri, t);
+              // (a dead triangle, trim.hpp, is never output, so it is not the copy that is:
+              // were every coincident copy dead, no boundary would be there at all -- the
+              // membership would depend on none of their primitives)
+              if (!(*c.in.dead)[t]) min_tri = std::min(min_tri, t);
               on = true;
             } else {
               bad = true;

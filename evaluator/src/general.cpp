@@ -61,9 +61,19 @@ std::vector<int32_t> merge_equal_points(const PointTable& pts, int64_t& merged) 
   return canon;
 }
 
-// p lies on the line of edge e of face (corner ids c), in projection k
-bool on_edge_line(const PointTable& pts, int k, const int32_t* c, int e, int32_t p) {
-  return orient2d_points(pts, k, c[e], c[(e + 1) % 3], p) == 0;
+// p (a point of the face's plane) lies on the line of edge e of the face (corner ids c), in
+// projection k: by construction (a corner, or the crossing of that edge with a plane), else
+// by an exact orient2d
+bool on_face_edge(const PointTable& pts, int k, const int32_t* c, int e, int32_t p) {
+  int32_t u = c[e], v = c[(e + 1) % 3];
+  if (p == u || p == v) return true;
+  if (!pts.is_input(p)) {
+    const PointKey& key = pts.key(p);
+    if (key.kind == static_cast<uint8_t>(PKind::LPI) && key.a == std::min(u, v) &&
+        key.b == std::max(u, v))
+      return true;
+  }
+  return orient2d_points(pts, k, u, v, p) == 0;
 }
 
 // r lies strictly inside the segment p-q (3D, exact)
@@ -264,6 +274,9 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   std::vector<FaceTess> tess(faces.size());
   // per face edge: a piece lies along it (classification carries no label across it)
   std::vector<uint8_t> edge_barrier(3 * static_cast<size_t>(nt), 0);
+  // a line in a face: its intersection with a plane (a triangle's, named by the smallest
+  // triangle of its flat patch so coplanar neighbours name one line, or an extra plane)
+  auto line_of_plane = [&](int32_t plane) { return plane < nt ? soup.plane_id[plane] : plane; };
   for (size_t i = 0; i < faces.size(); ++i) tess_of[faces[i]] = static_cast<int32_t>(i);
   parallel_for(static_cast<int64_t>(faces.size()), threads, [&](int64_t fi) {
     int32_t f = faces[fi];
@@ -279,23 +292,52 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     in.axis = k;
     in.permissive = true;
     for (int e = 0; e < 3; ++e) in.corner[e] = c[e];
+    // The points with the lines they lie on (tessellate.hpp: collinear triples known without
+    // arithmetic): a piece's ends lie on the face's line with its cutting plane, a crossing
+    // on the lines of its two cutting planes, and points on a face edge on that edge's line.
+    std::vector<int32_t> ends;
+    for (int32_t i = fbeg[fi]; i < fbeg[fi + 1]; ++i) {
+      int32_t a = local(segs[i].p), b = local(segs[i].q);
+      if (a != b) ends.insert(ends.end(), {a, b});
+    }
+    std::sort(ends.begin(), ends.end());
+    ends.erase(std::unique(ends.begin(), ends.end()), ends.end());
+    std::vector<uint8_t> on_edges(ends.size());  // bit e: on the line of face edge e
+    for (size_t j = 0; j < ends.size(); ++j)
+      for (int e = 0; e < 3; ++e)
+        if (on_face_edge(pts, k, c, e, ends[j])) on_edges[j] |= 1 << e;
+    auto edges_of = [&](int32_t p) {
+      return on_edges[std::lower_bound(ends.begin(), ends.end(), p) - ends.begin()];
+    };
+    std::vector<std::pair<int32_t, int32_t>> pl;  // (point, line)
     for (int32_t i = fbeg[fi]; i < fbeg[fi + 1]; ++i) {
       int32_t a = local(segs[i].p), b = local(segs[i].q);
       if (a == b) continue;
-      in.points.push_back(a);
-      in.points.push_back(b);
-      bool boundary = false;
-      for (int e = 0; e < 3 && !boundary; ++e) {
-        boundary = on_edge_line(pts, k, c, e, a) && on_edge_line(pts, k, c, e, b);
-        if (boundary) edge_barrier[3 * static_cast<size_t>(f) + e] = 1;
-      }
-      if (!boundary) in.cons.push_back({std::min(a, b), std::max(a, b), 0});
+      int32_t line = line_of_plane(segs[i].cut);
+      pl.push_back({a, line});
+      pl.push_back({b, line});
+      const int along = edges_of(a) & edges_of(b);  // the piece lies on a face edge
+      for (int e = 0; e < 3; ++e)
+        if (along >> e & 1) edge_barrier[3 * static_cast<size_t>(f) + e] = 1;
+      if (!along) in.cons.push_back({std::min(a, b), std::max(a, b), 0});
     }
-    for (const PointKey& key : fcross[fi])
-      in.points.push_back(local(tfirst + static_cast<int32_t>(
-                                             std::lower_bound(tkeys.begin(), tkeys.end(), key) - tkeys.begin())));
-    std::sort(in.points.begin(), in.points.end());
-    in.points.erase(std::unique(in.points.begin(), in.points.end()), in.points.end());
+    for (size_t j = 0; j < ends.size(); ++j)
+      for (int e = 0; e < 3; ++e)
+        if (on_edges[j] >> e & 1) pl.push_back({ends[j], edge_line(e)});
+    for (const PointKey& key : fcross[fi]) {
+      int32_t x = local(tfirst + static_cast<int32_t>(
+                                     std::lower_bound(tkeys.begin(), tkeys.end(), key) - tkeys.begin()));
+      for (int32_t plane : {key.a, key.b, key.c})
+        if (plane != f) pl.push_back({x, line_of_plane(plane)});
+    }
+    std::sort(pl.begin(), pl.end());
+    for (size_t i = 0; i < pl.size(); ++i) {
+      if (i == 0 || pl[i].first != pl[i - 1].first) {
+        in.points.push_back(pl[i].first);
+        in.lines.push_back(no_lines());
+      }
+      add_line(in.lines.back(), pl[i].second);
+    }
     std::sort(in.cons.begin(), in.cons.end(), [](const TessInput::Con& x, const TessInput::Con& y) {
       return std::tie(x.a, x.b) < std::tie(y.a, y.b);
     });
