@@ -283,3 +283,56 @@ def test_almost_equal_copy_vs_nef(ev, nef, diag, expr):
     A, B = P("A", box(*UNIT)), P("B", _moved_copy(diag))
     got = check(ev, nef, OPS[expr](A, B))
     assert got.counters["equivalent_operands"] == 0
+
+
+# ------------------------------------------- CAD scenes: fan caps, notched discs, flush bars
+# Cap fans of slivers lying in one plane, boxes flush with a disc's caps, bars flush with a
+# cube's faces: the coplanar pieces along the inner edges of a flat patch are not
+# constraints (general_flat_patch_pieces) and groups extend across face edges no other
+# surface lies on, so far fewer rays than touched faces are shot.
+
+def _disc(segments, r=10.0, centre=(0.0, 0.0), phase=0.0):
+    from cases.shapes import cylinder
+    V, F = cylinder((0, 0, 0), (0, 0, 1), r, segments, phase=phase)
+    V[:, 2] = np.where(V[:, 2] > 0.5, 1.0, 0.0)  # caps exactly at z = 0 and 1
+    V[:, 0] += centre[0]
+    V[:, 1] += centre[1]
+    return V, F
+
+
+def _tooth(angle):
+    V, F = box((9.0, -0.5, 0.0), (11.0, 0.5, 1.0))
+    c, s = np.cos(angle), np.sin(angle)
+    W = V.copy()
+    W[:, 0], W[:, 1] = c * V[:, 0] - s * V[:, 1], s * V[:, 0] + c * V[:, 1]
+    return W, F
+
+
+def _few_rays(got):
+    c = got.counters
+    assert c["general_flat_patch_pieces"] > 0
+    assert 4 * c["general_rays"] < c["general_touched_faces"], c
+
+
+@pytest.mark.parametrize("kind", ["A+B", "A*B", "A-B", "~A+B"])
+def test_two_discs_with_coplanar_fan_caps_vs_nef(ev, nef, kind):
+    A = P("A", _disc(24))
+    B = P("B", _disc(24, centre=(3.0, 2.0), phase=0.2))
+    tree = OPS[kind](A, B)
+    got = check(ev, nef, tree, haus=kind == "A-B")
+    _few_rays(got)
+
+
+def test_gear_with_teeth_flush_with_the_caps_vs_nef(ev, nef):
+    teeth = [P(f"t{i}", _tooth(2 * np.pi * i / 8)) for i in range(8)]
+    tree = Difference(P("disc", _disc(32)), Union(*teeth))
+    got = check(ev, nef, tree, haus=True)
+    assert got.counters["general_flat_patch_pieces"] > 0
+
+
+def test_cube_minus_bars_flush_with_its_faces_vs_nef(ev, nef):
+    bars = [P(f"bar{k}", box(tuple(0.0 if j == k else 1.0 for j in range(3)),
+                              tuple(3.0 if j == k else 2.0 for j in range(3)))) for k in range(3)]
+    tree = Difference(P("cube", box((0, 0, 0), (3, 3, 3))), Union(*bars))
+    got = check(ev, nef, tree, haus=True)
+    assert got.counters["general_flat_patch_pieces"] > 0
