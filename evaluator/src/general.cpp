@@ -330,14 +330,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
       for (int32_t plane : {key.a, key.b, key.c})
         if (plane != f) pl.push_back({x, line_of_plane(plane)});
     }
-    std::sort(pl.begin(), pl.end());
-    for (size_t i = 0; i < pl.size(); ++i) {
-      if (i == 0 || pl[i].first != pl[i - 1].first) {
-        in.points.push_back(pl[i].first);
-        in.lines.push_back(no_lines());
-      }
-      add_line(in.lines.back(), pl[i].second);
-    }
+    add_points_with_lines(pl, in);
     std::sort(in.cons.begin(), in.cons.end(), [](const TessInput::Con& x, const TessInput::Con& y) {
       return std::tie(x.a, x.b) < std::tie(y.a, y.b);
     });

@@ -108,14 +108,7 @@ void tessellate_intersected(const Soup& soup, const PointTable& pts, const Inter
       for (int32_t x : {k.a, k.b, k.c})
         if (x != t) pl.push_back({p, soup.plane_id[x]});
     }
-    std::sort(pl.begin(), pl.end());
-    for (size_t i = 0; i < pl.size(); ++i) {
-      if (i == 0 || pl[i].first != pl[i - 1].first) {
-        in.points.push_back(pl[i].first);
-        in.lines.push_back(no_lines());
-      }
-      add_line(in.lines.back(), pl[i].second);
-    }
+    add_points_with_lines(pl, in);
     tessellate_face(pts, in, ft.tris);
     ft.pids = in.points;
     ft.plines = in.lines;

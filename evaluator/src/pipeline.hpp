@@ -1,8 +1,10 @@
 // Data passed between the phases of the evaluation.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "tessellate.hpp"
@@ -29,6 +31,19 @@ struct FaceTess {
   // bpieces from tris (after the tessellation)
   void index_boundary_pieces();
 };
+
+// A face's points for the tessellation from (point id, line id) pairs (sorted here): each
+// point once, with the lines it is known to lie on.
+inline void add_points_with_lines(std::vector<std::pair<int32_t, int32_t>>& pl, TessInput& in) {
+  std::sort(pl.begin(), pl.end());
+  for (size_t i = 0; i < pl.size(); ++i) {
+    if (i == 0 || pl[i].first != pl[i - 1].first) {
+      in.points.push_back(pl[i].first);
+      in.lines.push_back(no_lines());
+    }
+    add_line(in.lines.back(), pl[i].second);
+  }
+}
 
 struct ClassifyStats {
   int64_t inter_groups = 0;       // primitives classified (first level)
