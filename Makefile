@@ -37,7 +37,7 @@ APT_BUILD += openscad
 # Only the tests need these: LaTeX to compile the report's tables, Chromium to load its page.
 APT_TEST := texlive-latex-base texlive-latex-recommended chromium
 
-.PHONY: all setup build bench bench-full table2 identities report compare microbench test test-py test-cpp clean distclean lock unpinned-deps
+.PHONY: all setup build bench bench-full table2 identities report compare microbench test lint-imports test-py test-cpp clean distclean lock unpinned-deps
 
 all: bench
 
@@ -131,7 +131,11 @@ compare: $(STAMPS)/deps
 microbench: setup
 	$(VENV)/bin/pytest -q benchmarks --benchmark-only --benchmark-autosave $(if $(COMPARE),--benchmark-compare)
 
-test: setup $(STAMPS)/apt-test test-cpp test-py
+test: setup $(STAMPS)/apt-test lint-imports test-cpp test-py
+
+# The layering of the Python packages (pyproject.toml's [tool.importlinter] contracts).
+lint-imports: setup
+	$(TEST_VENV)/bin/lint-imports
 
 test-cpp: setup
 	ctest --test-dir build/main --output-on-failure

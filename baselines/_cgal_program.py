@@ -155,9 +155,9 @@ def load_module(who: str):
 def run(fn, prog: Program, who: str, convert_phases: tuple[str, ...]):
     """Run ``fn`` (``_cgal.nef_evaluate`` or ``corefine_evaluate``) on ``prog``.
 
-    Returns the module's dict with ``counters["convert_s_inside"]`` set to the sum of the
-    ``convert_phases`` (C++-measured conversion and input checks), which the harness moves
-    from the evaluation time to the conversion time. Errors become :class:`EvaluationError`
+    Returns the module's dict with ``convert_s`` set to the sum of the ``convert_phases``
+    (C++-measured conversion and input checks), which the harness moves from the evaluation
+    time to the conversion time (:attr:`harness.evaluator.Result.convert_s`). Errors become :class:`EvaluationError`
     naming the primitive by index and name.
     """
     try:
@@ -174,7 +174,7 @@ def run(fn, prog: Program, who: str, convert_phases: tuple[str, ...]):
     phases = {k: float(v) for k, v in out["phases"].items()}
     counters = dict(out["counters"])
     counters["primitives"] = len(prog.prims)
-    counters["convert_s_inside"] = float(sum(phases.get(k, 0.0) for k in convert_phases))
+    out["convert_s"] = float(sum(phases.get(k, 0.0) for k in convert_phases))
     out["phases"] = phases
     out["counters"] = counters
     return out
@@ -209,4 +209,5 @@ class CgalEvaluator:
         from harness.evaluator import Result
         return Result(V=computed["V"], F=computed["F"], unbounded=bool(computed["unbounded"]),
                       phases=computed["phases"], counters=computed["counters"], threads=1,
-                      notes="vertices rounded to nearest double once, at output")
+                      notes="vertices rounded to nearest double once, at output",
+                      convert_s=computed["convert_s"])

@@ -7,7 +7,7 @@ surface meshes, each n-ary node is folded from the left into pairwise corefineme
 result's vertices are rounded once to doubles. Complements are rewritten away
 (:func:`harness.complements.eliminate_complements`); an unbounded tree is
 :class:`~harness.evaluator.Unsupported`. As for cgal-nef, the C++-measured conversion and
-check times go to ``phases`` and ``counters["convert_s_inside"]``.
+check times go to ``phases`` and ``Result.convert_s``.
 """
 from __future__ import annotations
 

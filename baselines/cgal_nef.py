@@ -6,7 +6,7 @@ to a Nef polyhedron, the tree is evaluated bottom-up with regularized operations
 intersection, difference, and the native complement, so unbounded sets are fine), and the
 boundary of the result is triangulated, its vertices rounded once to doubles. The conversion
 and check times measured in C++ are reported in ``phases`` and handed to the harness as
-``counters["convert_s_inside"]`` (subtracted from the evaluation time).
+``Result.convert_s`` (subtracted from the evaluation time).
 """
 from __future__ import annotations
 

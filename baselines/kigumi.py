@@ -93,4 +93,5 @@ class Kigumi(Evaluator):
         return Result(V=V, F=F, unbounded=bool(computed["unbounded"]),
                       phases=computed["phases"], counters=counters,
                       threads=int(counters.get("threads", 0)) or None,
+                      convert_s=computed["convert_s"],
                       notes="exact (Epeck); vertices rounded to nearest double once, at output")

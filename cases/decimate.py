@@ -3,23 +3,29 @@
 The identity sweeps need real geometry in thousands of cases; at full resolution (13K–97K
 faces) a single CGAL Nef side takes minutes, so the sweeps also draw each model decimated to
 a few thousand faces. A decimated mesh is only used when it is still closed, consistently
-oriented and free of self-intersections (decided exactly by ncsg's validation), so it stays
-inside the class of inputs the laws are about (the ``self_intersecting`` identity family asks
-for ``self_intersections_ok=True``: closed and oriented is enough there). Results are cached
-on disk (``cache_dir``), keyed by the source file's content and the target, because a sweep's batch workers are
-separate processes and decimating the horse takes seconds.
+oriented and free of self-intersections (decided exactly by the ``self_intersection_test``
+the caller passes in, ncsg's validation in the identity sweeps), so it stays inside the class
+of inputs the laws are about (the ``self_intersecting`` identity family passes none: closed
+and oriented is enough there). Results are cached on disk (``cache_dir``), keyed by the
+source file's content and the target, because a sweep's batch workers are separate processes
+and decimating the horse takes seconds.
 """
 from __future__ import annotations
 
 import hashlib
 import os
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
 from harness.atomic import atomic_write
 
-__all__ = ["decimate", "decimated_model", "check_operand", "DecimationError"]
+__all__ = ["decimate", "decimated_model", "check_operand", "DecimationError", "SelfIntersectionTest"]
+
+#: ``test(name, V, F)``: the defect of a closed, oriented mesh that intersects itself (its
+#: text), or None (:func:`evaluator.adapter.self_intersection_defect` is one)
+SelfIntersectionTest = Callable[[str, np.ndarray, np.ndarray], "str | None"]
 
 
 class DecimationError(ValueError):
@@ -27,7 +33,8 @@ class DecimationError(ValueError):
 
 
 def decimate(V: np.ndarray, F: np.ndarray, target_faces: int,
-             self_intersections_ok: bool = False) -> tuple[np.ndarray, np.ndarray]:
+             self_intersection_test: SelfIntersectionTest | None = None
+             ) -> tuple[np.ndarray, np.ndarray]:
     """``(V, F)`` decimated to about ``target_faces`` triangles, topology preserved.
 
     Parameters
@@ -35,7 +42,8 @@ def decimate(V: np.ndarray, F: np.ndarray, target_faces: int,
     V : (#V, 3) float array
     F : (#F, 3) int array
     target_faces : int
-    self_intersections_ok : accept a result that intersects itself (still closed, oriented)
+    self_intersection_test : refuse a result it finds intersecting itself (None: accept it
+        if closed and oriented)
 
     Raises
     ------
@@ -56,36 +64,28 @@ def decimate(V: np.ndarray, F: np.ndarray, target_faces: int,
     m = ms.current_mesh()
     V2 = np.ascontiguousarray(m.vertex_matrix(), dtype=np.float64)
     F2 = np.ascontiguousarray(m.face_matrix(), dtype=np.int64)
-    check_operand(V2, F2, self_intersections_ok)
+    check_operand(V2, F2, self_intersection_test)
     return V2, F2
 
 
-def check_operand(V: np.ndarray, F: np.ndarray, self_intersections_ok: bool = False) -> None:
-    """Raise :class:`DecimationError` unless the mesh is closed, oriented and (if ncsg is
-    built, unless ``self_intersections_ok``) free of self-intersections."""
+def check_operand(V: np.ndarray, F: np.ndarray,
+                  self_intersection_test: SelfIntersectionTest | None = None) -> None:
+    """Raise :class:`DecimationError` unless the mesh is closed, oriented and (when a
+    ``self_intersection_test`` is given) free of self-intersections."""
     from harness.mesh import inspect_mesh
     rep = inspect_mesh(V, F)
     if not (rep.closed and rep.oriented):
         raise DecimationError(f"decimated mesh not closed and oriented "
                               f"({rep.boundary_edges} boundary edges)")
-    if self_intersections_ok:
-        return
-    try:  # exact self-intersection test; skipped when ncsg is not built
-        from evaluator.adapter import Ncsg
-        from harness.tree import Primitive
-        ev = Ncsg(strict=True)  # (refuses self-intersections)
-        ev.check_available()
-    except Exception:  # noqa: BLE001 - no exact checker here: trust closed and oriented
-        return
-    try:
-        ev.evaluate(Primitive("decimated", V, F))
-    except ValueError as exc:
-        raise DecimationError(f"decimated mesh rejected: {exc}") from exc
+    defect = self_intersection_test("decimated", V, F) if self_intersection_test else None
+    if defect:
+        raise DecimationError(f"decimated mesh rejected: {defect}")
 
 
 def decimated_model(path: str | os.PathLike, target_faces: int,
                     cache_dir: str | os.PathLike | None = None,
-                    self_intersections_ok: bool = False) -> tuple[np.ndarray, np.ndarray]:
+                    self_intersection_test: SelfIntersectionTest | None = None
+                    ) -> tuple[np.ndarray, np.ndarray]:
     """The model file at ``path`` decimated to ``target_faces`` (cached in ``cache_dir``,
     separately for the two checks).
 
@@ -97,7 +97,7 @@ def decimated_model(path: str | os.PathLike, target_faces: int,
     if cache_dir is not None:
         st = path.stat()  # (the file's identity without reading it: name, size, mtime)
         key = hashlib.sha1(f"{path.resolve()}:{st.st_size}:{st.st_mtime_ns}".encode()).hexdigest()[:16]
-        check = ".si" if self_intersections_ok else ""
+        check = ".si" if self_intersection_test is None else ""  # (not checked for them)
         cached = Path(cache_dir) / f"{path.stem}.{key}.{int(target_faces)}{check}.npz"
         if cached.exists():
             try:
@@ -112,7 +112,7 @@ def decimated_model(path: str | os.PathLike, target_faces: int,
                 return V, F
     V, F = read_mesh_file(path)
     try:
-        out = decimate(V, F, target_faces, self_intersections_ok)
+        out = decimate(V, F, target_faces, self_intersection_test)
     except DecimationError as exc:
         _save(cached, error=np.array(str(exc)))
         raise

@@ -198,6 +198,19 @@ def _degrade(who: str, V, F, want: int, warnings: list[str], fn):
     return V2, F2
 
 
+def _degraded_pair(case: Case, model: str, seed: int, op: str, reference: int, count_of,
+                   degrade) -> CaseInstance:
+    """P op Q of :func:`_model_pair`, each operand degraded by ``degrade(V, F, rng)``
+    (``count_of(F)`` defects wanted, ``F`` the first operand's faces) unless ``reference``."""
+    (Va, Fa), (Vb, Fb), warnings, rng = _model_pair(model, seed)
+    if not reference:
+        want = count_of(Fa)
+        Va, Fa = _degrade("P", Va, Fa, want, warnings, lambda V, F: degrade(V, F, rng))
+        Vb, Fb = _degrade("Q", Vb, Fb, want, warnings, lambda V, F: degrade(V, F, rng))
+    tree = OPS[op](Primitive("P", Va, Fa), Primitive("Q", Vb, Fb))
+    return CaseInstance(case.name, {}, tree, case.description, warnings)
+
+
 @register
 class Opened(Case):
     name = "opened"
@@ -216,15 +229,9 @@ class Opened(Case):
 
     def build(self, model: str = "spot", fraction: float = 0.05, op: str = "union",
               seed: int = 0, reference: int = 0) -> CaseInstance:
-        (Va, Fa), (Vb, Fb), warnings, rng = _model_pair(model, seed)
-        if not reference:
-            want = int(round(fraction * (len(Fa) * 3 // 2)))
-            Va, Fa = _degrade("P", Va, Fa, want, warnings,
-                              lambda V, F: open_combinatorially(V, F, fraction, rng))
-            Vb, Fb = _degrade("Q", Vb, Fb, want, warnings,
-                              lambda V, F: open_combinatorially(V, F, fraction, rng))
-        tree = OPS[op](Primitive("P", Va, Fa), Primitive("Q", Vb, Fb))
-        return CaseInstance(self.name, {}, tree, self.description, warnings)
+        return _degraded_pair(self, model, seed, op, reference,
+                              lambda F: int(round(fraction * (len(F) * 3 // 2))),
+                              lambda V, F, rng: open_combinatorially(V, F, fraction, rng))
 
 
 @register
@@ -244,14 +251,8 @@ class ZeroArea(Case):
 
     def build(self, model: str = "spot", count: int = 50, op: str = "union", seed: int = 0,
               reference: int = 0) -> CaseInstance:
-        (Va, Fa), (Vb, Fb), warnings, rng = _model_pair(model, seed)
-        if not reference:
-            Va, Fa = _degrade("P", Va, Fa, count, warnings,
-                              lambda V, F: inject_zero_area(V, F, count, rng))
-            Vb, Fb = _degrade("Q", Vb, Fb, count, warnings,
-                              lambda V, F: inject_zero_area(V, F, count, rng))
-        tree = OPS[op](Primitive("P", Va, Fa), Primitive("Q", Vb, Fb))
-        return CaseInstance(self.name, {}, tree, self.description, warnings)
+        return _degraded_pair(self, model, seed, op, reference, lambda F: count,
+                              lambda V, F, rng: inject_zero_area(V, F, count, rng))
 
 
 @register

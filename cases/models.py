@@ -18,7 +18,7 @@ import numpy as np
 
 from . import shapes
 from .mesh_files import read_mesh_file
-from .registry import Skip
+from .skip import Skip
 
 __all__ = ["models_dir", "find_model", "load_model", "oriented_model", "normalize", "read_mesh_file",
            "SHAPES", "operand_mesh", "MESH_EXTENSIONS"]

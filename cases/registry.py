@@ -15,14 +15,14 @@ from typing import Any, Callable
 
 import numpy as np
 
+from harness.case_spec import format_spec, parse_spec  # noqa: F401 (the cases' names)
 from harness.tree import Node, format_tree, primitives
+
+from .models import find_model
+from .skip import Skip
 
 __all__ = ["Case", "CaseInstance", "Skip", "register", "CASES", "build_case", "parse_spec",
            "format_spec", "case_names"]
-
-
-class Skip(Exception):
-    """This case cannot be built here; the message says why (e.g. a model file is missing)."""
 
 
 @dataclass
@@ -78,7 +78,6 @@ class Case:
     def input_files(self, **params: Any) -> list[Path]:
         """The files a build with ``params`` reads (their contents are part of the resume
         key): by default the real models named by string parameters."""
-        from .models import find_model
         found = (find_model(v) for v in params.values() if isinstance(v, str) and v)
         return [p for p in found if p is not None]
 
@@ -109,50 +108,6 @@ def register(cls: type[Case]) -> type[Case]:
 
 def case_names() -> list[str]:
     return list(CASES)
-
-
-def parse_spec(spec: str) -> tuple[str, dict[str, str]]:
-    """``"ring_spheres:n=20,op=union"`` -> ``("ring_spheres", {"n": "20", "op": "union"})``."""
-    name, _, rest = spec.partition(":")
-    params: dict[str, str] = {}
-    if rest.strip():
-        for part in _split_params(rest):
-            key, eq, val = part.partition("=")
-            if not eq:
-                raise ValueError(f"case spec {spec!r}: {part!r} is not key=value")
-            params[key.strip()] = val.strip()
-    return name.strip(), params
-
-
-def _split_params(rest: str) -> list[str]:
-    """Split on commas that are not inside parentheses or quotes (tree values contain both)."""
-    parts, depth, quote, cur = [], 0, False, []
-    for ch in rest:
-        if ch == "'":
-            quote = not quote
-        elif not quote and ch == "(":
-            depth += 1
-        elif not quote and ch == ")":
-            depth -= 1
-        if ch == "," and depth == 0 and not quote:
-            parts.append("".join(cur))
-            cur = []
-        else:
-            cur.append(ch)
-    parts.append("".join(cur))
-    return [p for p in parts if p.strip()]
-
-
-def format_spec(name: str, params: dict[str, Any]) -> str:
-    if not params:
-        return name
-    return name + ":" + ",".join(f"{k}={_fmt(v)}" for k, v in params.items())
-
-
-def _fmt(v: Any) -> str:
-    if isinstance(v, float) and v.is_integer():
-        return repr(v)
-    return str(v)
 
 
 def case_has_exact_result(spec: str) -> bool:

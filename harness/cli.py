@@ -7,6 +7,8 @@ import logging
 import sys
 from pathlib import Path
 
+from .cluster_tls import add_tls_option, use_tls
+
 __all__ = ["main"]
 
 
@@ -48,25 +50,6 @@ def _add_run_options(p: argparse.ArgumentParser, defaults_from_suite: bool = Fal
     add_tls_option(p)
     p.add_argument("--out", required=True, type=Path, help="results file (JSON Lines, appended)")
     p.add_argument("--no-progress", action="store_true")
-
-
-def add_tls_option(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--tls", default=None, type=Path, metavar="DIR",
-                   help="connect to a tls:// Dask scheduler with the certificates of "
-                        "`csgbench cluster certs`")
-
-
-def use_tls(args) -> None:
-    """``--tls DIR``: checked now, then used by every Dask executor of the command."""
-    if getattr(args, "tls", None):
-        import os
-        from .cluster_tls import TLS_ENV, security
-        from .selection import UsageError
-        try:
-            security(args.tls)
-        except (ValueError, ImportError) as exc:
-            raise UsageError(str(exc)) from None
-        os.environ[TLS_ENV] = str(args.tls.resolve())
 
 
 def _settings(args, suite=None):

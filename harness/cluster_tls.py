@@ -17,7 +17,8 @@ import shutil
 import subprocess
 from pathlib import Path
 
-__all__ = ["TLS_ENV", "make_certs", "security", "security_from_env", "CA", "CERT", "KEY"]
+__all__ = ["TLS_ENV", "make_certs", "security", "security_from_env", "add_tls_option",
+           "use_tls", "CA", "CERT", "KEY"]
 
 TLS_ENV = "CSGBENCH_TLS"
 CA, CA_KEY, CERT, KEY = "ca.pem", "ca-key.pem", "node.pem", "node-key.pem"
@@ -80,3 +81,21 @@ def security_from_env():
     """:func:`security` of ``$CSGBENCH_TLS``, or None when it is not set."""
     folder = os.environ.get(TLS_ENV)
     return security(folder) if folder else None
+
+
+def add_tls_option(p) -> None:
+    """The ``--tls DIR`` option of a command that may use a Dask executor."""
+    p.add_argument("--tls", default=None, type=Path, metavar="DIR",
+                   help="connect to a tls:// Dask scheduler with the certificates of "
+                        "`csgbench cluster certs`")
+
+
+def use_tls(args) -> None:
+    """``--tls DIR``: checked now, then used by every Dask executor of the command."""
+    if getattr(args, "tls", None):
+        from .selection import UsageError
+        try:
+            security(args.tls)
+        except (ValueError, ImportError) as exc:
+            raise UsageError(str(exc)) from None
+        os.environ[TLS_ENV] = str(args.tls.resolve())

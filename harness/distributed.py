@@ -1,136 +1,27 @@
-"""Sweeps on a Dask cluster (``--executor dask --scheduler ADDR``) and ``csgbench cluster``.
+"""``csgbench cluster``: Dask clusters for the sweeps' ``--executor dask --scheduler ADDR``.
 
-The benchmark sweep keeps its own logic (references, settled runs, records, ``--resume``) on
-the client; only the isolated calls go to the cluster, through
+Every sweep (:mod:`harness.sweep`) keeps its logic (references, settled runs, records,
+``--resume``) on the client; only the isolated calls go to the cluster, through
 :class:`harness.executors.DaskExecutor`. Records are appended to the results file on the
-client as each run ends, with the ``host`` (and ``worker`` address, ``machine``, ``libs``,
-``git_commit``) of the Dask worker that ran it. Meshes (saved outputs, references) travel as
-bytes, so the workers need no shared file system; they need the same repository and
-environment (``pip install -e .`` of the same commit) on each machine.
+client as each task ends, with the ``host`` (and ``worker`` address, ``machine``, ``libs``,
+``git_commit``) of the Dask worker that ran it. The benchmark's meshes (saved outputs,
+references) travel as bytes, so its workers need no shared file system; the identity and
+random-tree sweeps' workers share the client's work and failure folders. Every machine needs
+the same repository and environment (``pip install -e .`` of the same commit).
 
 ``csgbench cluster local --workers 2`` starts a scheduler and workers on this machine and
 waits; ``csgbench cluster info --scheduler ADDR`` lists the workers of a scheduler.
 """
 from __future__ import annotations
 
-import logging
 import signal
 import sys
 import time
-from concurrent.futures import CancelledError, ThreadPoolExecutor, as_completed
 from pathlib import Path
-from typing import Callable
 
-from .executors import DaskExecutor, Executor, scheduler_workers
+from .executors import scheduler_workers
 
-__all__ = ["run_tasks_dask", "run_tasks_with", "run_identity_tasks_dask", "run_function_tasks",
-           "add_cluster_parser"]
-
-log = logging.getLogger("csgbench")
-
-
-def _interleave_cases(todo: list) -> list:
-    """Round-robin over cases, so that several cases' references are computed at once."""
-    groups: dict[str, list] = {}
-    for t in todo:
-        groups.setdefault(t.case_spec, []).append(t)
-    out, queues = [], list(groups.values())
-    while queues:
-        for q in queues:
-            out.append(q.pop(0))
-        queues = [q for q in queues if q]
-    return out
-
-
-def run_tasks_with(sweep, todo: list, on_record: Callable[[dict], None], executor: Executor,
-                   in_flight: int | None = None) -> None:
-    """Run the benchmark sweep's tasks with their isolated calls on ``executor``.
-
-    Each task runs :meth:`_Sweep.run_task` in a client thread that waits for its calls, so
-    the reference of a case, the settled runs and the record writing work as locally.
-    ``in_flight`` tasks at once (default: twice the executor's slots, at least ``--jobs``):
-    the extra ones wait in the scheduler's queue, ready for a free worker.
-    """
-    if not todo:
-        return
-    n = in_flight or max(int(sweep.s.jobs or 1), 2 * executor.slots)
-    n = max(1, min(n, len(todo), 256))
-    previous = getattr(sweep, "executor", None)
-    sweep.executor = executor
-    pool = ThreadPoolExecutor(max_workers=n, thread_name_prefix="csgbench-dask")
-    try:
-        futs = [pool.submit(sweep.run_task, t, on_record) for t in _interleave_cases(todo)]
-        for f in as_completed(futs):
-            f.result()
-    except BaseException:
-        pool.shutdown(wait=False, cancel_futures=True)
-        executor.close()  # waiting threads get CancelledError instead of hanging
-        raise
-    finally:
-        pool.shutdown(wait=True)
-        sweep.executor = previous
-
-
-def run_tasks_dask(sweep, todo: list, on_record: Callable[[dict], None]) -> None:
-    """The ``--executor dask`` path of :func:`harness.runner.run_sweep`."""
-    with DaskExecutor(sweep.s.scheduler) as ex:
-        ws = ex.workers()
-        log.info("dask: %d workers on %s (%d timed runs at once)", len(ws),
-                 ", ".join(sorted({str(w.get("host")) for w in ws.values()})), ex.slots)
-        if not ws:
-            log.warning("dask scheduler %s has no workers yet: tasks wait for one", ex.address)
-        try:
-            run_tasks_with(sweep, todo, on_record, ex)
-        except (CancelledError, OSError, TimeoutError) as exc:
-            raise RuntimeError(f"lost the Dask scheduler {ex.address} ({type(exc).__name__}: "
-                               f"{exc}); the runs that ended are in {sweep.out}: run the same "
-                               "command with --resume to do the rest") from exc
-
-
-# Fields of a record that say which machine ran it; a worker's replace the client's.
-WHERE_FIELDS = ("host", "worker", "machine", "libs", "git_commit")
-
-
-def run_function_tasks(fn, tasks: list, args_of: Callable, executor: Executor,
-                       record: Callable[[object, dict], None], on_error: Callable) -> None:
-    """``fn(*args_of(task))`` for every task on ``executor``, in completion order.
-
-    ``record(task, result)`` gets each result (a dict; the worker's ``host``, ``worker``,
-    ``machine``, ... added on Dask); a task whose call failed - its worker died twice, or
-    ``fn`` raised - gets ``record(task, on_error(task, reason))`` instead.
-    """
-    pending = [executor.submit_function(fn, args_of(t), key=i) for i, t in enumerate(tasks)]
-    for done in executor.as_completed(pending):
-        t = tasks[done.key]
-        o = done.outcome
-        rec = o["result"] if o["status"] == "ok" and isinstance(o.get("result"), dict) else \
-            on_error(t, o.get("error") or f"task ended with status {o['status']}")
-        for k in WHERE_FIELDS:
-            if done.where.get(k) is not None:
-                rec[k] = done.where[k]
-        record(t, rec)
-
-
-def run_identity_tasks_dask(todo: list[dict], config: dict, scheduler: str | None,
-                            record: Callable[[dict], None]) -> None:
-    """The ``--executor dask`` path of the identity sweep (called by
-    :func:`harness.identities.sweep._run_dask`): :func:`run_identity_task` on the workers.
-
-    Each task runs on one worker thread (its isolated calls one after another); its work folder
-    and failure folders are paths in ``config``, so they must be on a file system shared by
-    the workers and the client (the local cluster shares this machine's).
-    """
-    from .identities.sweep import run_identity_task
-
-    def on_error(task: dict, reason: str) -> dict:
-        return {"kind": "identity", "id": None, "law": task["law"], "family": task["family"],
-                "seed": int(task["seed"]), "evaluator": task["evaluator"],
-                "tol": config.get("tol"), "verdict": "error", "reason": reason,
-                "harness_error": reason}
-
-    with DaskExecutor(scheduler, shared_fs=True) as ex:
-        run_function_tasks(run_identity_task, todo, lambda t: (t, config), ex,
-                           lambda t, rec: record(rec), on_error)
+__all__ = ["add_cluster_parser"]
 
 
 # ----------------------------------------------------------------------------- CLI

@@ -78,6 +78,9 @@ class Result:
     phases : optional phase timings in seconds (e.g. ``{"octree": .., "intersect": ..}``).
     counters : optional counters (critical cells, intersecting pairs, ...).
     threads : threads the evaluation used, when known.
+    convert_s : seconds of ``compute`` spent converting into and out of the library's
+        structures, for a library that converts inside its one call (the CGAL modules);
+        the harness moves them from the evaluation time to the conversion time.
     """
     V: np.ndarray
     F: np.ndarray
@@ -86,6 +89,7 @@ class Result:
     counters: dict[str, Any] = field(default_factory=dict)
     threads: int | None = None
     notes: str = ""
+    convert_s: float = 0.0
 
     def __post_init__(self) -> None:
         self.V = np.ascontiguousarray(self.V, dtype=np.float64).reshape(-1, 3)

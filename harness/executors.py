@@ -1,6 +1,7 @@
 """Where a sweep's isolated calls run: on this machine, or on a Dask cluster.
 
-Both sweeps (benchmark runs, Boolean-identity seeds) hand their work out as *isolated calls*:
+Every sweep (:mod:`harness.sweep`: benchmark runs, identity verdicts, random trees) hands its
+work out as *isolated calls*:
 a ``"module:function"`` and its JSON-able keyword arguments, run by
 :func:`harness.isolation.run_isolated` in a fresh worker process with a time limit, a memory
 cap and crash containment. An executor decides which machine launches that process:
@@ -21,7 +22,8 @@ The interface, the same for both::
 
 ``submit_function(fn, args, key=...)`` runs a plain top-level function instead (in the Dask
 worker's own process, not isolated: for a task function that itself makes isolated calls, such
-as the identity sweep's :func:`run_identity_task`); its return value is ``outcome["result"]``.
+as a sweep's task judged alone, :meth:`harness.sweep.TaskDefinition.alone`); its return value
+is ``outcome["result"]``.
 
 ``done.outcome`` is :class:`~harness.isolation.IsolatedOutcome` as a dict (``done.isolated()``
 gives the object back); ``done.where`` says what ran it: ``{}`` locally, else ``host``,
@@ -177,15 +179,13 @@ class LocalExecutor(Executor):
 
 def _where() -> dict:
     """What machine and worker this is (on a Dask worker)."""
-    from .machine import git_commit, library_versions, machine_info
+    from .machine import environment
     try:
         from distributed import get_worker
         address = get_worker().address
     except (ImportError, ValueError):
         address = None
-    m = machine_info()
-    return {"host": m["host"], "worker": address, "machine": m, "libs": library_versions(),
-            "git_commit": git_commit()}
+    return {**environment(), "worker": address}
 
 
 def run_on_worker(call: str, kwargs: dict, timeout_s: float | None = None,

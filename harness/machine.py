@@ -9,7 +9,7 @@ import subprocess
 from importlib import metadata
 from pathlib import Path
 
-__all__ = ["machine_info", "library_versions", "git_commit", "REPO_ROOT"]
+__all__ = ["machine_info", "library_versions", "git_commit", "environment", "REPO_ROOT"]
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 _LIBS = ("numpy", "manifold3d", "libigl", "pymeshlab", "trimesh", "pandas", "csgbench")
@@ -67,3 +67,11 @@ def git_commit() -> str | None:
         return (sha + ("-dirty" if dirty else "")) if sha else None
     except (OSError, subprocess.SubprocessError):
         return None
+
+
+def environment() -> dict:
+    """The environment columns of this process's records: ``machine``, ``host``, ``libs``,
+    ``git_commit``."""
+    m = machine_info()
+    return {"machine": m, "host": m["host"], "libs": library_versions(),
+            "git_commit": git_commit()}

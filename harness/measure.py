@@ -16,14 +16,14 @@ import numpy as np
 from .evaluator import (Capabilities, EvaluationError, InputRejected, Result, Unavailable,
                         Unsupported)
 from .input_checks import Defect, InputFileError, check_tree
-from .mesh import bbox_diagonal, inspect_mesh, signed_volume
+from .mesh import inspect_mesh
 from .memory import peak_rss_mb, reset_peak_rss, rss_mb
 from .registry import get_evaluator
 from .tree import Complement, format_tree, iter_nodes, primitives
 from .treeio import load_mesh, load_tree, save_mesh
 from .worker import report_progress
 
-__all__ = ["evaluate_job", "load_job_tree", "output_checks"]
+__all__ = ["evaluate_job", "load_job_tree", "output_checks", "exact_self_intersection_test"]
 
 # The case's sizes, in every record of the run whatever its outcome.
 _CASE_SIZES = ("params", "n_primitives", "faces_total", "faces_min", "faces_max", "tree", "tris_in")
@@ -48,7 +48,7 @@ def load_job_tree(job: dict):
     return tree, info
 
 
-def _exact_self_intersection_test():
+def exact_self_intersection_test():
     """ncsg's exact self-intersection test for the input checks, or None when ncsg is not
     built (the check is then recorded as skipped)."""
     try:
@@ -61,7 +61,7 @@ def _exact_self_intersection_test():
 
 def _validate(tree, caps: Capabilities) -> tuple[Defect | None, list[str]]:
     """The input checks of :mod:`harness.input_checks` for an evaluator with ``caps``."""
-    return check_tree(tree, caps, exact_test=_exact_self_intersection_test())
+    return check_tree(tree, caps, exact_test=exact_self_intersection_test())
 
 
 def output_checks(res: Result) -> dict:
@@ -69,24 +69,6 @@ def output_checks(res: Result) -> dict:
     return {"tris_out": rep.n_faces, "verts_out": rep.n_vertices, "closed": rep.closed,
             "oriented": rep.oriented, "manifold": rep.manifold, "unbounded": bool(res.unbounded),
             "volume": rep.volume}
-
-
-def compare_to_reference(mesh: str, reference_mesh: str) -> dict:
-    """Distances of a saved output mesh to the reference mesh (run in its own worker, so a
-    slow or crashing comparison never costs the measured run)."""
-    from .hausdorff import hausdorff
-    V, F, ub = load_mesh(mesh)
-    VR, FR, ubr = load_mesh(reference_mesh)
-    d = hausdorff(V, F, VR, FR)
-    diag = bbox_diagonal(VR) if len(VR) else bbox_diagonal(V)
-    vr = signed_volume(VR, FR)
-    vo = signed_volume(V, F)
-    out = {"hausdorff": d, "hausdorff_rel": (d / diag) if diag > 0 else (0.0 if d == 0 else float("inf")),
-           "volume_rel_diff": abs(vo - vr) / abs(vr) if vr != 0 else (0.0 if vo == 0 else float("inf")),
-           "reference_unbounded": ubr}
-    if ubr != ub:
-        out["hausdorff_note"] = "unbounded flag differs from the reference"
-    return out
 
 
 def _one_run(ev, tree, threads) -> tuple[Result, float, float, float]:
@@ -97,11 +79,10 @@ def _one_run(ev, tree, threads) -> tuple[Result, float, float, float]:
     t2 = time.perf_counter()
     res = ev.finish(computed)
     t3 = time.perf_counter()
-    inside = float(res.counters.pop("convert_s_inside", 0.0) or 0.0)
-    # A library that converts inside its one call reports how long that took; move it from
-    # the evaluation time to the conversion time.
-    wall = (t2 - t1) - inside
-    convert = (t1 - t0) + (t3 - t2) + inside
+    # A library that converts inside its one call reports how long that took
+    # (Result.convert_s): it moves from the evaluation time to the conversion time.
+    wall = (t2 - t1) - res.convert_s
+    convert = (t1 - t0) + (t3 - t2) + res.convert_s
     return res, wall, convert, t3 - t0
 
 

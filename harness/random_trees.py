@@ -9,112 +9,26 @@ curve, two or three overlapping shapes in one mesh: ``cases.self_intersecting``)
 is where its winding number is positive; use an oracle that takes them (``libigl-nary``).
 The evaluator under test and the oracle (default ``cgal-nef``)
 evaluate it; the verdict is ``agree`` when both succeed with the same unbounded flag, both
-outputs closed and oriented, and relative volume difference and Hausdorff distance (to the
-bounding-box diagonal) within ``tol``. A disagreement saves the tree and both results under
+outputs closed and oriented, and the relative volume difference and Hausdorff distance of
+:func:`harness.metrics.compare` (the oracle's output as the reference) within ``tol``. A
+disagreement saves the tree and both results under
 ``<out dir>/failures/random-<seed>-<evaluator>/`` with the command that reproduces it.
 
-Trees are checked in batches inside one worker process (worker start-up would otherwise
-dominate); a batch whose worker dies is checked again tree by tree, so a crash is pinned on
-its tree and recorded as ``error``.
+The sweep is a task definition (:class:`RandomTreeTasks`) of the one engine,
+:mod:`harness.sweep`: trees are checked in batches inside one worker process (worker start-up
+would otherwise dominate); a batch whose worker dies is checked again tree by tree, so a
+crash is pinned on its tree and recorded as ``error``.
 """
 from __future__ import annotations
 
-import datetime as _dt
 import json
 from pathlib import Path
 
-import numpy as np
+from cases.random_trees import random_tree
+from harness.records import RANDOM_TREE_FIELDS
+from harness.sweep import Call, Sweep, SweepOptions, TaskDefinition, failure_folder
 
-__all__ = ["random_tree", "check_trees", "run_random_trees", "add_parser"]
-
-_SHAPES = ("sphere", "box", "cylinder", "torus")
-_MODELS = ("spot.obj", "homer.obj", "cheburashka.obj", "fandisk.obj")
-
-
-def _random_rotation(rng: np.random.Generator) -> np.ndarray:
-    q = rng.normal(size=4)
-    q /= np.linalg.norm(q)
-    w, x, y, z = q
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
-
-
-_SELF_SHAPES = ("squeezed_torus", "figure_eight", "double_loop", "overlapping")
-
-
-def _self_intersecting_mesh(rng: np.random.Generator) -> tuple[str, np.ndarray, np.ndarray]:
-    from cases import self_intersecting as si
-    from cases import shapes
-    kind = _SELF_SHAPES[rng.integers(len(_SELF_SHAPES))]
-    res = int(rng.choice([8, 12, 16]))
-    if kind == "squeezed_torus":
-        V, F = si.squeezed_torus(0.8, rng.uniform(0.1, 0.2), rng.uniform(0.25, 0.35), 2 * res, 6)
-    elif kind == "figure_eight":
-        V, F = si.tube(si.figure_eight(3 * res, 0.8), rng.uniform(0.12, 0.2), 6)
-    elif kind == "double_loop":
-        V, F = si.tube(si.double_loop(4 * res, 0.6, 0.1), rng.uniform(0.1, 0.16), 6)
-    else:
-        parts = []
-        for _ in range(int(rng.integers(2, 4))):
-            Vi, Fi = shapes.uv_sphere((0, 0, 0), rng.uniform(0.35, 0.55), res, max(res // 2, 4))
-            parts.append(((Vi @ _random_rotation(rng).T) + rng.uniform(-0.3, 0.3, 3), Fi))
-        V, F = si.overlapping_components(parts)
-    return kind, V, F
-
-
-def _leaf(rng: np.random.Generator, name: str, use_models: bool, self_intersecting: float = 0.0):
-    from cases import shapes
-    from harness.tree import Primitive
-    if self_intersecting > 0 and rng.random() < self_intersecting:
-        kind, V, F = _self_intersecting_mesh(rng)
-        R = _random_rotation(rng)
-        return Primitive(f"{kind}{name}", (V @ R.T) * rng.uniform(0.8, 1.2) + rng.uniform(-0.5, 0.5, 3), F)
-    kinds = _SHAPES + (("model",) if use_models else ())
-    kind = kinds[rng.integers(len(kinds))]
-    res = int(rng.choice([8, 12, 16]))
-    if kind == "sphere":
-        V, F = shapes.uv_sphere((0, 0, 0), 0.8, res, max(res // 2, 4))
-    elif kind == "box":
-        V, F = shapes.box((-0.6, -0.5, -0.4), (0.6, 0.5, 0.4))
-    elif kind == "cylinder":
-        V, F = shapes.cylinder((0, 0, -0.8), (0, 0, 0.8), 0.45, res, 2)
-    elif kind == "torus":
-        V, F = shapes.torus((0, 0, 0), 0.6, 0.25, res, max(res // 2, 4))
-    else:
-        from cases.models import load_model, normalize
-        from cases.registry import Skip
-        try:
-            V, F = load_model(_MODELS[rng.integers(len(_MODELS))])
-        except Skip:
-            V, F = shapes.uv_sphere((0, 0, 0), 0.8, res, res // 2)
-        else:
-            V = normalize(V, 1.8)
-    R = _random_rotation(rng)
-    t = rng.uniform(-0.5, 0.5, 3)
-    s = rng.uniform(0.7, 1.2)
-    return Primitive(f"{kind}{name}", (V @ R.T) * s + t, F)
-
-
-def random_tree(seed: int, min_leaves: int = 2, max_leaves: int = 10, use_models: bool = True,
-                self_intersecting: float = 0.0):
-    """The tree of one seed (deterministic); ``self_intersecting``: the probability of a
-    self-intersecting leaf (0: the trees of earlier versions, seed for seed)."""
-    from harness.tree import Complement, Difference, Intersection, Union
-    rng = np.random.default_rng(seed)
-    n = int(rng.integers(min_leaves, max_leaves + 1))
-    nodes = [_leaf(rng, str(i), use_models, self_intersecting) for i in range(n)]
-    while len(nodes) > 1:
-        k = int(min(len(nodes), rng.integers(2, 4)))
-        idx = sorted(rng.choice(len(nodes), size=k, replace=False), reverse=True)
-        kids = [nodes.pop(i) for i in idx]
-        op = (Union, Intersection, Difference)[rng.integers(3)]
-        node = op(*kids)
-        if rng.random() < 0.15:
-            node = Complement(node)
-        nodes.append(node)
-    return nodes[0]
-
+__all__ = ["random_tree", "check_trees", "run_random_trees", "RandomTreeTasks", "add_parser"]
 
 def _evaluate(evaluator: str, tree):
     from harness.registry import get_evaluator
@@ -124,8 +38,8 @@ def _evaluate(evaluator: str, tree):
 
 
 def _compare(res, ref, tol: float) -> tuple[str, str, dict]:
-    from harness.hausdorff import hausdorff
-    from harness.mesh import bbox_diagonal, inspect_mesh
+    from harness.mesh import inspect_mesh
+    from harness.metrics import compare
     a, b = inspect_mesh(res.V, res.F), inspect_mesh(ref.V, ref.F)
     info = {"tris": a.n_faces, "tris_ref": b.n_faces, "volume": a.volume, "volume_ref": b.volume,
             "unbounded": bool(res.unbounded), "unbounded_ref": bool(ref.unbounded)}
@@ -133,11 +47,8 @@ def _compare(res, ref, tol: float) -> tuple[str, str, dict]:
         return "disagree", "unbounded flag differs", info
     if not (a.closed and a.oriented):
         return "disagree", f"output not closed/oriented ({a.boundary_edges} boundary, {a.unpaired_edges} unpaired edges)", info
-    den = max(abs(a.volume), abs(b.volume))
-    vrel = abs(a.volume - b.volume) / den if den > 0 else 0.0
-    diag = bbox_diagonal(ref.V) if len(ref.V) else bbox_diagonal(res.V)
-    d = hausdorff(res.V, res.F, ref.V, ref.F, n_face_samples=2000)
-    hrel = d / diag if diag > 0 else (0.0 if d == 0 else float("inf"))
+    d = compare(res, ref, samples=2000)
+    vrel, hrel = d["volume_rel_diff"], d["hausdorff_rel"]
     info.update(volume_rel_diff=vrel, hausdorff_rel=hrel)
     if vrel > tol:
         return "disagree", f"volume differs by {vrel:.3g} (relative)", info
@@ -148,12 +59,14 @@ def _compare(res, ref, tol: float) -> tuple[str, str, dict]:
 
 def check_trees(seeds: list[int], evaluator: str, oracle: str, tol: float,
                 use_models: bool, failures_dir: str | None,
-                self_intersecting: float = 0.0) -> list[dict]:
-    """Check several seeds in this process (run inside a worker). One dict per seed."""
+                self_intersecting: float = 0.0) -> dict:
+    """Check several seeds in this process (run inside a worker): ``{"records": [...]}``,
+    one per seed."""
     out = []
     for seed in seeds:
         tree = random_tree(seed, use_models=use_models, self_intersecting=self_intersecting)
-        rec = {"seed": seed, "evaluator": evaluator, "oracle": oracle}
+        rec = {"kind": "random_tree", "seed": seed, "evaluator": evaluator, "oracle": oracle,
+               "tol": tol}
         if self_intersecting:
             rec["self_intersecting"] = self_intersecting
         from harness.tree import format_tree, primitives
@@ -177,22 +90,20 @@ def check_trees(seeds: list[int], evaluator: str, oracle: str, tol: float,
             _save_failure(Path(failures_dir), seed, evaluator, oracle, tree, res, ref, rec,
                           self_intersecting)
         out.append(rec)
-    return out
+    return {"records": out}
 
 
 def _save_failure(root: Path, seed, evaluator, oracle, tree, res, ref, rec,
                   self_intersecting: float = 0.0) -> None:
-    from harness.treeio import save_mesh, save_tree
-    d = root / f"random-{seed}-{evaluator}"
-    d.mkdir(parents=True, exist_ok=True)
+    from harness.treeio import save_mesh, save_tree, write_obj
+    d = failure_folder(root, f"random-{seed}-{evaluator}")
     save_tree(d / "tree.npz", tree)
     (d / "tree.txt").write_text(rec["tree"] + "\n")
     for tag, r in (("result", res), ("oracle", ref)):
         if r is not None:
             save_mesh(d / f"{tag}.npz", r.V, r.F, r.unbounded)
-            import trimesh
             if len(r.F):
-                trimesh.Trimesh(r.V, r.F, process=False).export(d / f"{tag}.obj")
+                write_obj(d / f"{tag}.obj", r.V, r.F)
     cmd = (f"csgbench random-trees --seed {seed} --count 1 --evaluator {evaluator} "
            f"--oracle {oracle} --out {d / 'rerun.jsonl'}"
            + (f" --self-intersecting {self_intersecting}" if self_intersecting else ""))
@@ -200,67 +111,56 @@ def _save_failure(root: Path, seed, evaluator, oracle, tree, res, ref, rec,
     (d / "record.json").write_text(json.dumps(rec, indent=1, default=str))
 
 
+class RandomTreeTasks(TaskDefinition):
+    """The random-tree sweep's tasks: one seed each, for one evaluator and oracle."""
+    kind = "random_tree"
+    fields = RANDOM_TREE_FIELDS
+    unit = "tree"
+    desc = "random trees"
+    shared_fs = True  # the workers write the failure folders
+
+    def __init__(self, evaluator: str, oracle: str, tol: float, batch: int, timeout_s: float,
+                 use_models: bool, self_intersecting: float, failures: Path) -> None:
+        self.evaluator, self.oracle, self.tol = evaluator, oracle, tol
+        self.batch, self.timeout_s = max(1, int(batch)), timeout_s
+        self.kw = dict(evaluator=evaluator, oracle=oracle, tol=tol, use_models=use_models,
+                       failures_dir=str(failures), self_intersecting=self_intersecting)
+        self.counts: dict[str, int] = {}
+
+    def key(self, item) -> tuple:
+        return (item["seed"], item["evaluator"]) if isinstance(item, dict) else \
+            (item, self.evaluator)
+
+    def batches(self, todo: list[int]) -> list[list[int]]:
+        return [todo[i:i + self.batch] for i in range(0, len(todo), self.batch)]
+
+    def batch_call(self, seeds: list[int]) -> Call:
+        return Call("harness.random_trees:check_trees", dict(seeds=seeds, **self.kw),
+                    timeout_s=self.timeout_s * len(seeds))
+
+    def failed(self, seed: int, outcome) -> dict:
+        return {"kind": "random_tree", "seed": seed, "evaluator": self.evaluator,
+                "oracle": self.oracle, "tol": self.tol, "verdict": "error",
+                "reason": f"worker {outcome.status}: {outcome.error}"}
+
+    def postfix(self, rec: dict) -> str:
+        self.counts[rec["verdict"]] = self.counts.get(rec["verdict"], 0) + 1
+        return " ".join(f"{k}={v}" for k, v in sorted(self.counts.items()))
+
+
 def run_random_trees(count: int, seed: int, evaluator: str, oracle: str, out: Path,
-                     **kwargs) -> dict:
-    """Judge ``count`` seeded random trees; the one writer of ``out`` meanwhile (its lock)."""
-    from harness.records import exclusive_records
-    with exclusive_records(out):
-        return _run_random_trees(count, seed, evaluator, oracle, Path(out), **kwargs)
-
-
-def _run_random_trees(count: int, seed: int, evaluator: str, oracle: str, out: Path,
-                      tol: float = 1e-9, jobs: int = 1, batch: int = 20, timeout_s: float = 600,
-                      use_models: bool = True, resume: bool = False,
-                      progress: bool = True, self_intersecting: float = 0.0) -> dict:
-    from concurrent.futures import ThreadPoolExecutor, as_completed
-    from harness.isolation import run_isolated
-    from harness.machine import git_commit, library_versions, machine_info
-    from harness.records import RANDOM_TREE_FIELDS, append_record, complete_record, read_records
-
-    out = Path(out)
-    failures = out.parent / "failures"
-    done = set()
-    if resume:
-        done = {(r["seed"], r["evaluator"]) for r in read_records(out) if r.get("kind") == "random_tree"}
-    seeds = [s for s in range(seed, seed + count) if (s, evaluator) not in done]
-    env = {"machine": machine_info(), "libs": library_versions(), "git_commit": git_commit()}
+                     tol: float = 1e-9, jobs: int = 1, batch: int = 20, timeout_s: float = 600,
+                     use_models: bool = True, resume: bool = False, progress: bool = True,
+                     self_intersecting: float = 0.0, executor: str = "local",
+                     scheduler: str | None = None) -> dict:
+    """Judge ``count`` seeded random trees; the verdicts' counts of the new records."""
+    options = SweepOptions(out=Path(out), jobs=jobs, executor=executor, scheduler=scheduler,
+                           resume=resume, progress=progress)
+    tasks = RandomTreeTasks(evaluator, oracle, tol, batch, timeout_s, use_models,
+                            self_intersecting, Path(out).parent / "failures")
     counts: dict[str, int] = {}
-    bar = None
-    if progress:
-        from tqdm import tqdm
-        bar = tqdm(total=len(seeds), unit="tree", desc="random trees")
-
-    def write(rec: dict) -> None:
-        rec = {"kind": "random_tree", **rec, "tol": tol, **env,
-               "timestamp": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")}
-        append_record(out, complete_record(rec, RANDOM_TREE_FIELDS))
+    for rec in Sweep(tasks, options).run(range(seed, seed + count)):
         counts[rec["verdict"]] = counts.get(rec["verdict"], 0) + 1
-        if bar is not None:
-            bar.update(1)
-            bar.set_postfix_str(" ".join(f"{k}={v}" for k, v in sorted(counts.items())))
-
-    def run_batch(chunk: list[int]) -> None:
-        kw = dict(evaluator=evaluator, oracle=oracle, tol=tol, use_models=use_models,
-                  failures_dir=str(failures), self_intersecting=self_intersecting)
-        o = run_isolated("harness.random_trees:check_trees", dict(seeds=chunk, **kw),
-                         timeout_s=timeout_s * len(chunk))
-        if o.status == "ok":
-            for rec in o.result:
-                write(rec)
-            return
-        if len(chunk) == 1:  # this tree crashed or hung a worker
-            write({"seed": chunk[0], "evaluator": evaluator, "oracle": oracle,
-                   "verdict": "error", "reason": f"worker {o.status}: {o.error}"})
-            return
-        for s in chunk:  # pin the failure on its tree
-            run_batch([s])
-
-    chunks = [seeds[i:i + batch] for i in range(0, len(seeds), batch)]
-    with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
-        for f in as_completed([pool.submit(run_batch, c) for c in chunks]):
-            f.result()
-    if bar is not None:
-        bar.close()
     return counts
 
 
@@ -281,6 +181,10 @@ def add_parser(sub) -> None:
                         "use --oracle libigl-nary)")
     p.add_argument("--resume", action="store_true")
     p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--executor", choices=("local", "dask"), default="local",
+                   help="where the batches run (dask: its workers must share the results "
+                        "folder, for the failure folders)")
+    p.add_argument("--scheduler", default=None, help="Dask scheduler address (--executor dask)")
     p.add_argument("--out", type=Path, default=Path("results/random_trees.jsonl"))
     p.set_defaults(fn=_cmd)
 
@@ -300,7 +204,8 @@ def _cmd(args) -> int:
                                   tol=args.tol, jobs=args.jobs, batch=args.batch,
                                   timeout_s=args.timeout, use_models=not args.no_models,
                                   resume=args.resume, progress=not args.no_progress,
-                                  self_intersecting=args.self_intersecting)
+                                  self_intersecting=args.self_intersecting,
+                                  executor=args.executor, scheduler=args.scheduler)
         total = sum(counts.values())
         print(f"{ev} vs {oracle}, seeds {args.seed}..{args.seed + args.count - 1}: "
               + ", ".join(f"{v} {k}" for k, v in sorted(counts.items())) + f" (of {total} new)")

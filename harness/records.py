@@ -14,6 +14,16 @@ Memory: ``peak_mem_mb`` and the cap (``mem_limit_mb``) mean the same thing, the 
 increase of the worker's resident memory over its baseline (the resident size of the worker
 once Python, the harness and the case are loaded, before the evaluation starts);
 ``peak_rss_mb`` is the worker's total resident high-water mark.
+
+Distances (:data:`METRICS`): every sweep compares a result with a reference by
+:func:`harness.metrics.compare`, one definition of each relative figure for all of them (the
+benchmark: output and the case's reference; identities: lhs and rhs; random trees: output and
+the oracle's).
+
+``schema`` (:data:`SCHEMA`) says which definitions a record follows: records without it were
+written before the metrics were unified (schema 1), when the benchmark's ``hausdorff_rel`` was
+relative to the reference's bounding box alone and its ``volume_rel_diff`` to the reference's
+volume, and the random trees' ``hausdorff_rel`` to the oracle's bounding box.
 """
 from __future__ import annotations
 
@@ -28,12 +38,25 @@ from typing import Any, Iterator
 
 import numpy as np
 
-__all__ = ["RUN_FIELDS", "IDENTITY_FIELDS", "RANDOM_TREE_FIELDS", "STATUSES", "append_record",
+__all__ = ["SCHEMA", "METRICS", "RUN_FIELDS", "IDENTITY_FIELDS", "RANDOM_TREE_FIELDS", "STATUSES", "append_record",
            "read_records", "load_records", "run_key", "done_keys", "end_to_end_s",
            "exclusive_records", "quarantine_torn_line", "RecordsBusy", "is_crash",
            "CRASH_REASONS", "complete_record"]
 
 log = logging.getLogger("csgbench")
+
+#: The version of the records' fields and their definitions (``schema`` of every record).
+SCHEMA = 2
+
+#: The distances of a result to a reference, as :func:`harness.metrics.compare` defines them.
+METRICS = {
+    "hausdorff": "symmetric Hausdorff distance of the two surfaces (sampled, double precision; "
+                 "0 when they are the same triangles exactly; inf when one is empty)",
+    "bbox_diagonal": "diagonal of the bounding box of both meshes' used vertices together",
+    "hausdorff_rel": "hausdorff / bbox_diagonal (0 for two empty meshes)",
+    "volume_rel_diff": "|volume - reference volume| / max(|volume|, |reference volume|) of the "
+                       "signed volumes (0 when both are 0)",
+}
 
 # status of a run
 STATUSES = ("ok", "fail", "tle", "mle", "unsupported", "invalid_input", "unavailable", "skipped")
@@ -41,6 +64,7 @@ STATUSES = ("ok", "fail", "tle", "mle", "unsupported", "invalid_input", "unavail
 # Every run record has these keys (None where a value does not apply or was not measured).
 RUN_FIELDS = {
     "kind": "'run' for a benchmark run",
+    "schema": "SCHEMA of the record",
     "run_id": "unique id of this record",
     "case": "case name, e.g. ring_spheres",
     "case_spec": "the full case spec, e.g. ring_spheres:n=20,op=difference",
@@ -76,9 +100,9 @@ RUN_FIELDS = {
     "unbounded": "output denotes an unbounded set",
     "volume": "signed volume of the output mesh",
     "reference": "evaluator whose result is the reference for this case",
-    "hausdorff": "symmetric Hausdorff distance to the reference",
-    "hausdorff_rel": "hausdorff / bounding-box diagonal of the reference",
-    "volume_rel_diff": "|volume - reference volume| / |reference volume|",
+    "hausdorff": "METRICS['hausdorff'] of the output to the reference",
+    "hausdorff_rel": METRICS["hausdorff_rel"],
+    "volume_rel_diff": METRICS["volume_rel_diff"],
     "hausdorff_note": "why a run was not compared, or that its unbounded flag differs",
     "phases": "phase timings reported by the evaluator (dict, seconds)",
     "counters": "counters reported by the evaluator (dict)",
@@ -106,16 +130,16 @@ _SIDE = {"status": "what the evaluator did with this side", "error": "its messag
 
 # Every identity verdict record (kind 'identity') has these keys (None where not measured).
 IDENTITY_FIELDS = {
-    "kind": "'identity'", "id": "unique id of this record", "law": "law id",
+    "kind": "'identity'", "schema": "SCHEMA", "id": "unique id of this record", "law": "law id",
     "identity": "the law as text", "family": "operand family", "topology": "Table 5 class",
     "seed": "operand seed", "evaluator": "registry name", "evaluator_version": "version",
     "tol": "relative tolerance of the verdict", "law_unbounded": "a side is unbounded",
     "verdict": "pass, fail, unsupported, error or skipped", "reason": "why",
     "checks_failed": "checks of the verdict that failed (list)",
     "unsupported_kind": "'operands' (refused) or 'tree' (inexpressible) for unsupported",
-    "hausdorff": "Hausdorff distance between the sides",
-    "hausdorff_rel": "hausdorff / bbox_diagonal", "bbox_diagonal": "of both sides",
-    "volume_rel_diff": "|vl - vr| / max(|vl|, |vr|)",
+    "hausdorff": "METRICS['hausdorff'] between the sides",
+    "hausdorff_rel": METRICS["hausdorff_rel"], "bbox_diagonal": METRICS["bbox_diagonal"],
+    "volume_rel_diff": METRICS["volume_rel_diff"] + " (lhs as the volume, rhs the reference)",
     "operands": "the operands' descriptions (list)", "lhs_tree": "left side",
     "rhs_tree": "right side",
     **{f"{w}_{k}": f"{w}: {d}" for w in ("lhs", "rhs") for k, d in _SIDE.items()},
@@ -127,13 +151,14 @@ IDENTITY_FIELDS = {
 
 # Every random-tree record (kind 'random_tree') has these keys (None where not measured).
 RANDOM_TREE_FIELDS = {
-    "kind": "'random_tree'", "seed": "tree seed", "evaluator": "evaluator judged",
+    "kind": "'random_tree'", "schema": "SCHEMA", "seed": "tree seed", "evaluator": "evaluator judged",
     "oracle": "exact evaluator it is compared with", "tree": "the tree text",
     "n_primitives": "leaves", "verdict": "agree, disagree, error or oracle_failed",
     "reason": "why", "tris": "output triangles", "tris_ref": "oracle's",
-    "volume": "output volume", "volume_ref": "oracle's", "volume_rel_diff": "relative",
-    "hausdorff_rel": "relative to the oracle's diagonal", "tol": "tolerance",
-    "machine": "dict", "libs": "versions", "git_commit": "commit", "timestamp": "ISO 8601 UTC",
+    "volume": "output volume", "volume_ref": "oracle's", "volume_rel_diff": METRICS["volume_rel_diff"],
+    "hausdorff_rel": METRICS["hausdorff_rel"], "tol": "tolerance",
+    "machine": "dict", "host": "host name", "worker": "Dask worker", "libs": "versions",
+    "git_commit": "commit", "timestamp": "ISO 8601 UTC",
 }
 
 

@@ -1,37 +1,32 @@
 """Benchmark sweeps: every (case, evaluator, repeat) in its own fresh worker process.
 
-Records are appended to the JSON Lines file as runs end, and ``resume=True`` skips runs
-already in the file. Per case, every timed run comes first; then, if a run is ok, the case's
-reference is computed once (the first exact baseline that succeeds, fastest for the input
-first, under its own ``reference_timeout_s``, see :mod:`harness.reference`) and the case's
-records are written with their distances to it. When an exact baseline of the sweep gave an
-ok run, that run's mesh *is* the reference. A sweep killed while a case's reference is
-computed has not yet written that case's runs: ``--resume`` runs them again.
+The task definition (:class:`BenchTasks`) of the one sweep engine, :mod:`harness.sweep`,
+which writes the records as runs end and skips, with ``resume=True``, the runs already in
+the file. An ok run is compared with the case's reference, computed once (the first exact
+baseline that succeeds, fastest for the input first, under its own ``reference_timeout_s``,
+see :mod:`harness.reference`) after the exact baselines' runs of the case that have started:
+when one of them gave an ok run, that run's mesh *is* the reference. A sweep killed while a
+case's reference is computed has not yet written the runs waiting for it: ``--resume`` runs
+them again.
 """
 from __future__ import annotations
 
-import datetime as _dt
 import functools
 import hashlib
 import logging
 import os
 import shutil
-import sys
 import threading
 import uuid
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Iterable
 
-from .executors import LocalExecutor
-from .machine import git_commit, library_versions, machine_info
-from .records import (RUN_FIELDS, append_record, complete_record, exclusive_records, is_crash,
-                      read_records, run_key)
+from .records import RUN_FIELDS, is_crash, run_key
 from .reference import REFERENCE_ORDER, ReferenceStore, case_slug
 from .selection import UsageError, select_evaluators
+from .sweep import Call, Sweep, SweepOptions, TaskDefinition, interleave, say
 
-__all__ = ["RunSettings", "Task", "run_sweep", "canonical_case_spec", "expand_evaluators"]
+__all__ = ["RunSettings", "Task", "BenchTasks", "run_sweep", "canonical_case_spec"]
 
 log = logging.getLogger("csgbench")
 
@@ -85,70 +80,108 @@ def canonical_case_spec(spec: str) -> str:
         raise UsageError(msg if msg.startswith("case ") else f"case {spec!r}: {msg}") from None
 
 
-def expand_evaluators(names: Iterable[str]) -> list[str]:
-    """:func:`harness.selection.select_evaluators` (kept for the callers of this name)."""
-    return select_evaluators(names)
+class BenchTasks(TaskDefinition):
+    """The benchmark sweep's tasks: one timed run of (case, evaluator, repeat) each, in a
+    fresh worker, then (for an ok run) its distances to the case's reference."""
+    kind = "run"
+    fields = RUN_FIELDS
+    unit = "run"
+    desc = "csgbench"
 
-
-def _say(msg: str) -> None:
-    """A line for the user while a progress bar may be drawn."""
-    try:
-        from tqdm import tqdm
-        tqdm.write(msg, file=sys.stderr)
-    except ImportError:
-        print(msg, file=sys.stderr)
-
-
-def _now() -> str:
-    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
-
-
-class _Sweep:
-    def __init__(self, settings: RunSettings, evaluators: list[str],
-                 inputs_hash: dict[str, str | None] | None = None) -> None:
+    def __init__(self, settings: RunSettings, inputs_hash: dict[str, str | None]) -> None:
         self.s = settings
-        self.evaluators = evaluators
         self.out = Path(settings.out)
         stem = self.out.with_suffix("")
         self.mesh_dir = Path(f"{stem}.meshes")
         self.refs = ReferenceStore(f"{stem}.refs")
-        self.write_lock = threading.Lock()
         self.case_locks: dict[str, threading.Lock] = {}
         self.case_info: dict[str, dict] = {}
         self.ref_offers: dict[str, dict[str, str]] = {}  # case -> exact evaluator -> its mesh
+        # case -> exact evaluators' runs being measured: a reference waits for them (one of
+        # them may offer its mesh), so that it is the same however the runs interleave
+        self.measuring: dict[str, int] = {}
+        self.measured = threading.Condition()
         # case spec -> inputs_sha256: records made on other file contents are not this run's
-        self.inputs_hash: dict[str, str | None] = dict(inputs_hash or {})
-        old = [r for r in (read_records(self.out) if settings.resume else [])
-               if r.get("inputs_sha256") == self.inputs_hash.get(r.get("case_spec"))]
+        self.inputs_hash: dict[str, str | None] = dict(inputs_hash)
+        self.retry_of: dict[tuple, str | None] = {}
+        # evaluation seconds spent per (case, evaluator), for the repeat budget
+        self.spent: dict[tuple[str, str], float] = {}
+        # (case, evaluator) pairs whose outcome will not change with another repeat
+        # (time or memory limit hit, unsupported, unavailable, skipped, invalid input).
+        self.settled: dict[tuple[str, str], str] = {}
+        self.sweep: Sweep | None = None
+
+    # -- the engine's hooks
+    def key(self, item) -> tuple:
+        """:func:`harness.records.run_key` of a task's record, or of a record."""
+        if isinstance(item, Task):
+            return ("run", item.case_spec, item.evaluator, item.repeat, self.s.threads,
+                    self.inputs_hash.get(item.case_spec))
+        return run_key(item)
+
+    def resume(self, old: list[dict]) -> set:
+        old = [r for r in old if r.get("inputs_sha256") == self.inputs_hash.get(r.get("case_spec"))]
         # a run whose worker crashed or was lost says nothing of the evaluator: --retry-failed
         # runs it again, and its new record names the one it replaces
         self.retry_of = {run_key(r): r.get("run_id") for r in old
-                         if settings.retry_failed and is_crash(r)}
+                         if self.s.retry_failed and is_crash(r)}
         old = [r for r in old if run_key(r) not in self.retry_of]
-        self.done = {run_key(r) for r in old}
-        # evaluation seconds spent per (case, evaluator), for the repeat budget
-        self.spent: dict[tuple[str, str], float] = {}
         for r in old:
             if isinstance(r.get("wall_s"), (int, float)):
                 pair = (r.get("case_spec"), r.get("evaluator"))
                 self.spent[pair] = self.spent.get(pair, 0.0) + r["wall_s"]
-        # (case, evaluator) pairs whose outcome will not change with another repeat
-        # (time or memory limit hit, unsupported, unavailable, skipped, invalid input).
-        self.settled: dict[tuple[str, str], str] = {
-            (r.get("case_spec"), r.get("evaluator")): r["status"]
-            for r in old if r.get("status") in _SETTLED}
-        self.env = {"machine": machine_info(), "host": machine_info()["host"],
-                    "libs": library_versions(), "git_commit": git_commit()}
-        # Where the isolated calls run (harness.executors); run_tasks_dask swaps in Dask's.
-        self.executor = LocalExecutor(settings.jobs)
+            if r.get("status") in _SETTLED:
+                self.settled[(r.get("case_spec"), r.get("evaluator"))] = r["status"]
+        return {run_key(r) for r in old}
+
+    def batches(self, todo: list) -> list[list]:
+        # round-robin over cases, so that several cases' references are computed at once
+        return [[t] for t in interleave(todo, lambda t: t.case_spec)]
+
+    def postfix(self, rec: dict) -> str:
+        wall = rec.get("wall_s")
+        return (f"{rec['evaluator']} {rec['case_spec'][:40]} {rec['status']}"
+                + (f" {wall:.3g}s" if isinstance(wall, float) else ""))
+
+    def run_task(self, t: Task, sweep: Sweep) -> dict | None:
+        """The timed run of ``t``, compared with the case's reference; None when not run."""
+        self.sweep = sweep
+        pair = (t.case_spec, t.evaluator)
+        budget = self.s.repeat_budget_s
+        over = budget is not None and t.repeat > 0 and self.spent.get(pair, 0.0) >= budget
+        if pair in self.settled or over:
+            why = self.settled.get(pair) or f"repeat budget of {budget:g} s spent"
+            log.info("not repeating %s on %s: %s", t.evaluator, t.case_spec, why)
+            return None
+        mesh = self.mesh_path(t)
+        exact = t.evaluator in REFERENCE_ORDER
+        if exact:
+            with self.measured:
+                self.measuring[t.case_spec] = self.measuring.get(t.case_spec, 0) + 1
+        try:
+            measured = self.measure(t, mesh)
+            self.offer_reference(t, measured, mesh)
+        finally:
+            if exact:
+                with self.measured:
+                    self.measuring[t.case_spec] -= 1
+                    self.measured.notify_all()
+        if measured.get("status") in _SETTLED:
+            self.settled[pair] = measured["status"]
+        if measured.get("status") == "ok" and self.s.reference:
+            ref = self.reference(t.case_spec)
+            if ref.get("mesh"):
+                measured["reference"] = ref.get("evaluator")
+                if ref.get("evaluator") == t.evaluator and t.repeat == 0:
+                    measured.update(hausdorff=0.0, hausdorff_rel=0.0, volume_rel_diff=0.0)
+                else:
+                    measured.update(self.compare(mesh, ref["mesh"]))
+        if measured.get("status") == "ok":
+            measured.update(exact_result_check(t.case_spec, mesh))
+        return self.record(t, measured)
 
     # -- records
-    def key(self, t: Task) -> tuple:
-        """:func:`harness.records.run_key` of the task's record."""
-        return ("run", t.case_spec, t.evaluator, t.repeat, self.s.threads,
-                self.inputs_hash.get(t.case_spec))
-
-    def write(self, t: Task, measured: dict) -> dict:
+    def record(self, t: Task, measured: dict) -> dict:
         rec = {"kind": "run", "run_id": uuid.uuid4().hex[:12], "case": t.case_spec.split(":")[0],
                "case_spec": t.case_spec, "evaluator": t.evaluator, "repeat": t.repeat,
                "timeout_s": self.s.timeout_s, "mem_limit_mb": self.s.mem_limit_mb,
@@ -163,39 +196,39 @@ class _Sweep:
         where = rec.pop("_where", None) or {}  # host, worker, ... of a Dask worker
         rec["mesh_path"] = os.path.relpath(mesh, self.out.parent) if mesh else None
         rec.update(self.s.extra_fields)
-        rec.update(self.env)
         rec.update(where)
-        rec["timestamp"] = _now()
-        complete_record(rec, RUN_FIELDS)  # one schema for every record, whatever happened
-        with self.write_lock:
-            append_record(self.out, rec)
         return rec
 
     # -- one isolated evaluation
     def compare(self, mesh: str | None, reference_mesh: str) -> dict:
-        """Hausdorff distance and volume difference to the reference, in a worker of its own.
-        Only runs whose output mesh is kept are compared (``keep_meshes``)."""
+        """:func:`harness.metrics.compare_files` of the output and the reference, in a worker
+        of its own. Only runs whose output mesh is kept are compared (``keep_meshes``)."""
         if not mesh:
             return {"hausdorff_note": "output mesh not kept (keep_meshes); not compared"}
-        done = self.executor.run("harness.measure:compare_to_reference",
-                                 {"mesh": mesh, "reference_mesh": reference_mesh},
-                                 timeout_s=max(300.0, self.s.timeout_s or 0.0),
-                                 mem_limit_mb=self.s.mem_limit_mb,
-                                 in_files=("mesh", "reference_mesh"))
+        done = self.sweep.call(Call("harness.metrics:compare_files",
+                                    {"mesh": mesh, "reference_mesh": reference_mesh},
+                                    timeout_s=max(300.0, self.s.timeout_s or 0.0),
+                                    mem_limit_mb=self.s.mem_limit_mb,
+                                    in_files=("mesh", "reference_mesh")))
         out = done.isolated()
-        if out.status == "ok":
-            return out.result
-        return {"hausdorff_note": f"comparison {out.status}: {out.error}"}
+        if out.status != "ok":
+            return {"hausdorff_note": f"comparison {out.status}: {out.error}"}
+        d = out.result
+        got = {k: d[k] for k in ("hausdorff", "hausdorff_rel", "volume_rel_diff")}
+        got["reference_unbounded"] = d["unbounded_ref"]
+        if d["unbounded"] != d["unbounded_ref"]:
+            got["hausdorff_note"] = "unbounded flag differs from the reference"
+        return got
 
     def measure(self, t: Task, save_mesh: str | None, timeout_s: float | None = None) -> dict:
         kwargs = {"job": {"case": t.case_spec}, "evaluator": t.evaluator,
                   "threads": self.s.threads, "warmup": self.s.warmup,
                   "warmup_skip_above_s": _WARMUP_SKIP_ABOVE_S,
                   "save_mesh_path": save_mesh}
-        done = self.executor.run("harness.measure:evaluate_job", kwargs,
-                                 timeout_s=timeout_s or self.s.timeout_s,
-                                 mem_limit_mb=self.s.mem_limit_mb,
-                                 cpus=self.s.cpus, out_files=("save_mesh_path",))
+        done = self.sweep.call(Call("harness.measure:evaluate_job", kwargs,
+                                    timeout_s=timeout_s or self.s.timeout_s,
+                                    mem_limit_mb=self.s.mem_limit_mb, cpus=self.s.cpus,
+                                    out_files=("save_mesh_path",)))
         out = done.isolated()
         if out.status == "ok":
             measured = out.result
@@ -257,9 +290,11 @@ class _Sweep:
         return ("cgal-corefine",) + tuple(e for e in REFERENCE_ORDER if e != "cgal-corefine")
 
     def reference(self, case_spec: str) -> dict:
-        """The case's reference (computed once, after the case's timed runs): an exact
-        evaluator's own ok run in the sweep, else a run of the candidates in
-        :meth:`reference_order` under the reference's own time limit."""
+        """The case's reference (computed once): an exact evaluator's own ok run in the
+        sweep, else a run of the candidates in :meth:`reference_order` under the
+        reference's own time limit."""
+        with self.measured:  # the exact evaluators' runs of the case that have started
+            self.measured.wait_for(lambda: not self.measuring.get(case_spec))
         lock = self.case_locks.setdefault(case_spec, threading.Lock())
         with lock:
             meta = self.refs.get(case_spec)
@@ -278,61 +313,16 @@ class _Sweep:
                     shutil.copyfile(offers[cand], ref_file)
                     tried[cand] = "ok"
                     return self.refs.put(case_spec, cand, tried, inputs_sha256=digest)
-                _say(f"csgbench: computing the reference of {case_spec} with {cand} "
-                     f"(limit {limit:g} s; --reference-timeout)" if limit else
-                     f"csgbench: computing the reference of {case_spec} with {cand}")
+                say(f"csgbench: computing the reference of {case_spec} with {cand} "
+                    f"(limit {limit:g} s; --reference-timeout)" if limit else
+                    f"csgbench: computing the reference of {case_spec} with {cand}")
                 measured = self.measure(Task(case_spec, cand, 0), ref_file, timeout_s=limit)
                 tried[cand] = measured.get("status")
                 if measured.get("status") == "ok":
                     return self.refs.put(case_spec, cand, tried, inputs_sha256=digest)
-            _say(f"csgbench: no reference for {case_spec}: "
-                 + ", ".join(f"{k} {v}" for k, v in tried.items()))
+            say(f"csgbench: no reference for {case_spec}: "
+                + ", ".join(f"{k} {v}" for k, v in tried.items()))
             return self.refs.put(case_spec, None, tried, inputs_sha256=digest)
-
-    # -- a task
-    def measure_task(self, t: Task) -> tuple[dict, str | None] | None:
-        """The timed run of ``t`` (None when it is not to run); no reference yet."""
-        if self.key(t) in self.done:
-            return None
-        pair = (t.case_spec, t.evaluator)
-        budget = self.s.repeat_budget_s
-        over = budget is not None and t.repeat > 0 and self.spent.get(pair, 0.0) >= budget
-        if pair in self.settled or over:
-            why = self.settled.get(pair) or f"repeat budget of {budget:g} s spent"
-            log.info("not repeating %s on %s: %s", t.evaluator, t.case_spec, why)
-            if bar_hook := getattr(self, "skip_hook", None):
-                bar_hook()
-            return None
-        mesh = self.mesh_path(t)
-        measured = self.measure(t, mesh)
-        self.offer_reference(t, measured, mesh)
-        self.note_outcome(t, measured)
-        return measured, mesh
-
-    def finish_task(self, t: Task, measured: dict, mesh: str | None,
-                    on_record: Callable[[dict], None]) -> None:
-        """Compare an ok run with the case's reference and write its record."""
-        if measured.get("status") == "ok" and self.s.reference:
-            ref = self.reference(t.case_spec)
-            if ref.get("mesh"):
-                measured["reference"] = ref.get("evaluator")
-                if ref.get("evaluator") == t.evaluator and t.repeat == 0:
-                    measured.update(hausdorff=0.0, hausdorff_rel=0.0, volume_rel_diff=0.0)
-                else:
-                    measured.update(self.compare(mesh, ref["mesh"]))
-        if measured.get("status") == "ok":
-            measured.update(exact_result_check(t.case_spec, mesh))
-        self.done.add(self.key(t))
-        on_record(self.write(t, measured))
-
-    def run_task(self, t: Task, on_record: Callable[[dict], None]) -> None:
-        got = self.measure_task(t)
-        if got is not None:
-            self.finish_task(t, *got, on_record)
-
-    def note_outcome(self, t: Task, measured: dict) -> None:
-        if measured.get("status") in _SETTLED:
-            self.settled[(t.case_spec, t.evaluator)] = measured["status"]
 
 
 @functools.lru_cache(maxsize=4)
@@ -378,10 +368,16 @@ _SETTLED = {"tle", "mle", "unsupported", "unavailable", "skipped", "invalid_inpu
 def run_sweep(case_specs: list[str], evaluators: list[str], settings: RunSettings,
               progress: bool = True) -> list[dict]:
     """Run every case with every evaluator ``settings.repeat`` times; return the new records."""
-    evaluators = expand_evaluators(evaluators)
+    evaluators = select_evaluators(evaluators)
     specs = [canonical_case_spec(c) for c in case_specs]
-    with exclusive_records(settings.out):
-        return _run(specs, evaluators, settings, progress)
+    tasks_of = BenchTasks(settings, {c: inputs_sha256(c) for c in specs})
+    order = {name: i for i, name in enumerate(list(REFERENCE_ORDER) + evaluators)}
+    tasks = [Task(c, e, r) for c in specs for e in sorted(evaluators, key=order.__getitem__)
+             for r in range(settings.repeat)]
+    options = SweepOptions(out=Path(settings.out), jobs=settings.jobs,
+                           executor=settings.executor, scheduler=settings.scheduler,
+                           resume=settings.resume, progress=progress)
+    return Sweep(tasks_of, options).run(tasks)
 
 
 def inputs_sha256(case_spec: str) -> str | None:
@@ -398,60 +394,3 @@ def inputs_sha256(case_spec: str) -> str | None:
                 h.update(chunk)
         h.update(b"\0")
     return h.hexdigest()[:16]
-
-
-def _run(specs: list[str], evaluators: list[str], settings: RunSettings,
-         progress: bool) -> list[dict]:
-    sweep = _Sweep(settings, evaluators, {c: inputs_sha256(c) for c in specs})
-    order = {name: i for i, name in enumerate(list(REFERENCE_ORDER) + evaluators)}
-    tasks = [Task(c, e, r) for c in specs for e in sorted(evaluators, key=order.__getitem__)
-             for r in range(settings.repeat)]
-    todo = [t for t in tasks if sweep.key(t) not in sweep.done]
-    new: list[dict] = []
-    bar = None
-    if progress:
-        from tqdm import tqdm
-        bar = tqdm(total=len(todo), unit="run", dynamic_ncols=True, desc="csgbench")
-
-    def on_record(rec: dict) -> None:
-        new.append(rec)
-        if bar is not None:
-            wall = rec.get("wall_s")
-            bar.set_postfix_str(f"{rec['evaluator']} {rec['case_spec'][:40]} {rec['status']}"
-                                + (f" {wall:.3g}s" if isinstance(wall, float) else ""))
-            bar.update(1)
-
-    if bar is not None:
-        sweep.skip_hook = lambda: bar.update(1)
-    if settings.executor == "dask":
-        from .distributed import run_tasks_dask  # optional dependency
-        run_tasks_dask(sweep, todo, on_record)
-    else:
-        # per case: every timed run first, then the reference (only if an ok run needs it)
-        # and the ok runs' records; a sweep killed in between reruns those on --resume
-        by_case: dict[str, list[Task]] = {}
-        for t in todo:
-            by_case.setdefault(t.case_spec, []).append(t)
-        def measure(t: Task):
-            """The run; its record written at once unless it waits for the reference."""
-            got = sweep.measure_task(t)
-            if got is None:
-                return None
-            if got[0].get("status") == "ok" and settings.reference:
-                return got
-            sweep.finish_task(t, *got, on_record)
-            return None
-
-        pool = ThreadPoolExecutor(max_workers=settings.jobs) if settings.jobs > 1 else None
-        try:
-            for tasks in by_case.values():
-                waiting = (map if pool is None else pool.map)(measure, tasks)
-                for t, got in list(zip(tasks, waiting)):
-                    if got is not None:
-                        sweep.finish_task(t, *got, on_record)
-        finally:
-            if pool is not None:
-                pool.shutdown()
-    if bar is not None:
-        bar.close()
-    return new

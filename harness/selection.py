@@ -11,18 +11,13 @@ import os
 from pathlib import Path
 from typing import Iterable
 
+from .names import split_names
+
 __all__ = ["UsageError", "split_names", "select_evaluators", "check_out_path"]
 
 
 class UsageError(ValueError):
     """A user error in the command line (a name, a spec, a path): one line, exit code 2."""
-
-
-def split_names(spec: str | Iterable[str]) -> list[str]:
-    """The names of a comma-separated string, or of a list of such strings, in order, stripped,
-    empty ones dropped (``"all"`` is returned as a name; the caller expands it)."""
-    parts = [spec] if isinstance(spec, str) else list(spec)
-    return [n.strip() for part in parts for n in str(part).split(",") if n.strip()]
 
 
 def select_evaluators(spec: str | Iterable[str] | None, what: str = "evaluator") -> list[str]:

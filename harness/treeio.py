@@ -48,3 +48,16 @@ def save_mesh(path: str | os.PathLike, V: np.ndarray, F: np.ndarray, unbounded: 
 def load_mesh(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray, bool]:
     with np.load(path) as z:
         return z["V"], z["F"], bool(z["unbounded"]) if "unbounded" in z else False
+
+
+def write_obj(path: str | os.PathLike, V, F) -> None:
+    """A plain OBJ (vertices with 17 significant digits: doubles round-trip exactly), for
+    failure folders read by other tools."""
+    V = np.asarray(V, dtype=np.float64).reshape(-1, 3)
+    F = np.asarray(F, dtype=np.int64).reshape(-1, 3)
+    with open(path, "w") as fh:
+        fh.write(f"# csgbench: {len(V)} vertices, {len(F)} triangles\n")
+        if len(V):
+            np.savetxt(fh, V, fmt="v %.17g %.17g %.17g")
+        if len(F):
+            np.savetxt(fh, F + 1, fmt="f %d %d %d")

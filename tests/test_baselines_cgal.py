@@ -174,7 +174,7 @@ def test_two_overlapping_boxes_exact(boxes, op, expected):
         assert rel(rep.volume, expected) <= 1e-12, (ev.name, rep.volume)
         assert res.threads == 1
         # C++-measured conversion time goes to the harness
-        assert res.counters["convert_s_inside"] >= 0.0
+        assert res.convert_s >= 0.0 and "convert_s_inside" not in res.counters
         assert set(res.phases) >= {"check_s", "boolean_s", "convert_out_s"}
 
 

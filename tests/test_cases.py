@@ -532,6 +532,15 @@ def test_decimation_refuses_an_open_result():
         check_operand(V, F[:-1])
 
 
+def test_decimation_refuses_what_the_given_self_intersection_test_finds():
+    from cases.decimate import DecimationError, check_operand
+    from cases import shapes
+    V, F = shapes.box((0, 0, 0), (1, 1, 1))
+    check_operand(V, F, lambda name, V, F: None)
+    with pytest.raises(DecimationError, match="faces 1 and 7 intersect"):
+        check_operand(V, F, lambda name, V, F: "self-intersecting (faces 1 and 7 intersect)")
+
+
 def test_midpoint_subdivision_keeps_the_surface():
     from cases.subdivide import subdivide_midpoint
     from harness.mesh import inspect_mesh

@@ -259,13 +259,12 @@ def test_executor_files_dead_workers_and_a_killed_client(tmp_path, csgbench_loca
         assert d.outcome["status"] == "ok", d.outcome
         assert dst.read_bytes() == src.read_bytes() and d.outcome["result"]["dst"] == str(dst)
 
-        # Plain top-level functions (the identity sweep's hook), with the worker that ran them.
-        from harness.distributed import run_function_tasks
-        got = {}
-        run_function_tasks(square, [3, -1], lambda t: (t,), dex, got.__setitem__,
-                           lambda t, why: {"error": why})
-        assert got[3]["x2"] == 9 and got[3]["worker"] and got[3]["host"]
-        assert "ValueError: negative" in got[-1]["error"]
+        # Plain top-level functions (a sweep's task judged alone), with the worker that ran them.
+        got = {d.key: d for d in dex.as_completed([dex.submit_function(square, (x,), key=x)
+                                                   for x in (3, -1)])}
+        assert got[3].outcome["result"]["x2"] == 9 and got[3].where["worker"]
+        assert got[3].where["host"]
+        assert "ValueError: negative" in got[-1].outcome["error"]
 
         # A task whose worker dies is run once more, then it is a fail with the reason.
         d = dex.run("tests.test_distributed:kill_my_parent", {}, timeout_s=60)

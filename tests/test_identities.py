@@ -20,7 +20,8 @@ from harness.identities.laws import CONSTANTS, E3, EMPTY, LAWS, select_laws
 from harness.identities.operands import FAMILIES, NAMES, generate, nonmanifold_vertex_count
 from harness.identities.summary import pass_rate_matrix, topology_table, verdict_counts
 from harness.identities.sweep import IdentitySettings, run_identities
-from harness.identities.verdict import SideOutcome, compare_meshes, constant_side, judge
+from harness.identities.verdict import SideOutcome, constant_side, judge
+from harness.metrics import compare_files
 from harness.mesh import inspect_mesh
 from harness.records import read_records
 from harness.tree import format_tree, parse_tree
@@ -180,7 +181,7 @@ def _ok(tris=10, unbounded=False, closed=True, oriented=True, volume=1.0, mesh="
 
 def _same(a, b):
     return {"hausdorff": 0.0, "hausdorff_rel": 0.0, "volume_rel_diff": 0.0,
-            "volume_lhs": 1.0, "volume_rhs": 1.0, "bbox_diagonal": 1.0}
+            "volume": 1.0, "volume_ref": 1.0, "bbox_diagonal": 1.0}
 
 
 def test_judge_tells_empty_from_all_of_space():
@@ -218,17 +219,17 @@ def test_judge_checks_and_precedence():
     assert judge(_ok(), _ok(), 1e-9, broken)["verdict"] == "error"
 
 
-def test_compare_meshes(tmp_path):
+def test_compare_files(tmp_path):
     from cases import shapes
     from harness.treeio import save_mesh
     V, F = shapes.uv_sphere((0, 0, 0), 1.0, 12, 8)
     save_mesh(tmp_path / "a.npz", V, F)
     save_mesh(tmp_path / "c.npz", V + [1e-6, 0, 0], F)
-    d = compare_meshes(str(tmp_path / "a.npz"), str(tmp_path / "a.npz"))
-    assert d["identical"] and d["hausdorff"] == 0 and d["within_tol"]
-    d = compare_meshes(str(tmp_path / "a.npz"), str(tmp_path / "c.npz"), samples=500)
+    d = compare_files(str(tmp_path / "a.npz"), str(tmp_path / "a.npz"))
+    assert d["identical"] and d["hausdorff"] == 0 and d["hausdorff_rel"] == 0
+    d = compare_files(str(tmp_path / "a.npz"), str(tmp_path / "c.npz"), samples=500)
     assert 1e-7 < d["hausdorff_rel"] < 1e-5 and d["volume_rel_diff"] < 1e-12
-    assert not d["within_tol"]
+    assert not d["identical"]
 
 
 # ---------------------------------------------------------------- summaries, synthetic

@@ -55,7 +55,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                         "(family, seed, evaluator) batch (slower; a batch that dies is judged "
                         "again this way anyway)")
     p.add_argument("--list", action="store_true", help="list the laws and families and exit")
-    from harness.cli import add_tls_option
+    from harness.cluster_tls import add_tls_option
     add_tls_option(p)
     p.set_defaults(fn=cmd_identities)
     return p
@@ -92,7 +92,7 @@ def cmd_identities(args) -> int:
     if args.count < 1:
         print("csgbench identities: --count must be >= 1", file=sys.stderr)
         return 2
-    from harness.cli import use_tls
+    from harness.cluster_tls import use_tls
     use_tls(args)
     settings = IdentitySettings(
         out=args.out, laws=laws, families=families, evaluators=args.evaluator or ["all"],

@@ -14,7 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable, Mapping
 
-from harness.selection import split_names
+from harness.names import select_names
 from harness.tree import Complement, Intersection, Node, Union
 
 __all__ = ["Law", "LAWS", "law_ids", "select_laws", "E3", "EMPTY", "CONSTANTS"]
@@ -131,17 +131,7 @@ def select_laws(spec: str | list[str] | None) -> list[str]:
     A group name (``de_morgan``) selects both of its laws. Raises ``KeyError`` for an unknown
     name, listing the known ones.
     """
-    if spec is None:
-        return law_ids()
-    want: set[str] = set()
-    for name in split_names(spec):
-        if name == "all":
-            want |= set(LAWS)
-        elif name in LAWS:
-            want.add(name)
-        elif any(law.group == name for law in _ALL):
-            want |= {law.id for law in _ALL if law.group == name}
-        else:
-            raise KeyError(f"unknown law {name!r}; known: {', '.join(LAWS)} (or a group: "
-                           f"{', '.join(dict.fromkeys(law.group for law in _ALL))}, or all)")
-    return [i for i in LAWS if i in want]
+    groups: dict[str, list[str]] = {}
+    for law in _ALL:
+        groups.setdefault(law.group, []).append(law.id)
+    return select_names(spec, LAWS, "law", groups)

@@ -62,7 +62,7 @@ from typing import Callable
 import numpy as np
 
 from harness.atomic import atomic_write
-from harness.selection import split_names
+from harness.names import select_names
 from harness.mesh import inspect_mesh
 from harness.tree import Complement, Node, Primitive
 
@@ -212,6 +212,8 @@ class GenContext:
         decimated to more faces than this (time on 2 cores).
     cumulative_evaluator : the exact baseline computing the cumulative family's first Booleans.
     scratch : a folder for the cumulative family's worker files.
+    self_intersection_test : the exact test a model must pass (:mod:`cases.decimate`; None:
+        closed and oriented suffices).
     """
     models_dir: str | None = None
     max_model_faces: int = 20000
@@ -219,6 +221,7 @@ class GenContext:
     timeout_s: float | None = 300.0
     mem_limit_mb: float | None = None
     scratch: str | None = None
+    self_intersection_test: Callable | None = None
 
 
 @dataclass(frozen=True)
@@ -247,17 +250,7 @@ def family_names() -> list[str]:
 
 def select_families(spec: str | list[str] | None) -> list[str]:
     """Family names from ``"all"``, ``"a,b"`` or a list of such strings (registry order)."""
-    if spec is None:
-        return family_names()
-    want: set[str] = set()
-    for name in split_names(spec):
-        if name == "all":
-            want |= set(FAMILIES)
-        elif name in FAMILIES:
-            want.add(name)
-        else:
-            raise KeyError(f"unknown family {name!r}; known: {', '.join(FAMILIES)} (or all)")
-    return [f for f in FAMILIES if f in want]
+    return select_names(spec, FAMILIES, "family")
 
 
 def family_rng(family: str, seed: int) -> np.random.Generator:
@@ -421,11 +414,12 @@ def _model_mesh(entry: tuple[str, str, int | None],
     notes = []
     if faces is None:
         V, F = read_mesh_file(path)
-        _check_full_resolution(path, os.stat(path).st_mtime)
+        _check_full_resolution(path, os.stat(path).st_mtime,
+                               ctx.self_intersection_test if ctx else None)
     else:
         from cases.decimate import decimated_model
         cache = Path(ctx.scratch) / "decimated" if ctx is not None and ctx.scratch else None
-        V, F = decimated_model(path, faces, cache)
+        V, F = decimated_model(path, faces, cache, ctx.self_intersection_test if ctx else None)
         notes.append(f"{name} decimated to {len(F)} faces")
     if inspect_mesh(V, F).volume < 0:
         F = shapes.flip(F)
@@ -434,11 +428,11 @@ def _model_mesh(entry: tuple[str, str, int | None],
 
 
 @functools.lru_cache(maxsize=32)
-def _check_full_resolution(path: str, mtime: float) -> None:
+def _check_full_resolution(path: str, mtime: float, self_intersection_test=None) -> None:
     """A full-resolution model must be a valid operand too (cow.obj intersects itself)."""
     from cases.decimate import check_operand
     from cases.models import read_mesh_file
-    check_operand(*read_mesh_file(path))
+    check_operand(*read_mesh_file(path), self_intersection_test)
 
 
 def _draw_model(rng, ctx: GenContext, pool) -> tuple[tuple, np.ndarray, np.ndarray, list[str]]:
@@ -888,7 +882,7 @@ def _self_model_operand(rng, name: str, ctx: GenContext) -> Operand:
             if faces is None:
                 V, F = read_mesh_file(path)
             else:
-                V, F = decimated_model(path, faces, cache, self_intersections_ok=True)
+                V, F = decimated_model(path, faces, cache)  # self-intersections kept
                 notes.append(f"{fname} decimated to {len(F)} faces")
         except DecimationError:
             continue

@@ -1,9 +1,9 @@
 """Boolean-identity sweeps: every (law, family, seed, evaluator) judged, one record each.
 
-For each task both sides of the law are evaluated as trees by the evaluator, each in its own
-worker (:func:`harness.isolation.run_isolated` of :func:`harness.measure.evaluate_job` on a
-saved tree file), then compared in a worker (:func:`.verdict.compare_meshes`). Records are
-appended to the JSON Lines file as verdicts finish; ``resume`` skips verdicts already there.
+For each task both sides of the law are evaluated as trees by the evaluator
+(:func:`harness.measure.evaluate_job` on a saved tree file), then compared
+(:func:`harness.metrics.compare_files`). Records are appended to the JSON Lines file as
+verdicts finish; ``resume`` skips verdicts already there.
 
 Caching, so that thousands of verdicts are practical on 2 cores: the operand set of a
 ``(family, seed)`` is generated once and saved; each side's tree file is saved once and
@@ -16,42 +16,49 @@ Every ``fail`` and ``error`` leaves ``<out dir>/failures/<id>/`` with the operan
 results as OBJ files, the trees (npz and text), the record, and the exact command that
 reproduces the verdict.
 
-The per-task function :func:`run_identity_task` is a plain top-level function of picklable
-arguments (two dicts), so an executor can ship it to another process or a Dask worker; the
-parent only writes records.
+The sweep is a task definition (:class:`IdentityTasks`) of the one engine,
+:mod:`harness.sweep`: the verdicts of one ``(family, seed, evaluator)`` — every law over one
+operand set, whose sides overlap — are judged in one worker (:func:`judge_batch`; starting a
+worker costs more than evaluating the small operands), each distinct side evaluated once.
+A batch that crashes, hangs past the time limit or exceeds the memory cap is judged again
+verdict by verdict by :func:`run_identity_task`, each side in its own worker, so the crash or
+hang is pinned on its side and recorded as ``error``; the sides the batch had finished are
+reused from the cache. Locally or on a Dask cluster alike (whose workers must share the
+work folder with the client, as the local cluster does).
 """
 from __future__ import annotations
 
-import datetime as _dt
 import hashlib
+import itertools
 import json
 import logging
 import os
 import re
 import shlex
 import shutil
-import threading
 import time
 import traceback
 import uuid
-from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
 from harness.atomic import atomic_write, file_lock
-from harness.isolation import run_isolated
-from harness.machine import git_commit, library_versions, machine_info
-from harness.records import (IDENTITY_FIELDS, append_record, complete_record,
-                             exclusive_records, read_records)
+from harness.isolation import IsolatedOutcome, run_isolated
+from harness.machine import git_commit, library_versions
+from harness.measure import exact_self_intersection_test
+from harness.records import IDENTITY_FIELDS, _jsonable
+from harness.selection import select_evaluators
+from harness.sweep import Call, Sweep, SweepOptions, TaskDefinition, failure_folder
 from harness.tree import format_tree, map_leaves, primitives
+from harness.treeio import load_mesh, save_tree, write_obj
 
 from .laws import CONSTANTS, LAWS, select_laws
 from .operands import FAMILIES, NAMES, GenContext, OperandSet, generate, select_families
 from .verdict import SideOutcome, classify_side, constant_side, judge
 
-__all__ = ["IdentitySettings", "run_identities", "run_identity_task", "identity_key",
-           "describe_evaluators", "failure_id", "expand_evaluators"]
+__all__ = ["IdentitySettings", "IdentityTasks", "run_identities", "run_identity_task",
+           "judge_batch", "identity_key", "describe_evaluators", "failure_id"]
 
 log = logging.getLogger("csgbench")
 
@@ -76,7 +83,7 @@ class IdentitySettings:
     max_model_faces: int = 20000
     samples: int = 2000
     keep_work: bool = False
-    #: judge the verdicts of one (family, seed, evaluator) in one worker (see .batch);
+    #: judge the verdicts of one (family, seed, evaluator) in one worker (judge_batch);
     #: False gives every side and every comparison its own worker
     batch: bool = True
 
@@ -85,12 +92,6 @@ def identity_key(rec: dict) -> tuple:
     """What identifies a verdict for ``--resume``."""
     return ("identity", rec.get("law"), rec.get("family"), int(rec.get("seed", -1)),
             rec.get("evaluator"))
-
-
-def expand_evaluators(names) -> list[str]:
-    """The evaluator names of the selection, checked (:func:`harness.selection.select_evaluators`)."""
-    from harness.selection import select_evaluators
-    return select_evaluators(names)
 
 
 def describe_evaluators(names: list[str]) -> dict:
@@ -108,10 +109,6 @@ def failure_id(task: dict) -> str:
     return f"{task['law']}.{task['family']}.s{task['seed']}.{_slug(task['evaluator'])}"
 
 
-def _now() -> str:
-    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
-
-
 # ---------------------------------------------------------------- file caches with locks
 # (file_lock: the batches of one operand set run at once, in separate worker processes)
 
@@ -121,7 +118,8 @@ def _gen_context(config: dict) -> GenContext:
                       max_model_faces=int(config.get("max_model_faces", 20000)),
                       cumulative_evaluator=config.get("cumulative_baseline", "libigl-nary"),
                       timeout_s=config.get("timeout_s"), mem_limit_mb=config.get("mem_limit_mb"),
-                      scratch=str(Path(config["work"]) / "scratch"))
+                      scratch=str(Path(config["work"]) / "scratch"),
+                      self_intersection_test=exact_self_intersection_test())
 
 
 def operand_set(family: str, seed: int, config: dict) -> OperandSet:
@@ -140,7 +138,6 @@ def operand_set(family: str, seed: int, config: dict) -> OperandSet:
 
 def _tree_file(tree, family: str, seed: int, config: dict) -> tuple[str, str]:
     """The saved tree file of a side (shared by all evaluators) and its text."""
-    from harness.treeio import save_tree
     text = format_tree(tree)
     h = hashlib.sha1(text.encode()).hexdigest()[:16]
     path = Path(config["work"]) / "trees" / family / f"s{seed}" / f"{h}.npz"
@@ -175,7 +172,6 @@ def _side(tree, family: str, seed: int, evaluator: str, config: dict) -> dict:
                "iso_error": out.error, "measured": out.result,
                "mesh": str(mesh_path) if mesh_path.exists() else None,
                "elapsed_s": out.elapsed_s, "stderr_tail": out.stderr_tail[-2000:]}
-        from harness.records import _jsonable
         atomic_write(meta_path, lambda tmp: tmp.write_text(json.dumps(_jsonable(res))))
         return res
 
@@ -197,16 +193,17 @@ def _call_here(call: str, kwargs: dict):
 
 
 def _compare_in_worker(config: dict) -> Callable[[str, str], dict]:
+    """:func:`harness.metrics.compare_files` of the two sides (lhs as the result), here in a
+    batch worker, else in a worker of its own."""
     def compare(lhs_mesh: str, rhs_mesh: str) -> dict:
+        kwargs = {"mesh": lhs_mesh, "reference_mesh": rhs_mesh,
+                  "samples": int(config.get("samples", 2000))}
         if config.get("in_process"):
-            from .verdict import compare_meshes
-            return compare_meshes(lhs_mesh=lhs_mesh, rhs_mesh=rhs_mesh, tol=config["tol"],
-                                  samples=int(config.get("samples", 2000)))
-        out = run_isolated("harness.identities.verdict:compare_meshes",
-                           {"lhs_mesh": lhs_mesh, "rhs_mesh": rhs_mesh, "tol": config["tol"],
-                            "samples": int(config.get("samples", 2000))},
-                           timeout_s=config.get("timeout_s"),
-                           mem_limit_mb=config.get("mem_limit_mb"))
+            out = _call_here("harness.metrics:compare_files", kwargs)
+        else:
+            out = run_isolated("harness.metrics:compare_files", kwargs,
+                               timeout_s=config.get("timeout_s"),
+                               mem_limit_mb=config.get("mem_limit_mb"))
         if out.status != "ok":
             raise RuntimeError(f"{out.status}: {out.error}")
         return out.result
@@ -317,27 +314,9 @@ def repro_argv(task: dict, config: dict, out: str) -> list[str]:
     return argv
 
 
-def write_obj(path: str | os.PathLike, V, F) -> None:
-    """A plain OBJ (vertices with 17 significant digits: doubles round-trip exactly)."""
-    import numpy as np
-    V = np.asarray(V, dtype=np.float64).reshape(-1, 3)
-    F = np.asarray(F, dtype=np.int64).reshape(-1, 3)
-    with open(path, "w") as fh:
-        fh.write(f"# csgbench identities: {len(V)} vertices, {len(F)} triangles\n")
-        if len(V):
-            np.savetxt(fh, V, fmt="v %.17g %.17g %.17g")
-        if len(F):
-            np.savetxt(fh, F + 1, fmt="f %d %d %d")
-
-
 def _write_failure(task: dict, config: dict, rec: dict, opset: OperandSet | None,
                    trees: dict, raw: dict) -> None:
-    from harness.records import _jsonable
-    from harness.treeio import load_mesh
-    folder = Path(config["failures"]) / failure_id(task)
-    if folder.exists():
-        shutil.rmtree(folder)
-    folder.mkdir(parents=True)
+    folder = failure_folder(config["failures"], failure_id(task))
     argv = repro_argv(task, config, str((folder / "repro" / "identities.jsonl").resolve()))
     command = shlex.join(argv)
     rec["failure_dir"] = str(folder)
@@ -449,10 +428,74 @@ def plan_cases(settings: IdentitySettings) -> list[tuple[str, int]]:
             for i in range(int(settings.count))]
 
 
+def _read_stamp(path: Path) -> dict | None:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError):
+        return None
+
+
+
+
+# ---------------------------------------------------------------- the sweep's tasks
+def group_tasks(tasks: list[dict]) -> list[list[dict]]:
+    """Consecutive tasks of one ``(family, seed, evaluator)`` as one batch (order kept)."""
+    key = lambda t: (t["family"], int(t["seed"]), t["evaluator"])  # noqa: E731
+    return [list(g) for _, g in itertools.groupby(tasks, key=key)]
+
+
+def judge_batch(tasks: list[dict], config: dict) -> dict:
+    """Worker side: judge ``tasks`` here, one after the other; ``{"records": [...]}``."""
+    cfg = dict(config, in_process=True)
+    recs = [run_identity_task(t, cfg) for t in tasks]
+    for r in recs:
+        r["batch"] = len(tasks)
+    return {"records": recs}
+
+
+class IdentityTasks(TaskDefinition):
+    """The identity sweep's tasks: ``{"law", "family", "seed", "evaluator"}`` each."""
+    kind = "identity"
+    fields = IDENTITY_FIELDS
+    unit = "verdict"
+    desc = "identities"
+    shared_fs = True  # the work folder (operands, sides) and the failure folders
+
+    def __init__(self, settings: IdentitySettings, config: dict) -> None:
+        self.settings = settings
+        self.config = config
+
+    def key(self, item: dict) -> tuple:
+        return identity_key(item)
+
+    def batches(self, todo: list[dict]) -> list[list[dict]]:
+        return group_tasks(todo) if self.settings.batch else [[t] for t in todo]
+
+    def batch_call(self, tasks: list[dict]) -> Call:
+        # a batch gets one worker's limits
+        return Call("harness.identities.sweep:judge_batch", {"tasks": tasks, "config": self.config},
+                    timeout_s=self.config.get("timeout_s"),
+                    mem_limit_mb=self.config.get("mem_limit_mb"))
+
+    def alone(self, task: dict):
+        return run_identity_task, (task, self.config)
+
+    def failed(self, task: dict, outcome: IsolatedOutcome) -> dict:
+        reason = outcome.error or f"task ended with status {outcome.status}"
+        return {"kind": "identity", "id": None, "law": task["law"], "family": task["family"],
+                "seed": int(task["seed"]), "evaluator": task["evaluator"],
+                "tol": self.config.get("tol"), "verdict": "error", "reason": reason,
+                "harness_error": reason}
+
+    def postfix(self, rec: dict) -> str:
+        return (f"{rec['law'][:22]} {rec['family'][:12]} s{rec['seed']} "
+                f"{rec['evaluator'][:14]} {rec['verdict']}")
+
+
 def run_identities(settings: IdentitySettings, progress: bool = True,
                    on_record: Callable[[dict], None] | None = None) -> list[dict]:
     """Run the sweep; return the new records (also appended to ``settings.out``)."""
-    evaluators = expand_evaluators(settings.evaluators)
+    evaluators = select_evaluators(settings.evaluators)
     d = run_isolated("harness.identities.sweep:describe_evaluators", {"names": evaluators},
                      timeout_s=300)
     if d.status != "ok":
@@ -464,30 +507,13 @@ def run_identities(settings: IdentitySettings, progress: bool = True,
             usable.append(e)
         else:
             print(f"identities: skipping {e}: unavailable: {info[e]['reason']}")
-    caps = {e: info[e]["capabilities"] for e in usable}
-    with exclusive_records(settings.out):
-        return _run_identities(settings, usable, caps, progress, on_record)
-
-
-def _read_stamp(path: Path) -> dict | None:
-    try:
-        return json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError):
-        return None
-
-
-def _run_identities(settings: IdentitySettings, usable: list[str], caps: dict, progress: bool,
-                    on_record: Callable[[dict], None] | None) -> list[dict]:
-    config = _config(settings, caps)
+    config = _config(settings, {e: info[e]["capabilities"] for e in usable})
     work = Path(config["work"])
-    out = Path(settings.out)
-    env = {"machine": machine_info(), "host": machine_info()["host"],
-           "libs": library_versions(), "git_commit": git_commit()}
     # The work folder caches operand trees and evaluated sides; they are reused by --resume
     # only if made by the same code and libraries (a fixed evaluator must not get its old
     # sides back).
     stamp_path = work / "code.json"
-    stamp = {"git_commit": env["git_commit"], "libs": env["libs"]}
+    stamp = {"git_commit": git_commit(), "libs": library_versions()}
     if work.exists() and (not settings.resume or _read_stamp(stamp_path) != stamp):
         if settings.resume:
             print(f"identities: {work} was made by other code or libraries; recomputing "
@@ -495,77 +521,11 @@ def _run_identities(settings: IdentitySettings, usable: list[str], caps: dict, p
         shutil.rmtree(work)
     work.mkdir(parents=True, exist_ok=True)
     atomic_write(stamp_path, lambda tmp: tmp.write_text(json.dumps(stamp, sort_keys=True)))
-    done = set()
-    if settings.resume:
-        done = {identity_key(r) for r in read_records(out) if r.get("kind") == "identity"}
-    tasks = plan_tasks(settings, usable)
-    todo = [t for t in tasks if identity_key(t) not in done]
-    if len(tasks) != len(todo):
-        print(f"identities: resuming, {len(tasks) - len(todo)} of {len(tasks)} verdicts "
-              f"already in {out}")
-    new: list[dict] = []
-    lock = threading.Lock()
-    bar = None
-    if progress and todo:
-        from tqdm import tqdm
-        bar = tqdm(total=len(todo), unit="verdict", dynamic_ncols=True, desc="identities")
-
-    def record(rec: dict) -> None:
-        for k, v in env.items():  # a Dask worker's own host and machine win
-            rec.setdefault(k, v)
-        rec["timestamp"] = _now()
-        complete_record(rec, IDENTITY_FIELDS)  # one schema for every verdict
-        with lock:
-            append_record(out, rec)
-            new.append(rec)
-            if on_record is not None:
-                on_record(rec)
-            if bar is not None:
-                bar.set_postfix_str(f"{rec['law'][:22]} {rec['family'][:12]} s{rec['seed']} "
-                                    f"{rec['evaluator'][:14]} {rec['verdict']}")
-                bar.update(1)
-
-    if settings.executor == "dask":
-        _run_dask(todo, config, settings.scheduler, record)
-    else:
-        from .batch import group_tasks, run_batch
-        batches = group_tasks(todo) if settings.batch else [[t] for t in todo]
-        if settings.jobs <= 1:
-            for b in batches:
-                for rec in run_batch(b, config):
-                    record(rec)
-        else:
-            with ThreadPoolExecutor(max_workers=settings.jobs) as pool:
-                futs = [pool.submit(run_batch, b, config) for b in batches]
-                for f in as_completed(futs):
-                    for rec in f.result():
-                        record(rec)
-    if bar is not None:
-        bar.close()
+    options = SweepOptions(out=Path(settings.out), jobs=settings.jobs,
+                           executor=settings.executor, scheduler=settings.scheduler,
+                           resume=settings.resume, progress=progress)
+    sweep = Sweep(IdentityTasks(settings, config), options, on_record)
+    new = sweep.run(plan_tasks(settings, usable))
     if not settings.keep_work and work.exists():
         shutil.rmtree(work, ignore_errors=True)
     return new
-
-
-def _run_dask(todo: list[dict], config: dict, scheduler: str | None,
-              record: Callable[[dict], None]) -> None:
-    """Ship :func:`run_identity_task` to a Dask cluster (the work folder must be shared)."""
-    try:
-        from harness.distributed import run_identity_tasks_dask  # the project's executor
-    except ImportError:
-        run_identity_tasks_dask = None
-    if run_identity_tasks_dask is not None:
-        run_identity_tasks_dask(todo, config, scheduler, record)
-        return
-    try:
-        from distributed import Client, as_completed as dask_completed
-    except ImportError as exc:
-        raise RuntimeError("--executor dask needs the 'distributed' package "
-                           "(pip install csgbench[dask])") from exc
-    client = Client(scheduler) if scheduler else Client()
-    try:
-        futs = [client.submit(run_identity_task, t, config, pure=False) for t in todo]
-        for f in dask_completed(futs):
-            record(f.result())
-    finally:
-        client.close()

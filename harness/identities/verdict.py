@@ -19,8 +19,9 @@ Verdicts:
   should take; also a failed comparison.
 * ``skipped`` -- the operands could not be made here (a missing model); no evaluator ran.
 
-The distance comparison runs in a worker (:func:`compare_meshes` through
-:func:`harness.isolation.run_isolated`), since the distance code can crash like any other.
+The distances are :func:`harness.metrics.compare`'s (the definitions every sweep shares),
+computed in a worker (:func:`harness.metrics.compare_files`), since the distance code can
+crash like any other; the lhs is the result, the rhs the reference.
 """
 from __future__ import annotations
 
@@ -28,12 +29,9 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
-import numpy as np
-
 from .laws import CONSTANTS, E3, EMPTY
 
-__all__ = ["VERDICTS", "SideOutcome", "classify_side", "constant_side", "judge",
-           "compare_meshes", "CHECKS"]
+__all__ = ["VERDICTS", "SideOutcome", "classify_side", "constant_side", "judge", "CHECKS"]
 
 VERDICTS = ("pass", "fail", "error", "unsupported", "skipped")
 CHECKS = ("closed", "oriented", "unbounded", "emptiness", "hausdorff", "volume")
@@ -146,7 +144,8 @@ def judge(lhs: SideOutcome, rhs: SideOutcome, tol: float,
           compare: Callable[[str, str], dict] | None = None) -> dict:
     """The verdict on ``lhs = rhs``.
 
-    ``compare(lhs_mesh, rhs_mesh)`` returns :func:`compare_meshes`' dict (run it in a worker);
+    ``compare(lhs_mesh, rhs_mesh)`` returns :func:`harness.metrics.compare_files`' dict (run
+    it in a worker);
     it may raise ``RuntimeError`` for a failed comparison. Returns a dict with ``verdict``,
     ``reason``, ``checks_failed``, ``hausdorff``, ``hausdorff_rel``, ``volume_rel_diff``.
     """
@@ -209,8 +208,8 @@ def judge(lhs: SideOutcome, rhs: SideOutcome, tol: float,
                         f"{_fmt(hr)} of the bounding-box diagonal > tol {tol:g}")
         if vr is None or not vr <= tol:
             checks.append("volume")
-            msgs.append(f"volumes differ: lhs {d.get('volume_lhs'):.12g}, rhs "
-                        f"{d.get('volume_rhs'):.12g} (relative {_fmt(vr)} > tol {tol:g})")
+            msgs.append(f"volumes differ: lhs {d.get('volume'):.12g}, rhs "
+                        f"{d.get('volume_ref'):.12g} (relative {_fmt(vr)} > tol {tol:g})")
     checks = list(dict.fromkeys(checks))
     out["checks_failed"] = checks
     if checks:
@@ -225,47 +224,3 @@ def judge(lhs: SideOutcome, rhs: SideOutcome, tol: float,
 def _short(s: str | None, n: int = 400) -> str:
     s = (s or "").strip().replace("\n", " ")
     return s if len(s) <= n else s[:n - 3] + "..."
-
-
-# ---------------------------------------------------------------- the comparison (a worker)
-def compare_meshes(lhs_mesh: str, rhs_mesh: str, tol: float = 1e-9,
-                   samples: int = 2000) -> dict:
-    """Distances between two saved output meshes (``harness.treeio.save_mesh`` files).
-
-    Run in a worker: ``run_isolated("harness.identities.verdict:compare_meshes", {...})``.
-
-    Returns
-    -------
-    dict
-        ``hausdorff`` (symmetric, sampled, double precision: :func:`harness.hausdorff.hausdorff`),
-        ``bbox_diagonal`` (of both meshes' used vertices together), ``hausdorff_rel``,
-        ``volume_lhs``, ``volume_rhs``, ``volume_rel_diff`` (``|vl - vr| / max(|vl|, |vr|)``),
-        ``identical`` (the same oriented triangles, bit for bit, in any order; then the
-        distance is 0 without sampling), ``within_tol``.
-    """
-    from harness.hausdorff import hausdorff
-    from harness.mesh import bbox_diagonal, signed_volume
-    from harness.treeio import load_mesh
-
-    VL, FL, _ = load_mesh(lhs_mesh)
-    VR, FR, _ = load_mesh(rhs_mesh)
-    identical = (VL.shape == VR.shape and FL.shape == FR.shape and np.array_equal(VL, VR)
-                 and np.array_equal(FL, FR))
-    if not identical and len(FL) == len(FR):
-        # the same oriented triangles, bit for bit, in any order and numbering: the same
-        # surface exactly, so the distance is 0 without sampling (common for exact evaluators)
-        from harness.exact_match import same_triangles
-        identical = same_triangles(VL, FL, VR, FR)[0]
-    used = [V[np.unique(F)] for V, F in ((VL, FL), (VR, FR)) if len(F)]
-    diag = bbox_diagonal(np.concatenate(used)) if used else 0.0
-    vl, vr = signed_volume(VL, FL), signed_volume(VR, FR)
-    if identical:
-        d = 0.0
-    else:
-        d = hausdorff(VL, FL, VR, FR, n_face_samples=int(samples))
-    rel = d / diag if diag > 0 else (0.0 if d == 0 else float("inf"))
-    den = max(abs(vl), abs(vr))
-    vrel = abs(vl - vr) / den if den > 0 else 0.0
-    return {"hausdorff": float(d), "bbox_diagonal": float(diag), "hausdorff_rel": float(rel),
-            "volume_lhs": float(vl), "volume_rhs": float(vr), "volume_rel_diff": float(vrel),
-            "identical": bool(identical), "within_tol": bool(rel <= tol and vrel <= tol)}

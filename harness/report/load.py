@@ -87,7 +87,7 @@ def parse_case_spec(spec: str) -> tuple[str, dict[str, Any]]:
     -------
     tuple of (str, dict)
     """
-    from cases.registry import parse_spec
+    from harness.case_spec import parse_spec
     name, given = parse_spec(str(spec))
     return name, {k: _convert_scalar(v) for k, v in given.items()}
 
