@@ -17,7 +17,7 @@ import pytest
 
 from harness.cli import main as cli_main
 from harness.identities.laws import CONSTANTS, E3, EMPTY, LAWS, select_laws
-from harness.identities.operands import FAMILIES, NAMES, generate, nonmanifold_vertex_count
+from cases.operands import FAMILIES, NAMES, generate, nonmanifold_vertex_count
 from harness.identities.summary import pass_rate_matrix, topology_table, verdict_counts
 from harness.identities.sweep import IdentitySettings, run_identities
 from harness.identities.verdict import SideOutcome, constant_side, judge
@@ -148,7 +148,7 @@ def test_coplanar_family_has_exactly_coplanar_faces():
 
 def test_count_deals_cases_round_robin_over_the_families():
     from harness.identities.sweep import plan_cases
-    from harness.identities.operands import select_families
+    from cases.operands import select_families
     fams = select_families(["coplanar", "primitives", "non_manifold"])  # canonical order
     assert sorted(fams) == ["coplanar", "non_manifold", "primitives"]
     cases = plan_cases(IdentitySettings(out=Path("x.jsonl"), families=fams, seed=5, count=7))

@@ -173,7 +173,7 @@ def test_one_and_two_threads_give_the_same_output():
 
 @pytest.mark.parametrize("seed", [102, 103, 105])
 def test_identity_family_draws_closed_self_intersecting_operands(seed):
-    from harness.identities.operands import FAMILIES, generate
+    from cases.operands import FAMILIES, generate
     assert FAMILIES["self_intersecting"].needs_capability == "self_intersecting_input"
     ops = generate("self_intersecting", seed)
     assert ops.skipped is None and set(ops.operands) == {"P", "Q", "R"}

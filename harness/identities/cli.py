@@ -63,7 +63,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 def _list() -> int:
     from .laws import LAWS
-    from .operands import FAMILIES
+    from cases.operands import FAMILIES
     print("laws:")
     for law in LAWS.values():
         print(f"  {law.id:<28} {law.identity}")
@@ -80,7 +80,7 @@ def cmd_identities(args) -> int:
         return _list()
     from harness.records import load_records
     from .laws import select_laws
-    from .operands import select_families
+    from cases.operands import select_families
     from .summary import format_summary, identity_records, write_summary
     from .sweep import IdentitySettings, run_identities
     try:

@@ -23,7 +23,7 @@ from pathlib import Path
 import pandas as pd
 
 from .laws import LAWS
-from .operands import FAMILIES, TOPOLOGY_ROWS
+from cases.operands import FAMILIES, TOPOLOGY_ROWS
 
 __all__ = ["identity_records", "verdict_counts", "pass_rate_matrix", "topology_table",
            "topology_counts", "to_markdown", "format_summary", "write_summary"]

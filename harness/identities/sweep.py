@@ -28,8 +28,10 @@ work folder with the client, as the local cluster does).
 """
 from __future__ import annotations
 
+import functools
 import hashlib
 import itertools
+import tempfile
 import json
 import logging
 import os
@@ -54,7 +56,7 @@ from harness.tree import format_tree, map_leaves, primitives
 from harness.treeio import load_mesh, save_tree, write_obj
 
 from .laws import CONSTANTS, LAWS, select_laws
-from .operands import FAMILIES, NAMES, GenContext, OperandSet, generate, select_families
+from cases.operands import FAMILIES, NAMES, GenContext, OperandSet, generate, select_families
 from .verdict import SideOutcome, classify_side, constant_side, judge
 
 __all__ = ["IdentitySettings", "IdentityTasks", "run_identities", "run_identity_task",
@@ -119,7 +121,33 @@ def _gen_context(config: dict) -> GenContext:
                       cumulative_evaluator=config.get("cumulative_baseline", "libigl-nary"),
                       timeout_s=config.get("timeout_s"), mem_limit_mb=config.get("mem_limit_mb"),
                       scratch=str(Path(config["work"]) / "scratch"),
-                      self_intersection_test=exact_self_intersection_test())
+                      self_intersection_test=exact_self_intersection_test(),
+                      evaluate=functools.partial(_evaluate_in_worker, config))
+
+
+def _evaluate_in_worker(config: dict, tree, evaluator: str):
+    """``(V, F, unbounded)`` of ``tree`` evaluated by ``evaluator`` in a worker of its own (the
+    operands' :attr:`cases.operands.GenContext.evaluate`); ``RuntimeError`` saying why not."""
+    scratch = Path(config["work"]) / "scratch"
+    scratch.mkdir(parents=True, exist_ok=True)
+    fd, tf = tempfile.mkstemp(dir=scratch, suffix=".tree.npz")
+    os.close(fd)
+    mf = tf.replace(".tree.npz", ".mesh.npz")
+    try:
+        save_tree(tf, tree)
+        out = run_isolated("harness.measure:evaluate_job",
+                           {"job": {"tree_file": tf}, "evaluator": evaluator, "warmup": 0,
+                            "save_mesh_path": mf},
+                           timeout_s=config.get("timeout_s"), mem_limit_mb=config.get("mem_limit_mb"))
+        rec = out.result or {}
+        if out.status != "ok" or rec.get("status") != "ok":
+            raise RuntimeError(out.error if out.status != "ok"
+                               else f"{rec.get('status')}: {rec.get('error')}")
+        return load_mesh(mf)
+    finally:
+        for f in (tf, mf):
+            if os.path.exists(f):
+                os.remove(f)
 
 
 def operand_set(family: str, seed: int, config: dict) -> OperandSet:

@@ -44,6 +44,10 @@ every law and every evaluator then uses the saved meshes. The generator's random
 seeded from the seed and the family's name, so ``--family F --seed S`` draws the same operands
 whatever else the sweep selects.
 
+A plug-in like the other cases: what needs the harness's engine (a worker evaluating the
+cumulative family's first Booleans, ncsg's exact self-intersection test) comes in through
+:class:`GenContext`, from the identity sweep (:mod:`harness.identities.sweep`).
+
 The degenerate-configuration helpers come from :mod:`cases.degenerate` and
 :mod:`cases.cube_grid` (T-junctions, zero-area facets, rotated copies, nested shells,
 disjoint components, cube grids).
@@ -53,7 +57,6 @@ from __future__ import annotations
 import functools
 import json
 import os
-import tempfile
 import zlib
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -214,6 +217,9 @@ class GenContext:
     scratch : a folder for the cumulative family's worker files.
     self_intersection_test : the exact test a model must pass (:mod:`cases.decimate`; None:
         closed and oriented suffices).
+    evaluate : ``evaluate(tree, evaluator)`` -> ``(V, F, unbounded)``, the tree evaluated by an
+        evaluator (in a worker of its own: the identity sweep's); raises ``RuntimeError``
+        saying why it could not be. The cumulative family's first Booleans.
     """
     models_dir: str | None = None
     max_model_faces: int = 20000
@@ -222,6 +228,7 @@ class GenContext:
     mem_limit_mb: float | None = None
     scratch: str | None = None
     self_intersection_test: Callable | None = None
+    evaluate: Callable | None = None
 
 
 @dataclass(frozen=True)
@@ -267,7 +274,7 @@ def generate(family: str, seed: int, ctx: GenContext | None = None) -> OperandSe
     except OperandSkip as exc:
         return OperandSet(family, seed, {}, skipped=str(exc))
     except Exception as exc:  # cases.Skip (a missing model) and the like
-        from cases import Skip
+        from . import Skip
         if isinstance(exc, Skip):
             return OperandSet(family, seed, {}, skipped=str(exc))
         raise
@@ -281,7 +288,7 @@ CONVEX_KINDS = ("sphere", "icosphere", "box", "cylinder")
 
 def _shape(rng: np.random.Generator, kinds=SHAPE_KINDS) -> tuple[np.ndarray, np.ndarray, str, dict]:
     """A small closed shape about 2 units across, centred at the origin."""
-    from cases import shapes
+    from . import shapes
     kind = str(rng.choice(list(kinds)))
     if kind == "sphere":
         p = {"slices": int(rng.choice([8, 12, 16, 20])), "stacks": int(rng.choice([6, 8, 10]))}
@@ -309,7 +316,7 @@ def _shape(rng: np.random.Generator, kinds=SHAPE_KINDS) -> tuple[np.ndarray, np.
 def _rigid(rng: np.random.Generator, V: np.ndarray, spread: float = 0.35,
            scale_range=(0.7, 1.3), rotate: bool = True) -> tuple[np.ndarray, dict]:
     """``V`` scaled, rotated (uniform random rotation) and moved by a Gaussian offset."""
-    from cases import shapes
+    from . import shapes
     R = shapes.random_rotation(rng) if rotate else np.eye(3)
     s = float(rng.uniform(*scale_range)) if scale_range else 1.0
     t = rng.standard_normal(3) * spread
@@ -350,7 +357,7 @@ def _model_summary(f: Path, scratch: str | None) -> tuple[int, bool] | None:
     """``(faces, closed and oriented)`` of a model file, or None if unreadable; kept in
     ``<scratch>/models/`` by name, size and mtime, because every batch worker of a sweep is a
     new process and reading the large models (the horse, the bunny) takes seconds."""
-    from cases.models import read_mesh_file
+    from .models import read_mesh_file
     st = f.stat()
     cache = (Path(scratch) / "models" / f"{f.name}.{st.st_size}.{int(st.st_mtime_ns)}.json"
              if scratch else None)
@@ -375,7 +382,7 @@ def _model_summary(f: Path, scratch: str | None) -> tuple[int, bool] | None:
 @functools.lru_cache(maxsize=8)
 def _model_pool_cached(folder: str, max_faces: int, stamp: tuple,
                        scratch: str | None = None) -> tuple[tuple[str, str, int | None], ...]:
-    from cases.models import MESH_EXTENSIONS
+    from .models import MESH_EXTENSIONS
     out = []
     for f in sorted(Path(folder).iterdir()):
         if f.suffix.lower() not in MESH_EXTENSIONS:
@@ -396,7 +403,7 @@ def model_pool(ctx: GenContext) -> list[tuple[str, str, int | None]]:
     model of at most ``max_model_faces`` at full resolution (``faces`` None), and every model
     decimated to each of :data:`DECIMATED_FACES` up to ``max_model_faces`` (used only if the
     decimated mesh is valid, see :func:`_model_mesh`)."""
-    from cases.models import models_dir
+    from .models import models_dir
     folder = Path(ctx.models_dir) if ctx.models_dir else models_dir()
     if not folder.is_dir():
         return []
@@ -408,8 +415,8 @@ def _model_mesh(entry: tuple[str, str, int | None],
                 ctx: GenContext | None = None) -> tuple[np.ndarray, np.ndarray, list[str]]:
     """A pool entry's mesh, normalized; :class:`cases.decimate.DecimationError` if the
     decimated mesh is not valid."""
-    from cases import shapes
-    from cases.models import normalize, read_mesh_file
+    from . import shapes
+    from .models import normalize, read_mesh_file
     name, path, faces = entry
     notes = []
     if faces is None:
@@ -417,7 +424,7 @@ def _model_mesh(entry: tuple[str, str, int | None],
         _check_full_resolution(path, os.stat(path).st_mtime,
                                ctx.self_intersection_test if ctx else None)
     else:
-        from cases.decimate import decimated_model
+        from .decimate import decimated_model
         cache = Path(ctx.scratch) / "decimated" if ctx is not None and ctx.scratch else None
         V, F = decimated_model(path, faces, cache, ctx.self_intersection_test if ctx else None)
         notes.append(f"{name} decimated to {len(F)} faces")
@@ -430,14 +437,14 @@ def _model_mesh(entry: tuple[str, str, int | None],
 @functools.lru_cache(maxsize=32)
 def _check_full_resolution(path: str, mtime: float, self_intersection_test=None) -> None:
     """A full-resolution model must be a valid operand too (cow.obj intersects itself)."""
-    from cases.decimate import check_operand
-    from cases.models import read_mesh_file
+    from .decimate import check_operand
+    from .models import read_mesh_file
     check_operand(*read_mesh_file(path), self_intersection_test)
 
 
 def _draw_model(rng, ctx: GenContext, pool) -> tuple[tuple, np.ndarray, np.ndarray, list[str]]:
     """A random pool entry with a valid mesh: the drawn one, else the next valid one."""
-    from cases.decimate import DecimationError
+    from .decimate import DecimationError
     start = int(rng.integers(len(pool)))
     for k in range(len(pool)):
         entry = pool[(start + k) % len(pool)]
@@ -452,7 +459,7 @@ def _draw_model(rng, ctx: GenContext, pool) -> tuple[tuple, np.ndarray, np.ndarr
 def _model_operand(rng, name: str, ctx: GenContext, pool=None) -> Operand:
     pool = model_pool(ctx) if pool is None else pool
     if not pool:
-        from cases.models import models_dir
+        from .models import models_dir
         raise OperandSkip(f"no closed model in {ctx.models_dir or models_dir()} "
                           f"(set CSGBENCH_MODELS)")
     (fname, _, faces), V, F, notes = _draw_model(rng, ctx, pool)
@@ -464,7 +471,7 @@ def _model_operand(rng, name: str, ctx: GenContext, pool=None) -> Operand:
 
 # ---------------------------------------------------------------- other operand kinds
 def _grid(rng, name: str, general: bool | None = None) -> Operand:
-    from cases.cube_grid import occupancy, voxel_boundary
+    from .cube_grid import occupancy, voxel_boundary
     pattern = str(rng.choice(["checker", "edge", "vertex"]))
     nx, ny = int(rng.choice([2, 3])), int(rng.choice([2, 3]))
     nz = int(rng.choice([2, 3])) if pattern == "vertex" else int(rng.choice([1, 2]))
@@ -475,8 +482,8 @@ def _grid(rng, name: str, general: bool | None = None) -> Operand:
 
 
 def _components(rng, name: str) -> Operand:
-    from cases import shapes
-    from cases.degenerate import disjoint_components
+    from . import shapes
+    from .degenerate import disjoint_components
     n = int(rng.integers(2, 5))
     parts, kinds = [], []
     for i in range(n):
@@ -491,7 +498,7 @@ def _components(rng, name: str) -> Operand:
 
 
 def _shell(rng, name: str) -> Operand:
-    from cases.degenerate import nested_shells
+    from .degenerate import nested_shells
     res = int(rng.choice([6, 8, 10]))
     inner = round(float(rng.uniform(0.45, 0.7)), 6)
     V, F = nested_shells(1.0, inner, 2 * res, res, rng)
@@ -500,7 +507,7 @@ def _shell(rng, name: str) -> Operand:
 
 
 def _opened(rng, name: str) -> Operand:
-    from cases.degenerate import open_combinatorially
+    from .degenerate import open_combinatorially
     op = _placed(rng, name)
     V = _snap(op.V)
     frac = round(float(rng.uniform(0.05, 0.3)), 4)
@@ -513,7 +520,7 @@ def _opened(rng, name: str) -> Operand:
 
 
 def _zero_area(rng, name: str) -> Operand:
-    from cases.degenerate import inject_zero_area
+    from .degenerate import inject_zero_area
     op = _placed(rng, name)
     V = _snap(op.V)
     count = int(rng.integers(4, 21))
@@ -536,7 +543,7 @@ def _flip_some(rng, ops: list[Operand], mode: str, p: float = 0.5) -> list[Opera
 
 
 def _flip(op: Operand, mode: str) -> None:
-    from cases import shapes
+    from . import shapes
     op.flip = mode
     if mode == "mesh":
         op.F = shapes.flip(op.F)
@@ -573,8 +580,8 @@ def _gen_inside_out(rng, ctx):
 @_family("rotated_copy", "a model (or a generated stand-in shape when no model is there) and "
          "two copies of it rotated by 0.2-3 degrees about random axes through its centre")
 def _gen_rotated(rng, ctx):
-    from cases.degenerate import rotated_copy
-    from cases.models import SHAPES, normalize
+    from .degenerate import rotated_copy
+    from .models import SHAPES, normalize
     models = model_pool(ctx)
     shapes_ = [n for n in SHAPES if n != "box"]
     k = int(rng.integers(len(shapes_) + len(models)))
@@ -616,7 +623,7 @@ def _gen_complementary(rng, ctx):
 @_family("inter_mesh_disjoint", "operands whose boundaries do not meet: all apart, nested "
          "(R inside Q inside P) or one inside and one apart", topology="inter_mesh_disjointness")
 def _gen_inter_disjoint(rng, ctx):
-    from cases import shapes
+    from . import shapes
     layout = str(rng.choice(["apart", "nested", "inside_and_apart"]))
     ops = []
     if layout == "apart":
@@ -699,7 +706,7 @@ _COPLANAR_LAYOUTS = ("shared_face", "partial_face", "inside_flush", "overlap_flu
 def _dyadic_box(rng, name: str, lo, hi, layout: str) -> Operand:
     """An axis-aligned box on the 1/8 grid, each side an n by n grid (n = 1, 2 or 3), so
     coincident faces of two boxes are exactly coplanar but usually triangulated differently."""
-    from cases import shapes
+    from . import shapes
     lo, hi = np.asarray(lo, float), np.asarray(hi, float)
     n = int(rng.integers(1, 4))
     V, F = shapes.box_subdivided(lo, hi, n)
@@ -787,34 +794,18 @@ def _gen_cumulative(rng, ctx):
 
 
 def _cumulative(rng, name: str, ctx: GenContext) -> Operand:
-    from harness.isolation import run_isolated
     from harness.tree import Difference, Intersection, Union, format_tree
-    from harness.treeio import load_mesh, save_tree
     ops = {"union": Union, "intersection": Intersection, "difference": Difference}
     op = str(rng.choice(list(ops)))
     A, B = _placed(rng, "A", spread=0.25), _placed(rng, "B", spread=0.25)
     tree = ops[op](Primitive("A", A.V, A.F), Primitive("B", B.V, B.F))
-    scratch = Path(ctx.scratch or tempfile.mkdtemp(prefix="csgbench-cumulative-"))
-    scratch.mkdir(parents=True, exist_ok=True)
-    fd, tf = tempfile.mkstemp(dir=scratch, suffix=".tree.npz")
-    os.close(fd)
-    mf = tf.replace(".tree.npz", ".mesh.npz")
+    if ctx.evaluate is None:
+        raise OperandSkip(f"cumulative operand {name}: no evaluator to compute it with")
     try:
-        save_tree(tf, tree)
-        out = run_isolated("harness.measure:evaluate_job",
-                           {"job": {"tree_file": tf}, "evaluator": ctx.cumulative_evaluator,
-                            "warmup": 0, "save_mesh_path": mf},
-                           timeout_s=ctx.timeout_s, mem_limit_mb=ctx.mem_limit_mb)
-        rec = out.result or {}
-        if out.status != "ok" or rec.get("status") != "ok":
-            why = out.error if out.status != "ok" else f"{rec.get('status')}: {rec.get('error')}"
-            raise OperandSkip(f"cumulative operand {name}: {ctx.cumulative_evaluator} could not "
-                              f"compute {format_tree(tree)}: {why}")
-        V, F, unbounded = load_mesh(mf)
-    finally:
-        for f in (tf, mf):
-            if os.path.exists(f):
-                os.remove(f)
+        V, F, unbounded = ctx.evaluate(tree, ctx.cumulative_evaluator)
+    except RuntimeError as exc:
+        raise OperandSkip(f"cumulative operand {name}: {ctx.cumulative_evaluator} could not "
+                          f"compute {format_tree(tree)}: {exc}") from None
     if len(F) == 0 or unbounded:
         raise OperandSkip(f"cumulative operand {name}: {op} of the two primitives is "
                           f"{'unbounded' if unbounded else 'empty'}")
@@ -867,9 +858,9 @@ def _self_model_operand(rng, name: str, ctx: GenContext) -> Operand:
     """cow or horse, at full resolution (if at most ``max_model_faces``) or decimated to one
     of :data:`DECIMATED_FACES`, checked closed and oriented only (self-intersections are the
     point); its own self-intersections are kept whatever the resolution."""
-    from cases import shapes
-    from cases.decimate import DecimationError, decimated_model
-    from cases.models import normalize, read_mesh_file
+    from . import shapes
+    from .decimate import DecimationError, decimated_model
+    from .models import normalize, read_mesh_file
     pool = [e for e in model_pool(ctx) if e[0] in SELF_INTERSECTING_MODELS]
     if not pool:
         raise OperandSkip(f"none of {', '.join(SELF_INTERSECTING_MODELS)} in the models folder")
@@ -897,7 +888,7 @@ def _self_model_operand(rng, name: str, ctx: GenContext) -> Operand:
 
 
 def _self_intersecting(rng, name: str, ctx: GenContext, kinds=_SELF_KINDS) -> Operand:
-    from cases import self_intersecting as si
+    from . import self_intersecting as si
     kind = str(rng.choice(list(kinds)))
     if kind == "model":
         return _self_model_operand(rng, name, ctx)
@@ -927,7 +918,7 @@ def _self_intersecting(rng, name: str, ctx: GenContext, kinds=_SELF_KINDS) -> Op
 
 def _turned_and_moved(rng, V: np.ndarray, spread: float) -> np.ndarray:
     """``V`` randomly rotated and moved by a Gaussian offset of ``spread``."""
-    from cases import shapes
+    from . import shapes
     return shapes.transform(V, shapes.random_rotation(rng), rng.standard_normal(3) * spread)
 
 
