@@ -1,104 +1,31 @@
-"""Flattening a CSG tree into the postfix program the C++ module ``baselines._cgal`` runs.
+"""The CGAL baselines' access to the C++ module ``baselines._cgal``: the tree as the postfix
+program of :mod:`harness.program` (the module's opcodes equal its ``OP_*``), run by one call.
 
-A program is a list of primitives ``[(V, F), ...]`` (``V`` C-contiguous #V by 3 float64, ``F``
-#F by 3 int64) and a list of ops ``[(opcode, arg), ...]`` run on a stack:
-
-* ``(OP_PUSH, i)`` pushes primitive ``i``;
-* ``(OP_UNION, k)``, ``(OP_INTERSECTION, k)`` replace the ``k`` top entries by their union or
-  intersection; ``(OP_DIFFERENCE, k)`` by the deepest of them minus all the others;
-* ``(OP_COMPLEMENT, 0)`` replaces the top entry by its complement.
-
-A primitive that occurs several times in the tree (the same object, or the same name with an
-equal mesh, as :func:`baselines._tree_ops.unique_primitives` decides for every baseline) is
-stored and converted once and pushed each time. One-operand n-ary nodes
-denote their operand and emit no op. This module does not import the extension at import
-time, so the flattener can be used and tested without it; the opcodes equal the module's
-``OP_*``. :func:`load_module` and :func:`run` are the two evaluators' shared access to it.
+The module takes the program's distinct primitives ``[(V, F), ...]`` (``V`` C-contiguous #V
+by 3 float64, ``F`` #F by 3 int64) and its ops ``[(opcode, arg), ...]``; a primitive used at
+several leaves is converted once and pushed each time (which leaves are one primitive is
+:mod:`harness.program`'s rule, the same for every evaluator). This module does not import the
+extension at import time, so the flattener can be used and tested without it;
+:func:`load_module` and :func:`run` are the evaluators' shared access to it.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
-import numpy as np
-
 from harness.evaluator import EvaluationError, InputRejected
-from harness.tree import Complement, Difference, Intersection, Node, Primitive, Union
-
-from ._tree_ops import unique_primitives
+from harness.program import (OP_COMPLEMENT, OP_DIFFERENCE, OP_INTERSECTION, OP_PUSH, OP_UNION,
+                             Program, compile_program)
+from harness.tree import Complement, Node, Primitive
 
 __all__ = ["OP_PUSH", "OP_UNION", "OP_INTERSECTION", "OP_DIFFERENCE", "OP_COMPLEMENT",
            "Program", "flatten", "has_complement", "name_primitive_in_message", "load_module",
            "run"]
 
-OP_PUSH = 0
-OP_UNION = 1
-OP_INTERSECTION = 2
-OP_DIFFERENCE = 3
-OP_COMPLEMENT = 4
-
-_NARY = {Union: OP_UNION, Intersection: OP_INTERSECTION, Difference: OP_DIFFERENCE}
-
-
-@dataclass
-class Program:
-    """A flattened tree: the primitives (arrays ready for C++), their names, the ops."""
-    prims: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)
-    names: list[str] = field(default_factory=list)
-    ops: list[tuple[int, int]] = field(default_factory=list)
-
-    @property
-    def n_faces(self) -> int:
-        return int(sum(len(F) for _, F in self.prims))
-
-
-def _arrays(index: int, p: Primitive) -> tuple[np.ndarray, np.ndarray]:
-    who = f"primitive {index} {p.name!r}"
-    if p.V is None or p.F is None:
-        raise EvaluationError(f"{who}: no mesh bound to it")
-    V = np.ascontiguousarray(p.V, dtype=np.float64)
-    F = np.asarray(p.F)
-    if V.ndim != 2 or V.shape[1] != 3:
-        raise EvaluationError(f"{who}: vertices must be #V by 3, got shape {V.shape}")
-    if F.ndim != 2 or F.shape[1] != 3:
-        raise EvaluationError(f"{who}: faces must be #F by 3, got shape {F.shape}")
-    if F.dtype.kind not in "iu":
-        raise EvaluationError(f"{who}: faces must be integer indices, got {F.dtype}")
-    return V, np.ascontiguousarray(F, dtype=np.int64)
-
 
 def flatten(tree: Node) -> Program:
-    """The postfix program of ``tree`` (iterative, so deep trees do not hit the recursion limit)."""
-    prog = Program()
-    prims, index = unique_primitives(tree)  # id(leaf) -> index in prims
-    for i, p in enumerate(prims):
-        prog.prims.append(_arrays(i, p))
-        prog.names.append(p.name)
-    # Each stack item: (node, expanded?); a node is emitted after its children.
-    todo: list[tuple[Node, bool]] = [(tree, False)]
-    while todo:
-        node, expanded = todo.pop()
-        if isinstance(node, Primitive):
-            prog.ops.append((OP_PUSH, index[id(node)]))
-        elif isinstance(node, Complement):
-            if expanded:
-                prog.ops.append((OP_COMPLEMENT, 0))
-            else:
-                todo.append((node, True))
-                todo.append((node.child, False))
-        elif type(node) in _NARY:
-            k = len(node.children)
-            if k == 0:
-                raise EvaluationError(f"{type(node).__name__} with no operands")
-            if expanded:
-                if k > 1:
-                    prog.ops.append((_NARY[type(node)], k))
-            else:
-                todo.append((node, True))
-                for c in reversed(node.children):
-                    todo.append((c, False))
-        else:
-            raise EvaluationError(f"not a CSG tree node: {type(node).__name__}")
-    return prog
+    """:func:`harness.program.compile_program`, its refusals as :class:`EvaluationError`."""
+    try:
+        return compile_program(tree)
+    except (ValueError, TypeError) as exc:
+        raise EvaluationError(str(exc)) from exc
 
 
 def has_complement(tree: Node) -> bool:
@@ -161,7 +88,7 @@ def run(fn, prog: Program, who: str, convert_phases: tuple[str, ...]):
     naming the primitive by index and name.
     """
     try:
-        out = fn(prog.prims, prog.ops)
+        out = fn(prog.arrays(), prog.ops)
     except MemoryError:
         raise
     except (ValueError, RuntimeError) as exc:
@@ -173,7 +100,7 @@ def run(fn, prog: Program, who: str, convert_phases: tuple[str, ...]):
         raise (InputRejected if rejected else EvaluationError)(msg) from exc
     phases = {k: float(v) for k, v in out["phases"].items()}
     counters = dict(out["counters"])
-    counters["primitives"] = len(prog.prims)
+    counters["primitives"] = len(prog.primitives)
     counters["convert_s_inside"] = float(sum(phases.get(k, 0.0) for k in convert_phases))
     out["phases"] = phases
     out["counters"] = counters

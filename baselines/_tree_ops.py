@@ -1,6 +1,6 @@
 """Helpers shared by the Python baselines: importing a library as an availability check,
-complement elimination with the evaluator's name in the message, primitive tables, and mesh
-clean-up."""
+complement elimination with the evaluator's name in the message, the pairwise fold, and mesh
+clean-up. Which leaves are one primitive is :mod:`harness.program`'s rule."""
 from __future__ import annotations
 
 import importlib
@@ -15,7 +15,7 @@ from harness.complements import eliminate_complements
 from harness.evaluator import Unavailable, Unsupported
 from harness.tree import Difference, Intersection, Node, Primitive, Union, iter_nodes
 
-__all__ = ["require", "package_version", "bounded_tree", "unique_primitives",
+__all__ = ["require", "package_version", "bounded_tree",
            "remove_unreferenced", "check_bound", "fold_pairwise", "worker_cpus",
            "require_attributes"]
 
@@ -65,28 +65,6 @@ def check_bound(tree: Node, who: str) -> None:
     for n in iter_nodes(tree):
         if isinstance(n, Primitive) and (n.V is None or n.F is None):
             raise ValueError(f"{who}: primitive {n.name!r} has no mesh bound to it")
-
-
-def unique_primitives(tree: Node) -> tuple[list[Primitive], dict[int, int]]:
-    """The distinct primitives of ``tree`` and a map from ``id(leaf)`` to their index.
-
-    Leaves are the same primitive when they are the same object, or have the same name and
-    equal meshes (``bind`` makes one object per leaf even for a repeated name). Sharing
-    matters for the arrangement: a repeated primitive is one surface, not two coincident ones.
-    """
-    prims: list[Primitive] = []
-    index: dict[int, int] = {}
-    for n in iter_nodes(tree):
-        if not isinstance(n, Primitive) or id(n) in index:
-            continue
-        for k, p in enumerate(prims):
-            if p.name == n.name and p == n:
-                index[id(n)] = k
-                break
-        else:
-            index[id(n)] = len(prims)
-            prims.append(n)
-    return prims, index
 
 
 def remove_unreferenced(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

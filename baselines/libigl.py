@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from harness.evaluator import Capabilities, EvaluationError, Evaluator, Result, Unavailable
+from harness.program import count_primitives
 from harness.tree import Node
 
 from ._tree_ops import bounded_tree, check_bound, fold_pairwise, package_version, require
@@ -49,7 +50,9 @@ class Libigl(Evaluator):
         """Rewrite complements away (unbounded trees are Unsupported)."""
         require("igl.copyleft.cgal", _WHO)
         check_bound(tree, _WHO)
-        return _Prepared(bounded_tree(tree, _WHO))
+        tree = bounded_tree(tree, _WHO)
+        # mesh_boolean takes each leaf's arrays as they are: nothing to convert per primitive
+        return _Prepared(tree, {"primitives": count_primitives(tree)})
 
     def compute(self, prepared: _Prepared) -> tuple[np.ndarray, np.ndarray, dict]:
         cg = require("igl.copyleft.cgal", _WHO)
@@ -64,7 +67,7 @@ class Libigl(Evaluator):
                     np.asarray(F, dtype=np.int64).reshape(-1, 3))
 
         (V, F), steps = fold_pairwise(prepared.tree, lambda p: (p.V, p.F), combine)
-        return V, F, {"binary_booleans": steps}
+        return V, F, dict(prepared.counters, binary_booleans=steps)
 
     def finish(self, computed: tuple[np.ndarray, np.ndarray, dict]) -> Result:
         V, F, counters = computed

@@ -28,10 +28,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from harness.evaluator import Capabilities, EvaluationError, Evaluator, Result, Unavailable
+from harness.program import distinct_primitives
 from harness.tree import Complement, Difference, Intersection, Node, Union, fold
 
-from ._tree_ops import check_bound, package_version, remove_unreferenced, require, \
-    unique_primitives
+from ._tree_ops import check_bound, package_version, remove_unreferenced, require
 
 __all__ = ["LibiglNary", "cell_winding_numbers", "tree_membership", "boundary_faces"]
 
@@ -81,7 +81,7 @@ class LibiglNary(Evaluator):
         """Concatenate the distinct primitives into one mesh with a per-face label."""
         require("igl.copyleft.cgal", _WHO)
         check_bound(tree, _WHO)
-        prims, leaf = unique_primitives(tree)
+        prims, leaf = distinct_primitives(tree)
         Vs, Fs, labels, off = [], [], [], 0
         for k, p in enumerate(prims):
             Vs.append(p.V)

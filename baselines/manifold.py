@@ -15,9 +15,10 @@ import numpy as np
 
 from harness.evaluator import (Capabilities, EvaluationError, Evaluator, InputRejected, Result,
                                Unavailable)
+from harness.program import distinct_primitives
 from harness.tree import Difference, Intersection, Node, Union, fold
 
-from ._tree_ops import bounded_tree, check_bound, package_version, require, unique_primitives
+from ._tree_ops import bounded_tree, check_bound, package_version, require
 
 __all__ = ["Manifold3d"]
 
@@ -91,7 +92,7 @@ class Manifold3d(Evaluator):
         m = require("manifold3d", _WHO)
         check_bound(tree, _WHO)
         tree = bounded_tree(tree, _WHO)
-        prims, index = unique_primitives(tree)
+        prims, index = distinct_primitives(tree)
         built = []
         for k, p in enumerate(prims):
             mesh = m.Mesh64(vert_properties=np.ascontiguousarray(p.V, dtype=np.float64),

@@ -21,11 +21,11 @@ from typing import Any
 import numpy as np
 
 from harness.evaluator import Capabilities, EvaluationError, Evaluator, Result
+from harness.program import distinct_primitives
 from harness.tree import Node, Primitive
 
 from ._tree_ops import (bounded_tree, check_bound, fold_pairwise, package_version,
-                        remove_unreferenced, require, require_attributes, unique_primitives,
-                        worker_cpus)
+                        remove_unreferenced, require, require_attributes, worker_cpus)
 
 __all__ = ["Meshlib"]
 
@@ -96,7 +96,7 @@ class Meshlib(Evaluator):
         mn = require(_NUMPY_MODULE, _WHO)
         check_bound(tree, _WHO)
         tree = bounded_tree(tree, _WHO)
-        prims, index = unique_primitives(tree)
+        prims, index = distinct_primitives(tree)
         built = [_build_mesh(mn, p, k) for k, p in enumerate(prims)]
         return _Prepared(tree, {lid: built[k] for lid, k in index.items()},
                          {"primitives": len(prims)})

@@ -6,7 +6,9 @@ digits), and the evaluation is ``openscad -o out.stl in.csg``: OpenSCAD 2021.01 
 converts every polyhedron to a CGAL Nef polyhedron and folds the n-ary nodes pair by pair in
 exact arithmetic. The output comes back as binary STL (float32 vertices; OpenSCAD's text
 exports print 6 significant digits). Complements are rewritten away first (unbounded trees
-are unsupported: OpenSCAD has no complement).
+are unsupported: OpenSCAD has no complement). A primitive used at several leaves
+(:mod:`harness.program`) is written at each; OpenSCAD's geometry cache, keyed by a node's
+text, converts it once.
 """
 from __future__ import annotations
 
@@ -18,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from harness.evaluator import Capabilities, EvaluationError, Evaluator, Result, Unavailable
+from harness.program import count_primitives
 from harness.tree import Difference, Intersection, Node, Primitive, Union
 
 from ._tree_ops import bounded_tree, check_bound
@@ -50,6 +53,7 @@ class _Job:
     folder: Path
     source: Path
     output: Path
+    primitives: int   # distinct primitives of the tree (harness.program)
 
 
 class Openscad(Evaluator):
@@ -74,11 +78,12 @@ class Openscad(Evaluator):
 
     def prepare(self, tree: Node, threads: int | None = None) -> _Job:
         check_bound(tree, _WHO)
-        text = tree_to_csg(bounded_tree(tree, _WHO))
+        tree = bounded_tree(tree, _WHO)
+        text = tree_to_csg(tree)
         folder = Path(tempfile.mkdtemp(prefix="csgbench-openscad-"))
         source = folder / "tree.csg"
         source.write_text(text + "\n", encoding="utf-8")
-        return _Job(folder, source, folder / "out.stl")
+        return _Job(folder, source, folder / "out.stl", count_primitives(tree))
 
     def compute(self, job: _Job) -> _Job:
         from cases.openscad.render import OpenscadError, run_openscad
@@ -101,4 +106,5 @@ class Openscad(Evaluator):
         finally:
             shutil.rmtree(job.folder, ignore_errors=True)
         return Result(V=V, F=F, unbounded=False, threads=1,
+                      counters={"primitives": job.primitives},
                       notes="CGAL Nef inside openscad; output vertices rounded to float32 (STL)")

@@ -22,10 +22,11 @@ import numpy as np
 
 from harness.complements import is_unbounded
 from harness.evaluator import Capabilities, EvaluationError, Evaluator, Result, Unavailable
+from harness.program import distinct_primitives
 from harness.tree import Complement, Difference, Intersection, Node, Primitive, Union
 
 from ._tree_ops import (check_bound, package_version, remove_unreferenced, require,
-                        require_attributes, unique_primitives, worker_cpus)
+                        require_attributes, worker_cpus)
 
 __all__ = ["Trueform", "expression"]
 
@@ -87,7 +88,7 @@ class Trueform(Evaluator):
         """One ``tf.Mesh`` per distinct primitive and the expression of the tree."""
         tf = require("trueform", _WHO)
         check_bound(tree, _WHO)
-        prims, index = unique_primitives(tree)
+        prims, index = distinct_primitives(tree)
         meshes = []
         for k, p in enumerate(prims):
             try:

@@ -4,7 +4,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from harness.tree import Primitive, TreeSyntaxError, map_leaves, parse_tree, primitives
+from harness.tree import TreeSyntaxError, bind, parse_tree, primitives
 
 from .models import read_mesh_file
 from .registry import Case, CaseInstance, register
@@ -25,8 +25,8 @@ class Files(Case):
                    "tree=(a.obj + b.off) - c.stl; leaves are file paths (relative to the "
                    "working directory) read with trimesh (meshio as fallback), vertices with "
                    "identical positions merged, nothing repaired: bad input reaches the "
-                   "harness's validation. A file named twice gives primitives 'x.obj' and "
-                   "'x.obj@2'.")
+                   "harness's validation. A file named twice is the same primitive twice "
+                   "(a - a is empty).")
     params = {"tree": ("", _tree_text, "tree in the text form; leaf names are mesh file paths "
                        "(quote a path with spaces: 'my part.obj')")}
 
@@ -40,16 +40,9 @@ class Files(Case):
             parsed = parse_tree(tree)
         except TreeSyntaxError as exc:
             raise ValueError(f"files: {exc}") from exc
+        # a file named twice is read once and is the same primitive twice (harness.program)
         meshes: dict = {}
-        seen: dict[str, int] = {}
-
-        def leaf(p: Primitive) -> Primitive:
-            if p.name not in meshes:   # a file named twice is read once
+        for p in primitives(parsed):
+            if p.name not in meshes:
                 meshes[p.name] = read_mesh_file(p.name)
-            V, F = meshes[p.name]
-            seen[p.name] = seen.get(p.name, 0) + 1
-            # primitive names are unique in a tree: a repeated file's later uses get "@2", ...
-            name = p.name if seen[p.name] == 1 else f"{p.name}@{seen[p.name]}"
-            return Primitive(name, V.copy(), F.copy())
-
-        return CaseInstance(self.name, {}, map_leaves(parsed, leaf), self.description)
+        return CaseInstance(self.name, {}, bind(parsed, meshes), self.description)

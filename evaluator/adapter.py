@@ -1,17 +1,9 @@
 """The harness adapter of ``ncsg`` (our evaluator): flattens the tree, calls the C++ core.
 
-The whole tree is evaluated in one call: the primitives (each a distinct mesh; a mesh used at
-several leaves is passed once) and the tree as a postfix program of ``(op, arg)`` pairs:
-
-====  ============================================
-op    meaning
-====  ============================================
-0     push primitive ``arg``
-1     union of the ``arg`` operands on the stack
-2     intersection of ``arg`` operands
-3     difference of ``arg`` operands (first minus the rest)
-4     complement of the top operand
-====  ============================================
+The whole tree is evaluated in one call: the distinct primitives and the tree as the postfix
+program of :mod:`harness.program` (its opcodes are the C++ core's; which leaves are one
+primitive is that module's rule, the same for every evaluator). Two distinct primitives with
+the same surface reach ncsg as two, and its exact equivalent-operand detection resolves them.
 """
 from __future__ import annotations
 
@@ -21,13 +13,13 @@ import numpy as np
 
 from harness.evaluator import (Capabilities, EvaluationError, Evaluator, InputRejected, Result,
                                Unavailable)
-from harness.tree import Complement, Difference, Intersection, Node, Primitive, Union
+from harness.program import (OP_COMPLEMENT, OP_DIFFERENCE, OP_INTERSECTION, OP_PUSH, OP_UNION,
+                             compile_program)
+from harness.tree import Node
 
 __all__ = ["Ncsg", "NcsgStrict", "flatten", "self_intersection_defect", "OP_PUSH", "OP_UNION",
            "OP_INTERSECTION", "OP_DIFFERENCE",
            "OP_COMPLEMENT"]
-
-OP_PUSH, OP_UNION, OP_INTERSECTION, OP_DIFFERENCE, OP_COMPLEMENT = 0, 1, 2, 3, 4
 
 
 @dataclass
@@ -41,64 +33,11 @@ class Flat:
 
 
 def flatten(tree: Node) -> Flat:
-    """Postfix program and distinct primitives of ``tree``.
-
-    Leaves with identical meshes (the same object, or equal vertex and face arrays) become
-    one primitive, so ``A - A`` is the empty set rather than a coplanar degeneracy.
-    """
-    flat = Flat()
-    ops: list[tuple[int, int]] = []
-    by_id: dict[int, int] = {}
-    by_content: dict[tuple, list[int]] = {}
-
-    def prim_index(p: Primitive) -> int:
-        if id(p) in by_id:
-            return by_id[id(p)]
-        if p.V is None or p.F is None:
-            raise ValueError(f"primitive {p.name!r} has no mesh (bind the tree to meshes first)")
-        V = np.ascontiguousarray(p.V, dtype=np.float64)
-        F = np.ascontiguousarray(p.F, dtype=np.int64)
-        if V.ndim != 2 or V.shape[1] != 3:
-            raise ValueError(f"primitive {len(flat.V)} {p.name!r}: vertices must be #V by 3, "
-                             f"got shape {V.shape}")
-        if F.ndim != 2 or F.shape[1] != 3:
-            raise ValueError(f"primitive {len(flat.V)} {p.name!r}: faces must be #F by 3, "
-                             f"got shape {F.shape}")
-        key = (V.shape, F.shape, hash(V.tobytes()), hash(F.tobytes()))
-        for j in by_content.get(key, []):
-            if np.array_equal(flat.V[j], V) and np.array_equal(flat.F[j], F):
-                by_id[id(p)] = j
-                return j
-        j = len(flat.V)
-        flat.V.append(V)
-        flat.F.append(F)
-        flat.names.append(p.name)
-        by_content.setdefault(key, []).append(j)
-        by_id[id(p)] = j
-        return j
-
-    def walk(n: Node) -> None:
-        if isinstance(n, Primitive):
-            ops.append((OP_PUSH, prim_index(n)))
-        elif isinstance(n, Complement):
-            walk(n.child)
-            ops.append((OP_COMPLEMENT, 0))
-        else:
-            for c in n.children:
-                walk(c)
-            if isinstance(n, Union):
-                code = OP_UNION
-            elif isinstance(n, Intersection):
-                code = OP_INTERSECTION
-            elif isinstance(n, Difference):
-                code = OP_DIFFERENCE
-            else:
-                raise TypeError(f"unknown tree node {type(n).__name__}")
-            ops.append((code, len(n.children)))
-
-    walk(tree)
-    flat.ops = np.array(ops, dtype=np.int64).reshape(-1, 2)
-    return flat
+    """The distinct primitives and postfix program of ``tree``
+    (:func:`harness.program.compile_program`), as arrays for the C++ core."""
+    prog = compile_program(tree)
+    arrays = prog.arrays()
+    return Flat([V for V, _ in arrays], [F for _, F in arrays], prog.names, prog.ops_array())
 
 
 def _module():

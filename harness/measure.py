@@ -18,6 +18,7 @@ from .evaluator import (Capabilities, EvaluationError, InputRejected, Result, Un
 from .input_checks import Defect, InputFileError, check_tree
 from .mesh import bbox_diagonal, inspect_mesh, signed_volume
 from .memory import peak_rss_mb, reset_peak_rss, rss_mb
+from .program import count_primitives
 from .registry import get_evaluator
 from .tree import Complement, format_tree, iter_nodes, primitives
 from .treeio import load_mesh, load_tree, save_mesh
@@ -26,7 +27,8 @@ from .worker import report_progress
 __all__ = ["evaluate_job", "load_job_tree", "output_checks"]
 
 # The case's sizes, in every record of the run whatever its outcome.
-_CASE_SIZES = ("params", "n_primitives", "faces_total", "faces_min", "faces_max", "tree", "tris_in")
+_CASE_SIZES = ("params", "n_primitives", "primitives", "faces_total", "faces_min", "faces_max",
+               "tree", "tris_in")
 
 
 def load_job_tree(job: dict):
@@ -130,6 +132,7 @@ def evaluate_job(job: dict, evaluator: str, threads: int | None = None, warmup: 
         raise
     rec.update(info)
     rec["tree"] = format_tree(tree)
+    rec["primitives"] = count_primitives(tree)  # what every evaluator is given (one rule)
     rec["tris_in"] = info["faces_total"]
     # the parent keeps these even if the evaluation is then killed (tle, mle)
     report_progress(case_info={k: rec.get(k) for k in _CASE_SIZES})

@@ -67,6 +67,9 @@ RUN_FIELDS = {
     "inputs_sha256": "content hash of every input file of the case (part of the resume key)",
     "retry_of": "run_id of the crashed run this record retries (--retry-failed), else None",
     "n_primitives": "number of primitives (leaves) in the tree",
+    "primitives": "number of distinct primitives the evaluator was given (harness.program: "
+                  "leaves holding the same mesh object are one primitive; the same for every "
+                  "evaluator of a case)",
     "faces_total": "input faces, all primitives", "faces_min": "smallest primitive",
     "faces_max": "largest primitive",
     "tris_in": "input triangles (= faces_total)",

@@ -52,10 +52,13 @@ class Primitive:
     F: np.ndarray | None = None
 
     def __post_init__(self) -> None:
+        # An array already in the right form is kept as the same object: the object is what
+        # says two leaves are one primitive (harness.program), so converting must not copy
+        # or re-view it needlessly.
         if self.V is not None:
-            self.V = np.ascontiguousarray(self.V, dtype=np.float64).reshape(-1, 3)
+            self.V = _as_rows(self.V, np.float64)
         if self.F is not None:
-            self.F = np.ascontiguousarray(self.F, dtype=np.int64).reshape(-1, 3)
+            self.F = _as_rows(self.F, np.int64)
 
     def __eq__(self, other: object) -> bool:  # structural: same name, same mesh
         if not isinstance(other, Primitive) or other.name != self.name:
@@ -72,6 +75,12 @@ class Primitive:
     @property
     def n_faces(self) -> int:
         return 0 if self.F is None else int(len(self.F))
+
+
+def _as_rows(a, dtype) -> np.ndarray:
+    """``a`` as a C-contiguous (n, 3) array of ``dtype``: ``a`` itself when it already is one."""
+    a = np.ascontiguousarray(a, dtype=dtype)
+    return a if a.ndim == 2 and a.shape[1] == 3 else a.reshape(-1, 3)
 
 
 @dataclass(eq=True)
@@ -147,12 +156,18 @@ def map_leaves(tree: Node, fn: Callable[[Primitive], Node]) -> Node:
 
 
 def bind(tree: Node, meshes: Mapping[str, tuple[np.ndarray, np.ndarray]]) -> Node:
-    """Attach meshes to the leaves of a parsed tree by name (``meshes[name] = (V, F)``)."""
+    """Attach meshes to the leaves of a parsed tree by name (``meshes[name] = (V, F)``).
+
+    The leaves of one name become one :class:`Primitive` object: a name used twice is the
+    same primitive twice (:mod:`harness.program`)."""
+    bound: dict[str, Primitive] = {}
+
     def leaf(p: Primitive) -> Primitive:
-        if p.name not in meshes:
-            raise KeyError(f"tree names primitive {p.name!r} but no mesh is given for it")
-        V, F = meshes[p.name]
-        return Primitive(p.name, V, F)
+        if p.name not in bound:
+            if p.name not in meshes:
+                raise KeyError(f"tree names primitive {p.name!r} but no mesh is given for it")
+            bound[p.name] = Primitive(p.name, *meshes[p.name])
+        return bound[p.name]
     return map_leaves(tree, leaf)
 
 

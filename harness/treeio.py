@@ -9,35 +9,39 @@ import os
 
 import numpy as np
 
+from .program import distinct_primitives
 from .tree import Node, bind, format_tree, parse_tree, primitives
 
 __all__ = ["save_tree", "load_tree", "save_mesh", "load_mesh"]
 
 
 def save_tree(path: str | os.PathLike, tree: Node) -> None:
-    """Write the text form and one ``V_i``/``F_i`` pair per distinct primitive name.
+    """Write the text form, one ``V_k``/``F_k`` pair per distinct primitive
+    (:mod:`harness.program`) and, per name of the text form, its primitive's ``k``.
 
-    Two leaves with one name must carry the same mesh (the text form names them alike).
+    The text form names leaves, so two distinct primitives must not share a name; several
+    names of one primitive (one mesh object) are kept as one.
     """
-    names: list[str] = []
-    arrays: dict[str, np.ndarray] = {}
+    prims, index = distinct_primitives(tree)
+    prim_of: dict[str, int] = {}
     for p in primitives(tree):
-        if p.name in names:
-            k = names.index(p.name)
-            if not (np.array_equal(arrays[f"V_{k}"], p.V) and np.array_equal(arrays[f"F_{k}"], p.F)):
-                raise ValueError(f"two different meshes are both named {p.name!r}")
-            continue
-        k = len(names)
-        names.append(p.name)
+        k = prim_of.setdefault(p.name, index[id(p)])
+        if k != index[id(p)]:
+            raise ValueError(f"two distinct primitives are both named {p.name!r}")
+    arrays: dict[str, np.ndarray] = {}
+    for k, p in enumerate(prims):
         arrays[f"V_{k}"], arrays[f"F_{k}"] = p.V, p.F
-    np.savez(path, tree=np.array(format_tree(tree)), names=np.array("\n".join(names)), **arrays)
+    np.savez(path, tree=np.array(format_tree(tree)), names=np.array("\n".join(prim_of)),
+             prim_of=np.array(list(prim_of.values()), dtype=np.int64), **arrays)
 
 
 def load_tree(path: str | os.PathLike) -> Node:
     with np.load(path) as z:
         names = str(z["names"]).split("\n")
-        meshes = {n: (z[f"V_{k}"], z[f"F_{k}"]) for k, n in enumerate(names)}
-        return bind(parse_tree(str(z["tree"])), meshes)
+        # files written before prim_of held one primitive per name
+        prim_of = z["prim_of"].tolist() if "prim_of" in z else list(range(len(names)))
+        meshes = {k: (z[f"V_{k}"], z[f"F_{k}"]) for k in set(prim_of)}  # each read once
+        return bind(parse_tree(str(z["tree"])), {n: meshes[k] for n, k in zip(names, prim_of)})
 
 
 def save_mesh(path: str | os.PathLike, V: np.ndarray, F: np.ndarray, unbounded: bool = False) -> None:

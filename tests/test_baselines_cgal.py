@@ -119,7 +119,7 @@ def test_flatten_postfix_and_shared_primitives(boxes):
     assert p.ops == [(prog.OP_PUSH, 0), (prog.OP_PUSH, 1), (prog.OP_UNION, 2),
                      (prog.OP_PUSH, 2), (prog.OP_PUSH, 3), (prog.OP_INTERSECTION, 2),
                      (prog.OP_PUSH, 0), (prog.OP_COMPLEMENT, 0), (prog.OP_DIFFERENCE, 3)]
-    V, F = p.prims[0]
+    V, F = p.arrays()[0]
     assert V.dtype == np.float64 and F.dtype == np.int64
     assert V.flags.c_contiguous and F.flags.c_contiguous
 
@@ -127,7 +127,7 @@ def test_flatten_postfix_and_shared_primitives(boxes):
 def test_flatten_one_operand_node_and_bound_names(boxes):
     p = prog.flatten(Union(boxes["A"]))
     assert p.ops == [(prog.OP_PUSH, 0)]
-    # bind() makes one object per leaf; equal name and mesh still share one primitive
+    # bind() gives a name one object: a name used twice is one primitive
     t = bind(parse_tree("A + A"), {"A": box_mesh(*A_BOX)})
     assert prog.flatten(t).ops == [(prog.OP_PUSH, 0), (prog.OP_PUSH, 0), (prog.OP_UNION, 2)]
 
@@ -341,7 +341,7 @@ def test_corefine_complements_rewritten_or_unsupported(boxes):
 def test_corefine_module_refuses_complement_opcode(boxes):
     p = prog.flatten(Complement(boxes["A"]))
     with pytest.raises(ValueError, match="does not support complements"):
-        _cgal.corefine_evaluate(p.prims, p.ops)
+        _cgal.corefine_evaluate(p.arrays(), p.ops)
 
 
 # ----------------------------------------------------------------------------- bad input

@@ -15,6 +15,7 @@ from cases.models import load_model, models_dir, normalize, oriented_model
 from cases.degenerate import (disjoint_components, inject_zero_area, nested_shells,
                               open_combinatorially, rotated_copy)
 from cases.cube_grid import occupancy, voxel_boundary
+from harness.exact_match import same_triangles
 from harness.mesh import inspect_mesh
 from harness.tree import (Complement, Difference, Intersection, Primitive, Union, parse_tree,
                           primitives, structure)
@@ -256,7 +257,8 @@ def test_model_loaded_from_setting(tmp_path, monkeypatch):
     inst = build_case("equivalent:model=thing")
     p, q = primitives(inst.tree)
     assert (p.name, q.name) == ("P", "P_copy") and p.V is not q.V
-    assert np.array_equal(p.V, V) and np.array_equal(p.F, F) and p == Primitive("P", q.V, q.F)
+    assert np.array_equal(p.V, V) and np.array_equal(p.F, F)
+    assert same_triangles(p.V, p.F, q.V, q.F)[0]   # P's triangles, in another order
     # copies: changing a returned array does not change the cache
     W, _ = load_model("thing.obj")
     W[:] = 0
@@ -381,7 +383,7 @@ def test_files_does_not_repair(tmp_path, monkeypatch):
     assert inspect_mesh(a.V, a.F).volume < 0
     assert inspect_mesh(b.V, b.F).boundary_edges == 3
     assert isinstance(inst.tree.children[2], Complement)
-    assert (b.name, c.name) == ("open.obj", "open.obj@2")  # names stay unique
+    assert c is b  # a file named twice is the same primitive twice (harness.program)
 
 
 def test_files_errors(tmp_path, monkeypatch):
