@@ -5,6 +5,7 @@ from harness.tree import Intersection, Primitive, Union
 
 from .converters import choice
 from .models import SHAPES, operand_mesh
+from .shapes import reordered
 from .registry import Case, CaseInstance, register
 
 
@@ -13,8 +14,11 @@ class Equivalent(Case):
     name = "equivalent"
     has_exact_result = True   # P itself: runs are checked triangle for triangle
     description = ("Barki 2015 Table 2: P ∩ P or P ∪ P with two separate primitives P and "
-                   "P_copy holding identical meshes; the result is P itself. model is a file "
-                   f"of the models folder or a generated shape ({', '.join(SHAPES)}).")
+                   "P_copy, an equivalent operand: P's triangles in another order (vertices "
+                   "and faces shuffled, corners rotated), so every evaluator gets two "
+                   "primitives and must find the coincidence itself; the result is P itself. "
+                   "model is a file of the models folder or a generated shape "
+                   f"({', '.join(SHAPES)}).")
     params = {
         "model": ("spot", str, f"model name (file or stem) or shape: {', '.join(SHAPES)}"),
         "op": ("intersection", choice("intersection", "union"), "intersection or union"),
@@ -29,7 +33,7 @@ class Equivalent(Case):
             from .subdivide import subdivide_midpoint
             V, F = subdivide_midpoint(V, F, subdiv)
         p = Primitive("P", V, F)
-        q = Primitive("P_copy", V.copy(), F.copy())
+        q = Primitive("P_copy", *reordered(V, F))
         tree = Intersection(p, q) if op == "intersection" else Union(p, q)
         return CaseInstance(self.name, {}, tree, self.description, warnings,
                             exact_result=(V, F))

@@ -311,3 +311,23 @@ def concatenate(meshes) -> tuple[np.ndarray, np.ndarray]:
 def flip(F: np.ndarray) -> np.ndarray:
     """Faces with reversed orientation (inside-out)."""
     return np.ascontiguousarray(np.asarray(F, dtype=np.int64)[:, ::-1])
+
+
+def reordered(V: np.ndarray, F: np.ndarray, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """The same oriented triangles as another mesh: vertices and faces in a seeded random
+    order, each face's corners rotated by a random 0-2 steps (orientation kept).
+
+    An *equivalent operand* of ``(V, F)``: the same surface point for point and triangle for
+    triangle, but a distinct mesh, so an evaluator must find the coincidence itself (rather
+    than being handed one primitive twice, see :mod:`harness.program`).
+    """
+    V = np.asarray(V, dtype=np.float64).reshape(-1, 3)
+    F = np.asarray(F, dtype=np.int64).reshape(-1, 3)
+    rng = np.random.default_rng(seed)
+    order = rng.permutation(len(V))           # new vertex i is old vertex order[i]
+    new_index = np.empty_like(order)
+    new_index[order] = np.arange(len(V))
+    F2 = new_index[F][rng.permutation(len(F))]
+    shift = rng.integers(0, 3, len(F2))
+    F2 = np.take_along_axis(F2, (np.arange(3) + shift[:, None]) % 3, axis=1)
+    return _out(V[order], F2)

@@ -81,8 +81,9 @@ SUITES = {
                     for m in ("spot", "homer", "fandisk", "cheburashka", "horse", "cow",
                               "stanford-bunny")),
         repeat=3, timeout_s=600.0, mem_limit_mb=16000.0, repeat_budget_s=120.0,
-        description="Barki Table 2: P ∩ P for every real model (P and an identical copy as two "
-                    "primitives); each output checked against P triangle for triangle"),
+        description="Barki Table 2: P ∩ P for every real model (P and its triangles in another "
+                    "order: two primitives for every evaluator); each output checked against "
+                    "P triangle for triangle"),
     "quickcsg": Suite(
         cases=QUICKCSG_CASES, repeat=3, timeout_s=600.0, mem_limit_mb=16000.0,
         repeat_budget_s=120.0,

@@ -16,6 +16,7 @@ import pandas as pd
 import pytest
 
 from harness.cli import main as cli_main
+from harness.exact_match import same_triangles
 from harness.identities.laws import CONSTANTS, E3, EMPTY, LAWS, select_laws
 from harness.identities.operands import FAMILIES, NAMES, generate, nonmanifold_vertex_count
 from harness.identities.summary import pass_rate_matrix, topology_table, verdict_counts
@@ -123,8 +124,9 @@ def test_families_have_their_topology():
     for s in reps["inside_out"]:
         assert any(op.flip == "mesh" and inspect_mesh(op.V, op.F).volume < 0
                    for op in s.operands.values())
-    for s in reps["equivalent"]:
-        assert np.array_equal(s.operands["P"].V, s.operands["Q"].V)
+    for s in reps["equivalent"] + reps["complementary"]:   # P's triangles in another order
+        P, Q = s.operands["P"], s.operands["Q"]
+        assert same_triangles(P.V, P.F, Q.V, Q.F)[0] and not np.array_equal(P.F, Q.F)
     for s in reps["complementary"]:
         assert s.operands["Q"].flip == "node"
     for s in reps["intra_mesh_disjoint"]:

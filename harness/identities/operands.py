@@ -18,8 +18,8 @@ inside_out             -- (extra row)               the same flips as inside-out
                                                     for evaluators with ``unbounded_input``)
 rotated_copy           --                           a model (or shape) with two slightly
                                                     rotated copies of itself
-equivalent             equivalence                  ``Q`` an exact copy of ``P``
-complementary          complementarity              ``Q`` the complement of a copy of ``P``
+equivalent             equivalence                  ``Q`` ``P``'s triangles in another order
+complementary          complementarity              ``Q`` the complement of such a ``Q``
 inter_mesh_disjoint    inter_mesh_disjointness      operands whose boundaries do not meet:
                                                     disjoint or nested
 intra_mesh_disjoint    intra_mesh_disjointness      operands made of disjoint components or
@@ -602,21 +602,30 @@ def _gen_rotated(rng, ctx):
     return out
 
 
-@_family("equivalent", "Q an exact copy of P (equivalent operands); R a primitive",
+def _equivalent_operand(rng, P: Operand, R: Operand, flip: str | None) -> list[Operand]:
+    """P, Q = P's triangles in another order (a distinct mesh with P's surface, so that an
+    evaluator is given two primitives and must find them equivalent), R. The reordering's
+    seed is drawn after R, so P and R are what they were when Q was a plain copy."""
+    seed = int(rng.integers(2**31))
+    from cases.shapes import reordered
+    V, F = reordered(P.V, P.F, seed)
+    Q = Operand("Q", V, F, P.kind, dict(P.params, copy_of="P", reordered_seed=seed),
+                P.transform, flip=flip)
+    return [P, Q, R]
+
+
+@_family("equivalent", "Q P's triangles in another order (equivalent operands); R a primitive",
          topology="equivalence")
 def _gen_equivalent(rng, ctx):
     P = _placed(rng, "P")
-    Q = Operand("Q", P.V.copy(), P.F.copy(), P.kind, dict(P.params, copy_of="P"), P.transform)
-    return [P, Q, _placed(rng, "R")]
+    return _equivalent_operand(rng, P, _placed(rng, "R"), None)
 
 
-@_family("complementary", "Q the complement of an exact copy of P (complementary operands); "
-         "R a primitive", topology="complementarity")
+@_family("complementary", "Q the complement of P's triangles in another order "
+         "(complementary operands); R a primitive", topology="complementarity")
 def _gen_complementary(rng, ctx):
     P = _placed(rng, "P")
-    Q = Operand("Q", P.V.copy(), P.F.copy(), P.kind, dict(P.params, copy_of="P"), P.transform,
-                flip="node")
-    return [P, Q, _placed(rng, "R")]
+    return _equivalent_operand(rng, P, _placed(rng, "R"), "node")
 
 
 @_family("inter_mesh_disjoint", "operands whose boundaries do not meet: all apart, nested "
