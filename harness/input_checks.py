@@ -21,7 +21,7 @@ import numpy as np
 
 from .evaluator import Capabilities
 from .mesh import inspect_mesh
-from .tree import primitives
+from .program import distinct_primitives
 
 __all__ = ["CHECKS", "Defect", "InputFileError", "COORD_ABS_MAX", "EXTENT_MIN", "check_primitive", "check_tree"]
 
@@ -151,7 +151,7 @@ def check_primitive(index: int, name: str, V, F, caps: Capabilities) -> Defect |
 def check_tree(tree, caps: Capabilities,
                exact_test: Callable[[str, np.ndarray, np.ndarray], str | None] | None = None
                ) -> tuple[Defect | None, list[str]]:
-    """The first defect among the tree's primitives (each distinct name checked once) and the
+    """The first defect among the tree's distinct primitives (:mod:`harness.program`) and the
     checks that could not run.
 
     ``exact_test(name, V, F)`` is the exact self-intersection test (ncsg's, passed in by the
@@ -163,11 +163,7 @@ def check_tree(tree, caps: Capabilities,
         exact_test = None
     elif exact_test is None:
         skipped.append("self_intersection")
-    seen: set[str] = set()
-    for i, p in enumerate(primitives(tree)):
-        if p.name in seen:
-            continue
-        seen.add(p.name)
+    for i, p in enumerate(distinct_primitives(tree)[0]):   # numbered as the evaluators do
         d = check_primitive(i, p.name, p.V, p.F, caps)
         if d is None and exact_test is not None:
             what = exact_test(p.name, p.V, p.F)
