@@ -371,7 +371,11 @@ def run_sweep(case_specs: list[str], evaluators: list[str], settings: RunSetting
     evaluators = select_evaluators(evaluators)
     specs = [canonical_case_spec(c) for c in case_specs]
     tasks_of = BenchTasks(settings, {c: inputs_sha256(c) for c in specs})
-    order = {name: i for i, name in enumerate(list(REFERENCE_ORDER) + evaluators)}
+    # the exact baselines first: a case's reference waits only for their runs that have started
+    # (BenchTasks.reference), so one of them offers its mesh before another run needs it
+    order: dict[str, int] = {}
+    for i, name in enumerate(list(REFERENCE_ORDER) + evaluators):
+        order.setdefault(name, i)
     tasks = [Task(c, e, r) for c in specs for e in sorted(evaluators, key=order.__getitem__)
              for r in range(settings.repeat)]
     options = SweepOptions(out=Path(settings.out), jobs=settings.jobs,
