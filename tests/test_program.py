@@ -133,9 +133,9 @@ def test_the_record_carries_the_primitives():
     from harness.measure import evaluate_job
     rec = evaluate_job({"case": "equivalent:model=sphere,op=intersection"}, "ncsg", warmup=0)
     assert rec["status"] == "ok", rec.get("error")
-    assert rec["n_primitives"] == 2 and rec["primitives"] == 2
-    assert rec["counters"]["primitives"] == 2
-    assert rec["counters"]["equivalent_operands"] == 1   # ncsg's equivalent path ran
+    assert rec["n_primitives"] == 2 and rec["primitives"] == 2   # ncsg was given two
+    # ncsg's equivalent path ran and merged them (its counter counts after that merge)
+    assert rec["counters"]["equivalent_operands"] == 1 and rec["counters"]["primitives"] == 1
 
 
 # ---------------------------------------------------------------- cases
@@ -170,7 +170,9 @@ def test_identity_families_give_q_as_a_distinct_mesh(family, tmp_path):
 
 @pytest.mark.parametrize("family,law,counter", [
     ("equivalent", "commutative_union", "equivalent_operands"),
-    ("complementary", "commutative_intersection", "complementary_operands")])
+    # Q = ~P': ncsg finds P' equivalent to P (complementary_operands counts an inside-out P')
+    ("complementary", "commutative_intersection", "equivalent_operands"),
+    ("complementary", "commutative_union", "equivalent_operands")])
 def test_identity_families_reach_ncsgs_equivalent_path(family, law, counter, tmp_path):
     from harness.identities.laws import LAWS
     from harness.identities.operands import GenContext, generate
