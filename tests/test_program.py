@@ -158,7 +158,7 @@ def test_reordered_keeps_the_triangles_and_changes_the_order():
 
 @pytest.mark.parametrize("family", ["equivalent", "complementary"])
 def test_identity_families_give_q_as_a_distinct_mesh(family, tmp_path):
-    from harness.identities.operands import GenContext, generate
+    from cases.operands import GenContext, generate
     opset = generate(family, 1, GenContext(scratch=str(tmp_path)))
     P, Q = opset.operands["P"], opset.operands["Q"]
     assert not np.array_equal(P.F, Q.F)
@@ -175,7 +175,7 @@ def test_identity_families_give_q_as_a_distinct_mesh(family, tmp_path):
     ("complementary", "commutative_union", "equivalent_operands")])
 def test_identity_families_reach_ncsgs_equivalent_path(family, law, counter, tmp_path):
     from harness.identities.laws import LAWS
-    from harness.identities.operands import GenContext, generate
+    from cases.operands import GenContext, generate
     opset = generate(family, 1, GenContext(scratch=str(tmp_path)))
     nodes = opset.nodes()
     side = LAWS[law].side("lhs", nodes)
