@@ -82,7 +82,8 @@ def _settings(args, suite=None):
                          else (suite.repeat_budget_s if suite else None)),
         jobs=args.jobs, threads=args.threads, cpus=_cpus(args.cpus), warmup=args.warmup,
         resume=args.resume, retry_failed=args.retry_failed, keep_meshes=args.keep_meshes,
-        reference=not args.no_reference, reference_timeout_s=args.reference_timeout,
+        reference=not args.no_reference and (suite.reference if suite else True),
+        reference_timeout_s=args.reference_timeout,
         executor=args.executor, scheduler=args.scheduler)
 
 

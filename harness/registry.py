@@ -32,6 +32,7 @@ EVALUATORS: dict[str, str] = {
 # field): accepted by name, but not columns of their own and not part of "all".
 VARIANTS: dict[str, str] = {
     "ncsg-strict": "evaluator.adapter:NcsgStrict",  # refuses self-intersecting primitives
+    "ncsg-1t": "evaluator.single_thread:NcsgOneThread",  # threads=1 whatever --threads says
 }
 
 

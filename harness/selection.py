@@ -27,15 +27,16 @@ def split_names(spec: str | Iterable[str]) -> list[str]:
 
 def select_evaluators(spec: str | Iterable[str] | None, what: str = "evaluator") -> list[str]:
     """The evaluator names of ``spec`` (``None`` or ``"all"``: every registered one), in order,
-    without repeats. A name is a registry name or a ``module:Class`` path (tests plug in
+    without repeats. A name is a registry name, a variant's (``ncsg-1t``; never in "all") or
+    a ``module:Class`` path (tests plug in
     evaluators so). Raises :class:`UsageError` for an unknown name or an empty selection."""
-    from .registry import evaluator_names
+    from .registry import VARIANTS, evaluator_names
     known = evaluator_names()
     out: list[str] = []
     for part in split_names(["all"] if spec is None else spec):
         if part == "all":
             names = known
-        elif part in known or (":" in part and all(part.partition(":")[::2])):
+        elif part in known or part in VARIANTS or (":" in part and all(part.partition(":")[::2])):
             names = [part]
         else:
             raise UsageError(f"unknown {what} {part!r}; known: {', '.join(known)} (or 'all')")

@@ -1,12 +1,13 @@
-"""The benchmark suites `make bench` runs: the default (minutes on a 2-core laptop) and the
-papers' scale (`make bench FULL=1`)."""
+"""The benchmark suites `make bench` runs: the default (minutes on a 2-core laptop), the
+papers' scale (`make bench FULL=1`), and the performance suite of issue #16 (`make perf`)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 from .corpora import THINGICSG_PREFIX, thingicsg_dir
 
-__all__ = ["Suite", "SUITES", "QUICKCSG_CASES", "thingicsg_programs"]
+__all__ = ["Suite", "SUITES", "QUICKCSG_CASES", "thingicsg_programs", "PERF_RING_CASES",
+           "PERF_EVALUATORS"]
 
 # The QuickCSG paper's benchmark scenes as the thingiCSG collection holds them.
 QUICKCSG_CASES = tuple(f"csg:file={THINGICSG_PREFIX}QuickCSG/{p}" for p in (
@@ -16,6 +17,22 @@ QUICKCSG_CASES = tuple(f"csg:file={THINGICSG_PREFIX}QuickCSG/{p}" for p in (
 SPROCKET = QUICKCSG_CASES[1]
 # One small OpenSCAD program for the default suite: 3 primitives, coplanar faces.
 SMALL_SCAD = f"scad:file={THINGICSG_PREFIX}Basic/three_cubes.scad"
+# Coplanar CAD programs of thingiCSG for the perf suite: boxes on a shared base plane
+# (20x20), gears cut from discs with faces in their caps (nasty_gear_2), OpenSCAD's CSG
+# demo and example002 (boxes and cylinders sharing planes).
+PERF_SCAD = tuple(f"scad:file={THINGICSG_PREFIX}{p}" for p in (
+    "Basic/20x20.scad", "Basic/nasty_gear_2.scad", "OpenSCAD/CSG.scad",
+    "OpenSCAD/example002.scad"))
+# Ring n=100..800, step 100: the points of the perf suite's fitted slope.
+PERF_RING_CASES = tuple(f"ring_spheres:n={n}" for n in range(100, 801, 100))
+# ncsg on all CPUs, ncsg on one thread (the 1-vs-2-thread figures), and the target.
+PERF_EVALUATORS = ("ncsg", "ncsg-1t", "manifold3d")
+# The scenes of the default suite as issue #16 measured them (the default suite is lighter
+# since): kept here so that the perf targets stay about the same scenes.
+ISSUE16_DEFAULT_CASES = (
+    "ring_spheres:n=25", "ring_spheres:n=50", "bigcylinder:n=28", "cube_sphere_sphere",
+    "pair:a=cheburashka,b=fandisk,op=union", "equivalent:model=spot,op=intersection",
+    SMALL_SCAD)
 
 
 def thingicsg_programs() -> tuple[str, ...]:
@@ -40,6 +57,8 @@ class Suite:
     repeat_budget_s: float | None = None  # see RunSettings.repeat_budget_s
     #: the evaluators run when none is named on the command line (None: all of them)
     evaluators: tuple[str, ...] | None = None
+    #: compare each ok run with an exact reference (``--no-reference`` turns it off anyway)
+    reference: bool = True
 
 
 SUITES = {
@@ -92,4 +111,21 @@ SUITES = {
         cases=thingicsg_programs(), repeat=1, timeout_s=120.0, mem_limit_mb=8000.0,
         description="every OpenSCAD program of the thingiCSG folder ($CSGBENCH_THINGICSG); "
                     "programs whose object is a single leaf are skipped with the reason"),
+    "perf": Suite(
+        cases=ISSUE16_DEFAULT_CASES + PERF_RING_CASES + (
+            # the ~100K-face real-model pair of the targets (two clean models, subdivided)
+            "pair:a=cheburashka,b=fandisk,op=union,subdiv=1",
+        ) + QUICKCSG_CASES[:6] + (
+            "gear:teeth=40", "menger:level=2", "sphere_union:n=216", "scan_cuts:subdiv=2",
+            "box_spheres:n=200",
+        ) + PERF_SCAD,
+        repeat=5, timeout_s=60.0, mem_limit_mb=8000.0, evaluators=PERF_EVALUATORS,
+        # the suite times; correctness is the other suites' and the identity sweeps' job,
+        # and an exact reference of ring n=800 alone would take longer than the suite
+        reference=False,
+        description="issue #16: ncsg against manifold3d, median of 5, on the default scenes, "
+                    "ring n=100..800, the ~100K-face pair, the QuickCSG scenes, a gear, a "
+                    "Menger-like cube, 216 overlapping spheres, a scan with cuts, a box minus "
+                    "200 spheres and coplanar OpenSCAD programs; ncsg-1t gives the 1-thread "
+                    "figures; a run over 60 s is TLE"),
 }

@@ -208,9 +208,9 @@ def test_summary_has_every_run_with_its_status_and_reason(report, records):
         statuses = [r["status"] for r in recs]
         if set(statuses) == {"ok"}:
             assert row["Status"].startswith("ok")
-            assert_cell(row["Median wall (s)"], recs, lambda r: r["wall_s"], f"median {key}")
+            assert_cell(row["Median compute (s)"], recs, lambda r: r["wall_s"], f"median {key}")
             minimum = min(r["wall_s"] for r in recs)
-            assert math.isclose(leading_number(row["Min wall (s)"]), minimum, rel_tol=6e-3)
+            assert math.isclose(leading_number(row["Min compute (s)"]), minimum, rel_tol=6e-3)
         else:
             for s in set(statuses) - {"ok"}:
                 assert MARKS[s] in row["Status"], f"{key}: {row['Status']!r} hides {s}"

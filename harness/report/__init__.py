@@ -49,6 +49,8 @@ SECTIONS = [
      [["barki_table5", "barki_table5_published"], ["barki_table5_comparison"]], []),
     ("real", "Real scenes: CSG written by others (OpenSCAD, QuickCSG)",
      [["real_scenes"], ["real_scenes_published"]], []),
+    ("perf", "Performance vs manifold3d (issue #16)",
+     [["perf_targets"], ["perf_scenes"]], []),
     ("identities", "Boolean identities (Barki Table 3 laws)",
      [["identity_laws"], ["identity_families"]], ["identity_pass_rates"]),
 ]

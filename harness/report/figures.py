@@ -14,6 +14,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from harness.records import end_to_end_s  # noqa: E402
+
 from .context import Context  # noqa: E402
 from .identities import law_order, pass_rates  # noqa: E402
 from .sheng import fit_loglog_slope, ring_cases, ring_series, table1_cases  # noqa: E402
@@ -247,10 +249,11 @@ def build_figures(ctx: Context, out_dir: Path) -> list[Figure]:
     tri_specs = scenes + [c.spec for c in ctx.cases_named("cube_sphere_sphere") if c.spec not in scenes]
     return [
         _ring_scaling(ctx, out_dir),
-        _grouped_bars(ctx, out_dir, "scene_times", "wall_s", "median wall time (s)",
+        _grouped_bars(ctx, out_dir, "scene_times", end_to_end_s, "median end-to-end time (s)",
                       "Time per scene (Sheng Table 1)",
-                      "Median wall time (compute only, wall_s) per scene and evaluator, error bars min–max over "
-                      "repeats; a mark at the foot of a bar: no ok repeat.", scenes),
+                      "Median end-to-end time (convert_s + wall_s: arrays in, arrays out) per "
+                      "scene and evaluator, error bars min–max over repeats; a mark at the foot "
+                      "of a bar: no ok repeat. Compute only: the tables.", scenes),
         _grouped_bars(ctx, out_dir, "scene_memory", "peak_mem_mb", "peak memory (MB)",
                       "Peak memory per scene (Sheng §7.3)",
                       "Median peak memory over the evaluation per scene and evaluator, error "

@@ -12,6 +12,7 @@ from .context import Context
 from .html import table_fragment
 from .identities import identity_tables
 from .latex import to_latex
+from .perf import perf_tables
 from .real_scenes import real_scene_tables
 from .sheng import sheng_tables
 from .table import Table, to_markdown
@@ -47,11 +48,11 @@ def summary_table(ctx: Context) -> Table:
                 continue
             rows.append([
                 ref.spec, col, status_text(cell),
+                format_number(cell.median(end_to_end_s)) if cell.ok else NOT_MEASURED,
                 format_number(cell.median("wall_s")) if cell.ok else NOT_MEASURED,
                 format_number(cell.minimum("wall_s")) if cell.ok else NOT_MEASURED,
                 str(cell.n_repeats),
                 format_number(cell.median("convert_s")) if cell.ok else NOT_MEASURED,
-                format_number(cell.median(end_to_end_s)) if cell.ok else NOT_MEASURED,
                 format_number(cell.median("peak_mem_mb")) if cell.ok else NOT_MEASURED,
                 format_count(cell.median("tris_out")) if cell.ok else NOT_MEASURED,
                 format_number(cell.median("hausdorff_rel")) if cell.ok else NOT_MEASURED,
@@ -60,22 +61,24 @@ def summary_table(ctx: Context) -> Table:
             ])
     return Table(
         name="summary", title="All runs",
-        columns=["Case", "Evaluator", "Status", "Median wall (s)", "Min wall (s)", "Repeats",
-                 "Convert (s)", "Median end to end (s)", "Memory (MB)", "Triangles out",
+        columns=["Case", "Evaluator", "Status", "Median end to end (s)",
+                 "Median compute (s)", "Min compute (s)", "Repeats",
+                 "Convert (s)", "Memory (MB)", "Triangles out",
                  "Hausdorff rel.", "Threads", "Reason"],
         rows=rows, align=["l", "l", "l"] + ["r"] * 9 + ["p{6cm}"],
         caption=("Medians and minimum over the ok repeats; the status counts every repeat; "
                  "the reason is each distinct message of the repeats that did not succeed. "
-                 "Wall: compute only (wall_s, the evaluation alone); convert: convert_s (into "
-                 "and out of the library's structures); end to end: the median of convert_s + "
-                 "wall_s per repeat."),
+                 "End to end (the headline: what a user waits for, arrays in and out): the "
+                 "median of convert_s + wall_s per repeat; compute: compute only (wall_s, "
+                 "the evaluation alone); convert: convert_s (into and out of the library's "
+                 "structures)."),
         notes=[MARK_LEGEND], empty_note="no run records in the results")
 
 
 def build_tables(ctx: Context) -> list[Table]:
     """Every table of the report, in the order of the page."""
-    return (sheng_tables(ctx) + barki_tables(ctx) + real_scene_tables(ctx) + identity_tables(ctx)
-            + [summary_table(ctx)])
+    return (sheng_tables(ctx) + barki_tables(ctx) + real_scene_tables(ctx) + perf_tables(ctx)
+            + identity_tables(ctx) + [summary_table(ctx)])
 
 
 def write_table(table: Table, out_dir: Path) -> dict[str, Path]:

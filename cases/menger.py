@@ -1,0 +1,57 @@
+"""A Menger-like sponge (issue #16): a cube minus axis-aligned square bars whose ends lie
+exactly in the cube's face planes and whose sides share planes with each other, on an
+integer lattice so that shared planes are bit-identical."""
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+
+from harness.tree import Difference, Primitive
+
+from . import shapes
+from .registry import Case, CaseInstance, register
+
+
+def bar_boxes(level: int) -> list[tuple[tuple[int, ...], tuple[int, ...]]]:
+    """``(lo, hi)`` integer corners of the bars cut from the cube ``[0, 3**level]^3``.
+
+    At step ``k`` (1..level) the cube is divided into cells of side ``s = 3**(level-k+1)``;
+    through the middle third of every cell's cross-section, along each axis, runs a bar of
+    side ``s / 3`` from face to face of the cube (the through-bar form of a Menger sponge:
+    step 1 is the Menger cross, later steps cut through every cell, not only the kept ones).
+    """
+    side = 3 ** level
+    out = []
+    for k in range(1, level + 1):
+        s = 3 ** (level - k + 1)
+        t = s // 3
+        starts = range(0, side, s)
+        for axis in range(3):
+            u, v = [a for a in range(3) if a != axis]
+            for a, b in itertools.product(starts, starts):
+                lo, hi = [0, 0, 0], [side, side, side]
+                lo[u], hi[u] = a + t, a + 2 * t
+                lo[v], hi[v] = b + t, b + 2 * t
+                out.append((tuple(lo), tuple(hi)))
+    return out
+
+
+@register
+class Menger(Case):
+    name = "menger"
+    description = ("Issue #16: a cube of side 3^level minus axis-aligned square bars, each "
+                   "running from face to face of the cube (its ends in the cube's face "
+                   "planes), through the middle third of every cell of steps 1..level; "
+                   "integer coordinates, so coplanar faces are exactly coplanar. level 1: "
+                   "3 bars, 2: 30, 3: 273.")
+    params = {"level": (2, int, "steps of bars, 1..3")}
+
+    def build(self, level: int = 2) -> CaseInstance:
+        if not 1 <= level <= 3:
+            raise ValueError(f"menger: level must be in 1..3, got {level}")
+        side = float(3 ** level)
+        cube = Primitive("cube", *shapes.box((0.0, 0.0, 0.0), (side, side, side)))
+        bars = [Primitive(f"bar{i}", *shapes.box(np.array(lo, float), np.array(hi, float)))
+                for i, (lo, hi) in enumerate(bar_boxes(level))]
+        return CaseInstance(self.name, {}, Difference(cube, *bars), self.description)
