@@ -30,6 +30,7 @@ space := $(subst ,, )
 JOBS ?= 1
 RESULTS ?= results/bench.jsonl
 IDENTITIES ?= results/identities.jsonl
+PERF_RESULTS ?= results/perf.jsonl
 
 APT_BUILD := g++ cmake libcgal-dev libgmp-dev libmpfr-dev libboost-dev libeigen3-dev libtbb-dev
 # openscad: flattens .scad programs, renders the nodes our front end does not read, and is an evaluator.
@@ -37,7 +38,7 @@ APT_BUILD += openscad
 # Only the tests need these: LaTeX to compile the report's tables, Chromium to load its page.
 APT_TEST := texlive-latex-base texlive-latex-recommended chromium
 
-.PHONY: all setup build bench bench-full table2 identities report compare microbench test test-py test-cpp clean distclean lock unpinned-deps
+.PHONY: all setup build bench bench-full perf table2 identities report compare microbench test test-py test-cpp clean distclean lock unpinned-deps
 
 all: bench
 
@@ -108,6 +109,13 @@ bench: setup
 
 bench-full:
 	$(MAKE) bench FULL=1
+
+# Issue #16's performance suite: ncsg (all CPUs, and one thread as ncsg-1t) against manifold3d,
+# median of 5, every scene kind of the issue; its own report in reports/perf/ ("Performance vs
+# manifold3d": ratios end to end and compute only, memory, ring slope, targets met or missed).
+perf: setup
+	$(VENV)/bin/csgbench bench --suite perf --jobs 1 --out $(PERF_RESULTS) --resume
+	$(VENV)/bin/csgbench report $(PERF_RESULTS) --out reports/perf
 
 # Barki Table 2: P ∩ P for every real model, each output checked against P exactly.
 table2: setup

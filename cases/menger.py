@@ -1,6 +1,6 @@
-"""A Menger-like sponge (issue #16): a cube minus axis-aligned square bars whose ends lie
-exactly in the cube's face planes and whose sides share planes with each other, on an
-integer lattice so that shared planes are bit-identical."""
+"""The Menger sponge as a CSG tree (issue #16): a cube minus axis-aligned square bars whose
+ends lie exactly in the cube's face planes and whose sides share planes with each other, on
+an integer lattice so that shared planes are bit-identical."""
 from __future__ import annotations
 
 import itertools
@@ -19,7 +19,9 @@ def bar_boxes(level: int) -> list[tuple[tuple[int, ...], tuple[int, ...]]]:
     At step ``k`` (1..level) the cube is divided into cells of side ``s = 3**(level-k+1)``;
     through the middle third of every cell's cross-section, along each axis, runs a bar of
     side ``s / 3`` from face to face of the cube (the through-bar form of a Menger sponge:
-    step 1 is the Menger cross, later steps cut through every cell, not only the kept ones).
+    step 1 is the Menger cross). A through-bar removes the middle cross of every kept cell
+    it passes and only empty space in the cells already removed, so the solid left is the
+    Menger sponge of ``level`` steps: ``20**level`` of the ``27**level`` unit cells.
     """
     side = 3 ** level
     out = []
@@ -40,7 +42,7 @@ def bar_boxes(level: int) -> list[tuple[tuple[int, ...], tuple[int, ...]]]:
 @register
 class Menger(Case):
     name = "menger"
-    description = ("Issue #16: a cube of side 3^level minus axis-aligned square bars, each "
+    description = ("Issue #16: the Menger sponge, a cube of side 3^level minus axis-aligned square bars, each "
                    "running from face to face of the cube (its ends in the cube's face "
                    "planes), through the middle third of every cell of steps 1..level; "
                    "integer coordinates, so coplanar faces are exactly coplanar. level 1: "

@@ -152,9 +152,10 @@ def cmd_bench(args) -> int:
     name = args.suite or ("full" if args.full else "default")
     suite = SUITES[name]
     print(f"csgbench bench ({name}): {suite.description}")
-    evaluators = args.evaluator or list(suite.evaluators or ("all",))
-    recs = run_sweep(list(suite.cases), evaluators, _settings(args, suite),
-                     progress=not args.no_progress)
+    settings = _settings(args, suite)
+    recs = []
+    for cases, evaluators in suite.plan(args.evaluator):
+        recs += run_sweep(cases, evaluators, settings, progress=not args.no_progress)
     _print_summary(recs)
     print(f"results appended to {args.out}")
     return 0

@@ -59,6 +59,29 @@ class Suite:
     evaluators: tuple[str, ...] | None = None
     #: compare each ok run with an exact reference (``--no-reference`` turns it off anyway)
     reference: bool = True
+    #: evaluators too slow for every case, each group with the cases it runs on:
+    #: ``((evaluators, cases), ...)``; the suite's other evaluators run every case
+    restricted: tuple[tuple[tuple[str, ...], tuple[str, ...]], ...] = ()
+
+    def plan(self, evaluators: list[str] | None = None) -> list[tuple[list[str], list[str]]]:
+        """The ``(cases, evaluators)`` sweeps that run the suite, one after the other into
+        one results file. Evaluators named on the command line run every case."""
+        if evaluators:
+            return [(list(self.cases), list(evaluators))]
+        named = list(self.evaluators or ("all",))
+        if not self.restricted:
+            return [(list(self.cases), named)]
+        if named == ["all"]:
+            from .registry import evaluator_names
+            named = evaluator_names()
+        slow = {e for group, _ in self.restricted for e in group}
+        plan = [(list(self.cases), [e for e in named if e not in slow])]
+        for group, few in self.restricted:
+            unknown = set(few) - set(self.cases)
+            if unknown:
+                raise ValueError(f"restricted cases not in the suite: {sorted(unknown)}")
+            plan.append((list(few), list(group)))
+        return plan
 
 
 SUITES = {
@@ -71,13 +94,23 @@ SUITES = {
             "equivalent:model=spot,op=intersection",
             SPROCKET, SMALL_SCAD,
         ),
-        repeat=3, timeout_s=60.0, mem_limit_mb=8000.0, repeat_budget_s=40.0,
-        # openscad's CGAL Nef render takes minutes on the ring scenes: it runs in the quickcsg
-        # and thingicsg suites (and when named), so that this suite stays minutes long
+        repeat=3, timeout_s=60.0, mem_limit_mb=8000.0, repeat_budget_s=20.0,
         evaluators=("ncsg", "manifold3d", "libigl", "libigl-nary", "cgal-nef", "cgal-corefine",
-                    "kigumi", "meshlib", "trueform"),
+                    "kigumi", "meshlib", "trueform", "openscad"),
+        # Every evaluator runs, but not on every scene, so that the suite stays minutes long:
+        # binary libigl, libigl-nary and CGAL Nef take over a minute each on ring n=100, the
+        # BigCylinder or Sprocket (the full and perf suites time them there), and openscad's
+        # own CGAL Nef render minutes on the ring scenes.
+        restricted=(
+            (("libigl", "libigl-nary", "cgal-nef"),
+             ("ring_spheres:n=25", "cube_sphere_sphere", "equivalent:model=spot,op=intersection",
+              SMALL_SCAD)),
+            (("openscad",), (SMALL_SCAD,)),
+        ),
         description="Sheng's scenes at laptop scale, one real-model pair, one equivalent pair, "
-                    "QuickCSG's Sprocket, one small OpenSCAD program"),
+                    "QuickCSG's Sprocket, one small OpenSCAD program; the slow exact "
+                    "evaluators (libigl, libigl-nary, cgal-nef, openscad) on the small scenes "
+                    "only"),
     "full": Suite(
         cases=tuple(f"ring_spheres:n={n}" for n in range(100, 801, 100)) + (
             "bigcylinder:n=28", "cube_sphere_sphere",
@@ -125,7 +158,7 @@ SUITES = {
         reference=False,
         description="issue #16: ncsg against manifold3d, median of 5, on the default scenes, "
                     "ring n=100..800, the ~100K-face pair, the QuickCSG scenes, a gear, a "
-                    "Menger-like cube, 216 overlapping spheres, a scan with cuts, a box minus "
+                    "Menger sponge, 216 overlapping spheres, a scan with cuts, a box minus "
                     "200 spheres and coplanar OpenSCAD programs; ncsg-1t gives the 1-thread "
                     "figures; a run over 60 s is TLE"),
 }
