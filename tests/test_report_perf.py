@@ -169,3 +169,15 @@ def test_the_page_has_the_perf_section(tmp_path):
     assert "Performance vs manifold3d" in page
     _, rows = read_md_table(tmp_path / "out" / "tables" / "perf_targets.md")
     assert rows and rows[0]["Verdict"].startswith("met")
+
+
+def test_quickcsg_one_core_times_are_the_target_on_t1_and_sprocket(tmp_path):
+    t1 = "csg:file=thingicsg/QuickCSG/T1/T1.csg"
+    sprocket = "csg:file=thingicsg/QuickCSG/Sprocket/sprocket.csg"
+    recs = (repeats(t1, "ncsg", [0.2] * 5) + repeats(t1, "manifold3d", [0.5] * 5)
+            + repeats(sprocket, "ncsg", [0.1] * 5) + repeats(sprocket, "manifold3d", [0.2] * 5))
+    _, _, targets = tables(tmp_path, recs)
+    row = target_row(targets, "ncsg below QuickCSG's published time on T1 (0.297 s")
+    assert row["Verdict"] == "met"
+    row = target_row(targets, "ncsg below QuickCSG's published time on Sprocket (0.069 s")
+    assert row["Verdict"] == "missed"

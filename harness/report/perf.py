@@ -15,9 +15,8 @@ from harness.records import end_to_end_s
 
 from .aggregate import NOT_MEASURED, NOT_RUN, Cell, format_number
 from .context import CaseRef, Context
-from .published import published_table
 from .ratios import COMPUTE_ONLY, END_TO_END, Ratio, here_time_ratios
-from .real_scenes import quickcsg_scene_of
+from .real_scenes import quickcsg_published_times, quickcsg_scene_of
 from .sheng import fit_loglog_slope, ring_cases
 from .table import Table
 
@@ -31,6 +30,8 @@ RING_TARGET, RING_TARGET_N = 0.5, 800
 SLOPE_TARGET = 1.15          # log-log slope of time against n over ring n=100..800
 SLOPE_RANGE = (100, 800)
 MET, MISSED = "met", "missed"
+# QuickCSG's one-core times, the target's (the paper also times 4 threads)
+_QUICKCSG_ONE_CORE = ("QuickCSG (single core)", "QuickCSG (sequential)")
 _TIMES = {END_TO_END: end_to_end_s, COMPUTE_ONLY: "wall_s"}   # headline first
 
 
@@ -185,13 +186,6 @@ def _count_verdict(verdicts: list[str]) -> str:
     return f"{text} ({n_met} met, {n_missed} missed, {n_na} not measured)"
 
 
-def _published_quickcsg(scene: str) -> float | None:
-    rows = published_table("quickcsg2017")
-    rows = rows[(rows["scene"] == scene) & rows["method"].str.startswith("QuickCSG")]
-    vals = [float(v) for v in rows["seconds"] if v == v]
-    return min(vals) if vals else None
-
-
 def _targets_table(ctx: Context, rows: list[_Row]) -> Table:
     out = []
     for what in _TIMES:
@@ -221,12 +215,14 @@ def _targets_table(ctx: Context, rows: list[_Row]) -> Table:
                 _count_verdict([r.memory for r in rows])])
     for ref in _compared_cases(ctx):
         scene = quickcsg_scene_of(ref)
-        published = _published_quickcsg(scene) if scene in ("T1", "Sprocket") else None
-        if published is None:
+        times = [t for t, method in quickcsg_published_times(scene) if scene
+                 and method in _QUICKCSG_ONE_CORE and scene.split()[0] in ("T1", "Sprocket")]
+        if not times:
             continue
+        published = min(times)
         med = ctx.cell(ref.spec, OURS).median(end_to_end_s)
-        out.append([f"ncsg below QuickCSG's published time on {scene} ({published:g} s, "
-                    "their machine, one core; end to end)",
+        out.append([f"ncsg below QuickCSG's published time on {scene.split()[0]} "
+                    f"({published:g} s, their machine, one core; ncsg end to end, all CPUs)",
                     f"{format_number(med)} s" if med is not None else
                     ctx.cell(ref.spec, OURS).text(end_to_end_s),
                     NOT_MEASURED if med is None else MET if med < published else MISSED])

@@ -11,7 +11,8 @@ from .context import CaseRef, Context
 from .published import PAPERS, published_table
 from .table import Table
 
-__all__ = ["real_scene_cases", "scene_label", "quickcsg_scene_of", "real_scene_tables"]
+__all__ = ["real_scene_cases", "scene_label", "quickcsg_scene_of", "quickcsg_published_times",
+           "real_scene_tables"]
 
 _KINDS = ("csg", "scad")
 # thingiCSG file (under QuickCSG/) -> the scene's name in the QuickCSG paper's tables
@@ -81,12 +82,23 @@ def _skip_reason(ctx: Context, spec: str) -> str:
     return "; ".join(reasons)
 
 
+def quickcsg_published_times(scene: str) -> list[tuple[float, str]]:
+    """QuickCSG's own published times of a scene: ``(seconds, method as printed)``."""
+    rows = published_table("quickcsg2017")
+    rows = rows[(rows["scene"] == scene) & rows["method"].str.startswith("QuickCSG")]
+    out = []
+    for _, r in rows.iterrows():
+        try:
+            out.append((float(r["seconds"]), str(r["method"])))
+        except (TypeError, ValueError):    # a range or a partial result, as printed
+            continue
+    return out
+
+
 def _published_times(scene: str | None) -> str:
     if scene is None:
         return ""
-    rows = published_table("quickcsg2017")
-    rows = rows[(rows["scene"] == scene) & rows["method"].str.startswith("QuickCSG")]
-    return "; ".join(f"{r['seconds']} ({r['method']})" for _, r in rows.iterrows())
+    return "; ".join(f"{s:g} ({m})" for s, m in quickcsg_published_times(scene))
 
 
 def _ours(ctx: Context) -> Table:
