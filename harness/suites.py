@@ -17,6 +17,9 @@ QUICKCSG_CASES = tuple(f"csg:file={THINGICSG_PREFIX}QuickCSG/{p}" for p in (
 SPROCKET = QUICKCSG_CASES[1]
 # One small OpenSCAD program for the default suite: 3 primitives, coplanar faces.
 SMALL_SCAD = f"scad:file={THINGICSG_PREFIX}Basic/three_cubes.scad"
+# The default suite's scenes every evaluator runs: small enough for the slow exact ones.
+SMALL_SCENES = ("ring_spheres:n=25", "cube_sphere_sphere", "equivalent:model=spot,op=intersection",
+                SMALL_SCAD)
 # Coplanar CAD programs of thingiCSG for the perf suite: boxes on a shared base plane
 # (20x20), gears cut from discs with faces in their caps (nasty_gear_2), OpenSCAD's CSG
 # demo and example002 (boxes and cylinders sharing planes).
@@ -97,20 +100,21 @@ SUITES = {
         repeat=3, timeout_s=60.0, mem_limit_mb=8000.0, repeat_budget_s=20.0,
         evaluators=("ncsg", "manifold3d", "libigl", "libigl-nary", "cgal-nef", "cgal-corefine",
                     "kigumi", "meshlib", "trueform", "openscad"),
-        # Every evaluator runs, but not on every scene, so that the suite stays minutes long:
-        # binary libigl, libigl-nary and CGAL Nef take over a minute each on ring n=100, the
-        # BigCylinder or Sprocket (the full and perf suites time them there), and openscad's
-        # own CGAL Nef render minutes on the ring scenes.
+        # Every evaluator runs, but not on every scene, so that the suite stays minutes long
+        # (the full and perf suites time them everywhere): binary libigl, libigl-nary and
+        # CGAL Nef take over a minute each on ring n=100, the BigCylinder or Sprocket; CGAL
+        # corefinement and kigumi (a pair at a time) 5-15 s a run there; openscad's own CGAL
+        # Nef render minutes on the ring scenes. The reference of a scene none of the exact
+        # evaluators ran is still computed, once.
         restricted=(
-            (("libigl", "libigl-nary", "cgal-nef"),
-             ("ring_spheres:n=25", "cube_sphere_sphere", "equivalent:model=spot,op=intersection",
-              SMALL_SCAD)),
+            (("libigl", "libigl-nary", "cgal-nef"), SMALL_SCENES),
+            (("cgal-corefine", "kigumi"),
+             SMALL_SCENES + ("ring_spheres:n=50", "pair:a=cheburashka,b=fandisk,op=union")),
             (("openscad",), (SMALL_SCAD,)),
         ),
         description="Sheng's scenes at laptop scale, one real-model pair, one equivalent pair, "
                     "QuickCSG's Sprocket, one small OpenSCAD program; the slow exact "
-                    "evaluators (libigl, libigl-nary, cgal-nef, openscad) on the small scenes "
-                    "only"),
+                    "evaluators on the small scenes only"),
     "full": Suite(
         cases=tuple(f"ring_spheres:n={n}" for n in range(100, 801, 100)) + (
             "bigcylinder:n=28", "cube_sphere_sphere",

@@ -27,11 +27,13 @@ def test_the_default_suite_runs_every_evaluator_once_and_the_fast_ones_everywher
     evaluators = [e for _, evs in plan for e in evs]
     assert sorted(evaluators) == sorted(EVALUATORS)          # every one, in one group only
     on = {e: set(cases) for cases, evs in plan for e in evs}
-    for fast in ("ncsg", "manifold3d", "cgal-corefine"):
+    for fast in ("ncsg", "manifold3d", "meshlib"):
         assert on[fast] == set(suite.cases)
     heavy = {"ring_spheres:n=100", "bigcylinder:n=28", SPROCKET}
-    for slow in ("libigl", "libigl-nary", "cgal-nef", "openscad"):
+    for slow in ("libigl", "libigl-nary", "cgal-nef", "cgal-corefine", "kigumi", "openscad"):
         assert on[slow] and not on[slow] & heavy, slow
+    # Barki's Table 1 pair keeps its exact evaluators, kigumi (Barki's own) among them
+    assert "pair:a=cheburashka,b=fandisk,op=union" in on["kigumi"] & on["cgal-corefine"]
 
 
 def test_the_default_suite_covers_what_the_readme_promises():
