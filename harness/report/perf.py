@@ -126,7 +126,7 @@ def _scene_table(ctx: Context, rows: list[_Row]) -> Table:
             _both(verdict_text(e2e, row.limit), verdict_text(comp, row.limit)),
             ours.text("peak_mem_mb", flag_wrong=False), target.text("peak_mem_mb", flag_wrong=False),
             row.memory, _threads(ours),
-            _seconds(one, end_to_end_s) if one.n_repeats else NOT_RUN, row.speedup.text,
+            _seconds(one, end_to_end_s), row.speedup.text,
         ])
     return Table(
         name="perf_scenes", title="Performance vs manifold3d — every scene (issue #16)",
