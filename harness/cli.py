@@ -65,7 +65,8 @@ def _settings(args, suite=None):
                          else (suite.repeat_budget_s if suite else None)),
         jobs=args.jobs, threads=args.threads, cpus=_cpus(args.cpus), warmup=args.warmup,
         resume=args.resume, retry_failed=args.retry_failed, keep_meshes=args.keep_meshes,
-        reference=not args.no_reference, reference_timeout_s=args.reference_timeout,
+        reference=not args.no_reference and (suite.reference if suite else True),
+        reference_timeout_s=args.reference_timeout,
         executor=args.executor, scheduler=args.scheduler)
 
 
@@ -134,9 +135,10 @@ def cmd_bench(args) -> int:
     name = args.suite or ("full" if args.full else "default")
     suite = SUITES[name]
     print(f"csgbench bench ({name}): {suite.description}")
-    evaluators = args.evaluator or list(suite.evaluators or ("all",))
-    recs = run_sweep(list(suite.cases), evaluators, _settings(args, suite),
-                     progress=not args.no_progress)
+    settings = _settings(args, suite)
+    recs = []
+    for cases, evaluators in suite.plan(args.evaluator):
+        recs += run_sweep(cases, evaluators, settings, progress=not args.no_progress)
     _print_summary(recs)
     print(f"results appended to {args.out}")
     return 0
