@@ -36,7 +36,7 @@ find_package(nanobind CONFIG REQUIRED)
 # builds, or into the wheel under `package_dir` for scikit-build-core builds.
 function(csgbench_python_module target package_dir)
   if(DEFINED SKBUILD)
-    install(TARGETS ${target} LIBRARY DESTINATION ${package_dir})
+    install(TARGETS ${target} LIBRARY DESTINATION csgbench/${package_dir})
   else()
     set_target_properties(${target} PROPERTIES
       LIBRARY_OUTPUT_DIRECTORY "${PROJECT_SOURCE_DIR}/${package_dir}"

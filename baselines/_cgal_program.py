@@ -1,19 +1,19 @@
-"""The CGAL baselines' access to the C++ module ``baselines._cgal``: the tree as the postfix
-program of :mod:`harness.program` (the module's opcodes equal its ``OP_*``), run by one call.
+"""The CGAL baselines' access to the C++ module ``csgbench.baselines._cgal``: the tree as the postfix
+program of :mod:`csgbench.harness.program` (the module's opcodes equal its ``OP_*``), run by one call.
 
 The module takes the program's distinct primitives ``[(V, F), ...]`` (``V`` C-contiguous #V
 by 3 float64, ``F`` #F by 3 int64) and its ops ``[(opcode, arg), ...]``; a primitive used at
 several leaves is converted once and pushed each time (which leaves are one primitive is
-:mod:`harness.program`'s rule, the same for every evaluator). This module does not import the
+:mod:`csgbench.harness.program`'s rule, the same for every evaluator). This module does not import the
 extension at import time, so the flattener can be used and tested without it;
 :func:`load_module` and :func:`run` are the evaluators' shared access to it.
 """
 from __future__ import annotations
 
-from harness.evaluator import EvaluationError, InputRejected
-from harness.program import (OP_COMPLEMENT, OP_DIFFERENCE, OP_INTERSECTION, OP_PUSH, OP_UNION,
+from csgbench.harness.evaluator import EvaluationError, InputRejected
+from csgbench.harness.program import (OP_COMPLEMENT, OP_DIFFERENCE, OP_INTERSECTION, OP_PUSH, OP_UNION,
                              Program, compile_program)
-from harness.tree import Complement, Node, Primitive
+from csgbench.harness.tree import Complement, Node, Primitive
 
 __all__ = ["OP_PUSH", "OP_UNION", "OP_INTERSECTION", "OP_DIFFERENCE", "OP_COMPLEMENT",
            "Program", "flatten", "has_complement", "name_primitive_in_message", "load_module",
@@ -21,7 +21,7 @@ __all__ = ["OP_PUSH", "OP_UNION", "OP_INTERSECTION", "OP_DIFFERENCE", "OP_COMPLE
 
 
 def flatten(tree: Node) -> Program:
-    """:func:`harness.program.compile_program`, its refusals as :class:`EvaluationError`."""
+    """:func:`csgbench.harness.program.compile_program`, its refusals as :class:`EvaluationError`."""
     try:
         return compile_program(tree)
     except (ValueError, TypeError) as exc:
@@ -65,17 +65,17 @@ def _cgal_headers_found() -> bool:
 
 
 def load_module(who: str):
-    """Import ``baselines._cgal`` or raise :class:`Unavailable` saying why ``who`` cannot run."""
+    """Import ``csgbench.baselines._cgal`` or raise :class:`Unavailable` saying why ``who`` cannot run."""
     import importlib
 
-    from harness.evaluator import Unavailable
+    from csgbench.harness.evaluator import Unavailable
     try:
-        return importlib.import_module("baselines._cgal")
+        return importlib.import_module("csgbench.baselines._cgal")
     except Exception as exc:  # ImportError, or a broken extension module
         if not _cgal_headers_found():
             raise Unavailable(f"{who}: CGAL headers not found; install libcgal-dev "
                               f"(then `make build`)") from exc
-        raise Unavailable(f"{who}: the CGAL module baselines._cgal is not built or does not "
+        raise Unavailable(f"{who}: the CGAL module csgbench.baselines._cgal is not built or does not "
                           f"load; run `make build` ({type(exc).__name__}: {exc})") from exc
 
 
@@ -84,7 +84,7 @@ def run(fn, prog: Program, who: str, convert_phases: tuple[str, ...]):
 
     Returns the module's dict with ``convert_s`` set to the sum of the ``convert_phases``
     (C++-measured conversion and input checks), which the harness moves from the evaluation
-    time to the conversion time (:attr:`harness.evaluator.Result.convert_s`). Errors become
+    time to the conversion time (:attr:`csgbench.harness.evaluator.Result.convert_s`). Errors become
     :class:`EvaluationError` naming the primitive by index and name.
     """
     try:
@@ -109,7 +109,7 @@ def run(fn, prog: Program, who: str, convert_phases: tuple[str, ...]):
 
 class CgalEvaluator:
     """What the two CGAL evaluators share: one C++ call that checks, converts, evaluates and
-    converts back (mixed into :class:`harness.evaluator.Evaluator` subclasses).
+    converts back (mixed into :class:`csgbench.harness.evaluator.Evaluator` subclasses).
 
     Subclasses set ``name``, ``capabilities``, ``_function`` (the module function) and
     ``_convert_phases`` (which of its phases are conversion time).
@@ -133,7 +133,7 @@ class CgalEvaluator:
         return run(getattr(m, self._function), prepared, self.name, self._convert_phases)
 
     def finish(self, computed: dict):
-        from harness.evaluator import Result
+        from csgbench.harness.evaluator import Result
         return Result(V=computed["V"], F=computed["F"], unbounded=bool(computed["unbounded"]),
                       phases=computed["phases"], counters=computed["counters"], threads=1,
                       notes="vertices rounded to nearest double once, at output",

@@ -1,6 +1,6 @@
 """Helpers shared by the Python baselines: importing a library as an availability check,
 complement elimination with the evaluator's name in the message, the pairwise fold, and mesh
-clean-up. Which leaves are one primitive is :mod:`harness.program`'s rule."""
+clean-up. Which leaves are one primitive is :mod:`csgbench.harness.program`'s rule."""
 from __future__ import annotations
 
 import importlib
@@ -11,9 +11,9 @@ from typing import Any, Callable
 
 import numpy as np
 
-from harness.complements import eliminate_complements
-from harness.evaluator import Unavailable, Unsupported
-from harness.tree import Difference, Intersection, Node, Primitive, Union, iter_nodes
+from csgbench.harness.complements import eliminate_complements
+from csgbench.harness.evaluator import Unavailable, Unsupported
+from csgbench.harness.tree import Difference, Intersection, Node, Primitive, Union, iter_nodes
 
 __all__ = ["require", "package_version", "bounded_tree",
            "remove_unreferenced", "check_bound", "fold_pairwise", "worker_cpus",
@@ -47,7 +47,7 @@ def package_version(dist: str) -> str:
 
 
 def bounded_tree(tree: Node, who: str) -> Node:
-    """``tree`` rewritten without complements (:func:`harness.complements.eliminate_complements`).
+    """``tree`` rewritten without complements (:func:`csgbench.harness.complements.eliminate_complements`).
 
     Raises
     ------

@@ -1,18 +1,18 @@
 """The CGAL corefinement baseline: ``Polygon_mesh_processing::corefine_and_compute_*`` on
 ``Surface_mesh`` over the exact Epeck kernel.
 
-The tree runs in one C++ call (``baselines._cgal.corefine_evaluate``): primitives are checked
+The tree runs in one C++ call (``csgbench.baselines._cgal.corefine_evaluate``): primitives are checked
 (closed 2-manifold, no degenerate or intersecting faces, bounds a volume) and converted to
 surface meshes, each n-ary node is folded from the left into pairwise corefinements, and the
 result's vertices are rounded once to doubles. Complements are rewritten away
-(:func:`harness.complements.eliminate_complements`); an unbounded tree is
-:class:`~harness.evaluator.Unsupported`. As for cgal-nef, the C++-measured conversion and
+(:func:`csgbench.harness.complements.eliminate_complements`); an unbounded tree is
+:class:`~csgbench.harness.evaluator.Unsupported`. As for cgal-nef, the C++-measured conversion and
 check times go to ``phases`` and ``Result.convert_s``.
 """
 from __future__ import annotations
 
-from harness.evaluator import Capabilities, Evaluator, Unsupported
-from harness.tree import Node
+from csgbench.harness.evaluator import Capabilities, Evaluator, Unsupported
+from csgbench.harness.tree import Node
 
 from ._cgal_program import CgalEvaluator, Program, flatten, has_complement
 
@@ -25,7 +25,7 @@ def _without_complements(tree: Node) -> Node:
     if not has_complement(tree):
         return tree
     try:
-        from harness.complements import eliminate_complements
+        from csgbench.harness.complements import eliminate_complements
     except ImportError:
         raise Unsupported(f"{_WHO}: complements are not supported") from None
     try:

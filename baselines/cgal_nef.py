@@ -1,6 +1,6 @@
 """The CGAL Nef polyhedra baseline: ``Nef_polyhedron_3`` over the exact Epeck kernel.
 
-The whole tree runs in one C++ call (``baselines._cgal.nef_evaluate``): each primitive is
+The whole tree runs in one C++ call (``csgbench.baselines._cgal.nef_evaluate``): each primitive is
 checked (closed 2-manifold, no degenerate or intersecting faces, bounds a volume), converted
 to a Nef polyhedron, the tree is evaluated bottom-up with regularized operations (union,
 intersection, difference, and the native complement, so unbounded sets are fine), and the
@@ -10,8 +10,8 @@ and check times measured in C++ are reported in ``phases`` and handed to the har
 """
 from __future__ import annotations
 
-from harness.evaluator import Capabilities, Evaluator
-from harness.tree import Node
+from csgbench.harness.evaluator import Capabilities, Evaluator
+from csgbench.harness.tree import Node
 
 from ._cgal_program import CgalEvaluator, Program, flatten
 

@@ -1,16 +1,16 @@
 """The kigumi baseline: the public implementation of Barki et al. 2015 ("Exact, robust, and
 efficient regularized Booleans on general 3D meshes"), enhanced (its README).
 
-The tree runs in one C++ call (``baselines._kigumi.kigumi_evaluate``, built from
+The tree runs in one C++ call (``csgbench.baselines._kigumi.kigumi_evaluate``, built from
 ``baselines/cgal/kigumi/`` by ``make build`` when kigumi's headers are at ``KIGUMI_DIR``):
-the postfix program of :mod:`baselines._cgal_program`, one ``Boolean_region_builder`` per
+the postfix program of :mod:`csgbench.baselines._cgal_program`, one ``Boolean_region_builder`` per
 pair of regions (kigumi's Boolean is binary; n-ary nodes are folded from the left), every
 decision exact over CGAL's Epeck kernel, the result's vertices rounded once to doubles.
 kigumi takes general meshes: open or closed, manifold or not, inside-out (an unbounded
 region), the empty set and the universe; a complement is its operator F (A^c), so unbounded
 trees are evaluated, not rewritten. Degenerate and self-overlapping faces, which its README
 says must not occur, are found by its own ``Find_defects`` and refused with the count
-(:class:`~harness.evaluator.Unsupported`: outside its input domain, not a failure). The thread
+(:class:`~csgbench.harness.evaluator.Unsupported`: outside its input domain, not a failure). The thread
 count is kigumi's ``Threading_context`` (default: the CPUs the worker may use).
 """
 from __future__ import annotations
@@ -19,9 +19,9 @@ import functools
 import importlib
 from pathlib import Path
 
-from harness.evaluator import Capabilities, EvaluationError, Evaluator, Result, Unavailable, \
+from csgbench.harness.evaluator import Capabilities, EvaluationError, Evaluator, Result, Unavailable, \
     Unsupported
-from harness.tree import Node
+from csgbench.harness.tree import Node
 
 from ._cgal_program import Program, flatten, run
 from ._tree_ops import check_bound, remove_unreferenced, worker_cpus
@@ -36,13 +36,13 @@ _CONVERT_PHASES = ("check_s", "convert_in_s", "convert_out_s")
 
 def _load_module():
     try:
-        return importlib.import_module("baselines._kigumi")
+        return importlib.import_module("csgbench.baselines._kigumi")
     except Exception as exc:  # ImportError, or a broken extension module
         why = _PREPARED / "why"
         if why.is_file():
             raise Unavailable(f"{_WHO}: not built: {why.read_text().strip()} (set KIGUMI_DIR "
                               f"and run `make build`)") from exc
-        raise Unavailable(f"{_WHO}: the module baselines._kigumi is not built or does not load; "
+        raise Unavailable(f"{_WHO}: the module csgbench.baselines._kigumi is not built or does not load; "
                           f"run `make build` with kigumi's headers at KIGUMI_DIR "
                           f"({type(exc).__name__}: {exc})") from exc
 

@@ -11,9 +11,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from harness.evaluator import Capabilities, EvaluationError, Evaluator, Result, Unavailable
-from harness.program import count_primitives
-from harness.tree import Node
+from csgbench.harness.evaluator import Capabilities, EvaluationError, Evaluator, Result, Unavailable
+from csgbench.harness.program import count_primitives
+from csgbench.harness.tree import Node
 
 from ._tree_ops import bounded_tree, check_bound, fold_pairwise, package_version, require
 

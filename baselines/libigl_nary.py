@@ -27,9 +27,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from harness.evaluator import Capabilities, EvaluationError, Evaluator, Result, Unavailable
-from harness.program import distinct_primitives
-from harness.tree import Complement, Difference, Intersection, Node, Union, fold
+from csgbench.harness.evaluator import Capabilities, EvaluationError, Evaluator, Result, Unavailable
+from csgbench.harness.program import distinct_primitives
+from csgbench.harness.tree import Complement, Difference, Intersection, Node, Union, fold
 
 from ._tree_ops import check_bound, package_version, remove_unreferenced, require
 

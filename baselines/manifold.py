@@ -1,8 +1,8 @@
 """The manifold3d baseline: ``Manifold.batch_boolean`` once per n-ary node.
 
 manifold3d takes bounded, closed, oriented 2-manifolds only, so trees with complements are
-first rewritten by :func:`harness.complements.eliminate_complements` (unbounded trees are
-:class:`~harness.evaluator.Unsupported`). Input goes through ``Mesh64`` so coordinates are not
+first rewritten by :func:`csgbench.harness.complements.eliminate_complements` (unbounded trees are
+:class:`~csgbench.harness.evaluator.Unsupported`). Input goes through ``Mesh64`` so coordinates are not
 rounded to float32 (manifold 3.x computes in double precision). The library is robust
 rather than exact: it decides with an epsilon tolerance and symbolic perturbation.
 """
@@ -13,10 +13,10 @@ from typing import Any
 
 import numpy as np
 
-from harness.evaluator import (Capabilities, EvaluationError, Evaluator, InputRejected, Result,
+from csgbench.harness.evaluator import (Capabilities, EvaluationError, Evaluator, InputRejected, Result,
                                Unavailable)
-from harness.program import distinct_primitives
-from harness.tree import Difference, Intersection, Node, Union, fold
+from csgbench.harness.program import distinct_primitives
+from csgbench.harness.tree import Difference, Intersection, Node, Union, fold
 
 from ._tree_ops import bounded_tree, check_bound, package_version, require
 

@@ -5,8 +5,8 @@ MeshLib's Boolean is binary and floating point: meshes are stored in single prec
 cut's decisions are exact predicates with simulation of simplicity on those coordinates
 snapped to a 32-bit integer grid over the operands' bounding box (MeshLib's
 ``getToIntConverter``) — robust, but not exact for double input. Each n-ary node is
-left-folded (:func:`baselines._tree_ops.fold_pairwise`); complements are rewritten away and an
-unbounded tree is :class:`~harness.evaluator.Unsupported`.
+left-folded (:func:`csgbench.baselines._tree_ops.fold_pairwise`); complements are rewritten away and an
+unbounded tree is :class:`~csgbench.harness.evaluator.Unsupported`.
 
 MeshLib's half-edge mesh cannot hold a non-manifold edge: its builder drops the faces that
 would make one. A primitive that loses faces this way is refused with the count, rather
@@ -20,9 +20,9 @@ from typing import Any
 
 import numpy as np
 
-from harness.evaluator import Capabilities, EvaluationError, Evaluator, Result
-from harness.program import distinct_primitives
-from harness.tree import Node, Primitive
+from csgbench.harness.evaluator import Capabilities, EvaluationError, Evaluator, Result
+from csgbench.harness.program import distinct_primitives
+from csgbench.harness.tree import Node, Primitive
 
 from ._tree_ops import (bounded_tree, check_bound, fold_pairwise, package_version,
                         remove_unreferenced, require, require_attributes, worker_cpus)

@@ -7,7 +7,7 @@ converts every polyhedron to a CGAL Nef polyhedron and folds the n-ary nodes pai
 exact arithmetic. The output comes back as binary STL (float32 vertices; OpenSCAD's text
 exports print 6 significant digits). Complements are rewritten away first (unbounded trees
 are unsupported: OpenSCAD has no complement). A primitive used at several leaves
-(:mod:`harness.program`) is written at each; OpenSCAD's geometry cache, keyed by a node's
+(:mod:`csgbench.harness.program`) is written at each; OpenSCAD's geometry cache, keyed by a node's
 text, converts it once.
 """
 from __future__ import annotations
@@ -19,9 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
-from harness.evaluator import Capabilities, EvaluationError, Evaluator, Result, Unavailable
-from harness.program import count_primitives
-from harness.tree import Difference, Intersection, Node, Primitive, Union
+from csgbench.harness.evaluator import Capabilities, EvaluationError, Evaluator, Result, Unavailable
+from csgbench.harness.program import count_primitives
+from csgbench.harness.tree import Difference, Intersection, Node, Primitive, Union
 
 from ._tree_ops import bounded_tree, check_bound
 
@@ -71,7 +71,7 @@ class _Job:
     folder: Path
     source: Path
     output: Path
-    primitives: int   # distinct primitives of the tree (harness.program)
+    primitives: int   # distinct primitives of the tree (csgbench.harness.program)
 
 
 class Openscad(Evaluator):
@@ -84,11 +84,11 @@ class Openscad(Evaluator):
                    "the time includes OpenSCAD parsing the file and converting the leaves")
 
     def version(self) -> str:
-        from cases.openscad.render import openscad_version
+        from csgbench.cases.openscad.render import openscad_version
         return openscad_version()
 
     def check_available(self) -> None:
-        from cases.openscad.render import OpenscadMissing, openscad_binary
+        from csgbench.cases.openscad.render import OpenscadMissing, openscad_binary
         try:
             openscad_binary()
         except OpenscadMissing as exc:
@@ -104,7 +104,7 @@ class Openscad(Evaluator):
         return _Job(folder, source, folder / "out.stl", count_primitives(tree))
 
     def compute(self, job: _Job) -> _Job:
-        from cases.openscad.render import OpenscadError, run_openscad
+        from csgbench.cases.openscad.render import OpenscadError, run_openscad
         try:
             run_openscad(["--export-format", "binstl", str(job.source)], job.output,
                          timeout_s=None)   # the harness's worker enforces the limit
@@ -115,7 +115,7 @@ class Openscad(Evaluator):
         return job
 
     def finish(self, job: _Job) -> Result:
-        from cases.models import read_mesh_file
+        from csgbench.cases.models import read_mesh_file
         try:
             if job.output.is_file() and _stl_triangle_count(job.output) == 0:
                 # openscad says "top level object is empty" (and writes nothing) when the

@@ -9,7 +9,7 @@ extra (``pip install -e '.[trueform]'``), and this evaluator is ``unavailable`` 
 
 The result mesh of an unbounded expression is the inward-facing boundary of its bounded
 complement, and all of space is an empty mesh; whether the set is unbounded follows from the
-tree alone, since every primitive is a bounded solid (:func:`harness.complements.is_unbounded`).
+tree alone, since every primitive is a bounded solid (:func:`csgbench.harness.complements.is_unbounded`).
 trueform runs on a TBB pool with no thread setting in its Python API; it is sized by the
 CPUs the worker may use.
 """
@@ -20,10 +20,10 @@ from typing import Any
 
 import numpy as np
 
-from harness.complements import is_unbounded
-from harness.evaluator import Capabilities, EvaluationError, Evaluator, Result, Unavailable
-from harness.program import distinct_primitives
-from harness.tree import Complement, Difference, Intersection, Node, Primitive, Union
+from csgbench.harness.complements import is_unbounded
+from csgbench.harness.evaluator import Capabilities, EvaluationError, Evaluator, Result, Unavailable
+from csgbench.harness.program import distinct_primitives
+from csgbench.harness.tree import Complement, Difference, Intersection, Node, Primitive, Union
 
 from ._tree_ops import (check_bound, package_version, remove_unreferenced, require,
                         require_attributes, worker_cpus)

@@ -14,8 +14,8 @@ if str(ROOT) not in sys.path:
 
 
 def build_case(spec: str):
-    import cases  # noqa: F401  (registers the cases)
-    from cases.registry import CASES, parse_spec
+    from csgbench import cases  # noqa: F401  (registers the cases)
+    from csgbench.cases.registry import CASES, parse_spec
     name, params = parse_spec(spec)
     c = CASES[name]
     return c.build(**{k: c.params[k][1](v) for k, v in params.items()})
@@ -23,6 +23,6 @@ def build_case(spec: str):
 
 @pytest.fixture(scope="session")
 def ring100():
-    from evaluator.adapter import flatten
+    from csgbench.evaluator.adapter import flatten
     inst = build_case("ring_spheres:n=100")
     return inst, flatten(inst.tree)

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-bench = pytest.importorskip("evaluator._ncsg_bench")
+bench = pytest.importorskip("csgbench.evaluator._ncsg_bench")
 
 
 def _quads(kind: str, n: int = 200_000) -> np.ndarray:
@@ -34,7 +34,7 @@ def test_broad_phase_and_tritri_ring100(benchmark, ring100, trim):
 
 def test_phase_costs_ring100(benchmark, ring100):
     """The whole evaluation; per-unit costs of each phase from its phases and counters."""
-    from evaluator import _ncsg
+    from csgbench.evaluator import _ncsg
     _, fl = ring100
     r = benchmark.pedantic(_ncsg.evaluate, args=(fl.V, fl.F, fl.names, fl.ops),
                            kwargs=dict(threads=1), rounds=3, iterations=1)

@@ -4,7 +4,7 @@ import pytest
 
 @pytest.mark.parametrize("evaluator", ["ncsg", "manifold3d"])
 def test_ring100(benchmark, ring100, evaluator):
-    from harness.registry import get_evaluator
+    from csgbench.harness.registry import get_evaluator
     inst, _ = ring100
     ev = get_evaluator(evaluator)
     prepared = ev.prepare(inst.tree, None)

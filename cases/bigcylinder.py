@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from harness.tree import Difference, Primitive
+from csgbench.harness.tree import Difference, Primitive
 
 from . import shapes
 from .registry import Case, CaseInstance, register

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from harness.tree import Complement, Difference, Intersection, Primitive, Union
+from csgbench.harness.tree import Complement, Difference, Intersection, Primitive, Union
 
 from . import shapes
 from .converters import choice, flag

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from harness.tree import Intersection, Primitive, Union
+from csgbench.harness.tree import Intersection, Primitive, Union
 
 from . import shapes
 from .registry import Case, CaseInstance, register

@@ -19,12 +19,12 @@ from typing import Callable
 
 import numpy as np
 
-from harness.atomic import atomic_write
+from csgbench.harness.atomic import atomic_write
 
 __all__ = ["decimate", "decimated_model", "check_operand", "DecimationError", "SelfIntersectionTest"]
 
 #: ``test(name, V, F)``: the defect of a closed, oriented mesh that intersects itself (its
-#: text), or None (:func:`evaluator.adapter.self_intersection_defect` is one)
+#: text), or None (:func:`csgbench.evaluator.adapter.self_intersection_defect` is one)
 SelfIntersectionTest = Callable[[str, np.ndarray, np.ndarray], "str | None"]
 
 
@@ -72,7 +72,7 @@ def check_operand(V: np.ndarray, F: np.ndarray,
                   self_intersection_test: SelfIntersectionTest | None = None) -> None:
     """Raise :class:`DecimationError` unless the mesh is closed, oriented and (when a
     ``self_intersection_test`` is given) free of self-intersections."""
-    from harness.mesh import inspect_mesh
+    from csgbench.harness.mesh import inspect_mesh
     rep = inspect_mesh(V, F)
     if not (rep.closed and rep.oriented):
         raise DecimationError(f"decimated mesh not closed and oriented "
@@ -91,7 +91,7 @@ def decimated_model(path: str | os.PathLike, target_faces: int,
 
     A failed check is cached too (as the error text), so it is not retried by every worker.
     """
-    from cases.models import read_mesh_file
+    from csgbench.cases.models import read_mesh_file
     path = Path(path)
     cached = None
     if cache_dir is not None:

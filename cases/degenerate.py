@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from harness.tree import Difference, Intersection, Primitive, Union
+from csgbench.harness.tree import Difference, Intersection, Primitive, Union
 
 from . import shapes
 from .converters import choice, flag

@@ -1,7 +1,7 @@
 """Barki et al. 2015, §6.2 and Table 2: equivalent operands, P ∩ P and P ∪ P."""
 from __future__ import annotations
 
-from harness.tree import Intersection, Primitive, Union
+from csgbench.harness.tree import Intersection, Primitive, Union
 
 from .converters import choice
 from .models import SHAPES, operand_mesh

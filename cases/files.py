@@ -4,7 +4,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from harness.tree import TreeSyntaxError, bind, parse_tree, primitives
+from csgbench.harness.tree import TreeSyntaxError, bind, parse_tree, primitives
 
 from .models import read_mesh_file
 from .registry import Case, CaseInstance, register
@@ -40,7 +40,7 @@ class Files(Case):
             parsed = parse_tree(tree)
         except TreeSyntaxError as exc:
             raise ValueError(f"files: {exc}") from exc
-        # a file named twice is read once and is the same primitive twice (harness.program)
+        # a file named twice is read once and is the same primitive twice (csgbench.harness.program)
         meshes: dict = {}
         for p in primitives(parsed):
             if p.name not in meshes:

@@ -7,7 +7,7 @@ import itertools
 
 import numpy as np
 
-from harness.tree import Difference, Primitive
+from csgbench.harness.tree import Difference, Primitive
 
 from . import shapes
 from .registry import Case, CaseInstance, register

@@ -1,7 +1,7 @@
 """Reading the user's mesh files: OBJ, OFF and STL by our own strict readers, PLY (and any
 other format) through trimesh, then meshio.
 
-A file that is not a valid triangle mesh raises :class:`~harness.input_checks.InputFileError`
+A file that is not a valid triangle mesh raises :class:`~csgbench.harness.input_checks.InputFileError`
 with one line naming the file and the defect (a line number where there is one), never a
 library's internals: a face index out of range, 0 in an OBJ (whose indices start at 1), a
 negative index reaching before the first vertex, an STL whose size does not match its
@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from harness.input_checks import InputFileError
+from csgbench.harness.input_checks import InputFileError
 
 from .shapes import merge_exact
 

@@ -105,7 +105,7 @@ def oriented_model(name: str) -> tuple[np.ndarray, np.ndarray, str | None]:
     warning : str or None
         e.g. ``"horse.ply is inside-out (signed volume -0.000301); flipped"``.
     """
-    from harness.mesh import inspect_mesh
+    from csgbench.harness.mesh import inspect_mesh
     V, F = load_model(name)
     rep = inspect_mesh(V, F)
     if rep.closed and rep.oriented and rep.volume < 0:

@@ -10,7 +10,7 @@ family                 Table 5 row                  operands
 =====================  ===========================  ==========================================
 primitives             --                           spheres, boxes, cylinders, tori at several
                                                     resolutions, random rigid motion and scale
-models                 --                           real models (``cases.models.models_dir``),
+models                 --                           real models (``csgbench.cases.models.models_dir``),
                                                     normalized, random rotation and offset
 unbounded              unboundedness                primitives, randomly flipped as complement
                                                     nodes (at least one flipped)
@@ -46,10 +46,10 @@ whatever else the sweep selects.
 
 A plug-in like the other cases: what needs the harness's engine (a worker evaluating the
 cumulative family's first Booleans, ncsg's exact self-intersection test) comes in through
-:class:`GenContext`, from the identity sweep (:mod:`harness.identities.sweep`).
+:class:`GenContext`, from the identity sweep (:mod:`csgbench.harness.identities.sweep`).
 
-The degenerate-configuration helpers come from :mod:`cases.degenerate` and
-:mod:`cases.cube_grid` (T-junctions, zero-area facets, rotated copies, nested shells,
+The degenerate-configuration helpers come from :mod:`csgbench.cases.degenerate` and
+:mod:`csgbench.cases.cube_grid` (T-junctions, zero-area facets, rotated copies, nested shells,
 disjoint components, cube grids).
 """
 from __future__ import annotations
@@ -64,10 +64,10 @@ from typing import Callable
 
 import numpy as np
 
-from harness.atomic import atomic_write
-from harness.names import select_names
-from harness.mesh import inspect_mesh
-from harness.tree import Complement, Node, Primitive
+from csgbench.harness.atomic import atomic_write
+from csgbench.harness.names import select_names
+from csgbench.harness.mesh import inspect_mesh
+from csgbench.harness.tree import Complement, Node, Primitive
 
 __all__ = ["Operand", "OperandSet", "Family", "FAMILIES", "family_names", "select_families",
            "GenContext", "OperandSkip", "generate", "TOPOLOGY_ROWS", "NAMES"]
@@ -90,7 +90,7 @@ class Operand:
     """One operand: a mesh, how it was made, and whether it is flipped.
 
     flip : ``None``; ``"node"`` -- the operand is the complement of the mesh (a
-        :class:`~harness.tree.Complement` node in the trees); ``"mesh"`` -- the mesh is stored
+        :class:`~csgbench.harness.tree.Complement` node in the trees); ``"mesh"`` -- the mesh is stored
         inside-out (faces reversed) and denotes the unbounded set by itself.
     """
     name: str
@@ -210,12 +210,12 @@ def _plain(v):
 class GenContext:
     """What a generator may need besides its random state.
 
-    models_dir : folder of the real models (``None``: :func:`cases.models.models_dir`).
+    models_dir : folder of the real models (``None``: :func:`csgbench.cases.models.models_dir`).
     max_model_faces : models larger than this are not drawn at full resolution, nor
         decimated to more faces than this (time on 2 cores).
     cumulative_evaluator : the exact baseline computing the cumulative family's first Booleans.
     scratch : a folder for the cumulative family's worker files.
-    self_intersection_test : the exact test a model must pass (:mod:`cases.decimate`; None:
+    self_intersection_test : the exact test a model must pass (:mod:`csgbench.cases.decimate`; None:
         closed and oriented suffices).
     evaluate : ``evaluate(tree, evaluator)`` -> ``(V, F, unbounded)``, the tree evaluated by an
         evaluator (in a worker of its own: the identity sweep's); raises ``RuntimeError``
@@ -349,7 +349,7 @@ def _snap(V: np.ndarray, step: float = 2.0 ** -24) -> np.ndarray:
 
 
 # ---------------------------------------------------------------- models
-#: the lower resolutions every model is also drawn at (decimated, checked; cases.decimate)
+#: the lower resolutions every model is also drawn at (decimated, checked; csgbench.cases.decimate)
 DECIMATED_FACES = (1000, 3000)
 
 
@@ -413,7 +413,7 @@ def model_pool(ctx: GenContext) -> list[tuple[str, str, int | None]]:
 
 def _model_mesh(entry: tuple[str, str, int | None],
                 ctx: GenContext | None = None) -> tuple[np.ndarray, np.ndarray, list[str]]:
-    """A pool entry's mesh, normalized; :class:`cases.decimate.DecimationError` if the
+    """A pool entry's mesh, normalized; :class:`csgbench.cases.decimate.DecimationError` if the
     decimated mesh is not valid."""
     from . import shapes
     from .models import normalize, read_mesh_file
@@ -803,7 +803,7 @@ def _gen_cumulative(rng, ctx):
 
 
 def _cumulative(rng, name: str, ctx: GenContext) -> Operand:
-    from harness.tree import Difference, Intersection, Union, format_tree
+    from csgbench.harness.tree import Difference, Intersection, Union, format_tree
     ops = {"union": Union, "intersection": Intersection, "difference": Difference}
     op = str(rng.choice(list(ops)))
     A, B = _placed(rng, "A", spread=0.25), _placed(rng, "B", spread=0.25)

@@ -1,16 +1,16 @@
-"""Seeded random CSG trees, the cases of ``csgbench random-trees`` (:mod:`harness.random_trees`).
+"""Seeded random CSG trees, the cases of ``csgbench random-trees`` (:mod:`csgbench.harness.random_trees`).
 
 Each seed gives one tree of 2 to 10 primitives (spheres, boxes, cylinders, tori at a few
 resolutions, and clean real models when the models folder has them) under random rigid
 transforms and scales, joined by random operators (n-ary union and intersection,
 difference, complement); with ``self_intersecting`` > 0 some leaves are closed meshes that
-intersect themselves (:mod:`cases.self_intersecting`).
+intersect themselves (:mod:`csgbench.cases.self_intersecting`).
 """
 from __future__ import annotations
 
 import numpy as np
 
-from harness.tree import Complement, Difference, Intersection, Primitive, Union
+from csgbench.harness.tree import Complement, Difference, Intersection, Primitive, Union
 
 from . import self_intersecting as si
 from . import shapes

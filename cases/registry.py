@@ -15,8 +15,8 @@ from typing import Any, Callable
 
 import numpy as np
 
-from harness.case_spec import format_spec, parse_spec  # noqa: F401 (the cases' names)
-from harness.tree import Node, format_tree, primitives
+from csgbench.harness.case_spec import format_spec, parse_spec  # noqa: F401 (the cases' names)
+from csgbench.harness.tree import Node, format_tree, primitives
 
 from .models import find_model
 from .skip import Skip

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from harness.tree import Difference, Intersection, Primitive, Union
+from csgbench.harness.tree import Difference, Intersection, Primitive, Union
 
 from . import shapes
 from .converters import choice
@@ -17,7 +17,7 @@ OFFSET = (0.36, 0.44)  # distance of a sphere centre from the core circle: > SPH
 #                       bites 0.11..0.19 deep into the tube
 PER_COLUMN = 5        # spheres around the tube in one column
 OPS = ("difference", "union", "intersection", "alternate")
-MAX_DEPTH = 400       # harness.tree walks trees recursively: keep alternate chains shallower
+MAX_DEPTH = 400       # csgbench.harness.tree walks trees recursively: keep alternate chains shallower
 
 
 def sphere_centers(n: int, rng: np.random.Generator, columns: int = 24) -> np.ndarray:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from harness.tree import Difference, Primitive
+from csgbench.harness.tree import Difference, Primitive
 
 from . import shapes
 from .models import normalize, operand_mesh

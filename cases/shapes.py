@@ -319,7 +319,7 @@ def reordered(V: np.ndarray, F: np.ndarray, seed: int = 0) -> tuple[np.ndarray, 
 
     An *equivalent operand* of ``(V, F)``: the same surface point for point and triangle for
     triangle, but a distinct mesh, so an evaluator must find the coincidence itself (rather
-    than being handed one primitive twice, see :mod:`harness.program`).
+    than being handed one primitive twice, see :mod:`csgbench.harness.program`).
     """
     V = np.asarray(V, dtype=np.float64).reshape(-1, 3)
     F = np.asarray(F, dtype=np.int64).reshape(-1, 3)

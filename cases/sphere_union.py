@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from harness.tree import Primitive, Union
+from csgbench.harness.tree import Primitive, Union
 
 from . import shapes
 from .registry import Case, CaseInstance, register

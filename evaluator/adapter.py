@@ -1,7 +1,7 @@
 """The harness adapter of ``ncsg`` (our evaluator): flattens the tree, calls the C++ core.
 
 The whole tree is evaluated in one call: the distinct primitives and the tree as the postfix
-program of :mod:`harness.program` (its opcodes are the C++ core's; which leaves are one
+program of :mod:`csgbench.harness.program` (its opcodes are the C++ core's; which leaves are one
 primitive is that module's rule, the same for every evaluator). Two distinct primitives with
 the same surface reach ncsg as two, and its exact equivalent-operand detection resolves them.
 """
@@ -11,11 +11,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from harness.evaluator import (Capabilities, EvaluationError, Evaluator, InputRejected, Result,
+from csgbench.harness.evaluator import (Capabilities, EvaluationError, Evaluator, InputRejected, Result,
                                Unavailable)
-from harness.program import (OP_COMPLEMENT, OP_DIFFERENCE, OP_INTERSECTION, OP_PUSH, OP_UNION,
+from csgbench.harness.program import (OP_COMPLEMENT, OP_DIFFERENCE, OP_INTERSECTION, OP_PUSH, OP_UNION,
                              compile_program)
-from harness.tree import Node
+from csgbench.harness.tree import Node
 
 __all__ = ["Ncsg", "NcsgStrict", "flatten", "self_intersection_defect", "OP_PUSH", "OP_UNION",
            "OP_INTERSECTION", "OP_DIFFERENCE",
@@ -34,7 +34,7 @@ class Flat:
 
 def flatten(tree: Node) -> Flat:
     """The distinct primitives and postfix program of ``tree``
-    (:func:`harness.program.compile_program`), as arrays for the C++ core."""
+    (:func:`csgbench.harness.program.compile_program`), as arrays for the C++ core."""
     prog = compile_program(tree)
     arrays = prog.arrays()
     return Flat([V for V, _ in arrays], [F for _, F in arrays], prog.names, prog.ops_array())
@@ -42,15 +42,15 @@ def flatten(tree: Node) -> Flat:
 
 def _module():
     try:
-        from evaluator import _ncsg  # type: ignore[attr-defined]
+        from csgbench.evaluator import _ncsg  # type: ignore[attr-defined]
     except ImportError as exc:
-        raise Unavailable(f"evaluator._ncsg is not built; run make build ({exc})") from exc
+        raise Unavailable(f"csgbench.evaluator._ncsg is not built; run make build ({exc})") from exc
     return _ncsg
 
 
 def self_intersection_defect(name: str, V: np.ndarray, F: np.ndarray) -> str | None:
     """ncsg's exact self-intersection test on one closed, oriented primitive (the harness's
-    input check, :mod:`harness.input_checks`): the defect, e.g. ``"self-intersecting (faces 3
+    input check, :mod:`csgbench.harness.input_checks`): the defect, e.g. ``"self-intersecting (faces 3
     and 17 intersect)"``, or None. Raises :class:`Unavailable` when ncsg is not built."""
     try:
         _module().validate([np.ascontiguousarray(V, dtype=np.float64)],

@@ -3,7 +3,7 @@ beside ``ncsg`` (all CPUs) in one run, it gives the 1-vs-all-threads figures of 
 without a second sweep. The record's ``threads`` field says what ncsg used."""
 from __future__ import annotations
 
-from harness.tree import Node
+from csgbench.harness.tree import Node
 
 from .adapter import Flat, Ncsg
 

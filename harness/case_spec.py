@@ -1,6 +1,6 @@
 """Case specs: ``"name:key=value,key=value"``, the text that names a benchmark case.
 
-Parsed and written here, apart from the cases themselves (:mod:`cases.registry`), so that
+Parsed and written here, apart from the cases themselves (:mod:`csgbench.cases.registry`), so that
 what only reads records (the report) never needs the case library.
 """
 from __future__ import annotations

@@ -90,12 +90,12 @@ def _print_summary(records: list[dict]) -> None:
 
 
 def cmd_list(args) -> int:
-    from cases import CASES
+    from csgbench.cases import CASES
     from .isolation import run_isolated
     cases = [{"name": c.name, "description": c.description,
               "params": {k: {"default": d, "help": h} for k, (d, _, h) in c.params.items()}}
              for c in CASES.values()]
-    out = run_isolated("harness.registry:describe_all", {}, timeout_s=300)
+    out = run_isolated("csgbench.harness.registry:describe_all", {}, timeout_s=300)
     if out.status == "ok":
         evaluators = out.result
     else:

@@ -33,8 +33,8 @@ repeats of one side is invisible to it: measure the two commits in turns (A B, B
 between the runs (ok → fail, tle → ok, ok → ok 4/5 + TLE 1/5). A status change is a
 regression when the share of ok repeats dropped.
 
-Everything here is a pure function of records (dicts as in :mod:`harness.records`); the
-rendering is in :mod:`harness.compare_render`, the command in :mod:`harness.cli`.
+Everything here is a pure function of records (dicts as in :mod:`csgbench.harness.records`); the
+rendering is in :mod:`csgbench.harness.compare_render`, the command in :mod:`csgbench.harness.cli`.
 """
 from __future__ import annotations
 
@@ -48,9 +48,9 @@ from typing import Callable, Iterable, Sequence
 
 import numpy as np
 
-from harness.records import end_to_end_s, read_records
-from harness.report.aggregate import Cell
-from harness.report.tables import status_text
+from csgbench.harness.records import end_to_end_s, read_records
+from csgbench.harness.report.aggregate import Cell
+from csgbench.harness.report.tables import status_text
 
 __all__ = ["METRICS", "Metric", "CompareError", "Row", "StatusChange", "Comparison",
            "DEFAULT_THRESHOLD", "CONFIDENCE", "N_RESAMPLES", "SEED", "MIN_REPEATS",
@@ -355,7 +355,7 @@ def _commits(records: list[dict]) -> dict[str, int]:
 
 def _resolve_ref(ref: str) -> str | None:
     """A git name (``main``, ``HEAD~1``) as the full commit, when the checkout knows it."""
-    from harness.machine import REPO_ROOT
+    from csgbench.harness.machine import REPO_ROOT
     try:
         out = subprocess.run(["git", "-C", str(REPO_ROOT), "rev-parse", "--verify", "--quiet",
                               f"{ref}^{{commit}}"], capture_output=True, text=True, timeout=10)

@@ -1,6 +1,6 @@
-"""A comparison (:mod:`harness.compare`) as a terminal table, Markdown or one HTML page.
+"""A comparison (:mod:`csgbench.harness.compare`) as a terminal table, Markdown or one HTML page.
 
-The three share the same tables (:class:`harness.report.table.Table`): status changes first,
+The three share the same tables (:class:`csgbench.harness.report.table.Table`): status changes first,
 then one row per (case, evaluator) with both medians, the ratio, its interval and the
 verdict; above them what is compared and where the records come from, and the warnings.
 """
@@ -9,11 +9,11 @@ from __future__ import annotations
 import textwrap
 from html import escape
 
-from harness.compare import (CONFIDENCE, MIN_REPEATS, N_RESAMPLES, SEED, Comparison, Row)
-from harness.report.aggregate import NOT_MEASURED, format_number
-from harness.report.html import Section, render_page, table_fragment
-from harness.report.ratios import format_ratio
-from harness.report.table import Table, to_markdown
+from csgbench.harness.compare import (CONFIDENCE, MIN_REPEATS, N_RESAMPLES, SEED, Comparison, Row)
+from csgbench.harness.report.aggregate import NOT_MEASURED, format_number
+from csgbench.harness.report.html import Section, render_page, table_fragment
+from csgbench.harness.report.ratios import format_ratio
+from csgbench.harness.report.table import Table, to_markdown
 
 __all__ = ["render", "FORMATS", "comparison_tables", "method_text"]
 

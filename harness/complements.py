@@ -3,7 +3,7 @@
 A complement ``~X`` is unbounded, but it often appears where the whole tree is bounded:
 ``A * ~B`` is ``A - B``, ``A - ~B`` is ``A * B``, ``A * ~(B + ~C)`` is ``A * C - B``.
 :func:`eliminate_complements` finds such an equivalent complement-free tree, and raises
-:class:`~harness.evaluator.Unsupported` when the tree denotes an unbounded set (then no
+:class:`~csgbench.harness.evaluator.Unsupported` when the tree denotes an unbounded set (then no
 complement-free tree over bounded primitives can denote it).
 
 How: every subtree is normalised bottom-up into a *signed* complement-free tree, ``(+, T)``
@@ -30,7 +30,7 @@ __all__ = ["eliminate_complements", "is_unbounded", "has_complement"]
 
 
 def has_complement(tree: Node) -> bool:
-    """Whether any node of ``tree`` is a :class:`~harness.tree.Complement`."""
+    """Whether any node of ``tree`` is a :class:`~csgbench.harness.tree.Complement`."""
     return any(isinstance(n, Complement) for n in iter_nodes(tree))
 
 
@@ -68,7 +68,7 @@ def eliminate_complements(tree: Node) -> Node:
     """An equivalent tree without complement nodes.
 
     A tree with no complement is returned as is (the same object). Otherwise a new tree is
-    built whose leaves are the original :class:`~harness.tree.Primitive` objects.
+    built whose leaves are the original :class:`~csgbench.harness.tree.Primitive` objects.
 
     Parameters
     ----------

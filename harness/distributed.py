@@ -1,8 +1,8 @@
 """``csgbench cluster``: Dask clusters for the sweeps' ``--executor dask --scheduler ADDR``.
 
-Every sweep (:mod:`harness.sweep`) keeps its logic (references, settled runs, records,
+Every sweep (:mod:`csgbench.harness.sweep`) keeps its logic (references, settled runs, records,
 ``--resume``) on the client; only the isolated calls go to the cluster, through
-:class:`harness.executors.DaskExecutor`. Records are appended to the results file on the
+:class:`csgbench.harness.executors.DaskExecutor`. Records are appended to the results file on the
 client as each task ends, with the ``host`` (and ``worker`` address, ``machine``, ``libs``,
 ``git_commit``) of the Dask worker that ran it. The benchmark's meshes (saved outputs,
 references) travel as bytes, so its workers need no shared file system; the identity and

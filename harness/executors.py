@@ -1,9 +1,9 @@
 """Where a sweep's isolated calls run: on this machine, or on a Dask cluster.
 
-Every sweep (:mod:`harness.sweep`: benchmark runs, identity verdicts, random trees) hands its
+Every sweep (:mod:`csgbench.harness.sweep`: benchmark runs, identity verdicts, random trees) hands its
 work out as *isolated calls*:
 a ``"module:function"`` and its JSON-able keyword arguments, run by
-:func:`harness.isolation.run_isolated` in a fresh worker process with a time limit, a memory
+:func:`csgbench.harness.isolation.run_isolated` in a fresh worker process with a time limit, a memory
 cap and crash containment. An executor decides which machine launches that process:
 
 * :class:`LocalExecutor` - this machine, ``jobs`` at once (the harness's own behaviour);
@@ -22,10 +22,10 @@ The interface, the same for both::
 
 ``submit_function(fn, args, key=...)`` runs a plain top-level function instead (in the Dask
 worker's own process, not isolated: for a task function that itself makes isolated calls, such
-as a sweep's task judged alone, :meth:`harness.sweep.TaskDefinition.alone`); its return value
+as a sweep's task judged alone, :meth:`csgbench.harness.sweep.TaskDefinition.alone`); its return value
 is ``outcome["result"]``.
 
-``done.outcome`` is :class:`~harness.isolation.IsolatedOutcome` as a dict (``done.isolated()``
+``done.outcome`` is :class:`~csgbench.harness.isolation.IsolatedOutcome` as a dict (``done.isolated()``
 gives the object back); ``done.where`` says what ran it: ``{}`` locally, else ``host``,
 ``worker`` (the Dask worker's address), ``machine``, ``libs`` and ``git_commit`` of the worker.
 

@@ -3,7 +3,7 @@
 Each check has a name (:data:`CHECKS`); the first that fires gives a :class:`Defect` whose
 message names the primitive (for a ``files`` case, its file) and the defect, and whose
 ``check`` goes into the record (``input_check``). Which checks apply depends on the
-evaluator's declared :class:`~harness.evaluator.Capabilities`: an inside-out primitive is a
+evaluator's declared :class:`~csgbench.harness.evaluator.Capabilities`: an inside-out primitive is a
 valid (unbounded) set for an evaluator with ``unbounded_input``, a non-manifold edge is valid
 for one with ``nonmanifold_input``, and a primitive that overlaps itself or covers space twice
 (duplicated faces, self-intersections) is valid for one that defines the solid by winding
@@ -151,7 +151,7 @@ def check_primitive(index: int, name: str, V, F, caps: Capabilities) -> Defect |
 def check_tree(tree, caps: Capabilities,
                exact_test: Callable[[str, np.ndarray, np.ndarray], str | None] | None = None
                ) -> tuple[Defect | None, list[str]]:
-    """The first defect among the tree's distinct primitives (:mod:`harness.program`) and the
+    """The first defect among the tree's distinct primitives (:mod:`csgbench.harness.program`) and the
     checks that could not run.
 
     ``exact_test(name, V, F)`` is the exact self-intersection test (ncsg's, passed in by the

@@ -6,7 +6,7 @@ a memory cap on its resident set, and crash containment.
 reason, so a sweep always goes on.
 
 The memory cap is on the evaluation's increase of resident memory over the worker's baseline:
-the worker reports its baseline (:func:`harness.worker.report_progress`) once Python, the
+the worker reports its baseline (:func:`csgbench.harness.worker.report_progress`) once Python, the
 harness and the case are loaded; before that only the worker's address-space backstop
 applies. (So ``--mem-limit 50`` caps what the evaluation itself adds, not the interpreter.)
 
@@ -161,7 +161,7 @@ def _run_in(tmp: Path, call: str, kwargs: dict, timeout_s: float | None,
     baseline = None
     with open(err_path, "wb") as err:
         proc = subprocess.Popen(
-            [sys.executable, "-m", "harness.worker", str(req_path), str(resp_path)],
+            [sys.executable, "-m", "csgbench.harness.worker", str(req_path), str(resp_path)],
             stdin=subprocess.DEVNULL, stdout=err, stderr=err, env=penv,
             start_new_session=True,  # its own process group: kill takes its children too
             preexec_fn=_die_with_parent)

@@ -49,7 +49,7 @@ def library_versions() -> dict:
         except metadata.PackageNotFoundError:
             out[name] = None
     try:  # CGAL is a C++ header library: ask our module what it was built against
-        from baselines import _cgal  # type: ignore[attr-defined]
+        from csgbench.baselines import _cgal  # type: ignore[attr-defined]
         out["cgal"] = _cgal.cgal_version()
     except Exception:
         out["cgal"] = None

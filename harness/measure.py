@@ -1,4 +1,4 @@
-"""One measured evaluation, run inside a worker process (see :mod:`harness.isolation`).
+"""One measured evaluation, run inside a worker process (see :mod:`csgbench.harness.isolation`).
 
 :func:`evaluate_job` builds the case (or loads a saved tree), checks the input, runs warm-ups,
 then one timed evaluation, checks the output and measures it against a reference mesh. It
@@ -37,7 +37,7 @@ def load_job_tree(job: dict):
     Returns ``(tree, case_info)`` where case_info holds the case's stats and warnings.
     """
     if "case" in job:
-        from cases import build_case
+        from csgbench.cases import build_case
         inst = build_case(job["case"])
         info = dict(inst.stats)
         info.update(case=inst.name, case_spec=inst.spec, params={**inst.facts, **inst.params},
@@ -54,7 +54,7 @@ def exact_self_intersection_test():
     """ncsg's exact self-intersection test for the input checks, or None when ncsg is not
     built (the check is then recorded as skipped)."""
     try:
-        from evaluator.adapter import _module, self_intersection_defect
+        from csgbench.evaluator.adapter import _module, self_intersection_defect
         _module()
     except (ImportError, Unavailable):
         return None
@@ -62,7 +62,7 @@ def exact_self_intersection_test():
 
 
 def _validate(tree, caps: Capabilities) -> tuple[Defect | None, list[str]]:
-    """The input checks of :mod:`harness.input_checks` for an evaluator with ``caps``."""
+    """The input checks of :mod:`csgbench.harness.input_checks` for an evaluator with ``caps``."""
     return check_tree(tree, caps, exact_test=exact_self_intersection_test())
 
 
@@ -106,7 +106,7 @@ def evaluate_job(job: dict, evaluator: str, threads: int | None = None, warmup: 
                    evaluator_status=None, evaluator_error="not run: no mesh was read")
         return rec
     except Exception as exc:
-        from cases import Skip
+        from csgbench.cases import Skip
         if isinstance(exc, Skip):
             rec.update(status="skipped", error=str(exc))
             return rec

@@ -1,5 +1,5 @@
 """Checks on triangle meshes: topology (closed, oriented, edge-manifold) and volume (the
-validation of a primitive before it is handed to an evaluator is :mod:`harness.input_checks`).
+validation of a primitive before it is handed to an evaluator is :mod:`csgbench.harness.input_checks`).
 
 All functions take ``V`` (#V by 3 float64) and ``F`` (#F by 3 integer) arrays.
 """

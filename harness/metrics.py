@@ -3,10 +3,10 @@
 Every sweep compares two meshes with :func:`compare` (or :func:`compare_files`, its worker
 call on saved meshes): the benchmark an output with its case's reference, the identity sweep
 the two sides of a law, the random trees an evaluator's output with the oracle's. The
-definitions (also in :data:`harness.records.METRICS`):
+definitions (also in :data:`csgbench.harness.records.METRICS`):
 
 * ``hausdorff``: the symmetric Hausdorff distance of the two surfaces, sampled in double
-  precision (:func:`harness.hausdorff.hausdorff`); 0 without sampling when both hold the
+  precision (:func:`csgbench.harness.hausdorff.hausdorff`); 0 without sampling when both hold the
   same oriented triangles bit for bit (``identical``), infinite when one is empty and the
   other not.
 * ``bbox_diagonal``: the diagonal of the bounding box of both meshes' used vertices together
@@ -17,7 +17,7 @@ definitions (also in :data:`harness.records.METRICS`):
   at most 2; 0 when both volumes are 0).
 
 A mesh is ``(V, F, unbounded)`` or anything with those attributes
-(:class:`harness.evaluator.Result`).
+(:class:`csgbench.harness.evaluator.Result`).
 """
 from __future__ import annotations
 
@@ -77,6 +77,6 @@ def compare(result, reference, samples: int = DEFAULT_SAMPLES) -> dict:
 
 
 def compare_files(mesh: str, reference_mesh: str, samples: int = DEFAULT_SAMPLES) -> dict:
-    """:func:`compare` of two saved meshes (:func:`harness.treeio.save_mesh` files); run in a
+    """:func:`compare` of two saved meshes (:func:`csgbench.harness.treeio.save_mesh` files); run in a
     worker of its own, since distance code can crash or hang like any other."""
     return compare(load_mesh(mesh), load_mesh(reference_mesh), samples)

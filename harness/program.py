@@ -2,11 +2,11 @@
 
 **Which leaves are the same primitive.** Two leaves are one primitive when they hold the same
 mesh object: the same vertex array and the same face array (``a.V is b.V and a.F is b.F``).
-That is the case when one :class:`~harness.tree.Primitive` is used at several leaves
+That is the case when one :class:`~csgbench.harness.tree.Primitive` is used at several leaves
 (``A ∪ A`` built as ``Union(a, a)``), when several leaves are made from one ``(V, F)`` pair
-(:func:`harness.tree.bind` gives a name one object; a ``Primitive`` keeps arrays that are
+(:func:`csgbench.harness.tree.bind` gives a name one object; a ``Primitive`` keeps arrays that are
 already C-contiguous float64 / int64 #V by 3, and converts others into a copy of its own),
-and after pickling or a :mod:`harness.treeio` round trip, which keep shared objects shared.
+and after pickling or a :mod:`csgbench.harness.treeio` round trip, which keep shared objects shared.
 Names play no part
 (they are labels), and neither do array contents: a copy (``V.copy()``), or an equal mesh read
 twice, is a second primitive, a coincident surface the evaluator must resolve (ncsg's exact
@@ -17,7 +17,7 @@ Why not equal contents (what ncsg's adapter did) or equal name and contents (wha
 baselines did)? Both silently decide for the user that two operands are one, differently per
 evaluator: Barki's Table 2 (P ∩ P_copy) timed ncsg on one primitive and CGAL on two. The
 object rule is the one a Python user expects (``is``), costs no hashing of large arrays and is
-the same for every evaluator: ncsg (:mod:`evaluator.adapter`) and every baseline take their
+the same for every evaluator: ncsg (:mod:`csgbench.evaluator.adapter`) and every baseline take their
 primitives from :func:`distinct_primitives` or :func:`compile_program`, and each run record
 carries ``primitives``, the number of distinct primitives the evaluator was given.
 
@@ -34,7 +34,7 @@ op    meaning
 ====  ===================================================================
 
 A one-operand n-ary node denotes its operand and emits no op. This module imports only
-:mod:`harness.tree` and numpy (the core layer).
+:mod:`csgbench.harness.tree` and numpy (the core layer).
 """
 from __future__ import annotations
 

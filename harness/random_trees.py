@@ -5,17 +5,17 @@ resolutions, and clean real models when the models folder has them) under random
 transforms and scales, joined by random operators (n-ary union and intersection,
 difference, complement). ``--self-intersecting P`` makes each leaf, with probability P, a
 closed mesh that intersects itself (a squeezed torus, a tube along a self-crossing or doubled
-curve, two or three overlapping shapes in one mesh: ``cases.self_intersecting``), whose solid
+curve, two or three overlapping shapes in one mesh: ``csgbench.cases.self_intersecting``), whose solid
 is where its winding number is positive; use an oracle that takes them (``libigl-nary``).
 The evaluator under test and the oracle (default ``cgal-nef``)
 evaluate it; the verdict is ``agree`` when both succeed with the same unbounded flag, both
 outputs closed and oriented, and the relative volume difference and Hausdorff distance of
-:func:`harness.metrics.compare` (the oracle's output as the reference) within ``tol``. A
+:func:`csgbench.harness.metrics.compare` (the oracle's output as the reference) within ``tol``. A
 disagreement saves the tree and both results under
 ``<out dir>/failures/random-<seed>-<evaluator>/`` with the command that reproduces it.
 
 The sweep is a task definition (:class:`RandomTreeTasks`) of the one engine,
-:mod:`harness.sweep`: trees are checked in batches inside one worker process (worker start-up
+:mod:`csgbench.harness.sweep`: trees are checked in batches inside one worker process (worker start-up
 would otherwise dominate); a batch whose worker dies is checked again tree by tree, so a
 crash is pinned on its tree and recorded as ``error``.
 """
@@ -24,22 +24,22 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from cases.random_trees import random_tree
-from harness.records import RANDOM_TREE_FIELDS
-from harness.sweep import Call, Sweep, SweepOptions, TaskDefinition, failure_folder
+from csgbench.cases.random_trees import random_tree
+from csgbench.harness.records import RANDOM_TREE_FIELDS
+from csgbench.harness.sweep import Call, Sweep, SweepOptions, TaskDefinition, failure_folder
 
 __all__ = ["random_tree", "check_trees", "run_random_trees", "RandomTreeTasks", "add_parser"]
 
 def _evaluate(evaluator: str, tree):
-    from harness.registry import get_evaluator
+    from csgbench.harness.registry import get_evaluator
     ev = get_evaluator(evaluator)
     ev.check_available()
     return ev.evaluate(tree)
 
 
 def _compare(res, ref, tol: float) -> tuple[str, str, dict]:
-    from harness.mesh import inspect_mesh
-    from harness.metrics import compare
+    from csgbench.harness.mesh import inspect_mesh
+    from csgbench.harness.metrics import compare
     a, b = inspect_mesh(res.V, res.F), inspect_mesh(ref.V, ref.F)
     info = {"tris": a.n_faces, "tris_ref": b.n_faces, "volume": a.volume, "volume_ref": b.volume,
             "unbounded": bool(res.unbounded), "unbounded_ref": bool(ref.unbounded)}
@@ -69,7 +69,7 @@ def check_trees(seeds: list[int], evaluator: str, oracle: str, tol: float,
                "tol": tol}
         if self_intersecting:
             rec["self_intersecting"] = self_intersecting
-        from harness.tree import format_tree, primitives
+        from csgbench.harness.tree import format_tree, primitives
         rec["tree"] = format_tree(tree)
         rec["n_primitives"] = len(primitives(tree))
         try:
@@ -95,7 +95,7 @@ def check_trees(seeds: list[int], evaluator: str, oracle: str, tol: float,
 
 def _save_failure(root: Path, seed, evaluator, oracle, tree, res, ref, rec,
                   self_intersecting: float = 0.0) -> None:
-    from harness.treeio import save_mesh, save_tree, write_obj
+    from csgbench.harness.treeio import save_mesh, save_tree, write_obj
     d = failure_folder(root, f"random-{seed}-{evaluator}")
     save_tree(d / "tree.npz", tree)
     (d / "tree.txt").write_text(rec["tree"] + "\n")
@@ -135,7 +135,7 @@ class RandomTreeTasks(TaskDefinition):
         return [todo[i:i + self.batch] for i in range(0, len(todo), self.batch)]
 
     def batch_call(self, seeds: list[int]) -> Call:
-        return Call("harness.random_trees:check_trees", dict(seeds=seeds, **self.kw),
+        return Call("csgbench.harness.random_trees:check_trees", dict(seeds=seeds, **self.kw),
                     timeout_s=self.timeout_s * len(seeds))
 
     def failed(self, seed: int, outcome) -> dict:
@@ -190,7 +190,7 @@ def add_parser(sub) -> None:
 
 
 def _cmd(args) -> int:
-    from harness.selection import UsageError, check_out_path, select_evaluators
+    from csgbench.harness.selection import UsageError, check_out_path, select_evaluators
     # every name checked before any tree or oracle is computed
     evaluators = select_evaluators(args.evaluator)
     oracles = select_evaluators(args.oracle, what="oracle")

@@ -16,7 +16,7 @@ once Python, the harness and the case are loaded, before the evaluation starts);
 ``peak_rss_mb`` is the worker's total resident high-water mark.
 
 Distances (:data:`METRICS`): every sweep compares a result with a reference by
-:func:`harness.metrics.compare`, one definition of each relative figure for all of them (the
+:func:`csgbench.harness.metrics.compare`, one definition of each relative figure for all of them (the
 benchmark: output and the case's reference; identities: lhs and rhs; random trees: output and
 the oracle's).
 
@@ -48,7 +48,7 @@ log = logging.getLogger("csgbench")
 #: The version of the records' fields and their definitions (``schema`` of every record).
 SCHEMA = 2
 
-#: The distances of a result to a reference, as :func:`harness.metrics.compare` defines them.
+#: The distances of a result to a reference, as :func:`csgbench.harness.metrics.compare` defines them.
 METRICS = {
     "hausdorff": "symmetric Hausdorff distance of the two surfaces (sampled, double precision; "
                  "0 when they are the same triangles exactly; inf when one is empty)",
@@ -76,7 +76,7 @@ RUN_FIELDS = {
     "status": "one of STATUSES",
     "error": "message for any status other than ok (the reason), else None",
     "input_check": "for invalid_input: the check that fired (a name of "
-                   "harness.input_checks.CHECKS, or 'evaluator' for the library's own refusal)",
+                   "csgbench.harness.input_checks.CHECKS, or 'evaluator' for the library's own refusal)",
     "input_checks_skipped": "input checks that could not run (e.g. self_intersection "
                             "without ncsg's module), else None",
     "evaluator_status": "for invalid_input: what the evaluator itself did with the input",
@@ -91,7 +91,7 @@ RUN_FIELDS = {
     "inputs_sha256": "content hash of every input file of the case (part of the resume key)",
     "retry_of": "run_id of the crashed run this record retries (--retry-failed), else None",
     "n_primitives": "number of primitives (leaves) in the tree",
-    "primitives": "number of distinct primitives the evaluator was given (harness.program: "
+    "primitives": "number of distinct primitives the evaluator was given (csgbench.harness.program: "
                   "leaves holding the same mesh object are one primitive; the same for every "
                   "evaluator of a case)",
     "faces_total": "input faces, all primitives", "faces_min": "smallest primitive",
@@ -242,7 +242,7 @@ def complete_record(record: dict, fields=RUN_FIELDS) -> dict:
     return record
 
 
-#: How the harness words a lost worker (harness.isolation, harness.executors): such a
+#: How the harness words a lost worker (csgbench.harness.isolation, csgbench.harness.executors): such a
 #: ``fail`` says nothing of the evaluator's answer, so ``--retry-failed`` runs it again.
 CRASH_REASONS = ("worker crashed with", "worker exited with code", "worker died")
 

@@ -2,7 +2,7 @@
 
 Candidates: cgal-nef, cgal-corefine, libigl (all exact inside; their output vertices are
 rounded to doubles once); the sweep tries them fastest for the input first (corefinement for
-closed manifolds, Nef where complements need it, :meth:`harness.runner._Sweep.reference_order`). The reference mesh and which evaluator produced it are cached
+closed manifolds, Nef where complements need it, :meth:`csgbench.harness.runner._Sweep.reference_order`). The reference mesh and which evaluator produced it are cached
 next to the results file, so a resumed or repeated sweep does not pay for it again.
 """
 from __future__ import annotations

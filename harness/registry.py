@@ -14,25 +14,25 @@ from .evaluator import Evaluator, Unavailable
 __all__ = ["EVALUATORS", "VARIANTS", "get_evaluator", "evaluator_names", "EvaluatorInfo", "describe"]
 
 # Order matters: it is the order of columns in tables, and the reference preference follows
-# harness.reference.REFERENCE_ORDER.
+# csgbench.harness.reference.REFERENCE_ORDER.
 EVALUATORS: dict[str, str] = {
-    "ncsg": "evaluator.adapter:Ncsg",
-    "manifold3d": "baselines.manifold:Manifold3d",
-    "libigl": "baselines.libigl:Libigl",
-    "libigl-nary": "baselines.libigl_nary:LibiglNary",
-    "cgal-nef": "baselines.cgal_nef:CgalNef",
-    "cgal-corefine": "baselines.cgal_corefine:CgalCorefine",
-    "kigumi": "baselines.kigumi:Kigumi",
-    "meshlib": "baselines.meshlib:Meshlib",
-    "trueform": "baselines.trueform:Trueform",
-    "openscad": "baselines.openscad:Openscad",
+    "ncsg": "csgbench.evaluator.adapter:Ncsg",
+    "manifold3d": "csgbench.baselines.manifold:Manifold3d",
+    "libigl": "csgbench.baselines.libigl:Libigl",
+    "libigl-nary": "csgbench.baselines.libigl_nary:LibiglNary",
+    "cgal-nef": "csgbench.baselines.cgal_nef:CgalNef",
+    "cgal-corefine": "csgbench.baselines.cgal_corefine:CgalCorefine",
+    "kigumi": "csgbench.baselines.kigumi:Kigumi",
+    "meshlib": "csgbench.baselines.meshlib:Meshlib",
+    "trueform": "csgbench.baselines.trueform:Trueform",
+    "openscad": "csgbench.baselines.openscad:Openscad",
 }
 
 # Variants of a registered evaluator with an option set (named by the record's evaluator
 # field): accepted by name, but not columns of their own and not part of "all".
 VARIANTS: dict[str, str] = {
-    "ncsg-strict": "evaluator.adapter:NcsgStrict",  # refuses self-intersecting primitives
-    "ncsg-1t": "evaluator.single_thread:NcsgOneThread",  # threads=1 whatever --threads says
+    "ncsg-strict": "csgbench.evaluator.adapter:NcsgStrict",  # refuses self-intersecting primitives
+    "ncsg-1t": "csgbench.evaluator.single_thread:NcsgOneThread",  # threads=1 whatever --threads says
 }
 
 

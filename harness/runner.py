@@ -1,10 +1,10 @@
 """Benchmark sweeps: every (case, evaluator, repeat) in its own fresh worker process.
 
-The task definition (:class:`BenchTasks`) of the one sweep engine, :mod:`harness.sweep`,
+The task definition (:class:`BenchTasks`) of the one sweep engine, :mod:`csgbench.harness.sweep`,
 which writes the records as runs end and skips, with ``resume=True``, the runs already in
 the file. An ok run is compared with the case's reference, computed once (the first exact
 baseline that succeeds, fastest for the input first, under its own ``reference_timeout_s``,
-see :mod:`harness.reference`) after the exact baselines' runs of the case that have started:
+see :mod:`csgbench.harness.reference`) after the exact baselines' runs of the case that have started:
 when one of them gave an ok run, that run's mesh *is* the reference. A sweep killed while a
 case's reference is computed has not yet written the runs waiting for it: ``--resume`` runs
 them again.
@@ -66,8 +66,8 @@ def canonical_case_spec(spec: str) -> str:
     """The spec with every parameter resolved to its value (defaults filled in), or
     :class:`UsageError` naming the defect (unknown case or parameter, bad value or tree text,
     a missing file)."""
-    from cases import CASES, parse_spec
-    from cases.registry import format_spec
+    from csgbench.cases import CASES, parse_spec
+    from csgbench.cases.registry import format_spec
     try:
         name, given = parse_spec(spec)
         if name not in CASES:
@@ -113,7 +113,7 @@ class BenchTasks(TaskDefinition):
 
     # -- the engine's hooks
     def key(self, item) -> tuple:
-        """:func:`harness.records.run_key` of a task's record, or of a record."""
+        """:func:`csgbench.harness.records.run_key` of a task's record, or of a record."""
         if isinstance(item, Task):
             return ("run", item.case_spec, item.evaluator, item.repeat, self.s.threads,
                     self.inputs_hash.get(item.case_spec))
@@ -201,11 +201,11 @@ class BenchTasks(TaskDefinition):
 
     # -- one isolated evaluation
     def compare(self, mesh: str | None, reference_mesh: str) -> dict:
-        """:func:`harness.metrics.compare_files` of the output and the reference, in a worker
+        """:func:`csgbench.harness.metrics.compare_files` of the output and the reference, in a worker
         of its own. Only runs whose output mesh is kept are compared (``keep_meshes``)."""
         if not mesh:
             return {"hausdorff_note": "output mesh not kept (keep_meshes); not compared"}
-        done = self.sweep.call(Call("harness.metrics:compare_files",
+        done = self.sweep.call(Call("csgbench.harness.metrics:compare_files",
                                     {"mesh": mesh, "reference_mesh": reference_mesh},
                                     timeout_s=max(300.0, self.s.timeout_s or 0.0),
                                     mem_limit_mb=self.s.mem_limit_mb,
@@ -225,7 +225,7 @@ class BenchTasks(TaskDefinition):
                   "threads": self.s.threads, "warmup": self.s.warmup,
                   "warmup_skip_above_s": _WARMUP_SKIP_ABOVE_S,
                   "save_mesh_path": save_mesh}
-        done = self.sweep.call(Call("harness.measure:evaluate_job", kwargs,
+        done = self.sweep.call(Call("csgbench.harness.measure:evaluate_job", kwargs,
                                     timeout_s=timeout_s or self.s.timeout_s,
                                     mem_limit_mb=self.s.mem_limit_mb, cpus=self.s.cpus,
                                     out_files=("save_mesh_path",)))
@@ -329,7 +329,7 @@ class BenchTasks(TaskDefinition):
 def _exact_result(case_spec: str) -> tuple:
     """The known result of a case, built once per sweep (every repeat and evaluator of the
     case is checked against it; building loads the model)."""
-    from cases.registry import build_case
+    from csgbench.cases.registry import build_case
     return build_case(case_spec).exact_result
 
 
@@ -337,7 +337,7 @@ def exact_result_check(case_spec: str, mesh: str | None) -> dict:
     """``exact_match`` (and ``exact_match_detail``) of a run whose case knows its exact result
     (P ∩ P is P): the saved output compared with it triangle for triangle; ``{}`` for other
     cases. Done here in the parent: it only reads files and builds a small case."""
-    from cases.registry import case_has_exact_result
+    from csgbench.cases.registry import case_has_exact_result
     try:
         if not case_has_exact_result(case_spec):
             return {}
@@ -386,7 +386,7 @@ def run_sweep(case_specs: list[str], evaluators: list[str], settings: RunSetting
 
 def inputs_sha256(case_spec: str) -> str | None:
     """One hash of the contents of every file the case reads (None when it reads none)."""
-    from cases.registry import case_input_files
+    from csgbench.cases.registry import case_input_files
     files = case_input_files(case_spec)
     if not files:
         return None

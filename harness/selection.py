@@ -1,6 +1,6 @@
 """Reading the user's selections from the command line, once, before any work: names
 (``"all"``, ``"a,b"`` or a list of such), evaluator names and output paths (case specs are
-checked by :func:`harness.runner.canonical_case_spec`, which raises the same error).
+checked by :func:`csgbench.harness.runner.canonical_case_spec`, which raises the same error).
 
 Every reader raises :class:`UsageError` with one line saying what is wrong and what is
 accepted; the CLI prints it and exits with code 2.

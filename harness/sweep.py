@@ -3,14 +3,14 @@
 A sweep is a list of *tasks* and a :class:`TaskDefinition` saying what a task is. The engine
 owns everything the three sweeps share:
 
-* the results file: one writer at a time (:func:`harness.records.exclusive_records`), records
+* the results file: one writer at a time (:func:`csgbench.harness.records.exclusive_records`), records
   appended as they end, each completed to the definition's schema (``fields``) with the
   environment columns (:data:`ENV_FIELDS`: the machine, library versions and commit of the
   client, replaced by a Dask worker's own) and a ``timestamp``;
 * ``--resume``: the definition says which old records count (:meth:`TaskDefinition.resume`),
   the tasks whose key is among them are not run again;
 * where the work runs: ``jobs`` at once on this machine, or on a Dask cluster, through one
-  :class:`harness.executors.Executor` (the sweep code is the same for both);
+  :class:`csgbench.harness.executors.Executor` (the sweep code is the same for both);
 * batching with split-on-failure: tasks grouped by :meth:`TaskDefinition.batches` are judged
   by one isolated call (:meth:`TaskDefinition.batch_call`, whose result is
   ``{"records": [...]}``). A batch whose worker crashes, hangs or runs out of memory is
@@ -76,7 +76,7 @@ def failure_folder(root: str | Path, name: str) -> Path:
 @dataclass
 class Call:
     """An isolated call: ``"module:function"``, its keyword arguments and its limits
-    (:meth:`harness.executors.Executor.submit`)."""
+    (:meth:`csgbench.harness.executors.Executor.submit`)."""
     call: str
     kwargs: dict
     timeout_s: float | None = None
@@ -102,7 +102,7 @@ class TaskDefinition:
     and :meth:`key`, and either :meth:`batch_call` (tasks judged in isolated calls) or
     :meth:`run_task` (tasks run by the client)."""
     kind: str = "?"                     # the records' "kind"
-    fields: dict = {}                   # the records' schema (harness.records)
+    fields: dict = {}                   # the records' schema (csgbench.harness.records)
     unit: str = "task"                  # the progress bar's
     desc: str = "csgbench"
     #: the isolated calls read and write the client's files by path (a cluster then needs a

@@ -53,7 +53,7 @@ class Primitive:
 
     def __post_init__(self) -> None:
         # An array already in the right form is kept as the same object: the object is what
-        # says two leaves are one primitive (harness.program), so converting must not copy
+        # says two leaves are one primitive (csgbench.harness.program), so converting must not copy
         # or re-view it needlessly.
         if self.V is not None:
             self.V = _as_rows(self.V, np.float64)
@@ -159,7 +159,7 @@ def bind(tree: Node, meshes: Mapping[str, tuple[np.ndarray, np.ndarray]]) -> Nod
     """Attach meshes to the leaves of a parsed tree by name (``meshes[name] = (V, F)``).
 
     The leaves of one name become one :class:`Primitive` object: a name used twice is the
-    same primitive twice (:mod:`harness.program`)."""
+    same primitive twice (:mod:`csgbench.harness.program`)."""
     bound: dict[str, Primitive] = {}
 
     def leaf(p: Primitive) -> Primitive:

@@ -17,7 +17,7 @@ __all__ = ["save_tree", "load_tree", "save_mesh", "load_mesh"]
 
 def save_tree(path: str | os.PathLike, tree: Node) -> None:
     """Write the text form, one ``V_k``/``F_k`` pair per distinct primitive
-    (:mod:`harness.program`) and, per name of the text form, its primitive's ``k``.
+    (:mod:`csgbench.harness.program`) and, per name of the text form, its primitive's ``k``.
 
     The text form names leaves, so two distinct primitives must not share a name; several
     names of one primitive (one mesh object) are kept as one.

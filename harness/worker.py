@@ -1,4 +1,4 @@
-"""The child side of an isolated run: ``python -m harness.worker REQUEST.json RESPONSE.json``.
+"""The child side of an isolated run: ``python -m csgbench.harness.worker REQUEST.json RESPONSE.json``.
 
 The request names a function (``"module:function"``) and its keyword arguments; the worker
 applies the CPU affinity and memory cap it is given, calls the function and writes what it

@@ -10,8 +10,8 @@ import time
 
 import numpy as np
 
-from harness.evaluator import Capabilities, Evaluator, Result
-from harness.tree import primitives
+from csgbench.harness.evaluator import Capabilities, Evaluator, Result
+from csgbench.harness.tree import primitives
 
 
 class _Base(Evaluator):

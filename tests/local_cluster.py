@@ -23,7 +23,7 @@ def start_local_cluster(folder: Path, args: list[str], scheme: str = "tcp",
     the scheduler address it printed within ``timeout_s`` (None if none), and the log."""
     log = folder / "cluster.log"
     with open(log, "wb") as fh:  # the child keeps its own copy of the descriptor
-        proc = subprocess.Popen([sys.executable, "-m", "harness.cli", "cluster", "local", *args],
+        proc = subprocess.Popen([sys.executable, "-m", "csgbench.harness.cli", "cluster", "local", *args],
                                 env=repo_env(), cwd=folder, stdout=fh,
                                 stderr=subprocess.STDOUT, start_new_session=True)
     pattern = re.compile(rf"csgbench cluster: scheduler ({scheme}://[0-9.]+:\d+)")

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import trimesh
 
-from harness.records import read_records
-from harness.runner import RunSettings, run_sweep
+from csgbench.harness.records import read_records
+from csgbench.harness.runner import RunSettings, run_sweep
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -58,18 +58,18 @@ def test_inside_out_primitive_is_refused_by_evaluators_without_unbounded_input(w
 
 
 def test_missing_file_is_refused_before_any_work(workdir):
-    from harness.selection import UsageError
+    from csgbench.harness.selection import UsageError
     with pytest.raises(UsageError, match="mesh file 'nothere.obj' not found"):
         _sweep(workdir, "nothere.obj + alsonot.obj", ["manifold3d"])
     assert not (workdir / "r.jsonl").exists()
 
 
 def test_the_open_bunny_model_is_invalid_input():
-    from cases.models import models_dir
+    from csgbench.cases.models import models_dir
     if not (Path(models_dir()) / "stanford-bunny.obj").exists():
         pytest.skip(f"stanford-bunny.obj not in {models_dir()}")
-    from harness.evaluator import Capabilities
-    from harness.measure import load_job_tree, _validate
+    from csgbench.harness.evaluator import Capabilities
+    from csgbench.harness.measure import load_job_tree, _validate
     tree, _ = load_job_tree({"case": f"files:tree='{Path(models_dir()) / 'stanford-bunny.obj'}'"})
     defect, _ = _validate(tree, Capabilities())
     assert "not closed, 223 boundary edges" in defect.message and defect.check == "closed"

@@ -43,7 +43,7 @@ RUN_TIMEOUT_S = 180   # libigl takes ~50 s on the 500-leaf trees on a loaded 2-c
 def run_corpus(out: Path, workdir: Path, evaluators: list[str], jobs: int = 2) -> dict:
     """Every input with every evaluator, in ``workdir`` (a copy of the corpus)."""
     import os
-    from harness.runner import RunSettings, run_sweep
+    from csgbench.harness.runner import RunSettings, run_sweep
     if workdir.exists():
         shutil.rmtree(workdir)
     shutil.copytree(CORPUS, workdir)
@@ -57,7 +57,7 @@ def run_corpus(out: Path, workdir: Path, evaluators: list[str], jobs: int = 2) -
                   progress=False)
     finally:
         os.chdir(old)
-    from harness.records import read_records
+    from csgbench.harness.records import read_records
     by = {}
     for r in read_records(out):
         by[(r["case_spec"], r["evaluator"])] = r
@@ -77,7 +77,7 @@ def reference_volume(item: dict, recs: dict, evaluators: list[str]) -> float | N
 
 
 def _leaf_files(item: dict) -> list[str]:
-    from harness.tree import parse_tree, primitives
+    from csgbench.harness.tree import parse_tree, primitives
     return [p.name for p in primitives(parse_tree(item["tree"]))]
 
 
@@ -94,8 +94,8 @@ def table(recs: dict, evaluators: list[str]) -> str:
 
 
 def _available() -> list[str]:
-    from harness.isolation import run_isolated
-    out = run_isolated("harness.registry:describe_all", {}, timeout_s=300)
+    from csgbench.harness.isolation import run_isolated
+    out = run_isolated("csgbench.harness.registry:describe_all", {}, timeout_s=300)
     assert out.status == "ok", out.error
     return [e["name"] for e in out.result if e["available"]]
 

@@ -2,24 +2,24 @@
 
 Box-only scenes have exact volumes (every output vertex is a double); curved scenes are
 checked by the two CGAL evaluators agreeing. The tests that need the extension
-``baselines._cgal`` are skipped when it is not built; the flattener is tested regardless.
+``csgbench.baselines._cgal`` are skipped when it is not built; the flattener is tested regardless.
 """
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from baselines import _cgal_program as prog
-from harness.evaluator import EvaluationError, Unsupported
-from harness.mesh import inspect_mesh, signed_volume
-from harness.tree import Complement, Difference, Intersection, Primitive, Union, bind, parse_tree
+from csgbench.baselines import _cgal_program as prog
+from csgbench.harness.evaluator import EvaluationError, Unsupported
+from csgbench.harness.mesh import inspect_mesh, signed_volume
+from csgbench.harness.tree import Complement, Difference, Intersection, Primitive, Union, bind, parse_tree
 
 try:
-    from baselines import _cgal
+    from csgbench.baselines import _cgal
 except ImportError:  # not built
     _cgal = None
 
-needs_cgal = pytest.mark.skipif(_cgal is None, reason="baselines._cgal is not built")
+needs_cgal = pytest.mark.skipif(_cgal is None, reason="csgbench.baselines._cgal is not built")
 
 # ----------------------------------------------------------------------------- scenes
 # Box corners: vertex 4*ix + 2*iy + iz; triangles counter-clockwise seen from outside.
@@ -82,14 +82,14 @@ def boxes():
 
 
 def nef():
-    from baselines.cgal_nef import CgalNef
+    from csgbench.baselines.cgal_nef import CgalNef
     ev = CgalNef()
     ev.check_available()
     return ev
 
 
 def corefine():
-    from baselines.cgal_corefine import CgalCorefine
+    from csgbench.baselines.cgal_corefine import CgalCorefine
     ev = CgalCorefine()
     ev.check_available()
     return ev
@@ -154,7 +154,7 @@ def test_opcodes_match_module():
 @needs_cgal
 @pytest.mark.parametrize("name", ["cgal-nef", "cgal-corefine"])
 def test_registry_describes_available(name):
-    from harness.registry import describe
+    from csgbench.harness.registry import describe
     info = describe(name)
     assert info.available, info.reason
     assert info.version == _cgal.cgal_version()
@@ -443,10 +443,10 @@ def test_both_round_the_same_exact_vertices_identically():
 ])
 def test_unavailable_when_module_missing(monkeypatch, headers, match):
     import sys
-    from baselines.cgal_corefine import CgalCorefine
-    from baselines.cgal_nef import CgalNef
-    from harness.evaluator import Unavailable
-    monkeypatch.setitem(sys.modules, "baselines._cgal", None)  # import fails
+    from csgbench.baselines.cgal_corefine import CgalCorefine
+    from csgbench.baselines.cgal_nef import CgalNef
+    from csgbench.harness.evaluator import Unavailable
+    monkeypatch.setitem(sys.modules, "csgbench.baselines._cgal", None)  # import fails
     monkeypatch.setattr(prog, "_cgal_headers_found", lambda: headers)
     for cls in (CgalNef, CgalCorefine):
         with pytest.raises(Unavailable, match=match):

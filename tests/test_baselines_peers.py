@@ -10,10 +10,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from harness.evaluator import EvaluationError, Unavailable, Unsupported
-from harness.mesh import inspect_mesh, signed_volume
-from harness.registry import describe, evaluator_names, get_evaluator
-from harness.tree import Complement, Difference, Intersection, Primitive, Union
+from csgbench.harness.evaluator import EvaluationError, Unavailable, Unsupported
+from csgbench.harness.mesh import inspect_mesh, signed_volume
+from csgbench.harness.registry import describe, evaluator_names, get_evaluator
+from csgbench.harness.tree import Complement, Difference, Intersection, Primitive, Union
 
 from .test_baselines_cgal import box, box_mesh, uv_sphere
 
@@ -152,12 +152,12 @@ def test_kigumi_agrees_with_cgal_nef_on_curved_operands():
 def test_kigumi_unavailable_says_how_to_build_it(monkeypatch):
     import importlib
 
-    import baselines.kigumi as kg
+    import csgbench.baselines.kigumi as kg
 
     real = importlib.import_module
 
     def no_module(name, *a, **k):
-        if name == "baselines._kigumi":
+        if name == "csgbench.baselines._kigumi":
             raise ImportError("not built")
         return real(name, *a, **k)
 
@@ -249,7 +249,7 @@ def test_trueform_does_not_read_inside_out_as_unbounded_so_it_does_not_claim_it(
 def test_trueform_missing_is_unavailable_and_says_how_to_install_it(monkeypatch):
     import sys
 
-    from baselines.trueform import Trueform
+    from csgbench.baselines.trueform import Trueform
 
     monkeypatch.setitem(sys.modules, "trueform", None)   # import fails as if not installed
     with pytest.raises(Unavailable, match=r"trueform: .*TRUEFORM=1"):
@@ -258,8 +258,8 @@ def test_trueform_missing_is_unavailable_and_says_how_to_install_it(monkeypatch)
 
 # --------------------------------------------------------------------------------- report
 def test_table5_comparison_names_each_cell_where_paper_and_here_differ():
-    from harness.report.aggregate import NOT_RUN
-    from harness.report.barki import _table5_differences
+    from csgbench.harness.report.aggregate import NOT_RUN
+    from csgbench.harness.report.barki import _table5_differences
 
     paper = {"nef": "NO2", "ours": "YES"}
     assert _table5_differences(paper, {"cgal-nef": "NO2 0/3", "kigumi": "YES 4/4",

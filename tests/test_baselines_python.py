@@ -11,10 +11,10 @@ import os
 import numpy as np
 import pytest
 
-from harness.evaluator import Unavailable, Unsupported
-from harness.mesh import inspect_mesh
-from harness.registry import get_evaluator
-from harness.tree import (Complement, Difference, Intersection, Primitive, Union, bind,
+from csgbench.harness.evaluator import Unavailable, Unsupported
+from csgbench.harness.mesh import inspect_mesh
+from csgbench.harness.registry import get_evaluator
+from csgbench.harness.tree import (Complement, Difference, Intersection, Primitive, Union, bind,
                           format_tree, parse_tree)
 
 NAMES = ["manifold3d", "libigl", "libigl-nary"]
@@ -228,7 +228,7 @@ def _random_tree(rng, leaves, depth):
 def test_random_trees_libigl_matches_nary(seed):
     """Random trees of boxes and spheres, repeated leaves and complements included (set
     CSGBENCH_RANDOM_TREES for more than 8)."""
-    from harness.complements import is_unbounded
+    from csgbench.harness.complements import is_unbounded
     rng = np.random.default_rng(seed)
     leaves = []
     for k in range(4):
@@ -289,7 +289,7 @@ def test_unbound_tree_is_refused():
 
 
 def test_manifold_rejects_open_primitive_by_name():
-    from harness.evaluator import EvaluationError
+    from csgbench.harness.evaluator import EvaluationError
     ev = evaluator("manifold3d")
     V, F = MESHES["A"]
     with pytest.raises(EvaluationError, match="'open'"):
@@ -325,8 +325,8 @@ class _FakeManifold4(_FakeManifold3):
 
 @pytest.mark.parametrize("fake", [_FakeManifold3, _FakeManifold4], ids=["status-3.x", "raise-4.x"])
 def test_manifold_rejection_message_is_the_same_for_status_and_exception(fake):
-    from baselines.manifold import _build_manifold
-    from harness.evaluator import EvaluationError
+    from csgbench.baselines.manifold import _build_manifold
+    from csgbench.harness.evaluator import EvaluationError
     with pytest.raises(EvaluationError) as info:
         _build_manifold(fake, mesh=None, k=3, name="open")
     assert str(info.value) == "manifold3d: primitive 3 'open' rejected: status NotManifold"
@@ -338,7 +338,7 @@ def test_manifold_other_exceptions_are_not_taken_for_a_rejection():
             def __init__(self, mesh):
                 raise TypeError("bad argument")
     with pytest.raises(TypeError):
-        from baselines.manifold import _build_manifold
+        from csgbench.baselines.manifold import _build_manifold
         _build_manifold(Broken, mesh=None, k=0, name="x")
 
 

@@ -9,15 +9,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import cases
-from cases import Skip, build_case, shapes
-from cases.models import load_model, models_dir, normalize, oriented_model
-from cases.degenerate import (disjoint_components, inject_zero_area, nested_shells,
+from csgbench import cases
+from csgbench.cases import Skip, build_case, shapes
+from csgbench.cases.models import load_model, models_dir, normalize, oriented_model
+from csgbench.cases.degenerate import (disjoint_components, inject_zero_area, nested_shells,
                               open_combinatorially, rotated_copy)
-from cases.cube_grid import occupancy, voxel_boundary
-from harness.exact_match import same_triangles
-from harness.mesh import inspect_mesh
-from harness.tree import (Complement, Difference, Intersection, Primitive, Union, parse_tree,
+from csgbench.cases.cube_grid import occupancy, voxel_boundary
+from csgbench.harness.exact_match import same_triangles
+from csgbench.harness.mesh import inspect_mesh
+from csgbench.harness.tree import (Complement, Difference, Intersection, Primitive, Union, parse_tree,
                           primitives, structure)
 
 HAVE_MODELS = (models_dir() / "cow.obj").is_file()
@@ -175,7 +175,7 @@ def test_bigcylinder_geometry():
 
 
 def test_ring_spheres_geometry():
-    from cases.ring_spheres import RING_R, SPHERE_R, TUBE_R
+    from csgbench.cases.ring_spheres import RING_R, SPHERE_R, TUBE_R
     for n in (1, 7, 30, 200):
         ring, *spheres = primitives(build_case(f"ring_spheres:n={n}").tree)
         C = np.array([s.V.mean(axis=0) for s in spheres])
@@ -383,7 +383,7 @@ def test_files_does_not_repair(tmp_path, monkeypatch):
     assert inspect_mesh(a.V, a.F).volume < 0
     assert inspect_mesh(b.V, b.F).boundary_edges == 3
     assert isinstance(inst.tree.children[2], Complement)
-    assert c is b  # a file named twice is the same primitive twice (harness.program)
+    assert c is b  # a file named twice is the same primitive twice (csgbench.harness.program)
 
 
 def test_files_errors(tmp_path, monkeypatch):
@@ -511,9 +511,9 @@ def test_rotated_copy_and_components():
 # ---------------------------------------------------------------- decimated models
 def test_decimation_keeps_a_valid_operand_and_is_cached(tmp_path):
     pytest.importorskip("pymeshlab")
-    from cases import shapes
-    from cases.decimate import decimated_model
-    from harness.mesh import inspect_mesh
+    from csgbench.cases import shapes
+    from csgbench.cases.decimate import decimated_model
+    from csgbench.harness.mesh import inspect_mesh
     V, F = shapes.uv_sphere((0, 0, 0), 1.0, 48, 24)
     src = tmp_path / "ball.obj"
     src.write_text("".join(f"v {x:.17g} {y:.17g} {z:.17g}\n" for x, y, z in V)
@@ -527,16 +527,16 @@ def test_decimation_keeps_a_valid_operand_and_is_cached(tmp_path):
 
 
 def test_decimation_refuses_an_open_result():
-    from cases.decimate import DecimationError, check_operand
-    from cases import shapes
+    from csgbench.cases.decimate import DecimationError, check_operand
+    from csgbench.cases import shapes
     V, F = shapes.box((0, 0, 0), (1, 1, 1))
     with pytest.raises(DecimationError, match="not closed"):
         check_operand(V, F[:-1])
 
 
 def test_decimation_refuses_what_the_given_self_intersection_test_finds():
-    from cases.decimate import DecimationError, check_operand
-    from cases import shapes
+    from csgbench.cases.decimate import DecimationError, check_operand
+    from csgbench.cases import shapes
     V, F = shapes.box((0, 0, 0), (1, 1, 1))
     check_operand(V, F, lambda name, V, F: None)
     with pytest.raises(DecimationError, match="faces 1 and 7 intersect"):
@@ -544,8 +544,8 @@ def test_decimation_refuses_what_the_given_self_intersection_test_finds():
 
 
 def test_midpoint_subdivision_keeps_the_surface():
-    from cases.subdivide import subdivide_midpoint
-    from harness.mesh import inspect_mesh
+    from csgbench.cases.subdivide import subdivide_midpoint
+    from csgbench.harness.mesh import inspect_mesh
     V, F = shapes.icosphere((0, 0, 0), 1.0, 2)
     V2, F2 = subdivide_midpoint(V, F, 2)
     assert len(F2) == 16 * len(F)

@@ -6,13 +6,13 @@ from pathlib import Path
 
 import pytest
 
-from harness.tree import format_tree, parse_tree, primitives
+from csgbench.harness.tree import format_tree, parse_tree, primitives
 
 REPO = Path(__file__).resolve().parent.parent
 
 
 def _cli(tmp_path, *args):
-    p = subprocess.run([sys.executable, "-m", "harness.cli", *args], cwd=tmp_path,
+    p = subprocess.run([sys.executable, "-m", "csgbench.harness.cli", *args], cwd=tmp_path,
                        capture_output=True, text=True, timeout=300,
                        env={"PYTHONPATH": str(REPO), "PATH": "/usr/bin:/bin"})
     return p.returncode, p.stdout, p.stderr

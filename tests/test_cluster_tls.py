@@ -14,7 +14,7 @@ from tests.local_cluster import repo_env, start_local_cluster
 def test_a_tls_cluster_takes_only_holders_of_its_certificates(tmp_path):
     pytest.importorskip("distributed")
     from distributed import Client
-    from harness.cluster_tls import make_certs, security
+    from csgbench.harness.cluster_tls import make_certs, security
     certs = make_certs(tmp_path / "tls")
     other = make_certs(tmp_path / "other")   # another CA: not this cluster's
     proc, address, log = start_local_cluster(
@@ -31,7 +31,7 @@ def test_a_tls_cluster_takes_only_holders_of_its_certificates(tmp_path):
                        timeout="5s", **kw).close()
         # a sweep through it with --tls; without --tls a tls:// scheduler is a clear error
         out = tmp_path / "r.jsonl"
-        base = [sys.executable, "-m", "harness.cli", "run", "--case", "cube_sphere_sphere:res=8",
+        base = [sys.executable, "-m", "csgbench.harness.cli", "run", "--case", "cube_sphere_sphere:res=8",
                 "--evaluator", "manifold3d", "--no-reference", "--no-progress", "--warmup", "0",
                 "--executor", "dask", "--scheduler", address, "--out", str(out)]
         p = subprocess.run(base, env=repo_env(), capture_output=True, text=True, timeout=300)
@@ -39,7 +39,7 @@ def test_a_tls_cluster_takes_only_holders_of_its_certificates(tmp_path):
         p = subprocess.run(base + ["--tls", str(certs)], env=repo_env(), capture_output=True,
                            text=True, timeout=300)
         assert p.returncode == 0, p.stderr[-2000:]
-        from harness.records import read_records
+        from csgbench.harness.records import read_records
         assert [r["status"] for r in read_records(out)] == ["ok"]
     finally:
         os.killpg(proc.pid, signal.SIGTERM)

@@ -15,9 +15,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from harness.cli import main
-from harness.compare import CompareError, compare_files, compare_records
-from harness.compare_render import render
+from csgbench.harness.cli import main
+from csgbench.harness.compare import CompareError, compare_files, compare_records
+from csgbench.harness.compare_render import render
 
 MACHINE = {"host": "vm", "cpu": "AMD EPYC", "n_cpus": 2, "mem_gb": 23.5, "os": "Linux",
            "python": "3.11.7"}
@@ -215,7 +215,7 @@ def test_exit_codes(files, tmp_path, capsys):
 
 
 def test_user_errors_print_one_line_without_a_traceback(files, tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "harness.cli", "compare", str(files[0]),
+    proc = subprocess.run([sys.executable, "-m", "csgbench.harness.cli", "compare", str(files[0]),
                            "--base-commit", "nosuch", "--new-commit", "1142af2"],
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2

@@ -1,13 +1,13 @@
-"""Tests of harness.complements: the rewritten tree denotes the same set, checked by point
+"""Tests of csgbench.harness.complements: the rewritten tree denotes the same set, checked by point
 membership against random axis-aligned boxes (a tiny evaluator written here)."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from harness.complements import eliminate_complements, has_complement, is_unbounded
-from harness.evaluator import Unsupported
-from harness.tree import (Complement, Difference, Intersection, Primitive, Union, format_tree,
+from csgbench.harness.complements import eliminate_complements, has_complement, is_unbounded
+from csgbench.harness.evaluator import Unsupported
+from csgbench.harness.tree import (Complement, Difference, Intersection, Primitive, Union, format_tree,
                           iter_nodes, parse_tree)
 
 

@@ -30,7 +30,7 @@ VOLATILE = {"run_id", "timestamp", "host", "worker", "machine", "libs", "git_com
             "cpus", "mesh_path"}
 
 
-# --- functions the isolated worker processes call (module:function, see harness.isolation)
+# --- functions the isolated worker processes call (module:function, see csgbench.harness.isolation)
 
 def kill_my_parent() -> dict:
     """Kill the process that launched this isolated run: on a cluster, the Dask worker."""
@@ -120,7 +120,7 @@ def csgbench_local_cluster(tmp_path):
 
 
 def _settings(out, **kw):
-    from harness.runner import RunSettings
+    from csgbench.harness.runner import RunSettings
     base = dict(out=out, repeat=2, timeout_s=120, warmup=0, reference=True)
     base.update(kw)
     return RunSettings(**base)
@@ -176,9 +176,9 @@ def test_dask_sweep_gives_the_local_records_and_survives_a_dead_worker(tmp_path,
                                                                        monkeypatch):
     from distributed import Client
 
-    from harness.records import read_records
-    from harness.runner import run_sweep
-    from harness.treeio import load_mesh
+    from csgbench.harness.records import read_records
+    from csgbench.harness.runner import run_sweep
+    from csgbench.harness.treeio import load_mesh
     monkeypatch.setenv("PYTHONPATH", str(REPO))
     address, workers = dask_cli_cluster
 
@@ -234,9 +234,9 @@ def test_dask_sweep_gives_the_local_records_and_survives_a_dead_worker(tmp_path,
 @pytest.mark.timeout(600)
 def test_executor_files_dead_workers_and_a_killed_client(tmp_path, csgbench_local_cluster,
                                                          monkeypatch):
-    from harness.executors import DaskExecutor, LocalExecutor
-    from harness.records import read_records, run_key
-    from harness.runner import run_sweep
+    from csgbench.harness.executors import DaskExecutor, LocalExecutor
+    from csgbench.harness.records import read_records, run_key
+    from csgbench.harness.runner import run_sweep
     monkeypatch.setenv("PYTHONPATH", str(REPO))
     address = csgbench_local_cluster
 
@@ -244,7 +244,7 @@ def test_executor_files_dead_workers_and_a_killed_client(tmp_path, csgbench_loca
     with LocalExecutor(2) as lex, DaskExecutor(address) as dex:
         assert dex.resources == {"timing": 1} and dex.slots == 2
         for ex in (lex, dex):
-            pending = [ex.submit("harness.machine:machine_info", {}, timeout_s=60, key=i)
+            pending = [ex.submit("csgbench.harness.machine:machine_info", {}, timeout_s=60, key=i)
                        for i in range(3)]
             done = list(ex.as_completed(pending))
             assert sorted(d.key for d in done) == [0, 1, 2]
@@ -273,7 +273,7 @@ def test_executor_files_dead_workers_and_a_killed_client(tmp_path, csgbench_loca
 
     # A client killed mid-sweep: --resume finishes the sweep without running anything twice.
     out = tmp_path / "r.jsonl"
-    cmd = [sys.executable, "-m", "harness.cli", "run", "--case", CASES[0], "--evaluator",
+    cmd = [sys.executable, "-m", "csgbench.harness.cli", "run", "--case", CASES[0], "--evaluator",
            ",".join(EVALUATORS), "--repeat", "2", "--warmup", "0", "--no-progress",
            "--executor", "dask", "--scheduler", address, "--out", str(out)]
     client = subprocess.Popen(cmd, env=repo_env(), stdout=subprocess.DEVNULL,
@@ -303,8 +303,8 @@ def test_identity_sweep_on_dask_matches_local_and_survives_a_dead_worker(tmp_pat
                                                                          monkeypatch):
     from distributed import Client
 
-    from harness.identities.sweep import IdentitySettings, run_identities
-    from harness.records import read_records
+    from csgbench.harness.identities.sweep import IdentitySettings, run_identities
+    from csgbench.harness.records import read_records
     monkeypatch.setenv("PYTHONPATH", str(REPO))
     address, workers = dask_cli_cluster
     common = dict(laws=["idempotent_union", "commutative_intersection", "absorption_union"],

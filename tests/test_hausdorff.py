@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from harness.hausdorff import hausdorff, hausdorff_pymeshlab
+from csgbench.harness.hausdorff import hausdorff, hausdorff_pymeshlab
 
 
 def test_translated_copy_is_at_the_translation_distance():
@@ -37,7 +37,7 @@ def test_agrees_with_meshlab_at_single_precision():
 def test_no_closest_triangle_is_missed_on_mixed_sizes():
     # a fine sphere beside coarse box faces: triangles of very different sizes, against a
     # brute-force distance to every triangle
-    from harness.hausdorff import _point_triangle_distance, point_mesh_distance
+    from csgbench.harness.hausdorff import _point_triangle_distance, point_mesh_distance
     s = trimesh.creation.uv_sphere(radius=1.0, count=[40, 20])
     b = trimesh.creation.box(extents=[1.7, 1.7, 1.9])
     b.apply_translation([0.4, 0.1, 0.3])
@@ -54,7 +54,7 @@ def test_no_closest_triangle_is_missed_on_mixed_sizes():
 def test_points_on_slivers_are_on_the_surface():
     """Exact evaluators output slivers (nearly collinear corners): points on them must be at
     distance ~0, not at the error of cancelling products (1e-9 of the box, a false fail)."""
-    from harness.hausdorff import _point_triangle_distance
+    from csgbench.harness.hausdorff import _point_triangle_distance
     rng = np.random.default_rng(3)
     n = 5000
     a, c = rng.normal(size=(n, 3)), rng.normal(size=(n, 3))
@@ -71,7 +71,7 @@ def test_points_on_slivers_are_on_the_surface():
 
 
 def test_two_triangulations_of_a_face_with_a_near_collinear_point_coincide():
-    from harness.hausdorff import hausdorff
+    from csgbench.harness.hausdorff import hausdorff
     # a quad split two ways, one corner almost on the diagonal's line: a sliver either way
     V = np.array([[0.0, 0, 0], [1.0, 0, 0], [2.0, 1e-9, 0], [1.0, 1.0, 0]])
     F1 = np.array([[0, 1, 2], [0, 2, 3]])

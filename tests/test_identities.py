@@ -1,4 +1,4 @@
-"""Tests of the Boolean-identity sweeps (harness.identities): laws, operand families, verdicts,
+"""Tests of the Boolean-identity sweeps (csgbench.harness.identities): laws, operand families, verdicts,
 records, resume, failure folders and summaries.
 
 The sweeps run real workers on small operands (the primitives family, one or two seeds);
@@ -15,17 +15,17 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from harness.cli import main as cli_main
-from harness.exact_match import same_triangles
-from harness.identities.laws import CONSTANTS, E3, EMPTY, LAWS, select_laws
-from cases.operands import FAMILIES, NAMES, generate, nonmanifold_vertex_count
-from harness.identities.summary import pass_rate_matrix, topology_table, verdict_counts
-from harness.identities.sweep import IdentitySettings, run_identities
-from harness.identities.verdict import SideOutcome, constant_side, judge
-from harness.metrics import compare_files
-from harness.mesh import inspect_mesh
-from harness.records import read_records
-from harness.tree import format_tree, parse_tree
+from csgbench.harness.cli import main as cli_main
+from csgbench.harness.exact_match import same_triangles
+from csgbench.harness.identities.laws import CONSTANTS, E3, EMPTY, LAWS, select_laws
+from csgbench.cases.operands import FAMILIES, NAMES, generate, nonmanifold_vertex_count
+from csgbench.harness.identities.summary import pass_rate_matrix, topology_table, verdict_counts
+from csgbench.harness.identities.sweep import IdentitySettings, run_identities
+from csgbench.harness.identities.verdict import SideOutcome, constant_side, judge
+from csgbench.harness.metrics import compare_files
+from csgbench.harness.mesh import inspect_mesh
+from csgbench.harness.records import read_records
+from csgbench.harness.tree import format_tree, parse_tree
 
 REPO = Path(__file__).resolve().parent.parent
 WRONG = "tests.wrong_evaluators:"
@@ -38,8 +38,8 @@ def _workers_import_tests(monkeypatch):
 
 
 def _available(name: str) -> bool:
-    from harness.isolation import run_isolated
-    out = run_isolated("harness.identities.sweep:describe_evaluators", {"names": [name]},
+    from csgbench.harness.isolation import run_isolated
+    out = run_isolated("csgbench.harness.identities.sweep:describe_evaluators", {"names": [name]},
                        timeout_s=120)
     return out.status == "ok" and out.result[name]["available"]
 
@@ -72,7 +72,7 @@ def test_the_16_laws_of_table_3():
 
 
 def test_law_sides_are_trees_over_the_operands():
-    from harness.tree import Primitive
+    from csgbench.harness.tree import Primitive
     nodes = {n: Primitive(n) for n in NAMES}
     for law in LAWS.values():
         for w in ("lhs", "rhs"):
@@ -149,8 +149,8 @@ def test_coplanar_family_has_exactly_coplanar_faces():
 
 
 def test_count_deals_cases_round_robin_over_the_families():
-    from harness.identities.sweep import plan_cases
-    from cases.operands import select_families
+    from csgbench.harness.identities.sweep import plan_cases
+    from csgbench.cases.operands import select_families
     fams = select_families(["coplanar", "primitives", "non_manifold"])  # canonical order
     assert sorted(fams) == ["coplanar", "non_manifold", "primitives"]
     cases = plan_cases(IdentitySettings(out=Path("x.jsonl"), families=fams, seed=5, count=7))
@@ -163,8 +163,8 @@ def test_count_deals_cases_round_robin_over_the_families():
 
 
 def test_nonmanifold_vertex_count():
-    from cases import shapes
-    from cases.cube_grid import occupancy, voxel_boundary
+    from csgbench.cases import shapes
+    from csgbench.cases.cube_grid import occupancy, voxel_boundary
     assert nonmanifold_vertex_count(shapes.uv_sphere()[1]) == 0
     assert nonmanifold_vertex_count(voxel_boundary(occupancy(2, 2, 2, "vertex"))[1]) == 1
 
@@ -222,8 +222,8 @@ def test_judge_checks_and_precedence():
 
 
 def test_compare_files(tmp_path):
-    from cases import shapes
-    from harness.treeio import save_mesh
+    from csgbench.cases import shapes
+    from csgbench.harness.treeio import save_mesh
     V, F = shapes.uv_sphere((0, 0, 0), 1.0, 12, 8)
     save_mesh(tmp_path / "a.npz", V, F)
     save_mesh(tmp_path / "c.npz", V + [1e-6, 0, 0], F)
@@ -419,7 +419,7 @@ def test_failure_folder_reproduces_the_verdict(tmp_path):
     m = trimesh.load(folder / "P.obj", process=False, force="mesh")
     assert len(m.faces) == r["operands"][0]["faces"]
     assert (folder / "lhs_tree.txt").read_text().strip() == r["lhs_tree"] == "P * Q"
-    from harness.treeio import load_tree
+    from csgbench.harness.treeio import load_tree
     assert format_tree(load_tree(folder / "lhs_tree.npz")) == "P * Q"
     command = (folder / "command.txt").read_text().strip()
     assert command in (folder / "README.txt").read_text()

@@ -1,11 +1,11 @@
-"""The input checks (harness.input_checks): each defect named with its check, and what is a
+"""The input checks (csgbench.harness.input_checks): each defect named with its check, and what is a
 defect depending on the evaluator's capabilities."""
 import numpy as np
 import pytest
 
-from harness.evaluator import Capabilities
-from harness.input_checks import CHECKS, check_primitive, check_tree
-from harness.tree import Primitive, Union
+from csgbench.harness.evaluator import Capabilities
+from csgbench.harness.input_checks import CHECKS, check_primitive, check_tree
+from csgbench.harness.tree import Primitive, Union
 
 CUBE_V = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0],
                    [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]], float)
@@ -73,7 +73,7 @@ def test_the_exact_self_intersection_test_is_the_engines_and_its_absence_is_said
 
 
 def test_ncsg_exact_test_finds_a_self_intersecting_primitive():
-    adapter = pytest.importorskip("evaluator.adapter")
+    adapter = pytest.importorskip("csgbench.evaluator.adapter")
     try:
         adapter._module()
     except Exception as exc:  # noqa: BLE001

@@ -5,9 +5,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from harness.isolation import run_isolated
-from harness.tree import Primitive, Union
-from harness.treeio import save_tree
+from csgbench.harness.isolation import run_isolated
+from csgbench.harness.tree import Primitive, Union
+from csgbench.harness.treeio import save_tree
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -26,7 +26,7 @@ def tree_file(tmp_path, monkeypatch):
 
 
 def _run(tree_file, evaluator, **kw):
-    return run_isolated("harness.measure:evaluate_job",
+    return run_isolated("csgbench.harness.measure:evaluate_job",
                         {"job": {"tree_file": tree_file}, "evaluator": evaluator, "warmup": 0},
                         **kw)
 

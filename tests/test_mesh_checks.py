@@ -2,9 +2,9 @@
 import numpy as np
 import pytest
 
-from harness.evaluator import Capabilities
-from harness.input_checks import check_primitive
-from harness.mesh import inspect_mesh, signed_volume
+from csgbench.harness.evaluator import Capabilities
+from csgbench.harness.input_checks import check_primitive
+from csgbench.harness.mesh import inspect_mesh, signed_volume
 
 
 def _defect(index, name, V, F, **caps):

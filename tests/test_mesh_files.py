@@ -4,8 +4,8 @@ import struct
 import numpy as np
 import pytest
 
-from cases.mesh_files import read_mesh_file
-from harness.input_checks import InputFileError
+from csgbench.cases.mesh_files import read_mesh_file
+from csgbench.harness.input_checks import InputFileError
 
 CUBE_OBJ_V = "\n".join(f"v {x} {y} {z}" for x in (0, 1) for y in (0, 1) for z in (0, 1))
 

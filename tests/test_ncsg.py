@@ -2,7 +2,7 @@
 
 The oracle is libigl's exact CGAL-based binary Boolean (``igl.copyleft.cgal.mesh_boolean``)
 applied pairwise over the tree, with complements carried as a flag (De Morgan), and CGAL Nef
-(``baselines.cgal_nef``) when its module is built. Shapes are in general position (rotations
+(``csgbench.baselines.cgal_nef``) when its module is built. Shapes are in general position (rotations
 by irrational-ish angles, generic offsets), which is what ncsg handles today.
 """
 from __future__ import annotations
@@ -12,13 +12,13 @@ import importlib.util
 import numpy as np
 import pytest
 
-from harness.mesh import inspect_mesh, signed_volume
-from harness.tree import Complement, Difference, Intersection, Primitive, Union, format_tree
+from csgbench.harness.mesh import inspect_mesh, signed_volume
+from csgbench.harness.tree import Complement, Difference, Intersection, Primitive, Union, format_tree
 
-_ncsg = pytest.importorskip("evaluator._ncsg", reason="evaluator._ncsg is not built; run make build")
+_ncsg = pytest.importorskip("csgbench.evaluator._ncsg", reason="csgbench.evaluator._ncsg is not built; run make build")
 igl_cgal = pytest.importorskip("igl.copyleft.cgal")
 
-from evaluator.adapter import Ncsg, flatten  # noqa: E402
+from csgbench.evaluator.adapter import Ncsg, flatten  # noqa: E402
 
 REL = 1e-9
 
@@ -249,10 +249,10 @@ def test_two_primitives(ev, kind, expr):
 
 
 def test_cgal_nef_agrees(ev):
-    if importlib.util.find_spec("baselines._cgal") is None:
-        pytest.skip("baselines._cgal is not built")
-    from harness.registry import get_evaluator
-    from harness.evaluator import Unavailable
+    if importlib.util.find_spec("csgbench.baselines._cgal") is None:
+        pytest.skip("csgbench.baselines._cgal is not built")
+    from csgbench.harness.registry import get_evaluator
+    from csgbench.harness.evaluator import Unavailable
     try:
         nef = get_evaluator("cgal-nef")
         nef.check_available()
@@ -466,7 +466,7 @@ def test_stats_and_flatten(ev):
 
 
 def test_registry_entry():
-    from harness.registry import describe
+    from csgbench.harness.registry import describe
     info = describe("ncsg")
     assert info.available, info.reason
     assert info.capabilities["exact"] and info.capabilities["nary"]

@@ -8,11 +8,11 @@ from __future__ import annotations
 
 import pytest
 
-from cases.registry import build_case
-from evaluator.adapter import flatten
-from harness.exact_match import same_triangles
+from csgbench.cases.registry import build_case
+from csgbench.evaluator.adapter import flatten
+from csgbench.harness.exact_match import same_triangles
 
-_ncsg = pytest.importorskip("evaluator._ncsg")
+_ncsg = pytest.importorskip("csgbench.evaluator._ncsg")
 
 SCENES = [
     "ring_spheres:n=40,op=difference",

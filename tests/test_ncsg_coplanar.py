@@ -11,11 +11,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from harness.hausdorff import hausdorff
-from harness.mesh import inspect_mesh, signed_volume
-from harness.tree import Complement, Difference, Intersection, Primitive, Union
+from csgbench.harness.hausdorff import hausdorff
+from csgbench.harness.mesh import inspect_mesh, signed_volume
+from csgbench.harness.tree import Complement, Difference, Intersection, Primitive, Union
 
-pytest.importorskip("evaluator._ncsg", reason="evaluator._ncsg is not built")
+pytest.importorskip("csgbench.evaluator._ncsg", reason="csgbench.evaluator._ncsg is not built")
 
 from tests.test_ncsg_general import box, box_fan, ev, nef  # noqa: E402,F401  (fixtures)
 
@@ -149,7 +149,7 @@ def test_three_boxes_sharing_a_face_plane_vs_nef(ev, nef, expr, layout):
 
 # ---------------------------------------------------------------- cube grids, translated copies
 def _grid(pattern, shift, axis):
-    from cases.cube_grid import AXES, occupancy, voxel_boundary
+    from csgbench.cases.cube_grid import AXES, occupancy, voxel_boundary
     nz = 2 if pattern == "vertex" else 1
     occ = occupancy(3, 3, nz, pattern)
     t = shift * np.asarray(AXES[axis])
@@ -181,7 +181,7 @@ def test_cube_grid_translated_copy_vs_nef(ev, nef, op, shift, axis, pattern):
 
 
 def test_cube_grid_cases(ev):
-    from cases.registry import build_case
+    from csgbench.cases.registry import build_case
     for spec, vol in [("cube_grid:op=union,shift=1", 10.0), ("cube_grid:op=intersection,shift=1", 0.0),
                       ("cube_grid:op=difference,shift=1", 5.0), ("cube_grid:op=union,shift=0.5", 7.5)]:
         res = ev.evaluate(build_case(spec).tree, threads=2)
@@ -292,7 +292,7 @@ def test_almost_equal_copy_vs_nef(ev, nef, diag, expr):
 # surface lies on, so far fewer rays than touched faces are shot.
 
 def _disc(segments, r=10.0, centre=(0.0, 0.0), phase=0.0):
-    from cases.shapes import cylinder
+    from csgbench.cases.shapes import cylinder
     V, F = cylinder((0, 0, 0), (0, 0, 1), r, segments, phase=phase)
     V[:, 2] = np.where(V[:, 2] > 0.5, 1.0, 0.0)  # caps exactly at z = 0 and 1
     V[:, 0] += centre[0]

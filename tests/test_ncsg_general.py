@@ -12,14 +12,14 @@ import importlib.util
 import numpy as np
 import pytest
 
-from harness.hausdorff import hausdorff
-from harness.mesh import inspect_mesh, signed_volume
-from harness.tree import Complement, Difference, Intersection, Primitive, Union
+from csgbench.harness.hausdorff import hausdorff
+from csgbench.harness.mesh import inspect_mesh, signed_volume
+from csgbench.harness.tree import Complement, Difference, Intersection, Primitive, Union
 
-_ncsg = pytest.importorskip("evaluator._ncsg", reason="evaluator._ncsg is not built")
+_ncsg = pytest.importorskip("csgbench.evaluator._ncsg", reason="csgbench.evaluator._ncsg is not built")
 
-from cases.registry import Skip  # noqa: E402
-from cases.registry import build_case as _build_case  # noqa: E402
+from csgbench.cases.registry import Skip  # noqa: E402
+from csgbench.cases.registry import build_case as _build_case  # noqa: E402
 
 
 def build_case(spec: str):
@@ -28,7 +28,7 @@ def build_case(spec: str):
         return _build_case(spec)
     except Skip as exc:
         pytest.skip(str(exc))
-from evaluator.adapter import OP_COMPLEMENT, OP_DIFFERENCE, OP_INTERSECTION, OP_PUSH, OP_UNION, Ncsg  # noqa: E402
+from csgbench.evaluator.adapter import OP_COMPLEMENT, OP_DIFFERENCE, OP_INTERSECTION, OP_PUSH, OP_UNION, Ncsg  # noqa: E402
 
 REL = 1e-9
 
@@ -42,10 +42,10 @@ def ev():
 
 @pytest.fixture(scope="module")
 def nef():
-    if importlib.util.find_spec("baselines._cgal") is None:
-        pytest.skip("baselines._cgal is not built")
-    from harness.evaluator import Unavailable
-    from harness.registry import get_evaluator
+    if importlib.util.find_spec("csgbench.baselines._cgal") is None:
+        pytest.skip("csgbench.baselines._cgal is not built")
+    from csgbench.harness.evaluator import Unavailable
+    from csgbench.harness.registry import get_evaluator
     try:
         n = get_evaluator("cgal-nef")
         n.check_available()
@@ -335,7 +335,7 @@ def test_boxes_sharing_a_face_raw():
 
 # ---------------------------------------------------------------- non-manifold input (Barki §7)
 def test_nonmanifold_grid_alone():
-    from cases.cube_grid import occupancy, voxel_boundary
+    from csgbench.cases.cube_grid import occupancy, voxel_boundary
     for pat, nz in (("checker", 1), ("edge", 1), ("vertex", 2)):
         occ = occupancy(3, 3, nz, pat)
         V, F = voxel_boundary(occ)
@@ -362,7 +362,7 @@ GRID_OPS = {
 @pytest.mark.parametrize("expr", list(GRID_OPS))
 def test_nonmanifold_grid_with_sphere_vs_nef(ev, nef, pattern, sphere, expr):
     # reference: CGAL Nef on the union of the separate cubes (Nef rejects the grid mesh itself)
-    from cases.cube_grid import occupancy, voxel_boundary
+    from csgbench.cases.cube_grid import occupancy, voxel_boundary
     nz = 2 if pattern == "vertex" else 1
     occ = occupancy(3, 3, nz, pattern)
     grid = Primitive("grid", *voxel_boundary(occ))
@@ -431,7 +431,7 @@ def _split_centroids(V, F):
 
 @pytest.mark.parametrize("pattern", ["checker", "edge", "vertex"])
 def test_equivalent_grids_via_harness(ev, pattern):
-    from cases.cube_grid import occupancy, voxel_boundary
+    from csgbench.cases.cube_grid import occupancy, voxel_boundary
     occ = occupancy(3, 3, 2 if pattern == "vertex" else 1, pattern)
     V, F = voxel_boundary(occ)
     G = Primitive("grid", V, F)
@@ -454,7 +454,7 @@ def test_equivalent_grids_via_harness(ev, pattern):
 
 
 def test_threads_bit_identical_general(ev):
-    from cases.cube_grid import occupancy, voxel_boundary
+    from csgbench.cases.cube_grid import occupancy, voxel_boundary
     G = Primitive("grid", *voxel_boundary(occupancy(3, 3, 1, "checker")))
     S = Primitive("S", *uv_sphere(n=20, m=12, r=0.4123, c=(1.03, 0.97, 0.5)))
     A, B = Primitive("A", *box()), Primitive("B", *box_fan())
@@ -545,7 +545,7 @@ def test_boxes_touching_along_edge_or_corner(ev, nef, kind, expr):
 
 
 def test_separate_checker_cubes_union_is_the_grid(ev):
-    from cases.cube_grid import occupancy
+    from csgbench.cases.cube_grid import occupancy
     occ = occupancy(3, 3, 1, "checker")
     cubes = [Primitive(f"c{i}{j}{k}", *box((i, j, k), (i + 1, j + 1, k + 1)))
              for i, j, k in zip(*np.nonzero(occ))]

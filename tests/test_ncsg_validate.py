@@ -6,10 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-pytest.importorskip("evaluator._ncsg", reason="evaluator._ncsg is not built; run make build")
+pytest.importorskip("csgbench.evaluator._ncsg", reason="csgbench.evaluator._ncsg is not built; run make build")
 
-from evaluator.adapter import Ncsg  # noqa: E402
-from harness.tree import Difference, Primitive, Union  # noqa: E402
+from csgbench.evaluator.adapter import Ncsg  # noqa: E402
+from csgbench.harness.tree import Difference, Primitive, Union  # noqa: E402
 
 
 def tetra(offset, flip=False):

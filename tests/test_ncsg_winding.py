@@ -7,14 +7,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cases import shapes
-from cases import self_intersecting as si
-from harness.mesh import inspect_mesh
-from harness.registry import get_evaluator
-from harness.tree import Difference, Intersection, Primitive, Union
+from csgbench.cases import shapes
+from csgbench.cases import self_intersecting as si
+from csgbench.harness.mesh import inspect_mesh
+from csgbench.harness.registry import get_evaluator
+from csgbench.harness.tree import Difference, Intersection, Primitive, Union
 
-_ncsg = pytest.importorskip("evaluator._ncsg")
-from evaluator.adapter import Ncsg  # noqa: E402
+_ncsg = pytest.importorskip("csgbench.evaluator._ncsg")
+from csgbench.evaluator.adapter import Ncsg  # noqa: E402
 
 
 def _ev(tree, **kw):
@@ -164,7 +164,7 @@ def test_self_intersecting_leaves_in_a_tree_agree_with_libigl_nary():
 def test_one_and_two_threads_give_the_same_output():
     t = Union(Primitive("two", *si.overlapping_components([_sphere(), _sphere((0.5, 0.2, 0.1))])))
     m = _ncsg
-    from evaluator.adapter import flatten
+    from csgbench.evaluator.adapter import flatten
     f = flatten(t)
     r1 = m.evaluate(f.V, f.F, f.names, f.ops, threads=1)
     r2 = m.evaluate(f.V, f.F, f.names, f.ops, threads=2)
@@ -173,7 +173,7 @@ def test_one_and_two_threads_give_the_same_output():
 
 @pytest.mark.parametrize("seed", [102, 103, 105])
 def test_identity_family_draws_closed_self_intersecting_operands(seed):
-    from cases.operands import FAMILIES, generate
+    from csgbench.cases.operands import FAMILIES, generate
     assert FAMILIES["self_intersecting"].needs_capability == "self_intersecting_input"
     ops = generate("self_intersecting", seed)
     assert ops.skipped is None and set(ops.operands) == {"P", "Q", "R"}

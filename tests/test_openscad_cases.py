@@ -8,10 +8,10 @@ import shutil
 import numpy as np
 import pytest
 
-from cases.openscad import tessellate
-from cases.openscad.meshes import read_off
-from cases.openscad.render import run_openscad
-from harness.mesh import inspect_mesh, signed_volume
+from csgbench.cases.openscad import tessellate
+from csgbench.cases.openscad.meshes import read_off
+from csgbench.cases.openscad.render import run_openscad
+from csgbench.harness.mesh import inspect_mesh, signed_volume
 
 HAVE_OPENSCAD = shutil.which("openscad") is not None
 needs_openscad = pytest.mark.skipif(not HAVE_OPENSCAD, reason="the openscad program is not "
@@ -130,8 +130,8 @@ def cache(tmp_path, monkeypatch):
 
 @needs_openscad
 def test_scad_case_end_to_end(tmp_path, cache):
-    from cases import build_case
-    from harness.measure import evaluate_job
+    from csgbench.cases import build_case
+    from csgbench.harness.measure import evaluate_job
     src = tmp_path / "part.scad"
     src.write_text(SCAD)
     spec = f"scad:file={src}"
@@ -151,7 +151,7 @@ def test_scad_case_end_to_end(tmp_path, cache):
 
 @needs_openscad
 def test_a_program_openscad_rejects_is_invalid_input_with_its_message(tmp_path, cache):
-    from harness.measure import evaluate_job
+    from csgbench.harness.measure import evaluate_job
     src = tmp_path / "broken.scad"
     src.write_text("cube([1, 2, 3]\n")
     rec = evaluate_job({"case": f"scad:file={src}"}, "manifold3d", warmup=0)
@@ -160,7 +160,7 @@ def test_a_program_openscad_rejects_is_invalid_input_with_its_message(tmp_path, 
 
 
 def test_missing_file_and_single_leaf_are_skipped(tmp_path, cache):
-    from cases import Skip, build_case
+    from csgbench.cases import Skip, build_case
     with pytest.raises(Skip, match="not found"):
         build_case(f"csg:file={tmp_path / 'nope.csg'}")
     one = tmp_path / "one.csg"
@@ -171,7 +171,7 @@ def test_missing_file_and_single_leaf_are_skipped(tmp_path, cache):
 
 
 def test_csg_imports_off_polygons_as_fans_relative_to_the_file(tmp_path, cache):
-    from cases import build_case
+    from csgbench.cases import build_case
     (tmp_path / "sub").mkdir()
     quad_box = ["OFF", "8 6 0"] + [f"{x} {y} {z}" for z in (0, 1) for y in (0, 1) for x in (0, 1)] + [
         "4 0 2 3 1", "4 4 5 7 6", "4 0 1 5 4", "4 2 6 7 3", "4 0 4 6 2", "4 1 3 7 5"]
@@ -188,9 +188,9 @@ def test_csg_imports_off_polygons_as_fans_relative_to_the_file(tmp_path, cache):
 # ------------------------------------------------------------------ the report's table
 def test_real_scenes_table_has_every_scene_with_each_evaluators_cell(tmp_path):
     import json
-    from harness.report.context import Context
-    from harness.report.load import load_results
-    from harness.report.real_scenes import real_scene_tables
+    from csgbench.harness.report.context import Context
+    from csgbench.harness.report.load import load_results
+    from csgbench.harness.report.real_scenes import real_scene_tables
     sprocket = "csg:file=thingicsg/QuickCSG/Sprocket/sprocket.csg"
     flat = "scad:file=thingicsg/OpenSCAD/example015.scad"
     base = {"kind": "run", "repeat": 0, "timeout_s": 60.0}
@@ -221,9 +221,9 @@ def test_real_scenes_table_has_every_scene_with_each_evaluators_cell(tmp_path):
 
 def test_without_openscad_scad_cases_are_skipped_and_the_evaluator_unavailable(tmp_path, cache,
                                                                              monkeypatch):
-    from cases import Skip, build_case
-    from harness.evaluator import Unavailable
-    from harness.registry import get_evaluator
+    from csgbench.cases import Skip, build_case
+    from csgbench.harness.evaluator import Unavailable
+    from csgbench.harness.registry import get_evaluator
     monkeypatch.setenv("CSGBENCH_OPENSCAD", str(tmp_path / "no-such-openscad"))
     src = tmp_path / "p.scad"
     src.write_text("union() { cube(1); sphere(1); }\n")
@@ -234,8 +234,8 @@ def test_without_openscad_scad_cases_are_skipped_and_the_evaluator_unavailable(t
 
 
 def test_thingicsg_suite_lists_programs_but_not_included_files(tmp_path, monkeypatch):
-    from cases import Skip, build_case
-    from harness.suites import QUICKCSG_CASES, SUITES, thingicsg_programs
+    from csgbench.cases import Skip, build_case
+    from csgbench.harness.suites import QUICKCSG_CASES, SUITES, thingicsg_programs
     for rel in ("Basic/a.scad", "Basic/lib/inc.scad", "Presentation/MCAD/gears.scad", "b.scad",
                 "Basic/notes.txt"):
         (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
@@ -254,8 +254,8 @@ def test_thingicsg_suite_lists_programs_but_not_included_files(tmp_path, monkeyp
 
 
 def test_the_evaluator_writes_a_tree_nested_500_deep_without_recursion():
-    from baselines.openscad import tree_to_csg
-    from harness.tree import Primitive, Union
+    from csgbench.baselines.openscad import tree_to_csg
+    from csgbench.harness.tree import Primitive, Union
     V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float)
     F = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
     tree = Primitive("t0", V, F)
@@ -270,9 +270,9 @@ def test_the_evaluator_writes_a_tree_nested_500_deep_without_recursion():
 
 @pytest.mark.skipif(shutil.which("openscad") is None, reason="needs the openscad program")
 def test_the_evaluator_fails_with_a_reason_when_openscads_export_loses_the_result(tmp_path):
-    from baselines.openscad import Openscad
-    from harness.evaluator import EvaluationError
-    from harness.tree import Intersection, Primitive
+    from csgbench.baselines.openscad import Openscad
+    from csgbench.harness.evaluator import EvaluationError
+    from csgbench.harness.tree import Intersection, Primitive
     # a unit cube and a small tetrahedron inside it, 1e9 from the origin: openscad's Nef
     # result is not empty, but its float32 STL export collapses every triangle
     cube_V = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0],

@@ -6,10 +6,10 @@ import textwrap
 import numpy as np
 import pytest
 
-from cases.openscad.convert import CsgError, to_tree
-from cases.openscad.parse import CsgSyntaxError, format_node, parse_csg
-from harness.mesh import signed_volume
-from harness.tree import Complement, Difference, Intersection, Primitive, Union, primitives
+from csgbench.cases.openscad.convert import CsgError, to_tree
+from csgbench.cases.openscad.parse import CsgSyntaxError, format_node, parse_csg
+from csgbench.harness.mesh import signed_volume
+from csgbench.harness.tree import Complement, Difference, Intersection, Primitive, Union, primitives
 
 EVERY_NODE = textwrap.dedent("""\
     // a comment

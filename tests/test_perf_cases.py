@@ -7,12 +7,12 @@ import itertools
 import numpy as np
 import pytest
 
-from cases import Skip, build_case
-from cases.gear import THICKNESS
-from cases.menger import bar_boxes
-from cases.models import models_dir
-from cases.sphere_union import RADIUS, SPACING
-from harness.tree import primitives
+from csgbench.cases import Skip, build_case
+from csgbench.cases.gear import THICKNESS
+from csgbench.cases.menger import bar_boxes
+from csgbench.cases.models import models_dir
+from csgbench.cases.sphere_union import RADIUS, SPACING
+from csgbench.harness.tree import primitives
 
 from .test_cases import assert_valid_primitive
 

@@ -5,13 +5,13 @@ import importlib.util
 
 import pytest
 
-from cases import CASES, parse_spec
-from harness.registry import get_evaluator
-from harness.selection import select_evaluators
-from harness.suites import (PERF_EVALUATORS, PERF_RING_CASES, QUICKCSG_CASES, SPROCKET,
+from csgbench.cases import CASES, parse_spec
+from csgbench.harness.registry import get_evaluator
+from csgbench.harness.selection import select_evaluators
+from csgbench.harness.suites import (PERF_EVALUATORS, PERF_RING_CASES, QUICKCSG_CASES, SPROCKET,
                             SUITES)
 
-HAVE_NCSG = importlib.util.find_spec("evaluator._ncsg") is not None
+HAVE_NCSG = importlib.util.find_spec("csgbench.evaluator._ncsg") is not None
 PERF = SUITES["perf"]
 
 
@@ -43,7 +43,7 @@ def test_ncsg_1t_is_selectable_by_name_but_not_part_of_all():
 @pytest.mark.skipif(not HAVE_NCSG, reason="ncsg module not built")
 @pytest.mark.parametrize("requested", [None, 2, 4])
 def test_ncsg_1t_runs_on_one_thread_whatever_is_requested(requested):
-    from cases import build_case
+    from csgbench.cases import build_case
     tree = build_case("ring_spheres:n=4").tree
     assert get_evaluator("ncsg-1t").evaluate(tree, requested).threads == 1
     if requested:

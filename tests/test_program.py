@@ -1,4 +1,4 @@
-"""harness.program: the one rule for which leaves are the same primitive, the flattened tree,
+"""csgbench.harness.program: the one rule for which leaves are the same primitive, the flattened tree,
 and that every evaluator, the record and the cases follow it."""
 from __future__ import annotations
 
@@ -7,15 +7,15 @@ import pickle
 import numpy as np
 import pytest
 
-from cases import build_case, shapes
-from harness.exact_match import same_triangles
-from harness.program import (OP_COMPLEMENT, OP_DIFFERENCE, OP_INTERSECTION, OP_PUSH, OP_UNION,
+from csgbench.cases import build_case, shapes
+from csgbench.harness.exact_match import same_triangles
+from csgbench.harness.program import (OP_COMPLEMENT, OP_DIFFERENCE, OP_INTERSECTION, OP_PUSH, OP_UNION,
                              compile_program, count_primitives, distinct_primitives,
                              same_primitive)
-from harness.registry import evaluator_names, get_evaluator
-from harness.tree import (Complement, Difference, Intersection, Primitive, Union, bind,
+from csgbench.harness.registry import evaluator_names, get_evaluator
+from csgbench.harness.tree import (Complement, Difference, Intersection, Primitive, Union, bind,
                           parse_tree, primitives)
-from harness.treeio import load_tree, save_tree
+from csgbench.harness.treeio import load_tree, save_tree
 
 
 def _box(lo=(0.0, 0.0, 0.0), hi=(1.0, 1.0, 1.0)):
@@ -130,7 +130,7 @@ def test_every_evaluator_is_given_the_rules_primitives(name):
 
 
 def test_the_record_carries_the_primitives():
-    from harness.measure import evaluate_job
+    from csgbench.harness.measure import evaluate_job
     rec = evaluate_job({"case": "equivalent:model=sphere,op=intersection"}, "ncsg", warmup=0)
     assert rec["status"] == "ok", rec.get("error")
     assert rec["n_primitives"] == 2 and rec["primitives"] == 2   # ncsg was given two
@@ -158,7 +158,7 @@ def test_reordered_keeps_the_triangles_and_changes_the_order():
 
 @pytest.mark.parametrize("family", ["equivalent", "complementary"])
 def test_identity_families_give_q_as_a_distinct_mesh(family, tmp_path):
-    from cases.operands import GenContext, generate
+    from csgbench.cases.operands import GenContext, generate
     opset = generate(family, 1, GenContext(scratch=str(tmp_path)))
     P, Q = opset.operands["P"], opset.operands["Q"]
     assert not np.array_equal(P.F, Q.F)
@@ -174,8 +174,8 @@ def test_identity_families_give_q_as_a_distinct_mesh(family, tmp_path):
     ("complementary", "commutative_intersection", "equivalent_operands"),
     ("complementary", "commutative_union", "equivalent_operands")])
 def test_identity_families_reach_ncsgs_equivalent_path(family, law, counter, tmp_path):
-    from harness.identities.laws import LAWS
-    from cases.operands import GenContext, generate
+    from csgbench.harness.identities.laws import LAWS
+    from csgbench.cases.operands import GenContext, generate
     opset = generate(family, 1, GenContext(scratch=str(tmp_path)))
     nodes = opset.nodes()
     side = LAWS[law].side("lhs", nodes)

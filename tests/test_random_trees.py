@@ -4,9 +4,9 @@ from pathlib import Path
 
 import pytest
 
-from harness.random_trees import random_tree, run_random_trees
-from harness.records import read_records
-from harness.tree import format_tree, primitives
+from csgbench.harness.random_trees import random_tree, run_random_trees
+from csgbench.harness.records import read_records
+from csgbench.harness.tree import format_tree, primitives
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -24,7 +24,7 @@ def test_trees_are_deterministic_and_sized():
 
 
 def _oracle():
-    from harness.registry import describe
+    from csgbench.harness.registry import describe
     for name in ("cgal-nef", "libigl-nary"):
         if describe(name).available:
             return name

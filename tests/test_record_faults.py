@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 import trimesh
 
-from harness.isolation import remove_stale_worker_folders, run_isolated
-from harness.records import (RUN_FIELDS, RecordsBusy, exclusive_records, quarantine_torn_line,
+from csgbench.harness.isolation import remove_stale_worker_folders, run_isolated
+from csgbench.harness.records import (RUN_FIELDS, RecordsBusy, exclusive_records, quarantine_torn_line,
                              read_records)
-from harness.runner import RunSettings, run_sweep
+from csgbench.harness.runner import RunSettings, run_sweep
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -68,7 +68,7 @@ def test_a_resumed_sweep_after_a_torn_line_loses_no_record(workdir):
 
 def test_a_second_writer_says_so_and_stops(tmp_path):
     out = tmp_path / "r.jsonl"
-    code = ("import sys, time; from harness.records import exclusive_records\n"
+    code = ("import sys, time; from csgbench.harness.records import exclusive_records\n"
             "with exclusive_records(sys.argv[1]):\n    print('locked', flush=True); time.sleep(60)")
     holder = subprocess.Popen([sys.executable, "-c", code, str(out)], stdout=subprocess.PIPE,
                               text=True, env={**os.environ, "PYTHONPATH": str(REPO)})
@@ -78,7 +78,7 @@ def test_a_second_writer_says_so_and_stops(tmp_path):
             with exclusive_records(out):
                 pass
         # the CLI: one line, exit code 2, nothing written
-        p = subprocess.run([sys.executable, "-m", "harness.cli", "run", "--case",
+        p = subprocess.run([sys.executable, "-m", "csgbench.harness.cli", "run", "--case",
                             "ring_spheres:n=3", "--evaluator", "manifold3d", "--out", str(out)],
                            capture_output=True, text=True, timeout=300,
                            env={**os.environ, "PYTHONPATH": str(REPO)})
@@ -116,7 +116,7 @@ def test_retry_failed_reruns_a_killed_worker(workdir):
     again = run_sweep([case], [ev], _settings(out, resume=True, retry_failed=True),
                       progress=False)
     assert len(again) == 1 and again[0]["retry_of"] == recs[0]["run_id"]
-    from harness.report.load import load_results
+    from csgbench.harness.report.load import load_results
     assert len(load_results([out]).runs) == 1  # the retry replaces the crashed run
 
 
@@ -151,7 +151,7 @@ def test_worker_folders_are_removed_after_a_killed_worker_and_a_killed_parent(tm
     assert out.status == "fail" and "SIGABRT" in out.error
     assert set(Path(tempfile.gettempdir()).glob("csgbench-worker-*")) <= before
     # a parent killed with SIGKILL leaves its folder; the next sweep removes it
-    code = ("from harness.isolation import run_isolated\n"
+    code = ("from csgbench.harness.isolation import run_isolated\n"
             "run_isolated('time:sleep', {'secs': 60}, timeout_s=120)")
     parent = subprocess.Popen([sys.executable, "-c", code],
                               env={**os.environ, "PYTHONPATH": str(REPO)})

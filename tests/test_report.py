@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from harness.report import build_report
+from csgbench.harness.report import build_report
 
 DATA = Path(__file__).with_name("data")
 SAMPLE = DATA / "sample_results.jsonl"
@@ -185,7 +185,7 @@ def test_ncsg_phases_are_the_medians_of_the_records(report, records):
     out, _ = report
     groups = run_groups(records)
     _, rows = read_md_table(out / "tables" / "sheng_table1.md")
-    from harness.report.sheng import PHASE_GROUPS
+    from csgbench.harness.report.sheng import PHASE_GROUPS
     phases = {f"ncsg {i + 1}: {name} (s)": keys for i, (name, keys) in enumerate(PHASE_GROUPS)}
     for row in rows:
         recs = groups[(row["Scene"], "ncsg")]

@@ -7,12 +7,12 @@ import math
 
 import pytest
 
-from harness.report import build_report
-from harness.report.context import Context
-from harness.report.load import load_results
-from harness.report.perf import (RING_TARGET_N, SLOPE_TARGET, perf_tables, ring_slope,
+from csgbench.harness.report import build_report
+from csgbench.harness.report.context import Context
+from csgbench.harness.report.load import load_results
+from csgbench.harness.report.perf import (RING_TARGET_N, SLOPE_TARGET, perf_tables, ring_slope,
                                  verdict_text)
-from harness.report.ratios import Ratio
+from csgbench.harness.report.ratios import Ratio
 
 from .test_report import leading_number, read_md_table
 

@@ -10,8 +10,8 @@ from pathlib import Path
 import psutil
 import pytest
 
-from harness.records import RUN_FIELDS, read_records
-from harness.runner import RunSettings, run_sweep
+from csgbench.harness.records import RUN_FIELDS, read_records
+from csgbench.harness.runner import RunSettings, run_sweep
 
 REPO = Path(__file__).resolve().parent.parent
 CASE = "cube_sphere_sphere:res=8"
@@ -73,7 +73,7 @@ def test_reference_and_hausdorff(tmp_path):
 
 def test_a_killed_sweep_keeps_what_it_measured(tmp_path):
     out = tmp_path / "r.jsonl"
-    cmd = [sys.executable, "-m", "harness.cli", "run", "--case", CASE, "--evaluator",
+    cmd = [sys.executable, "-m", "csgbench.harness.cli", "run", "--case", CASE, "--evaluator",
            "manifold3d,tests.bad_evaluators:Hang", "--repeat", "1", "--timeout", "600",
            "--warmup", "0", "--no-reference", "--no-progress", "--out", str(out)]
     proc = subprocess.Popen(cmd, cwd=REPO, start_new_session=True,
@@ -98,7 +98,7 @@ def test_a_killed_sweep_keeps_what_it_measured(tmp_path):
 
 
 def test_cli_list_and_run(tmp_path, capsys):
-    from harness.cli import main
+    from csgbench.harness.cli import main
     assert main(["list", "--json"]) == 0
     listing = json.loads(capsys.readouterr().out)
     names = {c["name"] for c in listing["cases"]}
@@ -113,7 +113,7 @@ def test_cli_list_and_run(tmp_path, capsys):
 
 
 def test_unknown_case_is_a_clear_error(tmp_path):
-    from harness.selection import UsageError
+    from csgbench.harness.selection import UsageError
     with pytest.raises(UsageError, match="unknown case 'nope'"):
         run_sweep(["nope"], ["manifold3d"], _settings(tmp_path / "r.jsonl"), progress=False)
     assert not (tmp_path / "r.jsonl").exists()  # refused before any work

@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import pytest
 
-from harness.registry import EVALUATORS, VARIANTS
-from harness.suites import SMALL_SCAD, SPROCKET, SUITES, Suite
+from csgbench.harness.registry import EVALUATORS, VARIANTS
+from csgbench.harness.suites import SMALL_SCAD, SPROCKET, SUITES, Suite
 
 
 @pytest.mark.parametrize("name", sorted(SUITES))

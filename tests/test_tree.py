@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from harness.tree import (Complement, Difference, Intersection, Primitive, TreeSyntaxError, Union,
+from csgbench.harness.tree import (Complement, Difference, Intersection, Primitive, TreeSyntaxError, Union,
                           bind, format_tree, parse_tree, primitives, structure)
 
 ROUND_TRIP = [

@@ -1,7 +1,7 @@
 """Deliberately wrong evaluators, for testing that the identity sweeps catch them.
 
 Each is the correct libigl-nary baseline (exact arrangement, complements supported) with one
-fault, chosen so that a known law trips a known check of :func:`harness.identities.verdict.judge`.
+fault, chosen so that a known law trips a known check of :func:`csgbench.harness.identities.verdict.judge`.
 Named by path wherever an evaluator name is taken (``tests.wrong_evaluators:DropFace``);
 workers need the repository on ``PYTHONPATH`` to import them.
 
@@ -28,9 +28,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from baselines.libigl_nary import LibiglNary
-from harness.evaluator import Result
-from harness.tree import Complement, Intersection, Node, Primitive, Union
+from csgbench.baselines.libigl_nary import LibiglNary
+from csgbench.harness.evaluator import Result
+from csgbench.harness.tree import Complement, Intersection, Node, Primitive, Union
 
 __all__ = ["DropFace", "SwapNestedUnion", "IgnoreComplement", "LoseUnboundedFlag",
            "DoubleUnion", "ShiftIntersection", "SwapUnionIntersection"]

@@ -27,8 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
-from harness.mesh import signed_volume
-from harness.tree import Complement, Difference, Intersection, Node, Primitive, Union
+from csgbench.harness.mesh import signed_volume
+from csgbench.harness.tree import Complement, Difference, Intersection, Node, Primitive, Union
 
 from . import tessellate
 from .meshes import MESH_IMPORTS, read_import

@@ -8,9 +8,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from harness.corpora import THINGICSG_PREFIX, thingicsg_dir
-from harness.input_checks import InputFileError
-from harness.tree import Complement, Primitive
+from csgbench.harness.corpora import THINGICSG_PREFIX, thingicsg_dir
+from csgbench.harness.input_checks import InputFileError
+from csgbench.harness.tree import Complement, Primitive
 
 from ..registry import Case, CaseInstance, Skip, register
 from .convert import CsgError, to_tree

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cases.models import read_mesh_file
+from csgbench.cases.models import read_mesh_file
 
 from .tessellate import polygons_to_mesh
 

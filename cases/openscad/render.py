@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from harness.atomic import atomic_write, file_lock
+from csgbench.harness.atomic import atomic_write, file_lock
 
 __all__ = ["OpenscadMissing", "OpenscadError", "NotSolid", "openscad_binary", "openscad_version",
            "cache_dir", "flatten_scad", "render_csg_text", "run_openscad"]
@@ -147,7 +147,7 @@ def render_csg_text(text: str, depends_on: list[Path] = ()) -> tuple[np.ndarray,
     openscad says so in a tenth of a second). Vertices come through binary STL (float32): OpenSCAD's
     text exports keep only 6 significant digits.
     """
-    from cases.models import read_mesh_file
+    from csgbench.cases.models import read_mesh_file
     key = _digest("render", openscad_version(), text, *[_file_stamp(p) for p in depends_on])
     d = cache_dir() / "render"
     mesh = d / f"{key}.npz"

@@ -79,7 +79,7 @@ def polygons_to_mesh(points, polygons, drop_degenerate: bool = True) -> tuple[np
     equal coordinates (an apex written once per fragment becomes one vertex). With
     ``drop_degenerate``, triangles whose corners merge into fewer than three vertices are
     dropped (a generated apex); a file's faces are kept as written."""
-    from cases.shapes import merge_exact
+    from csgbench.cases.shapes import merge_exact
     tris = [(poly[0], poly[a], poly[a + 1]) for poly in polygons for a in range(1, len(poly) - 1)]
     V, F = merge_exact(np.asarray(points, dtype=np.float64).reshape(-1, 3),
                        np.asarray(tris, dtype=np.int64).reshape(-1, 3))
@@ -91,7 +91,7 @@ def polygons_to_mesh(points, polygons, drop_degenerate: bool = True) -> tuple[np
 
 def _outward(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The generators below wind every face the same way; flip all if that way is inward."""
-    from harness.mesh import signed_volume
+    from csgbench.harness.mesh import signed_volume
     return (V, F[:, ::-1].copy()) if signed_volume(V, F) < 0 else (V, F)
 
 

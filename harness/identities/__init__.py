@@ -7,4 +7,4 @@ records, resume and failure folders are in :mod:`.sweep`; pass-rate matrices and
 topology table in :mod:`.summary`; the subcommand in :mod:`.cli`.
 """
 from .laws import LAWS, law_ids, select_laws  # noqa: F401
-from cases.operands import FAMILIES, family_names, select_families  # noqa: F401
+from csgbench.cases.operands import FAMILIES, family_names, select_families  # noqa: F401

@@ -55,7 +55,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                         "(family, seed, evaluator) batch (slower; a batch that dies is judged "
                         "again this way anyway)")
     p.add_argument("--list", action="store_true", help="list the laws and families and exit")
-    from harness.cluster_tls import add_tls_option
+    from csgbench.harness.cluster_tls import add_tls_option
     add_tls_option(p)
     p.set_defaults(fn=cmd_identities)
     return p
@@ -63,7 +63,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 def _list() -> int:
     from .laws import LAWS
-    from cases.operands import FAMILIES
+    from csgbench.cases.operands import FAMILIES
     print("laws:")
     for law in LAWS.values():
         print(f"  {law.id:<28} {law.identity}")
@@ -78,9 +78,9 @@ def _list() -> int:
 def cmd_identities(args) -> int:
     if args.list:
         return _list()
-    from harness.records import load_records
+    from csgbench.harness.records import load_records
     from .laws import select_laws
-    from cases.operands import select_families
+    from csgbench.cases.operands import select_families
     from .summary import format_summary, identity_records, write_summary
     from .sweep import IdentitySettings, run_identities
     try:
@@ -92,7 +92,7 @@ def cmd_identities(args) -> int:
     if args.count < 1:
         print("csgbench identities: --count must be >= 1", file=sys.stderr)
         return 2
-    from harness.cluster_tls import use_tls
+    from csgbench.harness.cluster_tls import use_tls
     use_tls(args)
     settings = IdentitySettings(
         out=args.out, laws=laws, families=families, evaluators=args.evaluator or ["all"],

@@ -14,8 +14,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable, Mapping
 
-from harness.names import select_names
-from harness.tree import Complement, Intersection, Node, Union
+from csgbench.harness.names import select_names
+from csgbench.harness.tree import Complement, Intersection, Node, Union
 
 __all__ = ["Law", "LAWS", "law_ids", "select_laws", "E3", "EMPTY", "CONSTANTS"]
 
@@ -64,8 +64,8 @@ class Law:
         """Whether a side denotes an unbounded set even when every operand is bounded
         (``P ∪ P^c``, both De Morgan laws): an evaluator without complement support cannot
         express such a law on any operands, so its verdict says nothing of the operands."""
-        from harness.complements import is_unbounded
-        from harness.tree import Primitive
+        from csgbench.harness.complements import is_unbounded
+        from csgbench.harness.tree import Primitive
         nodes = {n: Primitive(n) for n in ("P", "Q", "R")}
         for w in ("lhs", "rhs"):
             t = self.side(w, nodes)

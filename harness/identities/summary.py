@@ -1,6 +1,6 @@
 """Summaries of identity records: pass-rate matrices and Barki's Table 5 topology table.
 
-All functions take the records as a pandas DataFrame (``harness.records.load_records``); rows
+All functions take the records as a pandas DataFrame (``csgbench.harness.records.load_records``); rows
 of other kinds (benchmark runs) are ignored.
 
 * :func:`pass_rate_matrix` -- law x evaluator or family x evaluator:
@@ -23,7 +23,7 @@ from pathlib import Path
 import pandas as pd
 
 from .laws import LAWS
-from cases.operands import FAMILIES, TOPOLOGY_ROWS
+from csgbench.cases.operands import FAMILIES, TOPOLOGY_ROWS
 
 __all__ = ["identity_records", "verdict_counts", "pass_rate_matrix", "topology_table",
            "topology_counts", "to_markdown", "format_summary", "write_summary"]
@@ -40,7 +40,7 @@ def identity_records(df: pd.DataFrame) -> pd.DataFrame:
 
 
 def _evaluator_order(names) -> list[str]:
-    from harness.registry import EVALUATORS
+    from csgbench.harness.registry import EVALUATORS
     names = list(dict.fromkeys(names))
     known = [e for e in EVALUATORS if e in names]
     return known + [e for e in names if e not in known]

@@ -1,8 +1,8 @@
 """Boolean-identity sweeps: every (law, family, seed, evaluator) judged, one record each.
 
 For each task both sides of the law are evaluated as trees by the evaluator
-(:func:`harness.measure.evaluate_job` on a saved tree file), then compared
-(:func:`harness.metrics.compare_files`). Records are appended to the JSON Lines file as
+(:func:`csgbench.harness.measure.evaluate_job` on a saved tree file), then compared
+(:func:`csgbench.harness.metrics.compare_files`). Records are appended to the JSON Lines file as
 verdicts finish; ``resume`` skips verdicts already there.
 
 Caching, so that thousands of verdicts are practical on 2 cores: the operand set of a
@@ -17,7 +17,7 @@ results as OBJ files, the trees (npz and text), the record, and the exact comman
 reproduces the verdict.
 
 The sweep is a task definition (:class:`IdentityTasks`) of the one engine,
-:mod:`harness.sweep`: the verdicts of one ``(family, seed, evaluator)`` — every law over one
+:mod:`csgbench.harness.sweep`: the verdicts of one ``(family, seed, evaluator)`` — every law over one
 operand set, whose sides overlap — are judged in one worker (:func:`judge_batch`; starting a
 worker costs more than evaluating the small operands), each distinct side evaluated once.
 A batch that crashes, hangs past the time limit or exceeds the memory cap is judged again
@@ -45,18 +45,18 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
-from harness.atomic import atomic_write, file_lock
-from harness.isolation import IsolatedOutcome, run_isolated
-from harness.machine import git_commit, library_versions
-from harness.measure import exact_self_intersection_test
-from harness.records import IDENTITY_FIELDS, _jsonable
-from harness.selection import select_evaluators
-from harness.sweep import Call, Sweep, SweepOptions, TaskDefinition, failure_folder
-from harness.tree import format_tree, map_leaves, primitives
-from harness.treeio import load_mesh, save_tree, write_obj
+from csgbench.harness.atomic import atomic_write, file_lock
+from csgbench.harness.isolation import IsolatedOutcome, run_isolated
+from csgbench.harness.machine import git_commit, library_versions
+from csgbench.harness.measure import exact_self_intersection_test
+from csgbench.harness.records import IDENTITY_FIELDS, _jsonable
+from csgbench.harness.selection import select_evaluators
+from csgbench.harness.sweep import Call, Sweep, SweepOptions, TaskDefinition, failure_folder
+from csgbench.harness.tree import format_tree, map_leaves, primitives
+from csgbench.harness.treeio import load_mesh, save_tree, write_obj
 
 from .laws import CONSTANTS, LAWS, select_laws
-from cases.operands import FAMILIES, NAMES, GenContext, OperandSet, generate, select_families
+from csgbench.cases.operands import FAMILIES, NAMES, GenContext, OperandSet, generate, select_families
 from .verdict import SideOutcome, classify_side, constant_side, judge
 
 __all__ = ["IdentitySettings", "IdentityTasks", "run_identities", "run_identity_task",
@@ -99,7 +99,7 @@ def identity_key(rec: dict) -> tuple:
 def describe_evaluators(names: list[str]) -> dict:
     """Availability and capabilities of the evaluators (run in a worker: imports libraries)."""
     from dataclasses import asdict
-    from harness.registry import describe
+    from csgbench.harness.registry import describe
     return {n: asdict(describe(n)) for n in names}
 
 
@@ -127,7 +127,7 @@ def _gen_context(config: dict) -> GenContext:
 
 def _evaluate_in_worker(config: dict, tree, evaluator: str):
     """``(V, F, unbounded)`` of ``tree`` evaluated by ``evaluator`` in a worker of its own (the
-    operands' :attr:`cases.operands.GenContext.evaluate`); ``RuntimeError`` saying why not."""
+    operands' :attr:`csgbench.cases.operands.GenContext.evaluate`); ``RuntimeError`` saying why not."""
     scratch = Path(config["work"]) / "scratch"
     scratch.mkdir(parents=True, exist_ok=True)
     fd, tf = tempfile.mkstemp(dir=scratch, suffix=".tree.npz")
@@ -135,7 +135,7 @@ def _evaluate_in_worker(config: dict, tree, evaluator: str):
     mf = tf.replace(".tree.npz", ".mesh.npz")
     try:
         save_tree(tf, tree)
-        out = run_isolated("harness.measure:evaluate_job",
+        out = run_isolated("csgbench.harness.measure:evaluate_job",
                            {"job": {"tree_file": tf}, "evaluator": evaluator, "warmup": 0,
                             "save_mesh_path": mf},
                            timeout_s=config.get("timeout_s"), mem_limit_mb=config.get("mem_limit_mb"))
@@ -191,9 +191,9 @@ def _side(tree, family: str, seed: int, evaluator: str, config: dict) -> dict:
         kwargs = {"job": {"tree_file": tree_path}, "evaluator": evaluator, "threads": None,
                   "warmup": 0, "save_mesh_path": str(mesh_path)}
         if config.get("in_process"):  # inside a batch worker (see .batch): already isolated
-            out = _call_here("harness.measure:evaluate_job", kwargs)
+            out = _call_here("csgbench.harness.measure:evaluate_job", kwargs)
         else:
-            out = run_isolated("harness.measure:evaluate_job", kwargs,
+            out = run_isolated("csgbench.harness.measure:evaluate_job", kwargs,
                                timeout_s=config.get("timeout_s"),
                                mem_limit_mb=config.get("mem_limit_mb"))
         res = {"tree_file": tree_path, "tree": text, "iso_status": out.status,
@@ -207,7 +207,7 @@ def _side(tree, family: str, seed: int, evaluator: str, config: dict) -> dict:
 def _call_here(call: str, kwargs: dict):
     """Call ``module:function`` in this process, with :func:`run_isolated`'s outcome type."""
     import importlib
-    from harness.isolation import IsolatedOutcome
+    from csgbench.harness.isolation import IsolatedOutcome
     mod, fn = call.split(":")
     t0 = time.perf_counter()
     try:
@@ -221,15 +221,15 @@ def _call_here(call: str, kwargs: dict):
 
 
 def _compare_in_worker(config: dict) -> Callable[[str, str], dict]:
-    """:func:`harness.metrics.compare_files` of the two sides (lhs as the result), here in a
+    """:func:`csgbench.harness.metrics.compare_files` of the two sides (lhs as the result), here in a
     batch worker, else in a worker of its own."""
     def compare(lhs_mesh: str, rhs_mesh: str) -> dict:
         kwargs = {"mesh": lhs_mesh, "reference_mesh": rhs_mesh,
                   "samples": int(config.get("samples", 2000))}
         if config.get("in_process"):
-            out = _call_here("harness.metrics:compare_files", kwargs)
+            out = _call_here("csgbench.harness.metrics:compare_files", kwargs)
         else:
-            out = run_isolated("harness.metrics:compare_files", kwargs,
+            out = run_isolated("csgbench.harness.metrics:compare_files", kwargs,
                                timeout_s=config.get("timeout_s"),
                                mem_limit_mb=config.get("mem_limit_mb"))
         if out.status != "ok":
@@ -369,7 +369,7 @@ def _write_failure(task: dict, config: dict, rec: dict, opset: OperandSet | None
         if r.get("tree_file") and os.path.exists(r["tree_file"]):
             shutil.copyfile(r["tree_file"], folder / f"{w}_tree.npz")
         files.append(f"{w}_tree.txt, {w}_tree.npz: the {w} tree (text; npz with its meshes, "
-                     f"harness.treeio.load_tree)")
+                     f"csgbench.harness.treeio.load_tree)")
         if r.get("mesh") and os.path.exists(r["mesh"]):
             shutil.copyfile(r["mesh"], folder / f"{w}_result.npz")
             V, F, ub = load_mesh(r["mesh"])
@@ -428,7 +428,7 @@ def _write_failure(task: dict, config: dict, rec: dict, opset: OperandSet | None
 
 # ---------------------------------------------------------------- the sweep
 def _config(settings: IdentitySettings, caps: dict) -> dict:
-    from cases.models import models_dir
+    from csgbench.cases.models import models_dir
     out = Path(settings.out)
     work = Path(f"{out.with_suffix('')}.work")
     return {"work": str(work.resolve()), "failures": str((out.parent / "failures").resolve()),
@@ -501,7 +501,7 @@ class IdentityTasks(TaskDefinition):
 
     def batch_call(self, tasks: list[dict]) -> Call:
         # a batch gets one worker's limits
-        return Call("harness.identities.sweep:judge_batch", {"tasks": tasks, "config": self.config},
+        return Call("csgbench.harness.identities.sweep:judge_batch", {"tasks": tasks, "config": self.config},
                     timeout_s=self.config.get("timeout_s"),
                     mem_limit_mb=self.config.get("mem_limit_mb"))
 
@@ -524,7 +524,7 @@ def run_identities(settings: IdentitySettings, progress: bool = True,
                    on_record: Callable[[dict], None] | None = None) -> list[dict]:
     """Run the sweep; return the new records (also appended to ``settings.out``)."""
     evaluators = select_evaluators(settings.evaluators)
-    d = run_isolated("harness.identities.sweep:describe_evaluators", {"names": evaluators},
+    d = run_isolated("csgbench.harness.identities.sweep:describe_evaluators", {"names": evaluators},
                      timeout_s=300)
     if d.status != "ok":
         raise RuntimeError(f"cannot describe the evaluators: {d.error}")

@@ -19,8 +19,8 @@ Verdicts:
   should take; also a failed comparison.
 * ``skipped`` -- the operands could not be made here (a missing model); no evaluator ran.
 
-The distances are :func:`harness.metrics.compare`'s (the definitions every sweep shares),
-computed in a worker (:func:`harness.metrics.compare_files`), since the distance code can
+The distances are :func:`csgbench.harness.metrics.compare`'s (the definitions every sweep shares),
+computed in a worker (:func:`csgbench.harness.metrics.compare_files`), since the distance code can
 crash like any other; the lhs is the result, the rhs the reference.
 """
 from __future__ import annotations
@@ -86,14 +86,14 @@ def constant_side(const: str) -> SideOutcome:
 def classify_side(iso_status: str, iso_error: str | None, measured: dict | None,
                   capabilities: dict, nonmanifold_operands: list[str] | None = None,
                   mesh: str | None = None) -> SideOutcome:
-    """Turn a worker outcome of :func:`harness.measure.evaluate_job` into a
+    """Turn a worker outcome of :func:`csgbench.harness.measure.evaluate_job` into a
     :class:`SideOutcome`.
 
     Parameters
     ----------
-    iso_status, iso_error : the :class:`~harness.isolation.IsolatedOutcome`'s status and error
+    iso_status, iso_error : the :class:`~csgbench.harness.isolation.IsolatedOutcome`'s status and error
     measured : what ``evaluate_job`` returned (``None`` unless ``iso_status == "ok"``)
-    capabilities : the evaluator's :class:`~harness.evaluator.Capabilities` as a dict
+    capabilities : the evaluator's :class:`~csgbench.harness.evaluator.Capabilities` as a dict
     nonmanifold_operands : names of this side's operands that are non-manifold
     mesh : where the output mesh was saved
     """
@@ -144,7 +144,7 @@ def judge(lhs: SideOutcome, rhs: SideOutcome, tol: float,
           compare: Callable[[str, str], dict] | None = None) -> dict:
     """The verdict on ``lhs = rhs``.
 
-    ``compare(lhs_mesh, rhs_mesh)`` returns :func:`harness.metrics.compare_files`' dict (run
+    ``compare(lhs_mesh, rhs_mesh)`` returns :func:`csgbench.harness.metrics.compare_files`' dict (run
     it in a worker);
     it may raise ``RuntimeError`` for a failed comparison. Returns a dict with ``verdict``,
     ``reason``, ``checks_failed``, ``hausdorff``, ``hausdorff_rel``, ``volume_rel_diff``.

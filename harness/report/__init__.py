@@ -4,7 +4,7 @@ results and one self-contained page, all from the records of results files.
 Every number shown comes from a record; what was not measured shows as missing (``—`` not
 run, ``n/a`` not recorded) and every failed run shows its mark.
 
->>> from harness.report import build_report
+>>> from csgbench.harness.report import build_report
 >>> written = build_report(["results/bench.jsonl"], "reports")    # doctest: +SKIP
 >>> written["index.html"]                                          # doctest: +SKIP
 PosixPath('reports/index.html')

@@ -211,7 +211,7 @@ def aggregate_runs(runs: pd.DataFrame) -> dict[tuple[str, str], Cell]:
     Parameters
     ----------
     runs : pandas.DataFrame
-        Run records with a ``column`` label (see :func:`harness.report.load.load_results`).
+        Run records with a ``column`` label (see :func:`csgbench.harness.report.load.load_results`).
 
     Returns
     -------

@@ -14,7 +14,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from harness.records import end_to_end_s  # noqa: E402
+from csgbench.harness.records import end_to_end_s  # noqa: E402
 
 from .context import Context  # noqa: E402
 from .identities import law_order, pass_rates  # noqa: E402

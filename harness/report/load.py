@@ -14,7 +14,7 @@ from typing import Any, Iterable
 
 import pandas as pd
 
-from harness.records import read_records
+from csgbench.harness.records import read_records
 
 from .style import evaluator_order
 
@@ -87,7 +87,7 @@ def parse_case_spec(spec: str) -> tuple[str, dict[str, Any]]:
     -------
     tuple of (str, dict)
     """
-    from harness.case_spec import parse_spec
+    from csgbench.harness.case_spec import parse_spec
     name, given = parse_spec(str(spec))
     return name, {k: _convert_scalar(v) for k, v in given.items()}
 

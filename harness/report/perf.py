@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from harness.records import end_to_end_s
+from csgbench.harness.records import end_to_end_s
 
 from .aggregate import NOT_MEASURED, NOT_RUN, Cell, format_number
 from .context import CaseRef, Context

@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable, Sequence
 
-from harness.records import end_to_end_s
+from csgbench.harness.records import end_to_end_s
 
 from .aggregate import NOT_RUN, Cell, format_number
 from .published import PaperValue
@@ -70,7 +70,7 @@ def here_ratio_of(num: Sequence[Cell], den: Sequence[Cell], num_label: str, den_
     num_label, den_label : str
         Evaluator names, used in the reason when there is no ratio.
     key : str or callable
-        The quantity (``wall_s``, ``tris_out``, :func:`harness.records.end_to_end_s`...).
+        The quantity (``wall_s``, ``tris_out``, :func:`csgbench.harness.records.end_to_end_s`...).
     """
     if not num or not den:
         return Ratio(NOT_RUN)

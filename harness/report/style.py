@@ -7,7 +7,7 @@ from typing import Iterable
 __all__ = ["EVALUATOR_COLORS", "EVALUATOR_MARKERS", "evaluator_order", "color_of",
            "marker_of", "base_evaluator"]
 
-# The registry's evaluators (harness.registry.EVALUATORS), in its column order.
+# The registry's evaluators (csgbench.harness.registry.EVALUATORS), in its column order.
 KNOWN_EVALUATORS = ("ncsg", "manifold3d", "libigl", "libigl-nary", "cgal-nef", "cgal-corefine",
                     "kigumi", "meshlib", "trueform", "openscad")
 
@@ -64,7 +64,7 @@ def marker_of(column: str) -> str:
 
 def _registry_order() -> tuple[str, ...]:
     try:
-        from harness.registry import evaluator_names
+        from csgbench.harness.registry import evaluator_names
         return tuple(evaluator_names())
     except Exception:  # the report must build even where the registry cannot be imported
         return KNOWN_EVALUATORS

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from harness.records import end_to_end_s
+from csgbench.harness.records import end_to_end_s
 
 from .aggregate import NOT_MEASURED, WRONG_MARK, Cell, format_count, format_number
 from .barki import barki_tables
