@@ -31,7 +31,11 @@ import psutil
 
 __all__ = ["IsolatedOutcome", "run_isolated", "remove_stale_worker_folders"]
 
-_POLL_S = 0.02
+# How often the parent samples the worker's memory and checks its time limit. It waits on the
+# process meanwhile (proc.wait), so a worker that ends is seen at once whatever the interval;
+# a short interval only burns the parent's CPU (at 20 ms, sampling the process tree took
+# about as much CPU as the measured evaluations on a 2-core machine).
+_POLL_S = 0.1
 
 
 @dataclass
@@ -186,7 +190,10 @@ def _run_in(tmp: Path, call: str, kwargs: dict, timeout_s: float | None,
                                          f"evaluation added {rss - baseline:.0f} MB to the "
                                          f"worker's {baseline:.0f} MB)")
                 break
-            time.sleep(_POLL_S)
+            try:
+                proc.wait(timeout=_POLL_S)
+            except subprocess.TimeoutExpired:
+                pass
     elapsed = time.perf_counter() - t0
     tail = err_path.read_text(errors="replace")[-4000:] if err_path.exists() else ""
     progress = _read_progress(progress_path) if progress_path.exists() else {}
