@@ -1,6 +1,8 @@
 """What every table builder reads: the records grouped into cells, and the cases in order."""
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
@@ -70,6 +72,14 @@ class Context:
     def cell(self, spec: str, column: str) -> Cell:
         """The repeats of ``column`` on ``spec`` (an empty cell: not run)."""
         return self.cells.get((spec, column), Cell())
+
+    def run_cells(self) -> Iterator[tuple[CaseRef, str, Cell]]:
+        """(case, column, cell) for every column that ran on a case, cases in report order."""
+        for ref in self.cases:
+            for col in self.columns:
+                cell = self.cell(ref.spec, col)
+                if cell.n_repeats:
+                    yield ref, col, cell
 
     def ncsg_columns(self) -> list[str]:
         return [c for c in self.columns if base_evaluator(c) == "ncsg"]

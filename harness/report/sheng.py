@@ -128,10 +128,14 @@ def _table1_ours(ctx: Context) -> Table:
         notes=[MARK_LEGEND])
 
 
+def _ratio_frame(ctx: Context, table: str):
+    """What a ratio table compares: the published table, ncsg's column (the denominator) and
+    the (column, paper key, printed name) of each evaluator the paper also timed."""
+    return published_table(table), _ncsg_column(ctx), _counterpart_pairs(ctx)
+
+
 def _table1_ratios(ctx: Context) -> Table:
-    pub = published_table("sheng2018_table1")
-    den_col = _ncsg_column(ctx)
-    pairs = _counterpart_pairs(ctx)
+    pub, den_col, pairs = _ratio_frame(ctx, "sheng2018_table1")
     columns = ["Sheng example", "Scene here"]
     for col, key, printed in pairs:
         columns += ratio_headers(f"{printed} / Sheng (paper)", col, den_col)
@@ -298,9 +302,7 @@ def _table3_ours(ctx: Context) -> Table:
 
 
 def _table3_ratios(ctx: Context) -> Table:
-    pub = published_table("sheng2018_table3")
-    den_col = _ncsg_column(ctx)
-    pairs = _counterpart_pairs(ctx)
+    pub, den_col, pairs = _ratio_frame(ctx, "sheng2018_table3")
     columns = ["Sheng scene", "Scene here"]
     for col, key, printed in pairs:
         columns += [f"{printed} / Sheng (paper)", f"{col} / {den_col} (here)"]

@@ -41,24 +41,20 @@ def _threads_text(cell: Cell) -> str:
 def summary_table(ctx: Context) -> Table:
     """One row per (case, evaluator): status, times, memory, output, distance, reason."""
     rows = []
-    for ref in ctx.cases:
-        for col in ctx.columns:
-            cell = ctx.cell(ref.spec, col)
-            if cell.n_repeats == 0:
-                continue
-            rows.append([
-                ref.spec, col, status_text(cell),
-                format_number(cell.median(end_to_end_s)) if cell.ok else NOT_MEASURED,
-                format_number(cell.median("wall_s")) if cell.ok else NOT_MEASURED,
-                format_number(cell.minimum("wall_s")) if cell.ok else NOT_MEASURED,
-                str(cell.n_repeats),
-                format_number(cell.median("convert_s")) if cell.ok else NOT_MEASURED,
-                format_number(cell.median("peak_mem_mb")) if cell.ok else NOT_MEASURED,
-                format_count(cell.median("tris_out")) if cell.ok else NOT_MEASURED,
-                format_number(cell.median("hausdorff_rel")) if cell.ok else NOT_MEASURED,
-                _threads_text(cell),
-                "; ".join(cell.reasons),
-            ])
+    for ref, col, cell in ctx.run_cells():
+        rows.append([
+            ref.spec, col, status_text(cell),
+            format_number(cell.median(end_to_end_s)) if cell.ok else NOT_MEASURED,
+            format_number(cell.median("wall_s")) if cell.ok else NOT_MEASURED,
+            format_number(cell.minimum("wall_s")) if cell.ok else NOT_MEASURED,
+            str(cell.n_repeats),
+            format_number(cell.median("convert_s")) if cell.ok else NOT_MEASURED,
+            format_number(cell.median("peak_mem_mb")) if cell.ok else NOT_MEASURED,
+            format_count(cell.median("tris_out")) if cell.ok else NOT_MEASURED,
+            format_number(cell.median("hausdorff_rel")) if cell.ok else NOT_MEASURED,
+            _threads_text(cell),
+            "; ".join(cell.reasons),
+        ])
     return Table(
         name="summary", title="All runs",
         columns=["Case", "Evaluator", "Status", "Median end to end (s)",

@@ -136,32 +136,28 @@ def _mesh_record(records: list[dict]) -> dict | None:
 def build_thumbnails(ctx: Context, out_dir: Path) -> list[Thumbnail]:
     """One thumbnail (or a note saying why there is none) per case and evaluator that ran."""
     thumbs = []
-    for ref in ctx.cases:
-        for col in ctx.columns:
-            cell = ctx.cell(ref.spec, col)
-            if cell.n_repeats == 0:
-                continue
-            status = "ok" if len(cell.ok) == cell.n_repeats else cell.failure_text()
-            rec = _mesh_record(cell.records)
-            if rec is None:
-                thumbs.append(Thumbnail(ref.spec, col, None, "no mesh kept", status))
-                continue
-            path = Path(rec.get("results_dir") or ".") / str(rec["mesh_path"])
-            if not path.exists():
-                thumbs.append(Thumbnail(ref.spec, col, None, f"mesh missing: {rec['mesh_path']}",
-                                        status))
-                continue
-            try:
-                V, F, unbounded = load_mesh(path)
-                if len(F) and (F.min() < 0 or F.max() >= len(V)):
-                    raise ValueError("face index out of range")
-                png = out_dir / _file_name(ref.spec, col)
-                title = f"{col} — {len(F)} tris" + (" (unbounded)" if unbounded else "")
-                if rec.get("status") != "ok":
-                    title += f" [{rec.get('status')}]"
-                note = render_mesh(V, F, unbounded, png, title)
-                thumbs.append(Thumbnail(ref.spec, col, png, note, status))
-            except Exception as exc:  # an unreadable file is noted, never fatal
-                thumbs.append(Thumbnail(ref.spec, col, None,
-                                        f"unreadable mesh {rec['mesh_path']}: {exc}", status))
+    for ref, col, cell in ctx.run_cells():
+        status = "ok" if len(cell.ok) == cell.n_repeats else cell.failure_text()
+        rec = _mesh_record(cell.records)
+        if rec is None:
+            thumbs.append(Thumbnail(ref.spec, col, None, "no mesh kept", status))
+            continue
+        path = Path(rec.get("results_dir") or ".") / str(rec["mesh_path"])
+        if not path.exists():
+            thumbs.append(Thumbnail(ref.spec, col, None, f"mesh missing: {rec['mesh_path']}",
+                                    status))
+            continue
+        try:
+            V, F, unbounded = load_mesh(path)
+            if len(F) and (F.min() < 0 or F.max() >= len(V)):
+                raise ValueError("face index out of range")
+            png = out_dir / _file_name(ref.spec, col)
+            title = f"{col} — {len(F)} tris" + (" (unbounded)" if unbounded else "")
+            if rec.get("status") != "ok":
+                title += f" [{rec.get('status')}]"
+            note = render_mesh(V, F, unbounded, png, title)
+            thumbs.append(Thumbnail(ref.spec, col, png, note, status))
+        except Exception as exc:  # an unreadable file is noted, never fatal
+            thumbs.append(Thumbnail(ref.spec, col, None,
+                                    f"unreadable mesh {rec['mesh_path']}: {exc}", status))
     return thumbs
