@@ -156,17 +156,38 @@ int covered(const Soup& soup, const Bvh& bq, const std::vector<TriKey>& q_keys, 
   return orient;
 }
 
-}  // namespace
+// The sorted triangle keys of each primitive, made once when first needed (a primitive is
+// compared with every other one of its bounding box).
+class KeyCache {
+ public:
+  explicit KeyCache(const Soup& soup) : soup_(soup), keys_(soup.n_prims), made_(soup.n_prims, 0) {}
+  const std::vector<TriKey>& of(int32_t p) {
+    if (!made_[p]) {
+      keys_[p] = sorted_keys(soup_, p);
+      made_[p] = 1;
+    }
+    return keys_[p];
+  }
 
-int same_surface(const Soup& soup, const std::vector<Bvh>& bvhs, int32_t p, int32_t q) {
+ private:
+  const Soup& soup_;
+  std::vector<std::vector<TriKey>> keys_;
+  std::vector<uint8_t> made_;
+};
+
+// 0: not the same surface, 1: the same surface with the same orientation, -1: opposite.
+// p and q have exactly equal bounding boxes (detect_equivalent groups them so).
+int same_surface(const Soup& soup, const std::vector<Bvh>& bvhs, KeyCache& keys, int32_t p,
+                 int32_t q) {
   if (soup.prim_tbegin[p] == soup.prim_tbegin[p + 1] || soup.prim_tbegin[q] == soup.prim_tbegin[q + 1])
     return 0;
-  if (!box_equal(prim_tri_box(soup, p), prim_tri_box(soup, q))) return 0;
-  int a = covered(soup, bvhs[q], sorted_keys(soup, q), p);
+  int a = covered(soup, bvhs[q], keys.of(q), p);
   if (a == 0) return 0;
-  int b = covered(soup, bvhs[p], sorted_keys(soup, p), q);
+  int b = covered(soup, bvhs[p], keys.of(p), q);
   return a == b ? a : 0;
 }
+
+}  // namespace
 
 void detect_equivalent(const Soup& soup, const std::vector<Bvh>& bvhs, EquivalentMap& m) {
   int n = soup.n_prims;
@@ -182,6 +203,7 @@ void detect_equivalent(const Soup& soup, const std::vector<Bvh>& bvhs, Equivalen
   };
   std::vector<int32_t> order(n);
   for (int p = 0; p < n; ++p) order[p] = p;
+  KeyCache keys(soup);
   std::sort(order.begin(), order.end(), [&](int32_t a, int32_t b) {
     auto ka = key(a), kb = key(b);
     return ka != kb ? ka < kb : a < b;
@@ -194,7 +216,7 @@ void detect_equivalent(const Soup& soup, const std::vector<Bvh>& bvhs, Equivalen
       for (int x = i; x < y; ++x) {
         int32_t p = order[x];
         if (m.rep[p] != p) continue;
-        int s = same_surface(soup, bvhs, p, q);
+        int s = same_surface(soup, bvhs, keys, p, q);
         if (s == 0) continue;
         m.rep[q] = p;
         m.flip[q] = s < 0;

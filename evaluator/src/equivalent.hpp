@@ -31,9 +31,6 @@ struct EquivalentMap {
 
 void detect_equivalent(const Soup& soup, const std::vector<Bvh>& bvhs, EquivalentMap& m);
 
-// 0: not the same surface, 1: the same surface with the same orientation, -1: opposite.
-int same_surface(const Soup& soup, const std::vector<Bvh>& bvhs, int32_t p, int32_t q);
-
 // Rewrite the postfix program and the primitive list for the representatives only.
 // keep: the primitives that stay, in order; ops are rewritten in place.
 void apply_equivalent(const EquivalentMap& m, std::vector<int32_t>& keep,
