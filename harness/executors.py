@@ -54,7 +54,7 @@ from typing import Any, Iterable, Iterator
 from .isolation import IsolatedOutcome, run_isolated
 
 __all__ = ["Completed", "Pending", "Executor", "LocalExecutor", "DaskExecutor", "make_executor",
-           "run_on_worker"]
+           "run_on_worker", "remove_stale_task_dirs"]
 
 log = logging.getLogger("csgbench")
 
@@ -188,6 +188,35 @@ def _where() -> dict:
     return {**environment(), "worker": address}
 
 
+_TASK_DIR_PREFIX = "csgbench-dask-"
+
+
+def remove_stale_task_dirs(parent: str | None = None) -> list[str]:
+    """Delete the task folders of worker processes that are gone; the removed paths.
+
+    A task folder is named after the pid of the Dask worker process that made it, because a
+    worker killed by SIGKILL (the OOM killer, a cluster's hard stop) never runs the ``finally``
+    that removes it, and its shipped meshes would pile up in the temporary folder.
+    """
+    parent = parent or tempfile.gettempdir()
+    removed = []
+    for name in os.listdir(parent):
+        pid = name[len(_TASK_DIR_PREFIX):].split("-", 1)[0]
+        if not name.startswith(_TASK_DIR_PREFIX) or not pid.isdigit():
+            continue
+        try:
+            os.kill(int(pid), 0)
+            continue  # that worker still runs
+        except ProcessLookupError:
+            pass
+        except PermissionError:
+            continue  # another user's live process
+        path = os.path.join(parent, name)
+        shutil.rmtree(path, ignore_errors=True)
+        removed.append(path)
+    return removed
+
+
 def run_on_worker(call: str, kwargs: dict, timeout_s: float | None = None,
                   mem_limit_mb: float | None = None, cpus: list[int] | None = None,
                   in_files: dict | None = None, out_files: dict | None = None) -> dict:
@@ -197,7 +226,8 @@ def run_on_worker(call: str, kwargs: dict, timeout_s: float | None = None,
     path becomes the argument. ``out_files`` maps an argument name to a suffix: the argument
     becomes a temporary path, and the bytes found there after the call are returned.
     """
-    tmp = tempfile.mkdtemp(prefix="csgbench-dask-")
+    remove_stale_task_dirs()
+    tmp = tempfile.mkdtemp(prefix=f"{_TASK_DIR_PREFIX}{os.getpid()}-")
     try:
         kwargs = dict(kwargs)
         paths: dict[str, str] = {}

@@ -340,3 +340,17 @@ def test_identity_sweep_on_dask_matches_local_and_survives_a_dead_worker(tmp_pat
     assert mine == theirs
     print(f"\nidentity sweep wall time: local {t_local:.1f} s, dask {t_dask:.1f} s"
           f" (worker killed: {killed is not None})")
+
+
+def test_task_folders_of_killed_workers_are_removed_and_live_ones_kept(tmp_path):
+    from csgbench.harness.executors import remove_stale_task_dirs
+    gone = subprocess.Popen([sys.executable, "-c", "pass"])
+    gone.wait()  # its pid now belongs to no process (a worker killed by SIGKILL)
+    dead = tmp_path / f"csgbench-dask-{gone.pid}-abc"
+    live = tmp_path / f"csgbench-dask-{os.getpid()}-def"
+    other = tmp_path / "csgbench-dask-notapid"
+    for d in (dead, live, other):
+        d.mkdir()
+        (d / "in-a.off").write_text("OFF\n")
+    assert remove_stale_task_dirs(str(tmp_path)) == [str(dead)]
+    assert not dead.exists() and live.exists() and other.exists()
