@@ -6,7 +6,7 @@ import numpy as np
 from csgbench.harness.tree import Difference, Primitive
 
 from . import shapes
-from .registry import Case, CaseInstance, register
+from .registry import case
 
 BIG_R, BIG_H = 1.0, 2.0                 # big cylinder: radius, height (z from -1 to 1)
 DRILL_OVERHANG = 0.2                    # small cylinders stick out of both caps by this much
@@ -44,24 +44,20 @@ def hole_layout(n: int) -> np.ndarray:
     return np.column_stack([np.array(out), radius])
 
 
-@register
-class BigCylinder(Case):
-    name = "bigcylinder"
-    description = ("Sheng 2018 Fig. 14(d): BigCylinder - n SmallCylinders. A 2,400-face "
-                   "cylinder (100 segments, 11 bands, fan caps) minus n parallel cylinders of "
-                   "800..1,200 faces drilled through it, sticking out of both caps, touching "
-                   "neither each other nor the outer wall (about 34.6K faces at n=28).")
-    params = {"n": (28, int, f"number of small cylinders, 1..{MAX_N}")}
-
-    def build(self, n: int = 28) -> CaseInstance:
-        half = 0.5 * BIG_H
-        big = Primitive("big", *shapes.cylinder((0.0, 0.0, -half), (0.0, 0.0, half), BIG_R,
-                                                100, 11))
-        smalls = []
-        z = half + DRILL_OVERHANG
-        for i, (x, y, r) in enumerate(hole_layout(n)):
-            seg, bands = small_resolution(i)
-            V, F = shapes.cylinder((x, y, -z), (x, y, z), r, seg, bands,
-                                   phase=0.37 + 0.11 * i)
-            smalls.append(Primitive(f"c{i}", V, F))
-        return CaseInstance(self.name, {}, Difference(big, *smalls), self.description)
+@case("bigcylinder",
+      "Sheng 2018 Fig. 14(d): BigCylinder - n SmallCylinders. A 2,400-face cylinder (100 "
+      "segments, 11 bands, fan caps) minus n parallel cylinders of 800..1,200 faces drilled "
+      "through it, sticking out of both caps, touching neither each other nor the outer wall "
+      "(about 34.6K faces at n=28).",
+      {"n": (28, int, f"number of small cylinders, 1..{MAX_N}")})
+def bigcylinder(n: int) -> Difference:
+    half = 0.5 * BIG_H
+    big = Primitive("big", *shapes.cylinder((0.0, 0.0, -half), (0.0, 0.0, half), BIG_R,
+                                            100, 11))
+    smalls = []
+    z = half + DRILL_OVERHANG
+    for i, (x, y, r) in enumerate(hole_layout(n)):
+        seg, bands = small_resolution(i)
+        V, F = shapes.cylinder((x, y, -z), (x, y, z), r, seg, bands, phase=0.37 + 0.11 * i)
+        smalls.append(Primitive(f"c{i}", V, F))
+    return Difference(big, *smalls)

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from typing import Callable
 
-__all__ = ["choice", "flag"]
+__all__ = ["choice", "flag", "in_range"]
 
 
 def choice(*allowed: str) -> Callable[[str], str]:
@@ -24,3 +24,16 @@ def flag(text: str) -> int:
     if t in ("0", "false", "no", "off"):
         return 0
     raise ValueError("must be 0 or 1")
+
+
+def in_range(conv: Callable[[str], float], lo: float, hi: float | None = None
+             ) -> Callable[[str], float]:
+    """``conv`` (``int``, ``float``) accepting only values from ``lo`` to ``hi`` (inclusive;
+    ``hi`` None: no upper bound)."""
+    def ranged(text: str) -> float:
+        value = conv(text)
+        if value < lo or (hi is not None and value > hi):
+            raise ValueError(f"must be in {lo}..{hi}" if hi is not None else f"must be >= {lo}")
+        return value
+    ranged.__name__ = f"{conv.__name__}_in_range"
+    return ranged

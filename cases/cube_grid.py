@@ -15,7 +15,7 @@ from csgbench.harness.tree import Complement, Difference, Intersection, Primitiv
 
 from . import shapes
 from .converters import choice, flag
-from .registry import Case, CaseInstance, register
+from .registry import case
 
 PATTERNS = ("checker", "edge", "vertex")
 OPS = {"none": None, "union": Union, "intersection": Intersection, "difference": Difference}
@@ -88,41 +88,33 @@ def voxel_boundary(occ: np.ndarray, size: float = 1.0,
     return np.ascontiguousarray(V), np.ascontiguousarray(F, dtype=np.int64)
 
 
-@register
-class CubeGrid(Case):
-    name = "cube_grid"
-    description = ("Barki 2015 §8.2/Fig. 10: one primitive made of unit cubes of a grid that "
-                   "meet only along edges (checker, edge) or only at corners (vertex): closed, "
-                   "oriented, non-manifold. With op, combined with a copy translated by shift "
-                   "cells along axis (and complemented if flip): shift=1 on a checker makes "
-                   "faces coincide fully (with opposite orientation), shift=0.5 partly, "
-                   "shift=0 gives an equivalent copy.")
-    params = {
-        "nx": (3, int, "cells along x"),
-        "ny": (3, int, "cells along y"),
-        "nz": (1, int, "cells along z"),
-        "pattern": ("checker", choice(*PATTERNS), "checker (i+j+k even), edge (i+j even), "
-                    "vertex (i, j, k of one parity)"),
-        "op": ("none", choice(*OPS), "none (the grid alone), union, intersection or "
-               "difference of the grid and its translated copy"),
-        "shift": (1.0, float, "translation of the copy, in cells"),
-        "axis": ("x", choice(*AXES), "direction of the translation: x, y, z, xy or xyz"),
-        "flip": (0, flag, "1: use the complement of the copy (Barki's flipped operand)"),
-    }
-
-    def build(self, nx: int = 3, ny: int = 3, nz: int = 1, pattern: str = "checker",
-              op: str = "none", shift: float = 1.0, axis: str = "x",
-              flip: int = 0) -> CaseInstance:
-        if min(nx, ny, nz) < 1 or nx * ny * nz > 100_000:
-            raise ValueError("cube_grid: nx, ny, nz must be >= 1 (at most 100,000 cells)")
-        if pattern == "vertex" and nz < 2:
-            raise ValueError("cube_grid: pattern=vertex needs nz >= 2 (cubes meet at corners "
-                             "only across layers)")
-        V, F = voxel_boundary(occupancy(nx, ny, nz, pattern))
-        grid = Primitive("grid", V, F)
-        if OPS[op] is None:
-            return CaseInstance(self.name, {}, grid, self.description)
-        t = shift * np.asarray(AXES[axis])
-        copy = Primitive("grid_copy", shapes.transform(V, None, t), F.copy())
-        other = Complement(copy) if flip else copy
-        return CaseInstance(self.name, {}, OPS[op](grid, other), self.description)
+@case("cube_grid",
+      "Barki 2015 §8.2/Fig. 10: one primitive made of unit cubes of a grid that meet only "
+      "along edges (checker, edge) or only at corners (vertex): closed, oriented, "
+      "non-manifold. With op, combined with a copy translated by shift cells along axis (and "
+      "complemented if flip): shift=1 on a checker makes faces coincide fully (with opposite "
+      "orientation), shift=0.5 partly, shift=0 gives an equivalent copy.",
+      {"nx": (3, int, "cells along x"),
+       "ny": (3, int, "cells along y"),
+       "nz": (1, int, "cells along z"),
+       "pattern": ("checker", choice(*PATTERNS), "checker (i+j+k even), edge (i+j even), "
+                   "vertex (i, j, k of one parity)"),
+       "op": ("none", choice(*OPS), "none (the grid alone), union, intersection or "
+              "difference of the grid and its translated copy"),
+       "shift": (1.0, float, "translation of the copy, in cells"),
+       "axis": ("x", choice(*AXES), "direction of the translation: x, y, z, xy or xyz"),
+       "flip": (0, flag, "1: use the complement of the copy (Barki's flipped operand)")})
+def cube_grid(nx: int, ny: int, nz: int, pattern: str, op: str, shift: float, axis: str,
+              flip: int):
+    if min(nx, ny, nz) < 1 or nx * ny * nz > 100_000:
+        raise ValueError("cube_grid: nx, ny, nz must be >= 1 (at most 100,000 cells)")
+    if pattern == "vertex" and nz < 2:
+        raise ValueError("cube_grid: pattern=vertex needs nz >= 2 (cubes meet at corners "
+                         "only across layers)")
+    V, F = voxel_boundary(occupancy(nx, ny, nz, pattern))
+    grid = Primitive("grid", V, F)
+    if OPS[op] is None:
+        return grid
+    t = shift * np.asarray(AXES[axis])
+    copy = Primitive("grid_copy", shapes.transform(V, None, t), F.copy())
+    return OPS[op](grid, Complement(copy) if flip else copy)

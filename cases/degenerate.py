@@ -19,10 +19,10 @@ import numpy as np
 from csgbench.harness.tree import Difference, Intersection, Primitive, Union
 
 from . import shapes
-from .converters import choice, flag
+from .converters import choice, flag, in_range
 from .models import SHAPES, operand_mesh
 from .pair import place_pair
-from .registry import Case, CaseInstance, register
+from .registry import built, case
 
 __all__ = ["open_combinatorially", "inject_zero_area", "rotated_copy", "nested_shells",
            "disjoint_components", "exact_midpoint_edges"]
@@ -198,130 +198,94 @@ def _degrade(who: str, V, F, want: int, warnings: list[str], fn):
     return V2, F2
 
 
-def _degraded_pair(case: Case, model: str, seed: int, op: str, reference: int, count_of,
-                   degrade) -> CaseInstance:
-    """P op Q of :func:`_model_pair`, each operand degraded by ``degrade(V, F, rng)``
-    (``count_of(F)`` defects wanted, ``F`` the first operand's faces) unless ``reference``."""
-    (Va, Fa), (Vb, Fb), warnings, rng = _model_pair(model, seed)
-    if not reference:
-        want = count_of(Fa)
-        Va, Fa = _degrade("P", Va, Fa, want, warnings, lambda V, F: degrade(V, F, rng))
-        Vb, Fb = _degrade("Q", Vb, Fb, want, warnings, lambda V, F: degrade(V, F, rng))
-    tree = OPS[op](Primitive("P", Va, Fa), Primitive("Q", Vb, Fb))
-    return CaseInstance(case.name, {}, tree, case.description, warnings)
+_MODEL_PARAM = ("spot", str, _MODEL_HELP)
+_RES_PARAM = (12, in_range(int, 3), "sphere resolution (>= 3): 2*res slices by res stacks")
 
 
-@register
-class Opened(Case):
-    name = "opened"
-    description = ("Barki 2015 §8.2 combinatorial opening: P op Q, P the model and Q a "
-                   "rotated, offset copy of it, both with T-junctions (vertices inserted "
-                   "exactly on a fraction of the edges, on one side only): geometrically "
-                   "closed, combinatorially open. reference=1 gives the same operands unopened, "
-                   "whose result must be the same set.")
-    params = {
-        "model": ("spot", str, _MODEL_HELP),
-        "fraction": (0.05, float, "fraction of the edges given a T-junction"),
-        "op": ("union", choice(*OPS), "union, intersection or difference"),
-        "seed": (0, int, "seed of the placement and of the edges chosen"),
-        "reference": (0, flag, "1: the operands without T-junctions"),
-    }
-
-    def build(self, model: str = "spot", fraction: float = 0.05, op: str = "union",
-              seed: int = 0, reference: int = 0) -> CaseInstance:
-        return _degraded_pair(self, model, seed, op, reference,
-                              lambda F: int(round(fraction * (len(F) * 3 // 2))),
-                              lambda V, F, rng: open_combinatorially(V, F, fraction, rng))
+def _degraded_pair_case(name: str, description: str, amount: str, amount_param: tuple,
+                        defects: str, count_of, degrade) -> None:
+    """Register the case ``name``: P op Q of :func:`_model_pair`, each operand degraded by
+    ``degrade(V, F, amount, rng)`` (``count_of(F, amount)`` ``defects`` wanted, ``F`` the
+    first operand's faces); ``reference=1`` gives the operands without them."""
+    @case(name, description,
+          {"model": _MODEL_PARAM,
+           amount: amount_param,
+           "op": ("union", choice(*OPS), "union, intersection or difference"),
+           "seed": (0, int, "seed of the placement and of the edges chosen"),
+           "reference": (0, flag, f"1: the operands without {defects}")})
+    def build(model: str, op: str, seed: int, reference: int, **given):
+        (Va, Fa), (Vb, Fb), warnings, rng = _model_pair(model, seed)
+        if not reference:
+            x = given[amount]
+            want = count_of(Fa, x)
+            Va, Fa = _degrade("P", Va, Fa, want, warnings, lambda V, F: degrade(V, F, x, rng))
+            Vb, Fb = _degrade("Q", Vb, Fb, want, warnings, lambda V, F: degrade(V, F, x, rng))
+        return built(OPS[op](Primitive("P", Va, Fa), Primitive("Q", Vb, Fb)), warnings)
 
 
-@register
-class ZeroArea(Case):
-    name = "zero_area"
-    description = ("Barki 2015 §8.2 degenerate facets: P op Q, P the model and Q a rotated, "
-                   "offset copy of it, each with `count` zero-area (collinear) triangles "
-                   "inserted along edges; still closed, oriented, bounding the same solids. "
-                   "reference=1 gives the operands without them.")
-    params = {
-        "model": ("spot", str, _MODEL_HELP),
-        "count": (50, int, "zero-area triangles per operand"),
-        "op": ("union", choice(*OPS), "union, intersection or difference"),
-        "seed": (0, int, "seed of the placement and of the edges chosen"),
-        "reference": (0, flag, "1: the operands without zero-area triangles"),
-    }
+_degraded_pair_case(
+    "opened",
+    "Barki 2015 §8.2 combinatorial opening: P op Q, P the model and Q a rotated, offset copy "
+    "of it, both with T-junctions (vertices inserted exactly on a fraction of the edges, on "
+    "one side only): geometrically closed, combinatorially open. reference=1 gives the same "
+    "operands unopened, whose result must be the same set.",
+    "fraction", (0.05, float, "fraction of the edges given a T-junction"), "T-junctions",
+    lambda F, fraction: int(round(fraction * (len(F) * 3 // 2))), open_combinatorially)
 
-    def build(self, model: str = "spot", count: int = 50, op: str = "union", seed: int = 0,
-              reference: int = 0) -> CaseInstance:
-        return _degraded_pair(self, model, seed, op, reference, lambda F: count,
-                              lambda V, F, rng: inject_zero_area(V, F, count, rng))
+_degraded_pair_case(
+    "zero_area",
+    "Barki 2015 §8.2 degenerate facets: P op Q, P the model and Q a rotated, offset copy of "
+    "it, each with `count` zero-area (collinear) triangles inserted along edges; still "
+    "closed, oriented, bounding the same solids. reference=1 gives the operands without "
+    "them.",
+    "count", (50, int, "zero-area triangles per operand"), "zero-area triangles",
+    lambda F, count: count, inject_zero_area)
 
 
-@register
-class RotatedCopy(Case):
-    name = "rotated_copy"
-    description = ("Barki 2015 §8.2: a model and a copy of it slightly rotated about its "
-                   "bounding-box centre (difference: many small disconnected pieces).")
-    params = {
-        "model": ("spot", str, _MODEL_HELP),
-        "angle": (1.0, float, "rotation of the copy, degrees"),
-        "op": ("difference", choice(*OPS), "difference (P - P_rot), union or intersection"),
-    }
-
-    def build(self, model: str = "spot", angle: float = 1.0,
-              op: str = "difference") -> CaseInstance:
-        if angle == 0:
-            raise ValueError("rotated_copy: angle must not be 0 (that is the equivalent case)")
-        V, F, warnings = operand_mesh(model)
-        Vr, Fr = rotated_copy(V, F, angle)
-        tree = OPS[op](Primitive("P", V, F), Primitive("P_rot", Vr, Fr))
-        return CaseInstance(self.name, {}, tree, self.description, warnings)
+@case("rotated_copy",
+      "Barki 2015 §8.2: a model and a copy of it slightly rotated about its bounding-box "
+      "centre (difference: many small disconnected pieces).",
+      {"model": _MODEL_PARAM,
+       "angle": (1.0, float, "rotation of the copy, degrees"),
+       "op": ("difference", choice(*OPS), "difference (P - P_rot), union or intersection")})
+def rotated_copy_case(model: str, angle: float, op: str):
+    if angle == 0:
+        raise ValueError("rotated_copy: angle must not be 0 (that is the equivalent case)")
+    V, F, warnings = operand_mesh(model)
+    Vr, Fr = rotated_copy(V, F, angle)
+    return built(OPS[op](Primitive("P", V, F), Primitive("P_rot", Vr, Fr)), warnings)
 
 
-@register
-class HollowSphere(Case):
-    name = "hollow_sphere"
-    description = ("Barki 2015 intra-mesh disjointness (nested): one primitive 'shell' made "
-                   "of a unit sphere and an inverted sphere of radius 0.6 inside it, combined "
-                   "with a sphere 'cutter' (radius 0.7) that crosses both surfaces.")
-    params = {
-        "op": ("difference", choice("none", *OPS), "shell op cutter; none: the shell alone"),
-        "res": (12, int, "sphere resolution: 2*res slices by res stacks"),
-        "seed": (0, int, "seed of the rotations"),
-    }
-
-    def build(self, op: str = "difference", res: int = 12, seed: int = 0) -> CaseInstance:
-        if res < 3:
-            raise ValueError("hollow_sphere: res must be >= 3")
-        rng = np.random.default_rng(seed)
-        shell = Primitive("shell", *nested_shells(1.0, 0.6, 2 * res, res, rng))
-        if op == "none":
-            return CaseInstance(self.name, {}, shell, self.description)
-        V, F = shapes.uv_sphere((0.0, 0.0, 0.0), 0.7, 2 * res, res)
-        cutter = Primitive("cutter", shapes.transform(V, shapes.random_rotation(rng),
-                                                      (0.9, 0.1, 0.05)), F)
-        return CaseInstance(self.name, {}, OPS[op](shell, cutter), self.description)
+@case("hollow_sphere",
+      "Barki 2015 intra-mesh disjointness (nested): one primitive 'shell' made of a unit "
+      "sphere and an inverted sphere of radius 0.6 inside it, combined with a sphere 'cutter' "
+      "(radius 0.7) that crosses both surfaces.",
+      {"op": ("difference", choice("none", *OPS), "shell op cutter; none: the shell alone"),
+       "res": _RES_PARAM,
+       "seed": (0, int, "seed of the rotations")})
+def hollow_sphere(op: str, res: int, seed: int):
+    rng = np.random.default_rng(seed)
+    shell = Primitive("shell", *nested_shells(1.0, 0.6, 2 * res, res, rng))
+    if op == "none":
+        return shell
+    V, F = shapes.uv_sphere((0.0, 0.0, 0.0), 0.7, 2 * res, res)
+    cutter = Primitive("cutter", shapes.transform(V, shapes.random_rotation(rng),
+                                                  (0.9, 0.1, 0.05)), F)
+    return OPS[op](shell, cutter)
 
 
-@register
-class Disjoint(Case):
-    name = "disjoint"
-    description = ("Barki 2015 intra-mesh disjointness: one primitive 'parts' of n separate "
-                   "spheres (radius 0.4, 1 apart along x) combined with a box 'bar' running "
-                   "through all of them.")
-    params = {
-        "n": (4, int, "number of components"),
-        "op": ("union", choice(*OPS), "parts op bar"),
-        "res": (12, int, "sphere resolution: 2*res slices by res stacks"),
-        "seed": (0, int, "seed of the spheres' rotations"),
-    }
-
-    def build(self, n: int = 4, op: str = "union", res: int = 12, seed: int = 0) -> CaseInstance:
-        if not 1 <= n <= 1000 or res < 3:
-            raise ValueError("disjoint: n must be in 1..1000 and res >= 3")
-        rng = np.random.default_rng(seed)
-        V, F = shapes.uv_sphere((0.0, 0.0, 0.0), 0.4, 2 * res, res)
-        parts = disjoint_components(
-            [(shapes.transform(V, shapes.random_rotation(rng), (float(i), 0.0, 0.0)), F)
-             for i in range(n)])
-        bar = shapes.box((-0.6, -0.13, -0.11), (n - 0.4, 0.17, 0.15))
-        tree = OPS[op](Primitive("parts", *parts), Primitive("bar", *bar))
-        return CaseInstance(self.name, {}, tree, self.description)
+@case("disjoint",
+      "Barki 2015 intra-mesh disjointness: one primitive 'parts' of n separate spheres (radius "
+      "0.4, 1 apart along x) combined with a box 'bar' running through all of them.",
+      {"n": (4, in_range(int, 1, 1000), "number of components, 1..1000"),
+       "op": ("union", choice(*OPS), "parts op bar"),
+       "res": _RES_PARAM,
+       "seed": (0, int, "seed of the spheres' rotations")})
+def disjoint(n: int, op: str, res: int, seed: int):
+    rng = np.random.default_rng(seed)
+    V, F = shapes.uv_sphere((0.0, 0.0, 0.0), 0.4, 2 * res, res)
+    parts = disjoint_components(
+        [(shapes.transform(V, shapes.random_rotation(rng), (float(i), 0.0, 0.0)), F)
+         for i in range(n)])
+    bar = shapes.box((-0.6, -0.13, -0.11), (n - 0.4, 0.17, 0.15))
+    return OPS[op](Primitive("parts", *parts), Primitive("bar", *bar))

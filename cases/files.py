@@ -7,7 +7,7 @@ from pathlib import Path
 from csgbench.harness.tree import TreeSyntaxError, bind, parse_tree, primitives
 
 from .models import read_mesh_file
-from .registry import Case, CaseInstance, register
+from .registry import case
 
 
 def _tree_text(text: str) -> str:
@@ -18,31 +18,30 @@ def _tree_text(text: str) -> str:
     return text
 
 
-@register
-class Files(Case):
-    name = "files"
-    description = ("The user's meshes combined by a tree in the text form, e.g. "
-                   "tree=(a.obj + b.off) - c.stl; leaves are file paths (relative to the "
-                   "working directory) read with trimesh (meshio as fallback), vertices with "
-                   "identical positions merged, nothing repaired: bad input reaches the "
-                   "harness's validation. A file named twice is the same primitive twice "
-                   "(a - a is empty).")
-    params = {"tree": ("", _tree_text, "tree in the text form; leaf names are mesh file paths "
-                       "(quote a path with spaces: 'my part.obj')")}
+def tree_files(tree: str) -> list[Path]:
+    """The mesh files the tree names (the files a ``files:`` case reads)."""
+    return [Path(p.name) for p in primitives(parse_tree(tree))] if tree.strip() else []
 
-    def input_files(self, tree: str = "") -> list[Path]:
-        return [Path(p.name) for p in primitives(parse_tree(tree))] if tree.strip() else []
 
-    def build(self, tree: str = "") -> CaseInstance:
-        if not tree.strip():
-            raise ValueError("files: give the tree, e.g. files:tree=(a.obj + b.off) - c.stl")
-        try:
-            parsed = parse_tree(tree)
-        except TreeSyntaxError as exc:
-            raise ValueError(f"files: {exc}") from exc
-        # a file named twice is read once and is the same primitive twice (csgbench.harness.program)
-        meshes: dict = {}
-        for p in primitives(parsed):
-            if p.name not in meshes:
-                meshes[p.name] = read_mesh_file(p.name)
-        return CaseInstance(self.name, {}, bind(parsed, meshes), self.description)
+@case("files",
+      "The user's meshes combined by a tree in the text form, e.g. tree=(a.obj + b.off) - "
+      "c.stl; leaves are file paths (relative to the working directory) read with trimesh "
+      "(meshio as fallback), vertices with identical positions merged, nothing repaired: bad "
+      "input reaches the harness's validation. A file named twice is the same primitive twice "
+      "(a - a is empty).",
+      {"tree": ("", _tree_text, "tree in the text form; leaf names are mesh file paths "
+                "(quote a path with spaces: 'my part.obj')")},
+      files_read=tree_files)
+def files(tree: str):
+    if not tree.strip():
+        raise ValueError("files: give the tree, e.g. files:tree=(a.obj + b.off) - c.stl")
+    try:
+        parsed = parse_tree(tree)
+    except TreeSyntaxError as exc:
+        raise ValueError(f"files: {exc}") from exc
+    # a file named twice is read once and is the same primitive twice (csgbench.harness.program)
+    meshes: dict = {}
+    for p in primitives(parsed):
+        if p.name not in meshes:
+            meshes[p.name] = read_mesh_file(p.name)
+    return bind(parsed, meshes)

@@ -7,7 +7,8 @@ import numpy as np
 from csgbench.harness.tree import Difference, Primitive
 
 from . import shapes
-from .registry import Case, CaseInstance, register
+from .converters import in_range
+from .registry import case
 
 THICKNESS = 0.2       # the disc spans z in [0, THICKNESS]; every gap spans exactly the same
 RADIUS = 1.0
@@ -27,27 +28,18 @@ def gap_prism(angle: float, width: float) -> tuple[np.ndarray, np.ndarray]:
     return np.column_stack([xy, V[:, 2]]), F
 
 
-@register
-class Gear(Case):
-    name = "gear"
-    description = ("Issue #16: a gear, a disc (cylinder of radius 1, z from 0 to 0.2) minus "
-                   "`teeth` box-shaped gaps at its rim; every gap's top and bottom faces lie "
-                   "in the disc's cap planes (coplanar overlaps), so the result is a gear "
-                   "with `teeth` teeth; deterministic (no seed).")
-    params = {
-        "teeth": (40, int, "number of gaps (and teeth), 3..400"),
-        "segments": (160, int, "vertices around the disc's rim"),
-    }
-
-    def build(self, teeth: int = 40, segments: int = 160) -> CaseInstance:
-        if not 3 <= teeth <= 400:
-            raise ValueError(f"gear: teeth must be in 3..400, got {teeth}")
-        if segments < 3:
-            raise ValueError(f"gear: segments must be >= 3, got {segments}")
-        disc = Primitive("disc", *shapes.cylinder((0.0, 0.0, 0.0), (0.0, 0.0, THICKNESS),
-                                                  RADIUS, segments))
-        # half the rim's arc per gap: teeth and gaps of equal width
-        width = np.pi * RADIUS / teeth
-        gaps = [Primitive(f"gap{i}", *gap_prism(2.0 * np.pi * i / teeth, width))
-                for i in range(teeth)]
-        return CaseInstance(self.name, {}, Difference(disc, *gaps), self.description)
+@case("gear",
+      "Issue #16: a gear, a disc (cylinder of radius 1, z from 0 to 0.2) minus `teeth` "
+      "box-shaped gaps at its rim; every gap's top and bottom faces lie in the disc's cap "
+      "planes (coplanar overlaps), so the result is a gear with `teeth` teeth; deterministic "
+      "(no seed).",
+      {"teeth": (40, in_range(int, 3, 400), "number of gaps (and teeth), 3..400"),
+       "segments": (160, in_range(int, 3), "vertices around the disc's rim, >= 3")})
+def gear(teeth: int, segments: int) -> Difference:
+    disc = Primitive("disc", *shapes.cylinder((0.0, 0.0, 0.0), (0.0, 0.0, THICKNESS),
+                                              RADIUS, segments))
+    # half the rim's arc per gap: teeth and gaps of equal width
+    width = np.pi * RADIUS / teeth
+    gaps = [Primitive(f"gap{i}", *gap_prism(2.0 * np.pi * i / teeth, width))
+            for i in range(teeth)]
+    return Difference(disc, *gaps)

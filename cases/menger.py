@@ -10,7 +10,8 @@ import numpy as np
 from csgbench.harness.tree import Difference, Primitive
 
 from . import shapes
-from .registry import Case, CaseInstance, register
+from .converters import in_range
+from .registry import case
 
 
 def bar_boxes(level: int) -> list[tuple[tuple[int, ...], tuple[int, ...]]]:
@@ -39,21 +40,15 @@ def bar_boxes(level: int) -> list[tuple[tuple[int, ...], tuple[int, ...]]]:
     return out
 
 
-@register
-class Menger(Case):
-    name = "menger"
-    description = ("Issue #16: the Menger sponge, a cube of side 3^level minus axis-aligned square bars, each "
-                   "running from face to face of the cube (its ends in the cube's face "
-                   "planes), through the middle third of every cell of steps 1..level; "
-                   "integer coordinates, so coplanar faces are exactly coplanar. level 1: "
-                   "3 bars, 2: 30, 3: 273.")
-    params = {"level": (2, int, "steps of bars, 1..3")}
-
-    def build(self, level: int = 2) -> CaseInstance:
-        if not 1 <= level <= 3:
-            raise ValueError(f"menger: level must be in 1..3, got {level}")
-        side = float(3 ** level)
-        cube = Primitive("cube", *shapes.box((0.0, 0.0, 0.0), (side, side, side)))
-        bars = [Primitive(f"bar{i}", *shapes.box(np.array(lo, float), np.array(hi, float)))
-                for i, (lo, hi) in enumerate(bar_boxes(level))]
-        return CaseInstance(self.name, {}, Difference(cube, *bars), self.description)
+@case("menger",
+      "Issue #16: the Menger sponge, a cube of side 3^level minus axis-aligned square bars, "
+      "each running from face to face of the cube (its ends in the cube's face planes), "
+      "through the middle third of every cell of steps 1..level; integer coordinates, so "
+      "coplanar faces are exactly coplanar. level 1: 3 bars, 2: 30, 3: 273.",
+      {"level": (2, in_range(int, 1, 3), "steps of bars, 1..3")})
+def menger(level: int) -> Difference:
+    side = float(3 ** level)
+    cube = Primitive("cube", *shapes.box((0.0, 0.0, 0.0), (side, side, side)))
+    bars = [Primitive(f"bar{i}", *shapes.box(np.array(lo, float), np.array(hi, float)))
+            for i, (lo, hi) in enumerate(bar_boxes(level))]
+    return Difference(cube, *bars)

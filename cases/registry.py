@@ -4,8 +4,8 @@ A case spec on the command line is ``name:key=value,key=value`` (``name`` alone 
 defaults). A case that cannot be built here (a missing model file, say) raises :class:`Skip`
 with the reason; the harness records it as skipped and goes on.
 
-To add a case, write a module in ``cases/`` with a subclass of :class:`Case` decorated with
-:func:`register`, and import the module in ``cases/__init__.py``.
+To add a case, write a module in ``cases/`` with its builder decorated with :func:`case`
+(the case's name, description and parameters), and import the module in ``cases/__init__.py``.
 """
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ from csgbench.harness.tree import Node, format_tree, primitives
 from .models import find_model
 from .skip import Skip
 
-__all__ = ["Case", "CaseInstance", "Skip", "register", "CASES", "build_case", "parse_spec",
+__all__ = ["Case", "CaseInstance", "Skip", "case", "built", "CASES", "build_case", "parse_spec",
            "format_spec", "case_names"]
 
 
@@ -59,25 +59,45 @@ class CaseInstance:
         return format_tree(self.tree)
 
 
-class Case:
-    """Base class for a case.
+def built(tree: Node, warnings=(), **extra: Any) -> CaseInstance:
+    """What a builder returns when it has more to say than its tree: ``warnings`` and
+    :class:`CaseInstance`'s other fields (``exact_result``, ``facts``, a ``description`` of
+    its own); the case fills in its name, parameters and (by default) description."""
+    return CaseInstance("", {}, tree, warnings=list(warnings), **extra)
 
-    ``params`` maps each parameter name to ``(default, converter, help)``; the converter turns
-    the text of the spec into the value (``int``, ``float``, ``str``...).
-    """
-    name: str = "?"
-    description: str = ""
-    params: dict[str, tuple[Any, Callable[[str], Any], str]] = {}
+
+#: a parameter: ``(default, converter, help)``; the converter turns the text of the spec into
+#: the value (``int``, ``float``, ``str``, :mod:`.converters`) and refuses bad ones
+Param = tuple[Any, Callable[[str], Any], str]
+
+
+@dataclass(frozen=True)
+class Case:
+    """A registered case: its name, description, parameters and the builder that turns the
+    resolved parameters (as keyword arguments) into its tree or a :func:`built` instance."""
+    name: str
+    description: str
+    params: dict[str, Param]
+    builder: Callable[..., Node | CaseInstance]
     #: whether built instances carry ``exact_result`` (so the runner builds the case in the
     #: parent to check each output against it; other cases are only built in workers)
     has_exact_result: bool = False
+    #: the files a build with given parameters reads, when not just the real models named by
+    #: its string parameters (their contents are part of the resume key)
+    files_read: Callable[..., list[Path]] | None = None
 
     def build(self, **params: Any) -> CaseInstance:
-        raise NotImplementedError
+        out = self.builder(**params)
+        inst = out if isinstance(out, CaseInstance) else CaseInstance(self.name, {}, out)
+        inst.name, inst.params = self.name, dict(params)
+        inst.description = inst.description or self.description
+        return inst
 
     def input_files(self, **params: Any) -> list[Path]:
-        """The files a build with ``params`` reads (their contents are part of the resume
-        key): by default the real models named by string parameters."""
+        """The files a build with ``params`` reads: by default the real models named by string
+        parameters."""
+        if self.files_read is not None:
+            return self.files_read(**params)
         found = (find_model(v) for v in params.values() if isinstance(v, str) and v)
         return [p for p in found if p is not None]
 
@@ -101,9 +121,17 @@ class Case:
 CASES: dict[str, Case] = {}
 
 
-def register(cls: type[Case]) -> type[Case]:
-    CASES[cls.name] = cls()
-    return cls
+def case(name: str, description: str, params: dict[str, Param] | None = None, *,
+         has_exact_result: bool = False,
+         files_read: Callable[..., list[Path]] | None = None) -> Callable:
+    """Register the decorated builder as the case ``name`` (see :class:`Case`)."""
+    def register(builder: Callable[..., Node | CaseInstance]) -> Callable:
+        if name in CASES:
+            raise ValueError(f"case {name!r} is registered twice")
+        CASES[name] = Case(name, description, dict(params or {}), builder, has_exact_result,
+                           files_read)
+        return builder
+    return register
 
 
 def case_names() -> list[str]:
@@ -119,8 +147,8 @@ def case_has_exact_result(spec: str) -> bool:
 def case_input_files(spec: str) -> list[Path]:
     """The files the case of ``spec`` reads (see :meth:`Case.input_files`)."""
     name, given = parse_spec(spec)
-    case = CASES[name]
-    return case.input_files(**case.resolve(given))
+    known = CASES[name]
+    return known.input_files(**known.resolve(given))
 
 
 def build_case(spec: str) -> CaseInstance:
@@ -129,11 +157,8 @@ def build_case(spec: str) -> CaseInstance:
     name, given = parse_spec(spec)
     if name not in CASES:
         raise KeyError(f"unknown case {name!r}; known: {', '.join(CASES)}")
-    case = CASES[name]
-    params = case.resolve(given)
-    inst = case.build(**params)
-    inst.name, inst.params = name, params
-    return inst
+    known = CASES[name]
+    return known.build(**known.resolve(given))
 
 
 def as_float64(V) -> np.ndarray:

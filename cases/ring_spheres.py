@@ -6,8 +6,8 @@ import numpy as np
 from csgbench.harness.tree import Difference, Intersection, Primitive, Union
 
 from . import shapes
-from .converters import choice
-from .registry import Case, CaseInstance, register
+from .converters import choice, in_range
+from .registry import case
 
 RING_R = 1.0          # core circle radius
 TUBE_R = 0.25         # tube radius
@@ -49,56 +49,44 @@ def sphere_centers(n: int, rng: np.random.Generator, columns: int = 24) -> np.nd
     return np.stack([rho * np.cos(u), rho * np.sin(u), d * np.sin(psi)], axis=1)
 
 
-@register
-class RingSpheres(Case):
-    name = "ring_spheres"
-    description = ("Sheng 2018 Fig. 14(a)/Tables 1-2: a 40x20 torus ring (1,600 faces) and n "
-                   "180-face spheres (radius 0.3 > tube radius 0.25) along its core circle, in "
-                   "columns of 5 around the tube, centres 0.36..0.44 off the core: each sphere "
-                   "bites into the ring surface without reaching the core and overlaps its "
-                   "neighbours; seeded jitter and rotations avoid coincident configurations.")
-    params = {
-        "n": (200, int, "number of spheres, 1..800 (Table 1 uses 200 and 800)"),
-        "op": ("difference", choice(*OPS),
-               "difference: ring - s0 - s1 ...; union: ring + s0 + ...; intersection: "
-               "ring * (s0 + s1 + ...); alternate: ((ring + s0) - s1) + s2 ..."),
-        "run": (1, int, "alternate only: spheres per run, runs alternately added and "
-                "subtracted (run=2: ring + s0 + s1 - s2 - s3 + ...); the chain is n/run deep, "
-                f"at most {MAX_DEPTH}"),
-        "seed": (0, int, "seed of the jitter, offsets and rotations"),
-        "columns": (24, int, f"columns of {PER_COLUMN} spheres per full ring while they "
-                    "fit; more spheres make denser columns around the whole ring"),
-    }
-
-    def build(self, n: int = 200, op: str = "difference", seed: int = 0,
-              columns: int = 24, run: int = 1) -> CaseInstance:
-        if not 1 <= n <= 800:
-            raise ValueError(f"ring_spheres: n must be in 1..800, got {n}")
-        if not 20 <= columns <= 800:
-            # fewer columns would leave neighbouring spheres apart
-            raise ValueError(f"ring_spheres: columns must be in 20..800, got {columns}")
-        if run < 1:
-            raise ValueError(f"ring_spheres: run must be >= 1, got {run}")
-        depth = -(-n // run)
-        if op == "alternate" and depth > MAX_DEPTH:
-            raise ValueError(f"ring_spheres: an alternate chain of {n} spheres in runs of {run} "
-                             f"is {depth} deep, more than {MAX_DEPTH}; use run="
-                             f"{-(-n // MAX_DEPTH)} or more")
-        rng = np.random.default_rng(seed)
-        ring = Primitive("ring", *shapes.torus((0.0, 0.0, 0.0), RING_R, TUBE_R, 40, 20))
-        V0, F0 = shapes.uv_sphere((0.0, 0.0, 0.0), SPHERE_R, 10, 10)
-        spheres = []
-        for i, c in enumerate(sphere_centers(n, rng, columns)):
-            R = shapes.random_rotation(rng)
-            spheres.append(Primitive(f"s{i}", shapes.transform(V0, R, c), F0.copy()))
-        if op == "difference":
-            tree = Difference(ring, *spheres)
-        elif op == "union":
-            tree = Union(ring, *spheres)
-        elif op == "intersection":
-            tree = Intersection(ring, Union(*spheres))
-        else:  # left-deep chain, as the text form ring + s0 - s1 + s2 ... reads
-            tree = ring
-            for j in range(0, n, run):
-                tree = (Union if (j // run) % 2 == 0 else Difference)(tree, *spheres[j:j + run])
-        return CaseInstance(self.name, {}, tree, self.description)
+@case("ring_spheres",
+      "Sheng 2018 Fig. 14(a)/Tables 1-2: a 40x20 torus ring (1,600 faces) and n 180-face "
+      "spheres (radius 0.3 > tube radius 0.25) along its core circle, in columns of 5 around "
+      "the tube, centres 0.36..0.44 off the core: each sphere bites into the ring surface "
+      "without reaching the core and overlaps its neighbours; seeded jitter and rotations "
+      "avoid coincident configurations.",
+      {"n": (200, in_range(int, 1, 800), "number of spheres, 1..800 (Table 1 uses 200 and 800)"),
+       "op": ("difference", choice(*OPS),
+              "difference: ring - s0 - s1 ...; union: ring + s0 + ...; intersection: "
+              "ring * (s0 + s1 + ...); alternate: ((ring + s0) - s1) + s2 ..."),
+       "run": (1, in_range(int, 1), "alternate only: spheres per run, runs alternately added "
+               "and subtracted (run=2: ring + s0 + s1 - s2 - s3 + ...); the chain is n/run "
+               f"deep, at most {MAX_DEPTH}"),
+       "seed": (0, int, "seed of the jitter, offsets and rotations"),
+       # fewer than 20 columns would leave neighbouring spheres apart
+       "columns": (24, in_range(int, 20, 800), f"columns of {PER_COLUMN} spheres per full ring "
+                   "while they fit (20..800); more spheres make denser columns around the "
+                   "whole ring")})
+def ring_spheres(n: int, op: str, run: int, seed: int, columns: int):
+    depth = -(-n // run)
+    if op == "alternate" and depth > MAX_DEPTH:
+        raise ValueError(f"ring_spheres: an alternate chain of {n} spheres in runs of {run} "
+                         f"is {depth} deep, more than {MAX_DEPTH}; use run="
+                         f"{-(-n // MAX_DEPTH)} or more")
+    rng = np.random.default_rng(seed)
+    ring = Primitive("ring", *shapes.torus((0.0, 0.0, 0.0), RING_R, TUBE_R, 40, 20))
+    V0, F0 = shapes.uv_sphere((0.0, 0.0, 0.0), SPHERE_R, 10, 10)
+    spheres = []
+    for i, c in enumerate(sphere_centers(n, rng, columns)):
+        R = shapes.random_rotation(rng)
+        spheres.append(Primitive(f"s{i}", shapes.transform(V0, R, c), F0.copy()))
+    if op == "difference":
+        return Difference(ring, *spheres)
+    if op == "union":
+        return Union(ring, *spheres)
+    if op == "intersection":
+        return Intersection(ring, Union(*spheres))
+    tree = ring   # alternate: a left-deep chain, as the text form ring + s0 - s1 + s2 ... reads
+    for j in range(0, n, run):
+        tree = (Union if (j // run) % 2 == 0 else Difference)(tree, *spheres[j:j + run])
+    return tree

@@ -213,6 +213,31 @@ def test_cube_sphere_sphere_tree():
 
 
 # ---------------------------------------------------------------- spec parsing
+def test_declared_case_builds_from_its_parameters(monkeypatch):
+    from csgbench.cases.converters import in_range
+    from csgbench.cases.registry import CASES, built, case
+    monkeypatch.setattr("csgbench.cases.registry.CASES", dict(CASES))
+    from csgbench.cases import registry
+
+    @case("tmp_box", "a box of side s", {"s": (2.0, float, "side"),
+                                          "k": (1, in_range(int, 1, 3), "copies, 1..3")})
+    def tmp_box(s, k):
+        prims = [Primitive(f"b{i}", *shapes.box((i, 0, 0), (i + s, s, s))) for i in range(k)]
+        return built(Union(*prims), [f"{k} copies"]) if k > 1 else prims[0]
+
+    assert "tmp_box" in registry.CASES and "tmp_box" not in CASES
+    one = registry.build_case("tmp_box")
+    assert (one.name, one.params, one.spec) == ("tmp_box", {"s": 2.0, "k": 1}, "tmp_box:s=2.0,k=1")
+    assert one.description == "a box of side s" and one.warnings == []
+    three = registry.build_case("tmp_box:k=3")
+    assert three.tree_text == "b0 + b1 + b2" and three.warnings == ["3 copies"]
+    assert three.description == "a box of side s"
+    with pytest.raises(ValueError, match="for k: must be in 1..3"):
+        registry.build_case("tmp_box:k=4")
+    with pytest.raises(ValueError, match="registered twice"):
+        case("tmp_box", "again")(tmp_box)
+
+
 def test_spec_defaults_and_errors():
     inst = build_case("bigcylinder:n=2")
     assert inst.params == {"n": 2} and inst.spec == "bigcylinder:n=2"

@@ -12,12 +12,12 @@ from csgbench.harness.corpora import THINGICSG_PREFIX, thingicsg_dir
 from csgbench.harness.input_checks import InputFileError
 from csgbench.harness.tree import Complement, Primitive
 
-from ..registry import Case, CaseInstance, Skip, register
+from ..registry import CaseInstance, Skip, built, case
 from .convert import CsgError, to_tree
 from .parse import CsgSyntaxError, parse_csg
 from .render import OpenscadError, OpenscadMissing
 
-__all__ = ["resolve_path", "CsgFile", "ScadFile"]
+__all__ = ["resolve_path"]
 
 
 def resolve_path(text: str, suffix: str) -> Path:
@@ -34,10 +34,11 @@ def resolve_path(text: str, suffix: str) -> Path:
     return path.resolve()
 
 
-def _instance(name: str, file: str, csg_text: str, source: Path, base_dir: Path,
-              description: str, warnings: list[str]) -> CaseInstance:
+def _instance(csg_text: str, warnings: list[str], source: Path) -> CaseInstance:
+    """The case of a flattened-CSG text read from ``source`` (imports relative to its
+    folder), with ``warnings`` so far."""
     try:
-        conv = to_tree(parse_csg(csg_text, str(source)), base_dir, str(source))
+        conv = to_tree(parse_csg(csg_text, str(source)), source.parent, str(source))
     except (CsgSyntaxError, CsgError) as exc:
         raise InputFileError(str(exc)) from exc
     except OpenscadMissing as exc:
@@ -53,9 +54,9 @@ def _instance(name: str, file: str, csg_text: str, source: Path, base_dir: Path,
                                        and isinstance(tree.child, Primitive)):
         what = "rendered by openscad" if conv.n_rendered else "a primitive"
         raise Skip(f"{source}: the program's object is a single leaf ({what}): nothing to combine")
-    inst = CaseInstance(name, {"file": file}, tree, description, warnings=list(warnings))
-    inst.facts = {"rendered_leaves": conv.n_rendered, "inverted_leaves": conv.n_inverted,
-                  "rendered_kinds": dict(conv.rendered_kinds)}
+    inst = built(tree, warnings,
+                 facts={"rendered_leaves": conv.n_rendered, "inverted_leaves": conv.n_inverted,
+                        "rendered_kinds": dict(conv.rendered_kinds)})
     if conv.ignored_2d:
         inst.warnings.append(f"{source}: 2-D nodes left out of the 3-D object, as OpenSCAD "
                              f"does: {', '.join(conv.ignored_2d)}")
@@ -65,46 +66,49 @@ def _instance(name: str, file: str, csg_text: str, source: Path, base_dir: Path,
     return inst
 
 
-@register
-class CsgFile(Case):
-    name = "csg"
-    description = ("An OpenSCAD flattened-CSG file (openscad -o x.csg), read by our own parser: "
-                   "union/difference/intersection/group/multmatrix/color/render, cube/sphere/"
-                   "cylinder tessellated as OpenSCAD 2021.01 does, polyhedron, import() of OFF/"
-                   "STL/OBJ relative to the file (orientation as given: an inside-out mesh is "
-                   "the complement of its reversed self); any other node rendered once by the "
-                   "openscad program into a mesh leaf. A path starting with thingicsg/ is in "
-                   "the thingiCSG folder ($CSGBENCH_THINGICSG).")
-    params = {"file": ("", str, "path of the .csg file")}
+def _program_case(name: str, description: str, read) -> None:
+    """Register the case ``name``: the file ``file`` (``.<name>``), read by ``read(path)``
+    into flattened-CSG text and the warnings so far, then converted by :func:`_instance`."""
+    suffix = f".{name}"
 
-    def build(self, file: str = "") -> CaseInstance:
+    @case(name, description, {"file": ("", str, f"path of the {suffix} file")})
+    def build(file: str) -> CaseInstance:
         if not file:
-            raise ValueError("csg: give the file, e.g. csg:file=scene.csg")
-        path = resolve_path(file, ".csg")
-        return _instance(self.name, file, path.read_text(encoding="utf-8", errors="replace"),
-                         path, path.parent, self.description, [])
+            raise ValueError(f"{name}: give the file, e.g. {name}:file=part{suffix}")
+        path = resolve_path(file, suffix)
+        return _instance(*read(path), path)
 
 
-@register
-class ScadFile(Case):
-    name = "scad"
-    description = ("An OpenSCAD program: flattened by `openscad -o x.csg` (cached under results/), "
-                   "then read as a csg: case (imports relative to the program). A program "
-                   "OpenSCAD rejects is invalid input with OpenSCAD's message; without the "
-                   "openscad program the case is skipped.")
-    params = {"file": ("", str, "path of the .scad file")}
+def _read_csg(path: Path) -> tuple[str, list[str]]:
+    return path.read_text(encoding="utf-8", errors="replace"), []
 
-    def build(self, file: str = "") -> CaseInstance:
-        from .render import flatten_scad
-        if not file:
-            raise ValueError("scad: give the file, e.g. scad:file=part.scad")
-        path = resolve_path(file, ".scad")
-        try:
-            text, log = flatten_scad(path)
-        except OpenscadMissing as exc:
-            raise Skip(str(exc)) from exc
-        except OpenscadError as exc:
-            raise InputFileError(f"openscad rejects {path}: {exc}") from exc
-        warnings = [f"openscad: {ln.strip()}" for ln in log.splitlines()
-                    if ln.strip().startswith("WARNING")]
-        return _instance(self.name, file, text, path, path.parent, self.description, warnings)
+
+def _read_scad(path: Path) -> tuple[str, list[str]]:
+    """The program flattened by openscad (Skip without it) and openscad's warnings."""
+    from .render import flatten_scad
+    try:
+        text, log = flatten_scad(path)
+    except OpenscadMissing as exc:
+        raise Skip(str(exc)) from exc
+    except OpenscadError as exc:
+        raise InputFileError(f"openscad rejects {path}: {exc}") from exc
+    return text, [f"openscad: {ln.strip()}" for ln in log.splitlines()
+                  if ln.strip().startswith("WARNING")]
+
+
+_program_case(
+    "csg",
+    "An OpenSCAD flattened-CSG file (openscad -o x.csg), read by our own parser: "
+    "union/difference/intersection/group/multmatrix/color/render, cube/sphere/cylinder "
+    "tessellated as OpenSCAD 2021.01 does, polyhedron, import() of OFF/STL/OBJ relative to "
+    "the file (orientation as given: an inside-out mesh is the complement of its reversed "
+    "self); any other node rendered once by the openscad program into a mesh leaf. A path "
+    "starting with thingicsg/ is in the thingiCSG folder ($CSGBENCH_THINGICSG).",
+    _read_csg)
+_program_case(
+    "scad",
+    "An OpenSCAD program: flattened by `openscad -o x.csg` (cached under results/), then "
+    "read as a csg: case (imports relative to the program). A program OpenSCAD rejects is "
+    "invalid input with OpenSCAD's message; without the openscad program the case is "
+    "skipped.",
+    _read_scad)
