@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections import defaultdict
 
 from .aggregate import NOT_RUN, WRONG_RESULT_TOLERANCE, is_wrong_result
-from .common import MARK_LEGEND, evaluator_cells, ours_hardware_note, render_published
+from .common import MARK_LEGEND, PublishedTables, Transcribed, evaluator_cells, ours_hardware_note
 from .context import CaseRef, Context
 from .published import (TOPOLOGY_ROWS, barki_operand_row, barki_pair_row, paper_value,
                         published_table, topology_row_of)
@@ -23,6 +23,19 @@ PAPER_TIMES_INCLUDE = (
     "from the meshes; here that is conversion (convert_s: for cgal-nef the input check, the "
     "Nef construction and the conversion back), so the end-to-end ratio is the closer match "
     "to the paper's.")
+PUBLISHED = PublishedTables("barki", "barki2015", PAPER_TIMES_INCLUDE, {
+    "table1": Transcribed("Barki Table 1 (published) — pairs of real models, time (s)",
+                          "NO failed; NO* boundaries or degenerate elements; NO** limits or "
+                          "inconsistent input (PGBT's own reasons)."),
+    "table2": Transcribed("Barki Table 2 (published) — equivalent operands, time (s)",
+                          "NO failed."),
+    "table4": Transcribed("Barki Table 4 (published) — Hausdorff distance to CGAL Nef",
+                          "Hausdorff distance to CGAL Nef's result by Metro sampling, model "
+                          "units.", times=False, transcription="barki2015_table4_hausdorff"),
+    "table5": Transcribed("Barki Table 5 (published) — topology",
+                          "YES handled; NO1 accepted but failed; NO2 rejected.", times=False,
+                          transcription="barki2015_table5_topology", row_labels=TOPOLOGY_ROWS),
+})
 
 
 def _pair_of(ref: CaseRef) -> tuple[str, str]:
@@ -307,41 +320,28 @@ def _table5_comparison(ctx: Context) -> Table:
                         "(cgal-nef against Nef, kigumi against Barki)."])
 
 
-def _table4_published_notes() -> list[str]:
-    return ["Hausdorff distance to CGAL Nef's result by Metro sampling, model units."]
 
 
 def barki_tables(ctx: Context) -> list[Table]:
     """Every Barki et al. table: ours, the published one, and the comparable ratios."""
     return [
         _table1_ours(ctx),
-        render_published("barki_table1_published", "barki2015_table1",
-                         "Barki Table 1 (published) — pairs of real models, time (s)", "barki2015",
-                         notes=["NO failed; NO* boundaries or degenerate elements; NO** "
-                                "limits or inconsistent input (PGBT's own reasons).",
-                                PAPER_TIMES_INCLUDE]),
+        PUBLISHED.table("table1"),
         _ratio_table(ctx, "barki_table1_ratios",
                      "Barki Table 1 — CGAL Nef relative to the exact method, paper and here",
                      "barki2015_table1", lambda prow: f"{prow['p']}, {prow['q']}",
                      lambda ref: barki_pair_row(*_pair_of(ref)) if ref.case == "pair" else None),
         _table2_ours(ctx),
         _table2_exact(ctx),
-        render_published("barki_table2_published", "barki2015_table2",
-                         "Barki Table 2 (published) — equivalent operands, time (s)", "barki2015",
-                         notes=["NO failed.", PAPER_TIMES_INCLUDE]),
+        PUBLISHED.table("table2"),
         _ratio_table(ctx, "barki_table2_ratios",
                      "Barki Table 2 — CGAL Nef relative to the exact method, paper and here",
                      "barki2015_table2", lambda prow: prow["operand"],
                      lambda ref: barki_operand_row(ref.param("model"))
                      if ref.case == "equivalent" else None),
         _table4_ours(ctx),
-        render_published("barki_table4_published", "barki2015_table4_hausdorff",
-                         "Barki Table 4 (published) — Hausdorff distance to CGAL Nef", "barki2015",
-                         notes=_table4_published_notes(), times=False),
+        PUBLISHED.table("table4"),
         _table5_ours(ctx),
-        render_published("barki_table5_published", "barki2015_table5_topology",
-                         "Barki Table 5 (published) — topology", "barki2015",
-                         notes=["YES handled; NO1 accepted but failed; NO2 rejected."],
-                         times=False, row_labels=TOPOLOGY_ROWS),
+        PUBLISHED.table("table5"),
         _table5_comparison(ctx),
     ]

@@ -1,6 +1,7 @@
 """Pieces shared by the table builders: the legend of marks, evaluator cells, published tables."""
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Callable
 
 from .aggregate import NOT_MEASURED, NOT_RUN, WRONG_MARK, WRONG_RESULT_TOLERANCE, format_number
@@ -8,7 +9,7 @@ from .context import Context
 from .published import PAPERS, published_table
 from .table import Table
 
-__all__ = ["MARK_LEGEND", "evaluator_cells", "render_published", "hardware_note",
+__all__ = ["MARK_LEGEND", "evaluator_cells", "Transcribed", "PublishedTables", "hardware_note",
            "HEADER_LABELS", "ours_hardware_note"]
 
 MARK_LEGEND = (
@@ -68,17 +69,36 @@ def evaluator_cells(ctx: Context, spec: str, key: str | Callable, fmt=format_num
     return [ctx.cell(spec, col).text(key, fmt, flag_wrong) for col in ctx.columns]
 
 
-def render_published(name: str, table_name: str, title: str, paper_key: str,
-                     notes: list[str] | None = None, times: bool = True,
-                     row_labels: dict[str, str] | None = None) -> Table:
-    """A published table as transcribed, every cell as printed (blank stays blank).
+@dataclass(frozen=True)
+class Transcribed:
+    """How the report shows one published table: its ``title`` and ``legend``; ``times``: it
+    holds times (the hardware note and what the paper's times include); ``transcription``:
+    the transcription's name when not ``<paper_key>_<table>``; ``row_labels`` maps the
+    transcription's ids in the first column to the paper's wording."""
+    title: str
+    legend: str | None = None
+    times: bool = True
+    transcription: str | None = None
+    row_labels: dict[str, str] | None = None
 
-    ``row_labels`` maps the transcription's ids in the first column to the paper's wording.
-    """
-    frame = published_table(table_name)
-    headers = [HEADER_LABELS.get(c, c) for c in frame.columns]
-    rows = [[str(v) for v in row] for row in frame.itertuples(index=False)]
-    for row in rows:
-        row[0] = (row_labels or {}).get(row[0], row[0])
-    return Table(name=name, title=title, columns=headers, rows=rows,
-                 caption=hardware_note(paper_key, times), notes=list(notes or []), published=True)
+
+@dataclass(frozen=True)
+class PublishedTables:
+    """One paper's published tables as the report shows them: ``<prefix>_<table>_published``
+    from the transcription of each of ``tables``, every cell as printed (blank stays blank)."""
+    prefix: str                     # of our table names: "barki"
+    paper_key: str                  # of the transcriptions and PAPERS: "barki2015"
+    times_include: str              # what the paper's times include, under each table of times
+    tables: dict[str, Transcribed]  # by the table's short name: "table1"
+
+    def table(self, key: str) -> Table:
+        how = self.tables[key]
+        frame = published_table(how.transcription or f"{self.paper_key}_{key}")
+        headers = [HEADER_LABELS.get(c, c) for c in frame.columns]
+        rows = [[str(v) for v in row] for row in frame.itertuples(index=False)]
+        for row in rows:
+            row[0] = (how.row_labels or {}).get(row[0], row[0])
+        notes = ([how.legend] if how.legend else []) + ([self.times_include] if how.times else [])
+        return Table(name=f"{self.prefix}_{key}_published", title=how.title, columns=headers,
+                     rows=rows, caption=hardware_note(self.paper_key, how.times), notes=notes,
+                     published=True)

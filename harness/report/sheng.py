@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from .aggregate import NOT_RUN, Cell, format_count, format_number
-from .common import MARK_LEGEND, evaluator_cells, ours_hardware_note, render_published
+from .common import MARK_LEGEND, PublishedTables, Transcribed, evaluator_cells, ours_hardware_note
 from .context import CaseRef, Context
 from .published import (PAPERS, SHENG_COUNTERPARTS, SHENG_SYSTEMS, paper_value,
                         published_table, sheng_scene_of)
@@ -38,6 +38,18 @@ PAPER_TIMES_INCLUDE = (
     "polyhedra from the meshes; here that is conversion (convert_s, which for cgal-nef is "
     "the input check, the Nef construction and the conversion back), so for the CGAL Nef "
     "column the end-to-end ratio is the closer match to the paper's.")
+PUBLISHED = PublishedTables("sheng", "sheng2018", PAPER_TIMES_INCLUDE, {
+    "table1": Transcribed("Sheng Table 1 (published) — time (s)",
+                          "TLE over 2,000 s; MLE out of memory; Fail no or a wrong result; "
+                          "blank: phase not legible in the paper."),
+    "table2": Transcribed("Sheng Table 2 (published) — Ring with n spheres, time (s)",
+                          "blank: not run by Sheng et al."),
+    "table3": Transcribed("Sheng Table 3 (published) — triangles in the result", times=False),
+    "memory": Transcribed("Sheng §7.3 (published, from the text) — memory",
+                          "The paper gives memory only in its text; these are its claims (1 GB "
+                          "taken as 1024 MB).", times=False,
+                          transcription="sheng2018_memory_text"),
+})
 
 
 def phase_value(record: dict, keys: tuple[str, ...]) -> float | None:
@@ -338,25 +350,15 @@ def sheng_tables(ctx: Context) -> list[Table]:
     """Every Sheng et al. table: ours, the published one, and the comparable ratios."""
     return [
         _table1_ours(ctx),
-        render_published("sheng_table1_published", "sheng2018_table1",
-                         "Sheng Table 1 (published) — time (s)", "sheng2018",
-                         notes=["TLE over 2,000 s; MLE out of memory; Fail no or a wrong result; "
-                                "blank: phase not legible in the paper.", PAPER_TIMES_INCLUDE]),
+        PUBLISHED.table("table1"),
         _table1_ratios(ctx),
         _table2_ours(ctx),
-        render_published("sheng_table2_published", "sheng2018_table2",
-                         "Sheng Table 2 (published) — Ring with n spheres, time (s)", "sheng2018",
-                         notes=["blank: not run by Sheng et al.", PAPER_TIMES_INCLUDE]),
+        PUBLISHED.table("table2"),
         _table2_ratios(ctx),
         _table2_slopes(ctx),
         _table3_ours(ctx),
-        render_published("sheng_table3_published", "sheng2018_table3",
-                         "Sheng Table 3 (published) — triangles in the result", "sheng2018",
-                         times=False),
+        PUBLISHED.table("table3"),
         _table3_ratios(ctx),
         _memory_ours(ctx),
-        render_published("sheng_memory_published", "sheng2018_memory_text",
-                         "Sheng §7.3 (published, from the text) — memory", "sheng2018",
-                         notes=["The paper gives memory only in its text; these are its claims "
-                                "(1 GB taken as 1024 MB)."], times=False),
+        PUBLISHED.table("memory"),
     ]
