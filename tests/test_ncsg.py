@@ -12,6 +12,7 @@ import importlib.util
 import numpy as np
 import pytest
 
+from csgbench.cases import shapes
 from csgbench.harness.mesh import inspect_mesh, signed_volume
 from csgbench.harness.tree import Complement, Difference, Intersection, Primitive, Union, format_tree
 
@@ -84,20 +85,9 @@ def cylinder(n=16):
     return V.astype(np.float64), F.astype(np.int64)
 
 
-def torus(R=1.0, r=0.35, n=16, m=8):
-    u = 2 * np.pi * np.arange(n) / n
-    v = 2 * np.pi * np.arange(m) / m
-    uu, vv = np.meshgrid(u, v, indexing="ij")
-    V = np.stack([(R + r * np.cos(vv)) * np.cos(uu), (R + r * np.cos(vv)) * np.sin(uu),
-                  r * np.sin(vv)], -1).reshape(-1, 3)
-    i, j = np.meshgrid(np.arange(n), np.arange(m), indexing="ij")
-    i, j = i.ravel(), j.ravel()
-    a = i * m + j
-    b = ((i + 1) % n) * m + j
-    c = ((i + 1) % n) * m + (j + 1) % m
-    d = i * m + (j + 1) % m
-    F = np.vstack([np.stack([a, b, c], 1), np.stack([a, c, d], 1)])
-    return V.astype(np.float64), F.astype(np.int64)
+def torus():
+    """A 16 by 8 torus, tube radius 0.35 about the unit circle."""
+    return shapes.torus((0.0, 0.0, 0.0), 1.0, 0.35, 16, 8)
 
 
 SHAPES = {"sphere": uv_sphere, "box": box, "cylinder": cylinder, "torus": torus}
@@ -270,10 +260,10 @@ def test_cgal_nef_agrees(ev):
 
 # ---------------------------------------------------------------- many primitives
 def random_tree(rng, n):
-    shapes = list(SHAPES)
+    shape_names = list(SHAPES)
     leaves = []
     for i in range(n):
-        shape = shapes[rng.integers(len(shapes))]
+        shape = shape_names[rng.integers(len(shape_names))]
         leaves.append(prim(f"p{i}", shape, random_rotation(rng), rng.uniform(-0.6, 0.6, 3),
                            rng.uniform(0.5, 0.9)))
     nodes = list(leaves)
