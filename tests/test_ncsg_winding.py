@@ -183,3 +183,47 @@ def test_identity_family_draws_closed_self_intersecting_operands(seed):
         assert rep.closed and rep.oriented and rep.volume > 0
         n_self += _ev(Union(Primitive(op.name, op.V, op.F))).counters["self_intersecting_primitives"]
     assert n_self >= 2  # P and Q always are; R with probability 2/3
+
+
+# ---------------------------------------------------------------- equivalent operands
+def _self_intersecting_operands():
+    A, B = _sphere(), _sphere((0.5, 0.2, 0.1))
+    yield "two_spheres", si.overlapping_components([A, B])
+    yield "squeezed_torus", si.squeezed_torus(1.0, 0.25, 0.4, 32, 8)
+
+
+@pytest.mark.parametrize("name,mesh", list(_self_intersecting_operands()))
+@pytest.mark.parametrize("op", [Intersection, Union])
+def test_self_intersecting_primitive_and_its_reordered_copy_merge(name, mesh, op):
+    # the copy has the same oriented triangles in another order (Barki's Table 2): merged
+    # before any intersection work, so P op P_copy is evaluated as P alone
+    from csgbench.harness.exact_match import same_triangles
+    V, F = mesh
+    alone = _ev(Union(Primitive("P", V, F)))
+    t = op(Primitive("P", V, F), Primitive("P_copy", *shapes.reordered(V, F)))
+    res = _ev(t)
+    assert res.counters["equivalent_operands"] == 1
+    assert res.counters["primitives"] == 1
+    # the validation's findings are the input's: both operands self-intersect
+    assert res.counters["self_intersecting_primitives"] == 2
+    assert res.counters["self_intersecting_pairs"] == 2 * alone.counters["self_intersecting_pairs"]
+    assert same_triangles(res.V, res.F, alone.V, alone.F)[0]
+    assert _check(res) == pytest.approx(_libigl_volume(t), rel=1e-9)
+
+
+def test_self_intersecting_primitive_minus_its_reordered_copy_is_empty():
+    V, F = si.overlapping_components([_sphere(), _sphere((0.5, 0.2, 0.1))])
+    res = _ev(Difference(Primitive("P", V, F), Primitive("P_copy", *shapes.reordered(V, F))))
+    assert res.counters["equivalent_operands"] == 1
+    assert len(res.F) == 0
+
+
+def test_self_intersecting_primitive_is_not_merged_with_its_reversed_copy():
+    # coverage by areas proves nothing on a self-intersecting surface, and the reversed copy
+    # is not the complement of P's solid (winding number >= 1): only an exact copy merges
+    V, F = si.overlapping_components([_sphere(), _sphere((0.5, 0.2, 0.1))])
+    Vr, Fr = shapes.reordered(V, F)
+    res = _ev(Union(Primitive("P", V, F), Primitive("P_reversed", Vr, shapes.flip(Fr))))
+    assert res.counters["equivalent_operands"] == 0
+    assert res.counters["complementary_operands"] == 0
+    assert res.counters["primitives"] == 2

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <stdexcept>
 
 #include "predicates.hpp"
 #include "validate.hpp"
@@ -176,11 +177,13 @@ class KeyCache {
 };
 
 // 0: not the same surface, 1: the same surface with the same orientation, -1: opposite.
-// p and q have exactly equal bounding boxes (detect_equivalent groups them so).
+// p and q have exactly equal bounding boxes (detect_equivalent groups them so). either_self:
+// p or q self-intersects, so only the same oriented triangles count (equivalent.hpp).
 int same_surface(const Soup& soup, const std::vector<Bvh>& bvhs, KeyCache& keys, int32_t p,
-                 int32_t q) {
+                 int32_t q, bool either_self) {
   if (soup.prim_tbegin[p] == soup.prim_tbegin[p + 1] || soup.prim_tbegin[q] == soup.prim_tbegin[q + 1])
     return 0;
+  if (either_self) return keys.of(p) == keys.of(q) ? 1 : 0;
   int a = covered(soup, bvhs[q], keys.of(q), p);
   if (a == 0) return 0;
   int b = covered(soup, bvhs[p], keys.of(p), q);
@@ -189,13 +192,15 @@ int same_surface(const Soup& soup, const std::vector<Bvh>& bvhs, KeyCache& keys,
 
 }  // namespace
 
-void detect_equivalent(const Soup& soup, const std::vector<Bvh>& bvhs, EquivalentMap& m) {
+void detect_equivalent(const Soup& soup, const std::vector<Bvh>& bvhs,
+                       const std::vector<uint8_t>& self_intersecting, EquivalentMap& m) {
   int n = soup.n_prims;
   m.rep.resize(n);
   m.flip.assign(n, 0);
   for (int q = 0; q < n; ++q) m.rep[q] = q;
   std::vector<Box> boxes(n);
   for (int p = 0; p < n; ++p) boxes[p] = prim_tri_box(soup, p);
+  auto self = [&](int32_t p) { return !self_intersecting.empty() && self_intersecting[p]; };
   // only primitives with exactly equal boxes can have the same surface: group them by box
   auto key = [&](int p) {
     const Box& b = boxes[p];
@@ -216,7 +221,7 @@ void detect_equivalent(const Soup& soup, const std::vector<Bvh>& bvhs, Equivalen
       for (int x = i; x < y; ++x) {
         int32_t p = order[x];
         if (m.rep[p] != p) continue;
-        int s = same_surface(soup, bvhs, keys, p, q);
+        int s = same_surface(soup, bvhs, keys, p, q, self(p) || self(q));
         if (s == 0) continue;
         m.rep[q] = p;
         m.flip[q] = s < 0;
@@ -255,12 +260,45 @@ void apply_equivalent(const EquivalentMap& m, std::vector<int32_t>& keep,
 
 namespace ncsg {
 
+namespace {
+
+// selfx found on old, renumbered for its primitives keep (in order) rebuilt as soup: a
+// primitive's triangles keep their order (build_soup handles each primitive alone), so a
+// triangle moves by its primitive's new first triangle; pairs of primitives merged away go.
+void renumber_self_intersections(const Soup& old, const Soup& soup,
+                                 const std::vector<int32_t>& keep, SelfIntersections& selfx) {
+  if (selfx.prim.empty()) return;
+  std::vector<int32_t> newid(old.n_prims, -1);
+  std::vector<uint8_t> prim(keep.size(), 0);
+  for (size_t i = 0; i < keep.size(); ++i) {
+    int32_t p = keep[i];
+    newid[p] = static_cast<int32_t>(i);
+    prim[i] = selfx.prim[p];
+    if (old.prim_tbegin[p + 1] - old.prim_tbegin[p] != soup.prim_tbegin[i + 1] - soup.prim_tbegin[i])
+      throw std::logic_error("merge_equivalent: " + old.who(p) + " has another triangle count "
+                             "after the rebuild");
+  }
+  auto moved = [&](int32_t t) {
+    int32_t p = old.tri_prim[t], i = newid[p];
+    return i < 0 ? -1 : t - old.prim_tbegin[p] + soup.prim_tbegin[i];
+  };
+  std::vector<std::pair<int32_t, int32_t>> pairs;
+  for (const auto& [x, y] : selfx.pairs) {
+    int32_t a = moved(x), b = moved(y);
+    if (a >= 0 && b >= 0) pairs.push_back({a, b});
+  }
+  selfx.prim.swap(prim);
+  selfx.pairs.swap(pairs);
+}
+
+}  // namespace
+
 bool merge_equivalent(const std::vector<PrimInput>& prims,
                       const std::vector<std::pair<int32_t, int64_t>>& ops, Soup& soup,
-                      std::vector<Bvh>& bvhs, int threads, EquivalentMap& m,
-                      std::vector<std::pair<int32_t, int64_t>>& ops_out) {
+                      std::vector<Bvh>& bvhs, SelfIntersections& selfx, int threads,
+                      EquivalentMap& m, std::vector<std::pair<int32_t, int64_t>>& ops_out) {
   if (soup.n_prims < 2) return false;
-  detect_equivalent(soup, bvhs, m);
+  detect_equivalent(soup, bvhs, selfx.prim, m);
   if (!m.any()) return false;
   std::vector<int32_t> keep;
   ops_out = ops;
@@ -270,6 +308,7 @@ bool merge_equivalent(const std::vector<PrimInput>& prims,
   for (int32_t p : keep) sub.push_back(prims[p]);
   Soup s2;
   build_soup(sub, s2, threads);
+  renumber_self_intersections(soup, s2, keep, selfx);
   soup = std::move(s2);
   bvhs.clear();
   build_bvhs(soup, bvhs, threads);

@@ -10,6 +10,13 @@
 // overlap is opposite, Q denotes P's complement. Triangulations may differ arbitrarily.
 // Only pairs with exactly equal bounding boxes are tested, and a test stops at the first
 // uncovered triangle, so general inputs pay almost nothing.
+//
+// A self-intersecting primitive's coplanar triangles may overlap, so coverage by areas
+// proves nothing there: a pair with a self-intersecting primitive is equivalent only when
+// both have exactly the same oriented triangles, as a multiset (then they are the same
+// surface, with the same winding numbers everywhere). Another triangulation of a
+// self-intersecting surface, or its reversed copy, is not merged: the general path
+// resolves those coincident faces.
 #pragma once
 
 #include <cstdint>
@@ -17,6 +24,7 @@
 
 #include "bvh.hpp"
 #include "mesh.hpp"
+#include "validate.hpp"
 
 namespace ncsg {
 
@@ -29,7 +37,10 @@ struct EquivalentMap {
   bool any() const { return equivalent + complementary > 0; }
 };
 
-void detect_equivalent(const Soup& soup, const std::vector<Bvh>& bvhs, EquivalentMap& m);
+// self_intersecting: per primitive, whether it has self-intersecting triangle pairs (empty:
+// none has).
+void detect_equivalent(const Soup& soup, const std::vector<Bvh>& bvhs,
+                       const std::vector<uint8_t>& self_intersecting, EquivalentMap& m);
 
 // Rewrite the postfix program and the primitive list for the representatives only.
 // keep: the primitives that stay, in order; ops are rewritten in place.
@@ -41,11 +52,12 @@ void apply_equivalent(const EquivalentMap& m, std::vector<int32_t>& keep,
 namespace ncsg {
 
 // The whole step for the pipeline: detect, and if any primitive is equivalent or
-// complementary to an earlier one, rebuild soup and BVHs with the representatives only and
-// write the rewritten program to ops_out. Returns whether anything was merged.
+// complementary to an earlier one, rebuild soup and BVHs with the representatives only,
+// renumber selfx (the validation's self-intersections, found on the old soup) for the new
+// one and write the rewritten program to ops_out. Returns whether anything was merged.
 bool merge_equivalent(const std::vector<PrimInput>& prims,
                       const std::vector<std::pair<int32_t, int64_t>>& ops, Soup& soup,
-                      std::vector<Bvh>& bvhs, int threads, EquivalentMap& m,
-                      std::vector<std::pair<int32_t, int64_t>>& ops_out);
+                      std::vector<Bvh>& bvhs, SelfIntersections& selfx, int threads,
+                      EquivalentMap& m, std::vector<std::pair<int32_t, int64_t>>& ops_out);
 
 }  // namespace ncsg

@@ -144,13 +144,16 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   // self-intersecting primitives (strict: refused) are evaluated by their winding numbers
   SelfIntersections selfx;
   if (opt.validate) find_self_intersections(soup, bvhs, threads, opt.strict, selfx);
-  const bool winding = selfx.any();
+  // (counted on the input, before equivalent operands are merged away)
+  const int64_t self_prims = std::count(selfx.prim.begin(), selfx.prim.end(), 1);
+  const int64_t self_pairs = static_cast<int64_t>(selfx.pairs.size());
   vlap("self_intersection");
   EquivalentMap eqm;  // equivalent / complementary operands (equivalent.cpp)
   std::vector<std::pair<int32_t, int64_t>> eq_ops;
-  // (the equivalence test needs surfaces whose coplanar triangles do not overlap; with
-  // self-intersections the general path resolves coincident faces instead)
-  bool eq = !winding && merge_equivalent(prims, ops, soup, bvhs, threads, eqm, eq_ops);
+  // (a self-intersecting primitive merges only with an exact copy of its triangles; selfx
+  // is renumbered for the rebuilt soup)
+  bool eq = merge_equivalent(prims, ops, soup, bvhs, selfx, threads, eqm, eq_ops);
+  const bool winding = selfx.any();
   vlap("equivalent");
   CsgTree tree;
   tree.build(eq ? eq_ops : ops, soup.n_prims, soup.inside_out);
@@ -312,9 +315,8 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   C("output_triangles", os.out_triangles);
   C("output_vertices", os.out_vertices);
   C("general_path", general_reason.empty() ? 0 : 1);
-  C("self_intersecting_primitives",
-    static_cast<int64_t>(std::count(selfx.prim.begin(), selfx.prim.end(), 1)));
-  C("self_intersecting_pairs", static_cast<int64_t>(selfx.pairs.size()));
+  C("self_intersecting_primitives", self_prims);
+  C("self_intersecting_pairs", self_pairs);
   C("general_segments", gst.segments);
   C("general_flat_patch_pieces", gst.flat_patch_pieces);
   C("general_coplanar_pieces", gst.coplanar_pieces);
