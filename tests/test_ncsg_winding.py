@@ -218,12 +218,51 @@ def test_self_intersecting_primitive_minus_its_reordered_copy_is_empty():
     assert len(res.F) == 0
 
 
-def test_self_intersecting_primitive_is_not_merged_with_its_reversed_copy():
-    # coverage by areas proves nothing on a self-intersecting surface, and the reversed copy
-    # is not the complement of P's solid (winding number >= 1): only an exact copy merges
-    V, F = si.overlapping_components([_sphere(), _sphere((0.5, 0.2, 0.1))])
+@pytest.mark.parametrize("name,mesh", list(_self_intersecting_operands()))
+def test_self_intersecting_primitive_and_its_reversed_copy_are_complementary(name, mesh):
+    # the copy turned over has the winding numbers negated and the other inside-out flag:
+    # where P's is >= 1, the copy's set is where it is <= 0, P's complement
+    from csgbench.harness.exact_match import same_triangles
+    V, F = mesh
     Vr, Fr = shapes.reordered(V, F)
-    res = _ev(Union(Primitive("P", V, F), Primitive("P_reversed", Vr, shapes.flip(Fr))))
+    P, R = Primitive("P", V, F), Primitive("P_reversed", Vr, shapes.flip(Fr))
+    alone = _ev(Union(P))
+    everything = _ev(Union(P, R))
+    assert everything.counters["complementary_operands"] == 1
+    assert everything.unbounded and len(everything.F) == 0
+    empty = _ev(Intersection(P, R))
+    assert not empty.unbounded and len(empty.F) == 0
+    minus = _ev(Difference(P, R))            # P minus its complement: P
+    assert minus.counters["complementary_operands"] == 1 and minus.counters["primitives"] == 1
+    assert same_triangles(minus.V, minus.F, alone.V, alone.F)[0]
+
+
+def _flip_one_diagonal(V, F):
+    """F with the diagonal of its first flat square turned: triangles (u, v, w1) and
+    (v, u, w2) in one plane become (u, w2, w1) and (w2, v, w1). (For coordinates whose
+    products are exact, as the boxes' here, the plane test is exact.)"""
+    F = F.copy()
+    for i, (u, v, w1) in enumerate(F):
+        for k, g in enumerate(F):
+            for r in range(3):
+                if k != i and g[r] == v and g[(r + 1) % 3] == u:
+                    w2 = g[(r + 2) % 3]
+                    if np.linalg.det(np.array([V[v] - V[u], V[w1] - V[u], V[w2] - V[u]])) == 0:
+                        F[i], F[k] = (u, w2, w1), (w2, v, w1)
+                        return F
+    raise AssertionError("no flat square")
+
+
+def test_self_intersecting_primitive_is_not_merged_with_another_triangulation():
+    # coverage by areas proves nothing on a self-intersecting surface: two overlapping boxes
+    # in one mesh and the same with one square face split along its other diagonal (the same
+    # surface) are not merged; the general path resolves their coincident faces
+    A, B = shapes.box((0, 0, 0), (1, 1, 1)), shapes.box((0.5, 0.25, 0.125), (1.5, 1.25, 1.125))
+    V, F = si.overlapping_components([A, B])
+    G = _flip_one_diagonal(V, F)
+    assert inspect_mesh(V, G).closed and not np.array_equal(np.sort(F, 1), np.sort(G, 1))
+    P = Primitive("P", V, F)
+    res = _ev(Intersection(P, Primitive("P_other", V, G)))
     assert res.counters["equivalent_operands"] == 0
-    assert res.counters["complementary_operands"] == 0
     assert res.counters["primitives"] == 2
+    assert _check(res) == pytest.approx(_check(_ev(Union(P))), rel=1e-12)

@@ -89,12 +89,13 @@ TriKey tri_key(const Soup& soup, int32_t t, bool reversed) {
   return k;
 }
 
-// The sorted keys of q's triangles: the exact-match test before any clipping.
-std::vector<TriKey> sorted_keys(const Soup& soup, int32_t q) {
+// The sorted keys of q's triangles (reversed: of q's triangles turned over): the exact-match
+// test before any clipping.
+std::vector<TriKey> sorted_keys(const Soup& soup, int32_t q, bool reversed = false) {
   std::vector<TriKey> keys;
   keys.reserve(soup.prim_tbegin[q + 1] - soup.prim_tbegin[q]);
   for (int32_t t = soup.prim_tbegin[q]; t < soup.prim_tbegin[q + 1]; ++t)
-    keys.push_back(tri_key(soup, t, false));
+    keys.push_back(tri_key(soup, t, reversed));
   std::sort(keys.begin(), keys.end());
   return keys;
 }
@@ -178,12 +179,20 @@ class KeyCache {
 
 // 0: not the same surface, 1: the same surface with the same orientation, -1: opposite.
 // p and q have exactly equal bounding boxes (detect_equivalent groups them so). either_self:
-// p or q self-intersects, so only the same oriented triangles count (equivalent.hpp).
+// p or q self-intersects, so only exact copies of the triangles count (equivalent.hpp).
 int same_surface(const Soup& soup, const std::vector<Bvh>& bvhs, KeyCache& keys, int32_t p,
                  int32_t q, bool either_self) {
-  if (soup.prim_tbegin[p] == soup.prim_tbegin[p + 1] || soup.prim_tbegin[q] == soup.prim_tbegin[q + 1])
+  int32_t np = soup.prim_tbegin[p + 1] - soup.prim_tbegin[p];
+  if (np == 0 || soup.prim_tbegin[q + 1] - soup.prim_tbegin[q] == 0) return 0;
+  if (either_self) {
+    if (soup.prim_tbegin[q + 1] - soup.prim_tbegin[q] != np) return 0;
+    if (keys.of(p) == keys.of(q)) return 1;
+    // q is p turned over: its winding number is -w_p, and with the other inside-out flag it
+    // denotes {-w_p >= 1} or {-w_p >= 0}, the integers outside p's {w_p >= 0} or {w_p >= 1}
+    if (soup.inside_out[p] != soup.inside_out[q] && keys.of(p) == sorted_keys(soup, q, true))
+      return -1;
     return 0;
-  if (either_self) return keys.of(p) == keys.of(q) ? 1 : 0;
+  }
   int a = covered(soup, bvhs[q], keys.of(q), p);
   if (a == 0) return 0;
   int b = covered(soup, bvhs[p], keys.of(p), q);

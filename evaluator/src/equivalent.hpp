@@ -13,10 +13,11 @@
 //
 // A self-intersecting primitive's coplanar triangles may overlap, so coverage by areas
 // proves nothing there: a pair with a self-intersecting primitive is equivalent only when
-// both have exactly the same oriented triangles, as a multiset (then they are the same
-// surface, with the same winding numbers everywhere). Another triangulation of a
-// self-intersecting surface, or its reversed copy, is not merged: the general path
-// resolves those coincident faces.
+// both have exactly the same oriented triangles, as a multiset (the same surface, so the
+// same winding numbers everywhere), and complementary only when one has exactly the other's
+// triangles turned over and the other inside-out flag (winding numbers negated: the solid
+// {w >= 1} becomes {w <= 0}, its complement). Another triangulation of a self-intersecting
+// surface is not merged: the general path resolves those coincident faces.
 #pragma once
 
 #include <cstdint>
