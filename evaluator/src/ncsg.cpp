@@ -150,8 +150,8 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   vlap("self_intersection");
   EquivalentMap eqm;  // equivalent / complementary operands (equivalent.cpp)
   std::vector<std::pair<int32_t, int64_t>> eq_ops;
-  // (a self-intersecting primitive merges only with an exact copy of its triangles; selfx
-  // is renumbered for the rebuilt soup)
+  // (a self-intersecting primitive merges only with an exact copy of its triangles, or of
+  // them turned over; selfx is renumbered for the rebuilt soup)
   bool eq = merge_equivalent(prims, ops, soup, bvhs, selfx, threads, eqm, eq_ops);
   const bool winding = selfx.any();
   vlap("equivalent");
