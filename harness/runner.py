@@ -21,6 +21,7 @@ import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .measure import exact_self_intersection_test
 from .records import RUN_FIELDS, is_crash, run_key
 from .reference import REFERENCE_ORDER, ReferenceStore, case_slug
 from .selection import UsageError, select_evaluators
@@ -333,6 +334,17 @@ def _exact_result(case_spec: str) -> tuple:
     return build_case(case_spec).exact_result
 
 
+@functools.lru_cache(maxsize=4)
+def _self_intersection(case_spec: str) -> str | None:
+    """Why the known result of a case is not a triangle-for-triangle answer, or None.
+
+    P ∩ P is P's solid; for a self-intersecting P (horse, cow) that solid's surface is P's
+    triangles cut along the self-intersections with the buried parts gone, not P's own
+    triangles, so such a run is judged by the reference alone."""
+    test = exact_self_intersection_test()
+    return test("P", *_exact_result(case_spec)) if test is not None else None
+
+
 def exact_result_check(case_spec: str, mesh: str | None) -> dict:
     """``exact_match`` (and ``exact_match_detail``) of a run whose case knows its exact result
     (P ∩ P is P): the saved output compared with it triangle for triangle; ``{}`` for other
@@ -350,8 +362,13 @@ def exact_result_check(case_spec: str, mesh: str | None) -> dict:
     try:
         V, F = _exact_result(case_spec)
         W, G, unbounded = load_mesh(mesh)
+        defect = _self_intersection(case_spec)
     except Exception as exc:  # noqa: BLE001 - a missing model, an unreadable file
         return {"exact_match": None, "exact_match_detail": f"not checked: {exc}"}
+    if defect is not None:
+        return {"exact_match": None,
+                "exact_match_detail": f"not checked: the known result {defect}, so its solid's "
+                                      "surface is not its own triangles"}
     if unbounded:
         return {"exact_match": False, "exact_match_detail": "the output is unbounded"}
     ok, why = same_triangles(W, G, V, F)

@@ -166,3 +166,26 @@ def test_the_reference_comes_after_the_timed_runs_fastest_first(tmp_path, capfd)
     by = {r["evaluator"]: r for r in recs}
     assert by["manifold3d"]["reference"] == "cgal-corefine"
     assert by["cgal-corefine"]["hausdorff"] == 0.0
+
+
+def test_known_result_is_checked_only_where_it_is_the_triangles(tmp_path):
+    """P ∩ P's output is compared with P triangle for triangle; for a self-intersecting P
+    (cow) the solid's surface is not P's triangles, so it is left to the reference."""
+    from csgbench.cases import build_case
+    from csgbench.cases.models import find_model
+    from csgbench.harness.runner import exact_result_check
+    from csgbench.harness.treeio import save_mesh
+
+    clean = "equivalent:model=icosphere,op=intersection,subdiv=0"
+    V, F = build_case(clean).exact_result
+    save_mesh(tmp_path / "clean.npz", V, F)
+    assert exact_result_check(clean, str(tmp_path / "clean.npz"))["exact_match"] is True
+    save_mesh(tmp_path / "less.npz", V, F[1:])
+    assert exact_result_check(clean, str(tmp_path / "less.npz"))["exact_match"] is False
+    if find_model("cow") is None:
+        pytest.skip("model cow missing from the models folder")
+    tangled = "equivalent:model=cow,op=intersection,subdiv=0"
+    V, F = build_case(tangled).exact_result
+    save_mesh(tmp_path / "cow.npz", V, F)
+    got = exact_result_check(tangled, str(tmp_path / "cow.npz"))
+    assert got["exact_match"] is None and "self-intersecting" in got["exact_match_detail"]
