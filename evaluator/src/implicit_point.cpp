@@ -1,5 +1,6 @@
 #include "implicit_point.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "expansion.hpp"
@@ -327,10 +328,47 @@ int compare_expansion(const PointTable& pts, int k, int32_t p, int32_t q) {
 // than determinants of homogeneous coordinates, whose terms do not shrink with the distances.
 static inline Interval coord_iv(const Box& b, int k) { return Interval(b.lo[k], b.hi[k]); }
 
+// Stage 0 of side_of_plane: orient3d(a, b, c, m) in doubles for the centre m of the point's
+// certified box, with Shewchuk's error bound for that determinant plus what the box adds
+// (|N| . r for the exact normal N, bounded by the computed one and its rounding); stage 1's
+// intervals decide what this leaves open.
+static int side_of_plane_radius_filter(const double* a, const double* b, const double* c,
+                                       const Box& bx) {
+  constexpr double u = 0x1p-53;
+  double m[3], r[3];
+  for (int k = 0; k < 3; ++k) {
+    m[k] = 0.5 * (bx.lo[k] + bx.hi[k]);
+    r[k] = std::max(bx.hi[k] - m[k], m[k] - bx.lo[k]);
+  }
+  const double ux = b[0] - a[0], uy = b[1] - a[1], uz = b[2] - a[2];
+  const double vx = c[0] - a[0], vy = c[1] - a[1], vz = c[2] - a[2];
+  const double wx = m[0] - a[0], wy = m[1] - a[1], wz = m[2] - a[2];
+  const double m1 = uy * vz, m2 = uz * vy, m3 = uz * vx, m4 = ux * vz, m5 = ux * vy, m6 = uy * vx;
+  const double nx = m1 - m2, ny = m3 - m4, nz = m5 - m6;
+  const double det = wx * nx + wy * ny + wz * nz;
+  const double a1 = std::fabs(m1) + std::fabs(m2), a2 = std::fabs(m3) + std::fabs(m4),
+               a3 = std::fabs(m5) + std::fabs(m6);
+  const double perm = std::fabs(wx) * a1 + std::fabs(wy) * a2 + std::fabs(wz) * a3;
+  if (!(perm >= 1e-280 && perm < 1e300) || !input_filters_enabled()) return kUncertain;
+  // (the normal's components: differences, products and a subtraction, each rounded: 8u of
+  // their permanents bounds the error; the factor 1 + 64u covers the rounding of e itself)
+  double e = 8.0 * u * perm + (std::fabs(nx) + 8 * u * a1) * r[0] + (std::fabs(ny) + 8 * u * a2) * r[1] +
+             (std::fabs(nz) + 8 * u * a3) * r[2];
+  e = e * (1 + 64 * u) + 1e-300;
+  if (!(e < 1e300)) return kUncertain;
+  if (det > e) return 1;
+  if (-det > e) return -1;
+  return kUncertain;
+}
+
 int side_of_plane(const PointTable& pts, int32_t t, int32_t id) {
   const Soup& s = pts.soup();
   const int32_t* v = s.tv(t);
   if (pts.is_input(id)) return orient3d(s.vp(v[0]), s.vp(v[1]), s.vp(v[2]), s.vp(id));
+  {
+    int r0 = side_of_plane_radius_filter(s.vp(v[0]), s.vp(v[1]), s.vp(v[2]), pts.box(id));
+    if (r0 != kUncertain) return r0;
+  }
   {
     const double *a = s.vp(v[0]), *b = s.vp(v[1]), *c = s.vp(v[2]);
     const Box& bx = pts.box(id);
@@ -367,10 +405,61 @@ int orient2d_gmp(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r) 
   return sign_of(orient2d_h_expr(k, pts.exact(p, t1), pts.exact(q, t2), pts.exact(r, t3)));
 }
 
+// Stage 0 of orient2d on implicit points: the same determinant of coordinate differences as
+// stage 1, in plain doubles from the centres of the certified boxes, with a rigorous bound on
+// its error (the boxes' radii propagated to first and second order, plus the rounding of every
+// operation). About a quarter of the cost of the outward-rounded intervals of stage 1, which
+// still decide what this bound leaves open.
+namespace {
+
+// Centre c and radius r (|exact - c| <= r (1 + 2^-53)) of coordinate k of point id.
+inline void centre_radius(const PointTable& pts, int32_t id, int k, double& c, double& r) {
+  if (pts.is_input(id)) {
+    c = pts.soup().vp(id)[k];
+    r = 0;
+    return;
+  }
+  const Box& b = pts.box(id);
+  c = 0.5 * (b.lo[k] + b.hi[k]);
+  r = std::max(b.hi[k] - c, c - b.lo[k]);
+}
+
+int orient2d_radius_filter(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r) {
+  constexpr double u = 0x1p-53;
+  const int i = (k + 1) % 3, j = (k + 2) % 3;
+  double pi, pri, pj, prj, qi, qri, qj, qrj, ri, rri, rj, rrj;
+  centre_radius(pts, p, i, pi, pri);
+  centre_radius(pts, p, j, pj, prj);
+  centre_radius(pts, q, i, qi, qri);
+  centre_radius(pts, q, j, qj, qrj);
+  centre_radius(pts, r, i, ri, rri);
+  centre_radius(pts, r, j, rj, rrj);
+  const double ux = qi - pi, uy = qj - pj, vx = ri - pi, vy = rj - pj;
+  const double l = ux * vy, rr = uy * vx, det = l - rr;
+  // errors of the differences: both radii and the rounding of the subtraction
+  const double eux = qri + pri + u * std::fabs(ux), euy = qrj + prj + u * std::fabs(uy);
+  const double evx = rri + pri + u * std::fabs(vx), evy = rrj + prj + u * std::fabs(vy);
+  double e = std::fabs(ux) * evy + std::fabs(vy) * eux + eux * evy + std::fabs(uy) * evx +
+             std::fabs(vx) * euy + euy * evx + 3 * u * (std::fabs(l) + std::fabs(rr));
+  // (about 20 rounded operations on non-negative terms, and the radii's own rounding:
+  // a factor 1 + 64u covers them; the constant covers underflow)
+  e = e * (1 + 64 * u) + 1e-300;
+  if (!(e < 1e300)) return kUncertain;  // overflow or NaN
+  if (det > e) return 1;
+  if (-det > e) return -1;
+  return kUncertain;
+}
+
+}  // namespace
+
 int orient2d_points_filtered(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r) {
   if (pts.is_input(p) && pts.is_input(q) && pts.is_input(r)) {
     const Soup& s = pts.soup();
     return orient2d_axis(k, s.vp(p), s.vp(q), s.vp(r));
+  }
+  {
+    int s0 = orient2d_radius_filter(pts, k, p, q, r);
+    if (s0 != kUncertain) return s0;
   }
   {
     int i = (k + 1) % 3, j = (k + 2) % 3;

@@ -77,7 +77,9 @@ void tessellate_intersected(const Soup& soup, const PointTable& pts, const Inter
     for (int k = 0; k < 3; ++k) in.corner[k] = c[k];
     // points with the lines they lie on: the segment's line F x G, a face edge, or for a
     // crossing point the lines of its two other planes
-    std::vector<std::pair<int32_t, int32_t>> pl;
+    thread_local std::vector<std::pair<int32_t, int32_t>> pl_buffer;  // (reused across faces;
+    auto& pl = pl_buffer;                                                // one TLS lookup)
+    pl.clear();
     auto on_edge = [&](int32_t pid) {
       if (pts.is_input(pid)) return -1;
       const PointKey& k = pts.key(pid);
@@ -110,8 +112,8 @@ void tessellate_intersected(const Soup& soup, const PointTable& pts, const Inter
     }
     add_points_with_lines(pl, in);
     tessellate_face(pts, in, ft.tris);
-    ft.pids = in.points;
-    ft.plines = in.lines;
+    ft.pids = std::move(in.points);
+    ft.plines = std::move(in.lines);
     ft.index_boundary_pieces();
   }, 4);
 }

@@ -36,13 +36,12 @@ static constexpr double kO2dBound = 4.0 * 1.1102230246251565e-16;
 // Below this permanent, products may have underflowed: go exact.
 static constexpr double kTiny = 1e-280;
 
-static std::atomic<bool> g_filters_ok{true};
+std::atomic<bool> detail::filters_ok{true};
 
 void note_input_range(double abs_min_nonzero, double abs_max) {
   if (!(abs_max <= 0x1p200) || !(abs_min_nonzero >= 0x1p-200))
-    g_filters_ok.store(false, std::memory_order_relaxed);
+    detail::filters_ok.store(false, std::memory_order_relaxed);
 }
-bool input_filters_enabled() { return g_filters_ok.load(std::memory_order_relaxed); }
 
 // Exact orient3d in expansion arithmetic (valid in the filters' input range).
 static int orient3d_expansion(const double* a, const double* b, const double* c, const double* d) {

@@ -36,7 +36,10 @@ int orient2d(const double* a, const double* b, const double* c);  // on (x, y)
 // [2^-200, 2^200]. Call this with the input's coordinates' range before any predicate;
 // outside that range the filters are switched off for good (every call goes exact).
 void note_input_range(double abs_min_nonzero, double abs_max);
-bool input_filters_enabled();
+namespace detail {
+extern std::atomic<bool> filters_ok;  // (predicates.cpp; inline below: it is on every filter's path)
+}
+inline bool input_filters_enabled() { return detail::filters_ok.load(std::memory_order_relaxed); }
 
 // Exact (no filter) versions: expansion arithmetic in the filters' range, else GMP; and the
 // GMP versions alone (for tests).

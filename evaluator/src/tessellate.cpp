@@ -19,7 +19,28 @@ class Cdt {
   };
 
   Cdt(const PointTable& pts, int axis, bool permissive = false)
-      : pts_(pts), axis_(axis), permissive_(permissive) {}
+      : pts_(&pts), axis_(axis), permissive_(permissive) {}
+
+  // Start a new face, keeping the buffers' capacity (one Cdt per thread serves every face:
+  // per-face allocations were a tenth of the tessellation's instructions).
+  void reset(const PointTable& pts, int axis, bool permissive) {
+    pts_ = &pts;
+    axis_ = axis;
+    permissive_ = permissive;
+    sign_ = 1;
+    tris_.clear();
+    pid_.clear();
+    lines_.clear();
+    cur_lines_ = no_lines();
+    star_a_.clear();
+    star_b_.clear();
+    vert_tri_.clear();
+    uv_.clear();
+    legal_stack_.clear();
+    sorted_pid_.clear();
+    last_ = 0;
+    rng_ = 12345;
+  }
 
   void init(const int32_t c[3]) {
     for (int k = 0; k < 3; ++k) {
@@ -28,7 +49,7 @@ class Cdt {
       add_line(l, edge_line((k + 2) % 3));
       add_vertex(c[k], l, projected(c[k]));
     }
-    sign_ = orient2d_points(pts_, axis_, c[0], c[1], c[2]);
+    sign_ = orient2d_points(*pts_, axis_, c[0], c[1], c[2]);
     if (sign_ == 0) throw InternalError("tessellate: degenerate face projection");
     Tri t;
     for (int k = 0; k < 3; ++k) {
@@ -44,7 +65,7 @@ class Cdt {
   // Point id pid's rounded coordinates in the projection plane.
   std::array<double, 2> projected(int32_t pid) const {
     double c[3];
-    pts_.approx(pid, c);
+    pts_->approx(pid, c);
     return {c[(axis_ + 1) % 3], c[(axis_ + 2) % 3]};
   }
 
@@ -107,7 +128,7 @@ class Cdt {
   }
 
  private:
-  const PointTable& pts_;
+  const PointTable* pts_;
   int axis_;
   bool permissive_ = false;
   int sign_ = 1;
@@ -142,18 +163,18 @@ class Cdt {
   }
   int orient(int32_t a, int32_t b, int32_t c) const {
     if (share_line(lines_[a], lines_[b], lines_[c])) return 0;
-    return sign_ * orient2d_points(pts_, axis_, pid_[a], pid_[b], pid_[c]);
+    return sign_ * orient2d_points(*pts_, axis_, pid_[a], pid_[b], pid_[c]);
   }
   // The same, or kUncertain where only the exact stage could decide (optional decisions).
   int orient_filtered(int32_t a, int32_t b, int32_t c) const {
     if (share_line(lines_[a], lines_[b], lines_[c])) return 0;
-    int s = orient2d_points_filtered(pts_, axis_, pid_[a], pid_[b], pid_[c]);
+    int s = orient2d_points_filtered(*pts_, axis_, pid_[a], pid_[b], pid_[c]);
     return s == kUncertain ? s : sign_ * s;
   }
   // with the point being inserted (pid, lines in cur_lines_)
   int orient_pid(int32_t a, int32_t b, int32_t pid) const {
     if (share_line(lines_[a], lines_[b], cur_lines_)) return 0;
-    return sign_ * orient2d_points(pts_, axis_, pid_[a], pid_[b], pid);
+    return sign_ * orient2d_points(*pts_, axis_, pid_[a], pid_[b], pid);
   }
 
   void set_tri(int32_t t, int32_t a, int32_t b, int32_t c) {
@@ -574,12 +595,25 @@ class Cdt {
 }  // namespace
 
 void tessellate_face(const PointTable& pts, const TessInput& in, std::vector<SubTri>& out) {
-  Cdt cdt(pts, in.axis, in.permissive);
+  // (per-thread buffers, reused by every face this thread tessellates; looked up once here,
+  // not at every use of a thread_local object, which costs a TLS call each in a module)
+  struct Scratch {
+    Cdt cdt;
+    std::vector<std::array<double, 2>> uv;
+    std::vector<std::pair<uint64_t, int32_t>> order;
+    explicit Scratch(const PointTable& p) : cdt(p, 0) {}
+  };
+  thread_local Scratch scratch(pts);
+  Scratch& sc = scratch;
+  Cdt& cdt = sc.cdt;
+  auto& uv = sc.uv;
+  auto& order = sc.order;
+  cdt.reset(pts, in.axis, in.permissive);
   cdt.init(in.corner);
   // insertion in Z-order of the rounded projected coordinates: each point is found by a short
   // walk from the previous one (only the speed depends on the order)
   double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
-  std::vector<std::array<double, 2>> uv(in.points.size());
+  uv.resize(in.points.size());
   for (size_t i = 0; i < in.points.size(); ++i) {
     uv[i] = cdt.projected(in.points[i]);
     for (int k = 0; k < 2; ++k) {
@@ -587,8 +621,7 @@ void tessellate_face(const PointTable& pts, const TessInput& in, std::vector<Sub
       hi[k] = std::max(hi[k], uv[i][k]);
     }
   }
-  std::vector<std::pair<uint64_t, int32_t>> order;
-  order.reserve(in.points.size());
+  order.clear();
   for (size_t i = 0; i < in.points.size(); ++i) {
     int32_t pid = in.points[i];
     if (pid == in.corner[0] || pid == in.corner[1] || pid == in.corner[2]) continue;

@@ -111,6 +111,10 @@ int compare_all(const Soup& s, const PointTable& pts, int& decided, int& total) 
             CHECK_EQ(x, g);
           }
           CHECK_EQ(orient2d_points(pts, k, p, q, r), g);
+          // the filters alone (the radius filter on the box centres, then intervals): the
+          // exact sign or undecided, never a wrong sign
+          int f = orient2d_points_filtered(pts, k, p, q, r);
+          CHECK(f == kUncertain || f == g);
           zeros += g == 0;
         }
       }
@@ -218,6 +222,52 @@ TEST(implicit_expansion_agrees_with_gmp_degenerate) {
   std::printf("  %d of %d decided by expansions, %d exact zeros\n", decided, total, zeros);
   CHECK(zeros > 100);
   CHECK(decided > total * 9 / 10);
+}
+
+// Near-degenerate: the configuration above with the common point O moved by one ulp in some
+// of the triangles (planes through O and L2 that almost, but not exactly, share a line): the
+// points are distinct but within rounding of each other, where the floating-point stages
+// (the box-centre radius filters of side_of_plane and orient2d, then intervals) must either
+// give the exact sign or leave it to the exact stage.
+TEST(implicit_filters_near_degenerate) {
+  Rng rnd;
+  int decided = 0, total = 0, zeros = 0;
+  for (int scene = 0; scene < 8; ++scene) {
+    double scale = std::ldexp(1.0, scene * 5 - 20);
+    auto r = [&]() { return std::floor((rnd() - 0.5) * 64) / 64 * scale + rnd() * scale * 1e-3; };
+    double O[3] = {r(), r(), r()};
+    double L2[3] = {O[0] + 2 * scale, O[1] - scale, O[2] + scale / 2};
+    std::vector<std::array<double, 9>> tris;
+    for (int j = 0; j < 5; ++j) {
+      double o[3] = {O[0], O[1], O[2]};
+      if (j % 2) o[j % 3] = std::nextafter(o[j % 3], 1e300);  // one ulp off
+      tris.push_back({o[0], o[1], o[2], L2[0], L2[1], L2[2], r(), r(), r()});
+    }
+    for (int j = 0; j < 3; ++j) {
+      double o[3] = {O[0], O[1], O[2]};
+      o[j] = std::nextafter(o[j], -1e300);
+      tris.push_back({o[0], o[1], o[2], r(), r(), r(), r(), r(), r()});
+    }
+    tris.push_back({r(), r(), r(), r(), r(), r(), r(), r(), r()});
+    Soup s = soup_of(tris);
+    PointTable pts(&s);
+    std::vector<PointKey> keys = {{kTpi, 5, 6, 7}, {kTpi, 0, 5, 6}, {kTpi, 0, 1, 8},
+                                  {kTpi, 0, 2, 8}, {kTpi, 2, 5, 8}, {kTpi, 3, 7, 8},
+                                  {kTpi, 1, 3, 8}, {kTpi, 0, 1, 2}};
+    for (int e = 0; e < 3; ++e) keys.push_back({kLpi, 24 + e, 24 + (e + 1) % 3, 5 + e});
+    keys.push_back({kLpi, 15, 16, 8});
+    keys.push_back({kLpi, 15, 16, 6});
+    keys.push_back({kLpi, 18, 20, 8});
+    keys.push_back({kLpi, 0, 1, 3});
+    keys.push_back({kLpi, 3, 4, 0});
+    for (auto& k : keys)
+      if (k.kind == kLpi && k.a > k.b) std::swap(k.a, k.b);
+    keys = finite_keys(s, keys);
+    CHECK(keys.size() >= 10);
+    pts.append(keys, 1);
+    zeros += compare_all(s, pts, decided, total);
+  }
+  std::printf("  %d of %d decided by expansions, %d exact zeros\n", decided, total, zeros);
 }
 
 TEST(implicit_expansion_declines_outside_its_range) {
