@@ -77,9 +77,7 @@ void tessellate_intersected(const Soup& soup, const PointTable& pts, const Inter
     for (int k = 0; k < 3; ++k) in.corner[k] = c[k];
     // points with the lines they lie on: the segment's line F x G, a face edge, or for a
     // crossing point the lines of its two other planes
-    thread_local std::vector<std::pair<int32_t, int32_t>> pl_buffer;  // (reused across faces;
-    auto& pl = pl_buffer;                                                // one TLS lookup)
-    pl.clear();
+    std::vector<std::pair<int32_t, int32_t>> pl;
     auto on_edge = [&](int32_t pid) {
       if (pts.is_input(pid)) return -1;
       const PointKey& k = pts.key(pid);

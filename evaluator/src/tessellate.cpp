@@ -592,19 +592,26 @@ class Cdt {
   }
 };
 
+struct FaceScratch {
+  Cdt cdt;
+  std::vector<std::array<double, 2>> uv;
+  std::vector<std::pair<uint64_t, int32_t>> order;
+  explicit FaceScratch(const PointTable& p) : cdt(p, 0) {}
+};
+
+// This thread's buffers. Not inlined on purpose: in a shared module every access to a
+// thread_local object is a __tls_get_addr call, which the compiler recomputes rather than
+// keep in a register (600 calls per face); a pointer returned by a call is kept.
+__attribute__((noinline)) FaceScratch& face_scratch(const PointTable& pts) {
+  thread_local FaceScratch scratch(pts);
+  return scratch;
+}
+
 }  // namespace
 
 void tessellate_face(const PointTable& pts, const TessInput& in, std::vector<SubTri>& out) {
-  // (per-thread buffers, reused by every face this thread tessellates; looked up once here,
-  // not at every use of a thread_local object, which costs a TLS call each in a module)
-  struct Scratch {
-    Cdt cdt;
-    std::vector<std::array<double, 2>> uv;
-    std::vector<std::pair<uint64_t, int32_t>> order;
-    explicit Scratch(const PointTable& p) : cdt(p, 0) {}
-  };
-  thread_local Scratch scratch(pts);
-  Scratch& sc = scratch;
+  // (per-thread buffers, reused by every face this thread tessellates)
+  FaceScratch& sc = face_scratch(pts);
   Cdt& cdt = sc.cdt;
   auto& uv = sc.uv;
   auto& order = sc.order;
