@@ -190,11 +190,13 @@ Box PointTable::box_any(int32_t id) const {
 // the sums and differences). expansion_scale picks s with both within the double range with
 // margin, or reports that none exists.
 //
-// NOT the exact stage of the predicates (they use the GMP coordinates, cached per point):
-// measured on Ring - 100 spheres (callgrind, 1 thread) this stage, which rebuilds the points'
-// coordinates for every predicate, made the run 896 M -> 1259 M instructions (orient2d's exact
-// stage 107 M -> 500 M, det3 of long expansions). It is kept, tested against GMP
-// (tests/test_implicit_expansion.cpp), for a version that caches expanded coordinates.
+// Used to BUILD each implicit point's exact coordinates once (exact_point_by_expansion, then
+// converted to the cached dyadic GMP form): constructing points in GMP was most of the exact
+// stage (Ring - 400: 579 M of the 682 M instructions of orient2d's exact stage). The
+// predicates themselves still evaluate on the cached GMP coordinates: evaluating them in
+// expansions, rebuilding the points for every predicate, made Ring - 100 896 M -> 1259 M
+// instructions (det3 of long expansions). *_expansion below are kept, tested against GMP
+// (tests/test_implicit_expansion.cpp).
 namespace {
 
 struct XRange {
@@ -340,10 +342,10 @@ Exact exact_of_expansion(const double* e, int n, long shift) {
 
 }  // namespace
 
-// Building an implicit point's exact coordinates in GMP costs an allocation per operation (two
-// thirds of the exact stage's instructions on Ring - 400 went to constructing points, a tenth
-// to the predicates on them); in expansions the same polynomial costs no allocation, and the
-// result is converted once. Scaling the input coordinates by 2^s scales coordinate k of degree
+// Building an implicit point's exact coordinates in GMP costs an allocation per operation
+// (Ring - 400: 579 M of the 682 M instructions of orient2d's exact stage went to constructing
+// points); in expansions the same polynomial costs no allocation, and the result is converted
+// once. Scaling the input coordinates by 2^s scales coordinate k of degree
 // d_k (LPI: X, Y, Z of degree 4, W of 3; TPI: 7 and 6) by 2^(s d_k), undone in the exponent.
 static bool exact_point_by_expansion(const PointTable& pt, const PointKey& k, HP<Exact>& out) {
   const double* q[9];
