@@ -58,14 +58,8 @@ static HP<T> raw_point(const PointTable& pt, const PointKey& k) {
   return hp_tpi<T>(P1, P2, P3);
 }
 
-// The exact coordinates built in floating-point expansions and converted once (below,
-// "expansion stage"); false where the input range leaves expansions no room.
-static bool exact_point_by_expansion(const PointTable& pt, const PointKey& k, HP<Exact>& out);
-
 HP<Exact> PointTable::compute_exact(const PointKey& k) const {
-  HP<Exact> r;
-  if (exact_point_by_expansion(*this, k, r)) return r;  // (W > 0 already)
-  r = raw_point<Exact>(*this, k);
+  HP<Exact> r = raw_point<Exact>(*this, k);
   int sw = sign_of(r.v[3]);
   if (sw == 0) throw InternalError("implicit point at infinity");
   if (sw < 0) hp_negate(r);
@@ -190,13 +184,14 @@ Box PointTable::box_any(int32_t id) const {
 // the sums and differences). expansion_scale picks s with both within the double range with
 // margin, or reports that none exists.
 //
-// Used to BUILD each implicit point's exact coordinates once (exact_point_by_expansion, then
-// converted to the cached dyadic GMP form): constructing points in GMP was most of the exact
-// stage (Ring - 400: 579 M of the 682 M instructions of orient2d's exact stage). The
-// predicates themselves still evaluate on the cached GMP coordinates: evaluating them in
-// expansions, rebuilding the points for every predicate, made Ring - 100 896 M -> 1259 M
-// instructions (det3 of long expansions). *_expansion below are kept, tested against GMP
-// (tests/test_implicit_expansion.cpp).
+// NOT the exact stage of the predicates (they use the GMP coordinates, cached per point):
+// measured on Ring - 100 spheres (callgrind, 1 thread) this stage, which rebuilds the points'
+// coordinates for every predicate, made the run 896 M -> 1259 M instructions (orient2d's exact
+// stage 107 M -> 500 M, det3 of long expansions). It is kept, tested against GMP
+// (tests/test_implicit_expansion.cpp), for a version that caches expanded coordinates.
+// Building only the cached coordinates in expansions (then converted once to the GMP form)
+// was tried and is slower too: Ring - 400, PointTable::exact 635 M -> 1248 M instructions (a
+// TPI's coordinates are long expansions, on the heap past 12 components).
 namespace {
 
 struct XRange {
@@ -235,9 +230,14 @@ int degree_of(const PointTable& pts, int32_t id) {
   return pts.key(id).kind == static_cast<uint8_t>(PKind::LPI) ? 3 : 6;
 }
 
-// The input points (5 or 9) that the implicit point of key k is built from.
-int key_defining_points(const PointTable& pts, const PointKey& k, const double* out[9]) {
+// The input points (up to 9) that point id is built from.
+int defining_points(const PointTable& pts, int32_t id, const double* out[9]) {
   const Soup& s = pts.soup();
+  if (pts.is_input(id)) {
+    out[0] = s.vp(id);
+    return 1;
+  }
+  const PointKey& k = pts.key(id);
   if (k.kind == static_cast<uint8_t>(PKind::LPI)) {
     out[0] = s.vp(k.a);
     out[1] = s.vp(k.b);
@@ -248,15 +248,6 @@ int key_defining_points(const PointTable& pts, const PointKey& k, const double* 
   pts.plane_points(k.b, out + 3);
   pts.plane_points(k.c, out + 6);
   return 9;
-}
-
-// The input points (up to 9) that point id is built from.
-int defining_points(const PointTable& pts, int32_t id, const double* out[9]) {
-  if (pts.is_input(id)) {
-    out[0] = pts.soup().vp(id);
-    return 1;
-  }
-  return key_defining_points(pts, pts.key(id), out);
 }
 
 void add_range(const PointTable& pts, int32_t id, XRange& r) {
@@ -272,9 +263,10 @@ struct Scaled {
   }
 };
 
-// Homogeneous coordinates (W > 0) of the points built from q[0, n) (1: an input point, 5: an
-// LPI, 9: a TPI) with every input coordinate scaled by 2^s.
-HP<xp::Num> scaled_from(const double* const q[9], int n, int s) {
+// Homogeneous coordinates (W > 0) of point id with every input coordinate scaled by 2^s.
+HP<xp::Num> scaled_point(const PointTable& pts, int32_t id, int s) {
+  const double* q[9];
+  int n = defining_points(pts, id, q);
   double sc[9][3];
   for (int i = 0; i < n; ++i)
     for (int k = 0; k < 3; ++k) sc[i][k] = std::ldexp(q[i][k], s);
@@ -295,72 +287,7 @@ HP<xp::Num> scaled_from(const double* const q[9], int n, int s) {
   return r;
 }
 
-// Homogeneous coordinates (W > 0) of point id with every input coordinate scaled by 2^s.
-HP<xp::Num> scaled_point(const PointTable& pts, int32_t id, int s) {
-  const double* q[9];
-  int n = defining_points(pts, id, q);
-  return scaled_from(q, n, s);
-}
-
-// The expansion e[0, n) times 2^shift as a dyadic number: every component is an integer
-// mantissa times a power of two, summed at the lowest component's exponent (exact).
-Exact exact_of_expansion(const double* e, int n, long shift) {
-  auto parts = [](double d, long long& mant, long& ex) {
-    int x;
-    double f = std::frexp(d, &x);
-    long long q = static_cast<long long>(std::ldexp(f, 53));  // exact: 53-bit integer
-    int tz = __builtin_ctzll(static_cast<unsigned long long>(q < 0 ? -q : q));
-    mant = q >> tz;
-    ex = static_cast<long>(x) - 53 + tz;
-  };
-  Exact r;
-  long lo = 0;
-  bool any = false;
-  long long mant;
-  long ex;
-  for (int i = 0; i < n; ++i) {
-    if (e[i] == 0) continue;
-    parts(e[i], mant, ex);
-    if (!any || ex < lo) lo = ex;
-    any = true;
-  }
-  if (!any) return r;
-  mpz_t term;
-  mpz_init(term);
-  mpz_ptr acc = r.m.get_mpz_t();
-  for (int i = 0; i < n; ++i) {
-    if (e[i] == 0) continue;
-    parts(e[i], mant, ex);
-    mpz_set_si(term, static_cast<long>(mant));
-    mpz_mul_2exp(term, term, static_cast<mp_bitcnt_t>(ex - lo));
-    mpz_add(acc, acc, term);
-  }
-  mpz_clear(term);
-  r.e = lo + shift;
-  return r;
-}
-
 }  // namespace
-
-// Building an implicit point's exact coordinates in GMP costs an allocation per operation
-// (Ring - 400: 579 M of the 682 M instructions of orient2d's exact stage went to constructing
-// points); in expansions the same polynomial costs no allocation, and the result is converted
-// once. Scaling the input coordinates by 2^s scales coordinate k of degree
-// d_k (LPI: X, Y, Z of degree 4, W of 3; TPI: 7 and 6) by 2^(s d_k), undone in the exponent.
-static bool exact_point_by_expansion(const PointTable& pt, const PointKey& k, HP<Exact>& out) {
-  const double* q[9];
-  int n = key_defining_points(pt, k, q);
-  XRange r;
-  for (int i = 0; i < n; ++i) r.add(q[i]);
-  const bool lpi = k.kind == static_cast<uint8_t>(PKind::LPI);
-  const int dx = lpi ? 4 : 7, dw = dx - 1;
-  int s;
-  if (!expansion_scale(r, dx, s)) return false;
-  HP<xp::Num> h = scaled_from(q, n, s);  // (throws for W == 0; W > 0 after)
-  for (int c = 0; c < 4; ++c)
-    out.v[c] = exact_of_expansion(h.v[c].data(), h.v[c].size(), -static_cast<long>(s) * (c < 3 ? dx : dw));
-  return true;
-}
 
 int side_of_plane_expansion(const PointTable& pts, int32_t t, int32_t id) {
   const Soup& so = pts.soup();

@@ -215,11 +215,10 @@ bool same_point(const PointTable& pts, int32_t p, int32_t q);
 // Sign of coordinate k of p minus that of q.
 int compare_coord(const PointTable& pts, int k, int32_t p, int32_t q);
 
-// Exact evaluations of the predicates above: in GMP integers on the cached exact coordinates
-// (their exact stage; the coordinates themselves are built in expansions where the range
-// allows), and wholly in floating-point expansions, kUncertain where the exponent range of
-// the input coordinates involved leaves no room (implicit_point.cpp, "expansion stage": tested
-// against GMP, not used by the predicates, being slower than the cached GMP coordinates).
+// Exact evaluations of the predicates above: in GMP integers (their exact stage), and in
+// floating-point expansions, kUncertain where the exponent range of the input coordinates
+// involved leaves no room (implicit_point.cpp, "expansion stage": tested against GMP, not
+// used by the predicates yet, being slower than the cached GMP coordinates).
 int side_of_plane_expansion(const PointTable& pts, int32_t t, int32_t id);
 int orient2d_expansion(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r);
 int compare_expansion(const PointTable& pts, int k, int32_t p, int32_t q);

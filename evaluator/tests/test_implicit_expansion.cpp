@@ -74,37 +74,9 @@ std::vector<PointKey> finite_keys(const Soup& s, std::vector<PointKey> keys) {
   return out;
 }
 
-// The table's exact coordinates (built in expansions where the range allows, implicit_point.cpp)
-// against the same point built directly in GMP: the same projective point, W > 0.
-void check_exact_coordinates(const Soup& s, const PointTable& pts) {
-  auto tri = [&](int32_t t, const double* P[3]) {
-    for (int k = 0; k < 3; ++k) P[k] = s.vp(s.T[3 * t + k]);
-  };
-  for (int32_t id = pts.n_input(); id < pts.size(); ++id) {
-    const PointKey& k = pts.key(id);
-    HP<Exact> g;
-    if (k.kind == kLpi) {
-      const double* P[3];
-      tri(k.c, P);
-      g = hp_lpi<Exact>(s.vp(k.a), s.vp(k.b), P[0], P[1], P[2]);
-    } else {
-      const double *P1[3], *P2[3], *P3[3];
-      tri(k.a, P1);
-      tri(k.b, P2);
-      tri(k.c, P3);
-      g = hp_tpi<Exact>(P1, P2, P3);
-    }
-    HP<Exact> tmp;
-    const HP<Exact>& x = pts.exact(id, tmp);
-    CHECK_EQ(sign_of(x.v[3]), 1);
-    for (int c = 0; c < 3; ++c) CHECK_EQ(sign_of(x.v[c] * g.v[3] - g.v[c] * x.v[3]), 0);
-  }
-}
-
 // Every predicate on the points of the table: the expansion stage (where its range allows)
 // must agree with GMP. Returns the number of exact zeros seen; counts decided/total.
 int compare_all(const Soup& s, const PointTable& pts, int& decided, int& total) {
-  check_exact_coordinates(s, pts);
   int zeros = 0;
   const int32_t n = pts.size();
   for (int32_t p = pts.n_input(); p < n; ++p) {
@@ -314,14 +286,6 @@ TEST(implicit_expansion_declines_outside_its_range) {
   CHECK_EQ(orient2d_expansion(pts, 0, first, first + 1, first + 2), kUncertain);
   CHECK_EQ(orient2d_points(pts, 0, first, first + 1, first + 2),
            orient2d_gmp(pts, 0, first, first + 1, first + 2));
-  // the points themselves (degree 7) are still built in expansions, scaled by 2^s, s > 0
-  check_exact_coordinates(s, pts);
-  // a coordinate of 1e-150 leaves no room for a TPI either: built in GMP, the same points
-  tris[0][0] = 1e-150;
-  Soup s2 = soup_of(tris);
-  PointTable pts2(&s2);
-  pts2.append(keys, 1);
-  check_exact_coordinates(s2, pts2);
 }
 
 int main() { return run_all_tests(); }
