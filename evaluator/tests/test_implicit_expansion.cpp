@@ -170,6 +170,24 @@ TEST(implicit_expansion_agrees_with_gmp_random) {
   CHECK(decided > total * 9 / 10);
 }
 
+// The keys of the scenes of planes through a common point O (below): TPIs of three of them,
+// LPIs of the edges of triangle 8 against planes through O, of edges from O against plane 8
+// and against plane 6 (through O: the LPI is O), and `more`; the finite ones, sorted.
+std::vector<PointKey> concurrent_keys(const Soup& s, std::vector<PointKey> more) {
+  std::vector<PointKey> keys = {{kTpi, 5, 6, 7}, {kTpi, 0, 5, 6}, {kTpi, 0, 1, 8},
+                                {kTpi, 0, 2, 8}, {kTpi, 2, 5, 8}, {kTpi, 3, 7, 8}};
+  for (int e = 0; e < 3; ++e) keys.push_back({kLpi, 24 + e, 24 + (e + 1) % 3, 5 + e});
+  keys.push_back({kLpi, 15, 16, 8});
+  keys.push_back({kLpi, 15, 16, 6});
+  keys.push_back({kLpi, 18, 20, 8});
+  keys.insert(keys.end(), more.begin(), more.end());
+  for (auto& k : keys)
+    if (k.kind == kLpi && k.a > k.b) std::swap(k.a, k.b);
+  keys = finite_keys(s, keys);
+  CHECK(keys.size() >= 10);
+  return keys;
+}
+
 TEST(implicit_expansion_agrees_with_gmp_degenerate) {
   // Planes through one common point O: every TPI of them and every LPI of an edge from O with
   // such a plane is O itself (same_point, zero comparisons). Triangles 0..4 contain the line
@@ -193,18 +211,7 @@ TEST(implicit_expansion_agrees_with_gmp_degenerate) {
     tris.push_back({r(), r(), r(), r(), r(), r(), r(), r(), r()});
     Soup s = soup_of(tris);
     PointTable pts(&s);
-    std::vector<PointKey> keys = {{kTpi, 5, 6, 7}, {kTpi, 0, 5, 6}, {kTpi, 0, 1, 8},
-                                  {kTpi, 0, 2, 8}, {kTpi, 2, 5, 8}, {kTpi, 3, 7, 8}};
-    // LPIs: edges of triangle 8 against planes through O; edges from O against plane 8 and
-    // against plane 6 (through O: the LPI is O)
-    for (int e = 0; e < 3; ++e) keys.push_back({kLpi, 24 + e, 24 + (e + 1) % 3, 5 + e});
-    keys.push_back({kLpi, 15, 16, 8});
-    keys.push_back({kLpi, 15, 16, 6});
-    keys.push_back({kLpi, 18, 20, 8});
-    for (auto& k : keys)
-      if (k.kind == kLpi && k.a > k.b) std::swap(k.a, k.b);
-    keys = finite_keys(s, keys);
-    CHECK(keys.size() >= 10);
+    std::vector<PointKey> keys = concurrent_keys(s, {});
     int32_t first = pts.append(keys, 1);
     zeros += compare_all(s, pts, decided, total);
     // the coincidences are found
@@ -251,20 +258,7 @@ TEST(implicit_filters_near_degenerate) {
     tris.push_back({r(), r(), r(), r(), r(), r(), r(), r(), r()});
     Soup s = soup_of(tris);
     PointTable pts(&s);
-    std::vector<PointKey> keys = {{kTpi, 5, 6, 7}, {kTpi, 0, 5, 6}, {kTpi, 0, 1, 8},
-                                  {kTpi, 0, 2, 8}, {kTpi, 2, 5, 8}, {kTpi, 3, 7, 8},
-                                  {kTpi, 1, 3, 8}, {kTpi, 0, 1, 2}};
-    for (int e = 0; e < 3; ++e) keys.push_back({kLpi, 24 + e, 24 + (e + 1) % 3, 5 + e});
-    keys.push_back({kLpi, 15, 16, 8});
-    keys.push_back({kLpi, 15, 16, 6});
-    keys.push_back({kLpi, 18, 20, 8});
-    keys.push_back({kLpi, 0, 1, 3});
-    keys.push_back({kLpi, 3, 4, 0});
-    for (auto& k : keys)
-      if (k.kind == kLpi && k.a > k.b) std::swap(k.a, k.b);
-    keys = finite_keys(s, keys);
-    CHECK(keys.size() >= 10);
-    pts.append(keys, 1);
+    pts.append(concurrent_keys(s, {{kTpi, 1, 3, 8}, {kTpi, 0, 1, 2}, {kLpi, 0, 1, 3}, {kLpi, 3, 4, 0}}), 1);
     zeros += compare_all(s, pts, decided, total);
   }
   std::printf("  %d of %d decided by expansions, %d exact zeros\n", decided, total, zeros);
