@@ -110,8 +110,8 @@ void tessellate_intersected(const Soup& soup, const PointTable& pts, const Inter
     }
     add_points_with_lines(pl, in);
     tessellate_face(pts, in, ft.tris);
-    ft.pids = in.points;
-    ft.plines = in.lines;
+    ft.pids = std::move(in.points);
+    ft.plines = std::move(in.lines);
     ft.index_boundary_pieces();
   }, 4);
 }
