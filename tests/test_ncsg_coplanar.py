@@ -336,3 +336,31 @@ def test_cube_minus_bars_flush_with_its_faces_vs_nef(ev, nef):
     tree = Difference(P("cube", box((0, 0, 0), (3, 3, 3))), Union(*bars))
     got = check(ev, nef, tree, haus=True)
     assert got.counters["general_flat_patch_pieces"] > 0
+
+
+# ------------------------------------------- boxes turned about one axis, caps in two planes
+# Every box's caps lie in the planes z = 0 and z = 1 (nasty_gear_0, multi_rot_cube of
+# thingiCSG): each cap triangle holds the arrangement of all the other caps. Where a group of
+# a face lies on a face of a primitive before it, its decision is "discard" whatever its
+# labels (of coincident copies the lowest is output), so it is decided without a ray
+# (general_covered_groups).
+
+def _turned_box(angle, shift=(0.0, 0.0)):
+    V, F = box((-1.0, -1.0, 0.0), (1.0, 1.0, 1.0))
+    c, s = np.cos(angle), np.sin(angle)
+    W = V.copy()
+    W[:, 0] = c * V[:, 0] - s * V[:, 1] + shift[0]
+    W[:, 1] = s * V[:, 0] + c * V[:, 1] + shift[1]
+    return W, F
+
+
+@pytest.mark.parametrize("kind", ["union", "intersection", "difference"])
+def test_turned_boxes_sharing_cap_planes_vs_nef(ev, nef, kind):
+    boxes = [P(f"b{i}", _turned_box(0.3 * i, (0.05 * i, -0.03 * i))) for i in range(5)]
+    tree = {"union": lambda: Union(*boxes), "intersection": lambda: Intersection(*boxes),
+            "difference": lambda: Difference(boxes[0], Union(*boxes[1:]))}[kind]()
+    got = check(ev, nef, tree, haus=kind == "union")
+    c = got.counters
+    # a group covered by a lower primitive's face shoots no ray
+    assert c["general_covered_groups"] > 0, c
+    assert c["general_covered_groups"] + c["general_rays"] <= c["general_groups"], c

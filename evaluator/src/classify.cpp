@@ -383,6 +383,11 @@ class PrimClassifier {
           }
         }
       }
+      ++st_.intra_groups;
+      if (covered_by_lower(comp)) {  // (dec is kDiscard already)
+        ++st_.covered_groups;
+        continue;
+      }
       bool ok = false;
       for (int h = 0; h < 4 * kSampleAtoms && !ok; ++h) {
         const size_t j = h % kSampleAtoms;
@@ -402,7 +407,6 @@ class PrimClassifier {
              "avoids the other surfaces); not supported yet";
         throw UnsupportedError(s.str());
       }
-      ++st_.intra_groups;
       int8_t d = decide_general(cq);
       for (int32_t x : comp) dec[x] = d;
     }
@@ -419,6 +423,40 @@ class PrimClassifier {
   }
 
  private:
+  // Whether the group `comp` lies on a face of a primitive before P (general path): then
+  // decide_general discards it whatever its labels (of coincident copies only the lowest
+  // triangle's is output), so no ray is needed. A group lies on one side of every piece on
+  // its faces (the edges of coplanar triangles inside them among them; an edge inside a flat
+  // patch only where the triangle across it is coplanar, of the same primitive, so also
+  // lower), so one sample strictly inside a lower coplanar triangle (exact orient2d in the
+  // face's projection) decides it. A few atoms' centroids are tried (one may lie on the
+  // edge between two triangles of a flat patch); else the ray decides. Not for a
+  // self-intersecting P (its coincident faces are told apart by triangle).
+  static constexpr int kCoverSamples = 4;
+  bool covered_by_lower(const std::vector<int32_t>& comp) const {
+    const auto* beg = in_.lower_coplanar_begin;
+    const auto* lst = in_.lower_coplanar_list;
+    if (!beg || (in_.winding && (*in_.winding)[P_])) return false;
+    for (size_t j = 0; j < comp.size() && j < static_cast<size_t>(kCoverSamples); ++j) {
+      int32_t x = comp[j], f = tb_ + (x < nf_ ? x : face_of_atom(x));
+      if ((*beg)[f] == (*beg)[f + 1]) continue;
+      LoosePoint o;
+      MakeExact mk;
+      origin(x, o, mk);
+      const int32_t* fv = soup_.tv(f);
+      int k = dominant_axis(soup_.vp(fv[0]), soup_.vp(fv[1]), soup_.vp(fv[2]));
+      for (int32_t i = (*beg)[f]; i < (*beg)[f + 1]; ++i) {
+        const int32_t* v = soup_.tv((*lst)[i]);
+        const double *a = soup_.vp(v[0]), *b = soup_.vp(v[1]), *cc = soup_.vp(v[2]);
+        int s = orient2d_axis(k, a, b, cc);
+        if (orient2d_loose(k, a, b, o, mk) * s > 0 && orient2d_loose(k, b, cc, o, mk) * s > 0 &&
+            orient2d_loose(k, cc, a, o, mk) * s > 0)
+          return true;
+      }
+    }
+    return false;
+  }
+
   // The general path's groups extend across a face edge piece p-q (face edge slot s = 3t + k)
   // when no other surface lies along that edge on either side (edge_barrier): moving across
   // it along P's surface, no other primitive is entered, left or touched (a surface meeting
@@ -751,6 +789,7 @@ void run_classify(const ClassifyInput& in, ClassifyOutput& out, ClassifyStats& s
     stats.rays += l.rays;
     stats.ray_retries += l.ray_retries;
     stats.faces_trimmed_early += l.faces_trimmed_early;
+    stats.covered_groups += l.covered_groups;
   }
 }
 

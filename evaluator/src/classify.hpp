@@ -37,6 +37,11 @@ struct ClassifyInput {
   // general path, per face edge 3t + k: a piece of another surface lies along it (a label may
   // change across it); null: every face edge of an intersected face is a barrier
   const std::vector<uint8_t>* edge_barrier = nullptr;
+  // general path, CSR per triangle t: triangles of primitives before t's that are exactly
+  // coplanar with t, not dead, and met t in the pair tests (the faces that may coincide with
+  // a part of t); null: none are known (every group shoots its ray)
+  const std::vector<int32_t>* lower_coplanar_begin = nullptr;
+  const std::vector<int32_t>* lower_coplanar_list = nullptr;
 };
 
 struct ClassifyOutput {

@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <map>
+#include <memory>
 #include <numeric>
 #include <sstream>
 #include <tuple>
@@ -113,6 +115,82 @@ bool inside_flat_patch(const Soup& soup, int32_t y, int32_t u, int32_t w,
   return orient2d_axis(k, e0, e1, own) * orient2d_axis(k, e0, e1, far) < 0;
 }
 
+// The points on piece a-b (ends and crossings, `mid`: the crossings, any order) in order from
+// a to b: by the coordinate along which a and b differ, exact (all lie on the piece's line, so
+// distinct points differ there). Returned in `mid`, a first, b last.
+void order_along(const PointTable& pts, int k, int32_t a, int32_t b, std::vector<int32_t>& mid) {
+  int axis = -1, dir = 0;
+  for (int j = 0; j < 3 && !dir; ++j)
+    if (j != k && (dir = compare_coord(pts, j, a, b)) != 0) axis = j;
+  if (axis < 0) throw InternalError("general path: a piece whose ends coincide in projection");
+  mid.push_back(a);
+  mid.push_back(b);
+  std::sort(mid.begin(), mid.end());
+  mid.erase(std::unique(mid.begin(), mid.end()), mid.end());
+  std::sort(mid.begin(), mid.end(),
+            [&](int32_t x, int32_t y) { return x != y && compare_coord(pts, axis, x, y) == dir; });
+}
+
+// Whether a part u-v of a piece on face f lies inside a face g of a primitive before f's,
+// exactly coplanar with f: f is discarded on both sides of it there (of coincident copies only
+// the lowest triangle's is output, classify.cpp), so it separates nothing that is output and
+// is not a constraint. u and v in the closed triangle g and not both on one of its edge lines:
+// the open part is in g's interior (g is convex). Containment is cached per (point, g).
+class CoverTest {
+ public:
+  CoverTest(const Soup& soup, const PointTable& pts, int k, const int32_t* lower, int32_t n)
+      : soup_(soup), pts_(pts), k_(k), lower_(lower, lower + n) {
+    for (int32_t g : lower_) {
+      const int32_t* v = soup.tv(g);
+      Box b = Box::empty();
+      for (int e = 0; e < 3; ++e) b.add(soup.vp(v[e]));
+      box_.push_back(b);
+      sign_.push_back(orient2d_axis(k, soup.vp(v[0]), soup.vp(v[1]), soup.vp(v[2])));
+    }
+  }
+  bool covered_part(int32_t u, int32_t v) {
+    std::vector<int8_t>& cu = cache(u);  // (std::map: references stay valid)
+    std::vector<int8_t>& cv = cache(v);
+    for (size_t i = 0; i < lower_.size(); ++i) {
+      int mu = in_closed(u, cu, i);
+      if (mu < 0) continue;
+      int mv = in_closed(v, cv, i);
+      if (mv >= 0 && (mu & mv) == 0) return true;
+    }
+    return false;
+  }
+
+ private:
+  static constexpr int8_t kUnknown = -2;
+  std::vector<int8_t>& cache(int32_t p) {
+    auto it = cache_.find(p);
+    if (it == cache_.end()) it = cache_.emplace(p, std::vector<int8_t>(lower_.size(), kUnknown)).first;
+    return it->second;
+  }
+  // -1: p outside g = lower_[i]; else the bit mask of g's edge lines p lies on
+  int in_closed(int32_t p, std::vector<int8_t>& cp, size_t i) {
+    int8_t& m = cp[i];
+    if (m != kUnknown) return m;
+    m = -1;
+    if (!pts_.box_any(p).overlaps(box_[i])) return m;
+    const int32_t* v = soup_.tv(lower_[i]);
+    int mask = 0;
+    for (int e = 0; e < 3; ++e) {
+      int o = orient2d_points(pts_, k_, v[e], v[(e + 1) % 3], p) * sign_[i];
+      if (o < 0) return m;
+      if (o == 0) mask |= 1 << e;
+    }
+    return m = static_cast<int8_t>(mask);
+  }
+  const Soup& soup_;
+  const PointTable& pts_;
+  int k_;
+  std::vector<int32_t> lower_;
+  std::vector<Box> box_;
+  std::vector<int> sign_;
+  std::map<int32_t, std::vector<int8_t>> cache_;
+};
+
 std::string face_name(const Soup& s, int32_t t) {
   std::ostringstream o;
   o << s.who(s.tri_prim[t]) << " (face " << s.tri_orig[t] << ")";
@@ -129,16 +207,24 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
                       GeneralStats& st, const std::vector<uint8_t>* winding) {
   const int32_t nt = soup.n_tris();
   PointTable pts(&soup);
+  auto t_last = std::chrono::steady_clock::now();
+  auto lap_us = [&](int64_t& into) {  // the time since the last lap, into a sub-phase counter
+    auto t = std::chrono::steady_clock::now();
+    into += std::chrono::duration_cast<std::chrono::microseconds>(t - t_last).count();
+    t_last = t;
+  };
 
   // 1. the pieces of every pair's closed intersection
   // (pieces on dead faces are not needed: those faces are discarded whole; coplanar pieces
   // inside flat patches of the other surface are not constraints, inside_flat_patch)
   std::vector<std::vector<GSeg>> res(pairs.size());
   std::vector<int64_t> flat_pieces(pairs.size(), 0);
+  std::vector<uint8_t> coplanar_pair(pairs.size(), 0);  // pieces from a coplanar pair test
   parallel_for(static_cast<int64_t>(pairs.size()), threads, [&](int64_t i) {
     GSeg g[8];
     auto [t1, t2] = pairs[i];
     int n = tri_tri_general(soup, t1, t2, g);
+    for (int j = 0; j < n; ++j) coplanar_pair[i] |= g[j].cut.tri < 0;
     for (int j = 0; j < n; ++j) {
       if (dead[g[j].face]) continue;
       if (g[j].cut.tri < 0 &&
@@ -150,6 +236,50 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     }
   }, 64);
   for (int64_t x : flat_pieces) st.flat_patch_pieces += x;
+  // per face, the live triangles of primitives before its own exactly coplanar with it that
+  // it meets (two coplanar triangles overlapping in area have pieces: each one's edges inside
+  // the other): where one of them covers a group of the face, the group is discarded without
+  // a ray (classify.cpp, covered_by_lower)
+  std::vector<int32_t> cop_begin(nt + 1, 0), cop_list;
+  {
+    std::vector<std::pair<int32_t, int32_t>> lower;  // (face, coplanar triangle before it)
+    for (size_t i = 0; i < pairs.size(); ++i) {
+      if (!coplanar_pair[i]) continue;
+      auto [a, b] = std::minmax(pairs[i].first, pairs[i].second);
+      if (soup.tri_prim[a] == soup.tri_prim[b] || dead[a] || dead[b]) continue;
+      lower.push_back({b, a});
+    }
+    std::sort(lower.begin(), lower.end());
+    lower.erase(std::unique(lower.begin(), lower.end()), lower.end());
+    for (const auto& fl : lower) {
+      ++cop_begin[fl.first + 1];
+      cop_list.push_back(fl.second);
+    }
+    for (int32_t t = 0; t < nt; ++t) cop_begin[t + 1] += cop_begin[t];
+  }
+  // plane classes: triangles with exactly one supporting plane (a flat patch of one
+  // primitive, soup.plane_id, joined across the coplanar pairs) are named by the smallest of
+  // them, so a crossing of two cutting planes on coplanar faces of several primitives is one
+  // three-plane key (one point, no exact equality test to merge its copies) and a line is
+  // named the same on all of them
+  std::vector<int32_t> pclass(soup.plane_id.begin(), soup.plane_id.end());
+  {
+    auto find = [&](int32_t x) {
+      while (pclass[x] != x) x = pclass[x] = pclass[pclass[x]];
+      return x;
+    };
+    for (int32_t t = 0; t < nt; ++t) pclass[t] = find(t);
+    for (size_t i = 0; i < pairs.size(); ++i) {
+      if (!coplanar_pair[i]) continue;
+      int32_t ra = find(pairs[i].first), rb = find(pairs[i].second);
+      if (ra < rb) pclass[rb] = ra;
+      else if (rb < ra) pclass[ra] = rb;
+    }
+    for (int32_t t = 0; t < nt; ++t) pclass[t] = find(t);
+  }
+  auto plane_class = [&](int32_t plane) { return plane < nt ? pclass[plane] : plane; };
+  coplanar_pair.clear();
+  lap_us(st.us_pieces);
 
   // 2. extra planes (through an edge, off its face's plane) and the implicit points
   std::map<std::tuple<int32_t, int32_t, int32_t>, int32_t> xplane;
@@ -212,6 +342,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   });
   int64_t merged = 0;
   std::vector<int32_t> canon = merge_equal_points(pts, merged);
+  lap_us(st.us_points);
 
   // 3. per face: segments (canonical endpoints) and their crossings
   std::vector<int32_t> faces;
@@ -226,18 +357,40 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   st.touched_faces = static_cast<int64_t>(faces.size());
   std::vector<int> axis(faces.size());
   std::vector<std::vector<PointKey>> fcross(faces.size());
+  // per face: its pieces (canonical ends, p < q), and per crossing (parallel to fcross) the
+  // two pieces it lies on
+  std::vector<std::vector<FSeg>> fpieces(faces.size());
+  std::vector<std::vector<std::pair<int32_t, int32_t>>> fcross_on(faces.size());
+  std::vector<int64_t> covered_pieces(faces.size(), 0);
   parallel_for(static_cast<int64_t>(faces.size()), threads, [&](int64_t fi) {
     int32_t f = faces[fi];
     const int32_t* c = soup.tv(f);
     int k = dominant_axis(soup.vp(c[0]), soup.vp(c[1]), soup.vp(c[2]));
     axis[fi] = k;
-    std::vector<FSeg> ss;
+    std::vector<FSeg>& ss = fpieces[fi];
+    // a piece wholly inside a lower primitive's face (and not along a face edge, where it
+    // marks a barrier) is dropped before its crossings are sought (covered_part, step 4)
+    const bool prune = cop_begin[f] < cop_begin[f + 1] &&
+                       !(winding && (*winding)[soup.tri_prim[f]]);
+    std::unique_ptr<CoverTest> cover;
+    if (prune)
+      cover = std::make_unique<CoverTest>(soup, pts, k, &cop_list[cop_begin[f]],
+                                          cop_begin[f + 1] - cop_begin[f]);
     for (int32_t i = fbeg[fi]; i < fbeg[fi + 1]; ++i) {
       FSeg s = segs[i];
       s.p = canon[s.p];
       s.q = canon[s.q];
       if (s.p == s.q) continue;
       if (s.p > s.q) std::swap(s.p, s.q);
+      if (cover && cover->covered_part(s.p, s.q)) {
+        bool along = false;
+        for (int e = 0; e < 3 && !along; ++e)
+          along = on_face_edge(pts, k, c, e, s.p) && on_face_edge(pts, k, c, e, s.q);
+        if (!along) {
+          ++covered_pieces[fi];
+          continue;
+        }
+      }
       ss.push_back(s);
     }
     std::vector<Box> bx(ss.size());
@@ -249,16 +402,20 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
       for (size_t j = i + 1; j < ss.size(); ++j) {
         const FSeg &a = ss[i], &b = ss[j];
         if (a.p == b.p || a.p == b.q || a.q == b.p || a.q == b.q) continue;
-        if (a.cut == b.cut || !bx[i].overlaps(bx[j])) continue;
+        // (cuts of one plane class cut one line out of the face: no proper crossing)
+        if (plane_class(a.cut) == plane_class(b.cut) || !bx[i].overlaps(bx[j])) continue;
         int o1 = orient2d_points(pts, k, a.p, a.q, b.p), o2 = orient2d_points(pts, k, a.p, a.q, b.q);
         if (o1 * o2 >= 0) continue;
         int o3 = orient2d_points(pts, k, b.p, b.q, a.p), o4 = orient2d_points(pts, k, b.p, b.q, a.q);
         if (o3 * o4 >= 0) continue;
-        int32_t t3[3] = {f, a.cut, b.cut};
+        int32_t t3[3] = {plane_class(f), plane_class(a.cut), plane_class(b.cut)};
         std::sort(t3, t3 + 3);
         fcross[fi].push_back(PointKey{static_cast<uint8_t>(PKind::TPI), t3[0], t3[1], t3[2]});
+        fcross_on[fi].push_back({static_cast<int32_t>(i), static_cast<int32_t>(j)});
       }
   }, 8);
+  for (int64_t x : covered_pieces) st.covered_parts += x;
+  lap_us(st.us_crossings);
   std::vector<PointKey> tkeys;
   for (const auto& v : fcross) tkeys.insert(tkeys.end(), v.begin(), v.end());
   std::sort(tkeys.begin(), tkeys.end());
@@ -268,15 +425,17 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   st.points = pts.size() - pts.n_input();
   canon = merge_equal_points(pts, merged);
   st.merged_points = merged;
+  lap_us(st.us_points);
 
   // 4. tessellation of every touched face
   std::vector<int32_t> tess_of(nt, -1);
   std::vector<FaceTess> tess(faces.size());
+  std::vector<int64_t> covered_parts(faces.size(), 0);
   // per face edge: a piece lies along it (classification carries no label across it)
   std::vector<uint8_t> edge_barrier(3 * static_cast<size_t>(nt), 0);
-  // a line in a face: its intersection with a plane (a triangle's, named by the smallest
-  // triangle of its flat patch so coplanar neighbours name one line, or an extra plane)
-  auto line_of_plane = [&](int32_t plane) { return plane < nt ? soup.plane_id[plane] : plane; };
+  // a line in a face: its intersection with a plane (a triangle's, named by its plane class
+  // so coplanar triangles name one line, or an extra plane)
+  auto line_of_plane = plane_class;
   for (size_t i = 0; i < faces.size(); ++i) tess_of[faces[i]] = static_cast<int32_t>(i);
   parallel_for(static_cast<int64_t>(faces.size()), threads, [&](int64_t fi) {
     int32_t f = faces[fi];
@@ -295,9 +454,10 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     // The points with the lines they lie on (tessellate.hpp: collinear triples known without
     // arithmetic): a piece's ends lie on the face's line with its cutting plane, a crossing
     // on the lines of its two cutting planes, and points on a face edge on that edge's line.
+    const std::vector<FSeg>& ss = fpieces[fi];
     std::vector<int32_t> ends;
-    for (int32_t i = fbeg[fi]; i < fbeg[fi + 1]; ++i) {
-      int32_t a = local(segs[i].p), b = local(segs[i].q);
+    for (const FSeg& sg : ss) {
+      int32_t a = local(sg.p), b = local(sg.q);
       if (a != b) ends.insert(ends.end(), {a, b});
     }
     std::sort(ends.begin(), ends.end());
@@ -310,25 +470,73 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
       return on_edges[std::lower_bound(ends.begin(), ends.end(), p) - ends.begin()];
     };
     std::vector<std::pair<int32_t, int32_t>> pl;  // (point, line)
-    for (int32_t i = fbeg[fi]; i < fbeg[fi + 1]; ++i) {
-      int32_t a = local(segs[i].p), b = local(segs[i].q);
+    std::vector<uint8_t> is_con(ss.size(), 0);  // the piece is a constraint (not along an edge)
+    std::vector<int32_t> needed;  // with covered parts dropped: the points still needed
+    for (size_t i = 0; i < ss.size(); ++i) {
+      int32_t a = local(ss[i].p), b = local(ss[i].q);
       if (a == b) continue;
-      int32_t line = line_of_plane(segs[i].cut);
+      int32_t line = line_of_plane(ss[i].cut);
       pl.push_back({a, line});
       pl.push_back({b, line});
       const int along = edges_of(a) & edges_of(b);  // the piece lies on a face edge
       for (int e = 0; e < 3; ++e)
         if (along >> e & 1) edge_barrier[3 * static_cast<size_t>(f) + e] = 1;
-      if (!along) in.cons.push_back({std::min(a, b), std::max(a, b), 0});
+      if (!along) {
+        in.cons.push_back({std::min(a, b), std::max(a, b), 0});
+        is_con[i] = 1;
+      } else {
+        needed.insert(needed.end(), {a, b});
+      }
     }
+    const bool prune = cop_begin[f] < cop_begin[f + 1] &&
+                       !(winding && (*winding)[soup.tri_prim[f]]);
     for (size_t j = 0; j < ends.size(); ++j)
       for (int e = 0; e < 3; ++e)
         if (on_edges[j] >> e & 1) pl.push_back({ends[j], edge_line(e)});
-    for (const PointKey& key : fcross[fi]) {
+    std::vector<std::pair<int32_t, int32_t>> on_piece;  // (piece, crossing point)
+    for (size_t j = 0; j < fcross[fi].size(); ++j) {
+      const PointKey& key = fcross[fi][j];
       int32_t x = local(tfirst + static_cast<int32_t>(
                                      std::lower_bound(tkeys.begin(), tkeys.end(), key) - tkeys.begin()));
       for (int32_t plane : {key.a, key.b, key.c})
-        if (plane != f) pl.push_back({x, line_of_plane(plane)});
+        if (plane != pclass[f]) pl.push_back({x, line_of_plane(plane)});
+      if (prune) {
+        on_piece.push_back({fcross_on[fi][j].first, x});
+        on_piece.push_back({fcross_on[fi][j].second, x});
+      }
+    }
+    if (prune) {
+      // the parts of the pieces between the points on them; those inside a face of a
+      // primitive before f's are dropped (covered_part), and the points only they need
+      std::sort(on_piece.begin(), on_piece.end());
+      CoverTest cover(soup, pts, k, &cop_list[cop_begin[f]], cop_begin[f + 1] - cop_begin[f]);
+      in.cons.clear();
+      std::vector<int32_t> along_line;
+      size_t h = 0;
+      for (size_t i = 0; i < ss.size(); ++i) {
+        along_line.clear();
+        for (; h < on_piece.size() && on_piece[h].first == static_cast<int32_t>(i); ++h)
+          along_line.push_back(on_piece[h].second);
+        if (!is_con[i]) continue;
+        int32_t a = local(ss[i].p), b = local(ss[i].q);
+        order_along(pts, k, a, b, along_line);
+        for (size_t j = 0; j + 1 < along_line.size(); ++j) {
+          int32_t u = along_line[j], v = along_line[j + 1];
+          if (cover.covered_part(u, v)) {
+            ++covered_parts[fi];
+            continue;
+          }
+          in.cons.push_back({std::min(u, v), std::max(u, v), 0});
+          needed.insert(needed.end(), {u, v});
+        }
+      }
+      std::sort(needed.begin(), needed.end());
+      needed.erase(std::unique(needed.begin(), needed.end()), needed.end());
+      pl.erase(std::remove_if(pl.begin(), pl.end(),
+                              [&](const std::pair<int32_t, int32_t>& x) {
+                                return !std::binary_search(needed.begin(), needed.end(), x.first);
+                              }),
+               pl.end());
     }
     add_points_with_lines(pl, in);
     std::sort(in.cons.begin(), in.cons.end(), [](const TessInput::Con& x, const TessInput::Con& y) {
@@ -346,15 +554,19 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     ft.index_boundary_pieces();
   }, 4);
   fcross.clear();
+  for (int64_t x : covered_parts) st.covered_parts += x;
+  lap_us(st.us_tessellate);
 
   // 5. classification
   ClassifyInput cin{&soup, &pts, &tree, &bvhs, &active, &nb_begin, &nb_list, &tess_of, &tess, &dead,
-                    winding, &edge_barrier};
+                    winding, &edge_barrier, &cop_begin, &cop_list};
   ClassifyOutput cls;
   ClassifyStats cst;
   classify_general(cin, cls, cst, threads);
   st.groups = cst.intra_groups;
   st.rays = cst.rays;
+  st.covered_groups = cst.covered_groups;
+  lap_us(st.us_classify);
 
   // 6. output triangles (canonical point ids), T-junctions split
   struct OT {
@@ -433,6 +645,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     }
     for (const auto& tr : split[oi]) vw.tri(tr[0], tr[1], tr[2]);
   }
+  lap_us(st.us_output);
 }
 
 }  // namespace ncsg

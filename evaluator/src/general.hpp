@@ -42,12 +42,18 @@ struct GeneralStats {
   int64_t points = 0;           // implicit points constructed
   int64_t merged_points = 0;    // points equal to another (ids merged)
   int64_t crossings = 0;        // crossing points inside faces
+  int64_t covered_parts = 0;    // parts of pieces inside a lower primitive's face: dropped
   int64_t touched_faces = 0;
   int64_t groups = 0;
+  int64_t covered_groups = 0;  // of them on a face of a lower primitive: discarded, no ray
   int64_t rays = 0;
   int64_t tjunction_splits = 0;
   int64_t pseudo_pieces = 0;
   int64_t retessellated_faces = 0;  // output triangles split at points inside their edges
+  // sub-phase times (microseconds): pair tests, points (construction and merging),
+  // crossings, tessellation, classification, output (pruning, T-junction split, writing)
+  int64_t us_pieces = 0, us_points = 0, us_crossings = 0, us_tessellate = 0, us_classify = 0,
+          us_output = 0;
 };
 
 void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgTree& tree,

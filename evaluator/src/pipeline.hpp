@@ -52,6 +52,8 @@ struct ClassifyStats {
   int64_t rays = 0;               // rays shot
   int64_t ray_retries = 0;        // directions rejected (ray through an edge or vertex)
   int64_t faces_trimmed_early = 0;  // non-intersected faces dropped by their group's label
+  // general path: groups lying on a face of a lower primitive (decided without a ray)
+  int64_t covered_groups = 0;
 };
 
 }  // namespace ncsg
