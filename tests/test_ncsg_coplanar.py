@@ -343,7 +343,9 @@ def test_cube_minus_bars_flush_with_its_faces_vs_nef(ev, nef):
 # thingiCSG): each cap triangle holds the arrangement of all the other caps. Where a group of
 # a face lies on a face of a primitive before it, its decision is "discard" whatever its
 # labels (of coincident copies the lowest is output), so it is decided without a ray
-# (general_covered_groups).
+# (general_covered_groups). Across a piece where only one other surface crosses the face,
+# transversally (the walls crossing each other), a group's labels are carried to its
+# neighbour with that primitive's label toggled, without a ray (general_carried_groups).
 
 def _turned_box(angle, shift=(0.0, 0.0)):
     V, F = box((-1.0, -1.0, 0.0), (1.0, 1.0, 1.0))
@@ -361,6 +363,11 @@ def test_turned_boxes_sharing_cap_planes_vs_nef(ev, nef, kind):
             "difference": lambda: Difference(boxes[0], Union(*boxes[1:]))}[kind]()
     got = check(ev, nef, tree, haus=kind == "union")
     c = got.counters
-    # a group covered by a lower primitive's face shoots no ray
+    # a group covered by a lower primitive's face, or labelled across a simple piece, shoots
+    # no ray
     assert c["general_covered_groups"] > 0, c
-    assert c["general_covered_groups"] + c["general_rays"] <= c["general_groups"], c
+    assert c["general_carried_groups"] > 0, c
+    # the later caps' pieces inside the earlier caps are not constraints
+    assert c["general_covered_parts"] > 0, c
+    assert (c["general_covered_groups"] + c["general_carried_groups"] + c["general_rays"]
+            <= c["general_groups"]), c

@@ -349,19 +349,23 @@ class PrimClassifier {
     // (unused ids; dead faces, trim.hpp, are discarded whole and never seed or join a group)
     for (int32_t i = 0; i < nf_; ++i)
       if (atom_base_[i] >= 0 || (*in_.dead)[tb_ + i]) dec[i] = kDiscard;
-    std::vector<int32_t> comp, S;
-    CopQuery cq;
+    // the groups: atoms connected across plain edges (and face edges no surface lies on)
+    std::vector<int32_t> gatoms, gbeg, gof(natoms_, -1);
     for (int32_t seed = 0; seed < natoms_; ++seed) {
       if (dec[seed] >= 0) continue;
-      comp.clear();
-      comp.push_back(seed);
+      const int32_t g = static_cast<int32_t>(gbeg.size());
+      const size_t b = gatoms.size();
+      gbeg.push_back(static_cast<int32_t>(b));
+      gatoms.push_back(seed);
       dec[seed] = kDiscard;  // visited
-      for (size_t h = 0; h < comp.size(); ++h) {
-        int32_t x = comp[h];
+      gof[seed] = g;
+      for (size_t h = b; h < gatoms.size(); ++h) {
+        int32_t x = gatoms[h];
         auto visit = [&](int32_t y) {
           if (dec[y] < 0) {
             dec[y] = kDiscard;
-            comp.push_back(y);
+            gof[y] = g;
+            gatoms.push_back(y);
           }
         };
         if (x < nf_) {
@@ -383,8 +387,24 @@ class PrimClassifier {
           }
         }
       }
+    }
+    const int32_t ng = static_cast<int32_t>(gbeg.size());
+    gbeg.push_back(static_cast<int32_t>(gatoms.size()));
+    // decisions: a group on a lower primitive's face is discarded (no ray); another shoots
+    // its ray, and its labels are carried to the groups across its simple pieces
+    // (kGeneralSimpleTag: exactly one other surface crosses there, transversally)
+    std::vector<int8_t> gdec(ng, -1);
+    std::vector<GenLabels> glab(ng);
+    std::vector<uint8_t> labelled(ng, 0);
+    const bool carry = !(in_.winding && (*in_.winding)[P_]);
+    std::vector<int32_t> comp, S, queue;
+    CopQuery cq;
+    for (int32_t g = 0; g < ng; ++g) {
+      if (gdec[g] >= 0) continue;
+      comp.assign(gatoms.begin() + gbeg[g], gatoms.begin() + gbeg[g + 1]);
       ++st_.intra_groups;
-      if (covered_by_lower(comp)) {  // (dec is kDiscard already)
+      if (covered_by_lower(comp)) {
+        gdec[g] = kDiscard;
         ++st_.covered_groups;
         continue;
       }
@@ -407,9 +427,41 @@ class PrimClassifier {
              "avoids the other surfaces); not supported yet";
         throw UnsupportedError(s.str());
       }
-      int8_t d = decide_general(cq);
-      for (int32_t x : comp) dec[x] = d;
+      glab[g] = labels_of(cq);
+      labelled[g] = 1;
+      gdec[g] = decide_labels(glab[g], cq.face);
+      if (!carry) continue;
+      queue.assign(1, g);
+      while (!queue.empty()) {
+        int32_t h = queue.back();
+        queue.pop_back();
+        for (int32_t ai = gbeg[h]; ai < gbeg[h + 1]; ++ai) {
+          int32_t x = gatoms[ai];
+          if (x < nf_) continue;
+          int32_t i = face_of_atom(x);
+          const SubTri& st = (*in_.tess)[(*in_.tess_of)[tb_ + i]].tris[x - atom_base_[i]];
+          for (int e = 0; e < 3; ++e) {
+            if (st.tag[e] < kGeneralSimpleTag) continue;
+            int32_t h2 = gof[atom_base_[i] + st.nb[e]];
+            if (h2 == h || (gdec[h2] >= 0 && !labelled[h2])) continue;  // (covered: no labels)
+            GenLabels L = glab[h];
+            if (!toggle(L, st.tag[e] - kGeneralSimpleTag)) continue;
+            if (labelled[h2]) {
+              if (!same_labels(L, glab[h2])) inconsistent();
+              continue;
+            }
+            glab[h2] = std::move(L);
+            labelled[h2] = 1;
+            gdec[h2] = decide_labels(glab[h2], tb_ + i);
+            ++st_.intra_groups;
+            ++st_.carried_groups;
+            queue.push_back(h2);
+          }
+        }
+      }
     }
+    for (int32_t g = 0; g < ng; ++g)
+      for (int32_t ai = gbeg[g]; ai < gbeg[g + 1]; ++ai) dec[gatoms[ai]] = gdec[g];
     for (int32_t i = 0; i < nf_; ++i) {
       int32_t t = tb_ + i;
       if (atom_base_[i] < 0) {
@@ -424,7 +476,7 @@ class PrimClassifier {
 
  private:
   // Whether the group `comp` lies on a face of a primitive before P (general path): then
-  // decide_general discards it whatever its labels (of coincident copies only the lowest
+  // decide_labels discards it whatever its labels (of coincident copies only the lowest
   // triangle's is output), so no ray is needed. A group lies on one side of every piece on
   // its faces (the edges of coplanar triangles inside them among them; an edge inside a flat
   // patch only where the triangle across it is coplanar, of the same primitive, so also
@@ -492,34 +544,79 @@ class PrimClassifier {
   // count changed by the net orientation of Q's coplanar triangles there (crossing a
   // triangle from its front to its back adds 1). A primitive not ray-tested against itself
   // (no self-intersections) is outside in front of its faces and inside behind them.
-  int8_t decide_general(const CopQuery& cq) const {
-    std::vector<int32_t> fr, bh;
-    bool self_front = false, self_behind = true;
-    int32_t min_tri = cq.face;
+  // The labels of a group: per primitive with a ray hit, its winding numbers just in front
+  // of and just behind the atom, whether the atom lies on its surface, and the smallest of
+  // its coincident live triangles there.
+  struct GenLabel {
+    int32_t prim, wf, wb, min_tri;
+    bool on;
+  };
+  using GenLabels = std::vector<GenLabel>;  // sorted by primitive
+  GenLabels labels_of(const CopQuery& cq) const {
+    GenLabels L;
     for (const CopHit& h : cq.hits) {
       int wf = h.wind, wb = h.wind;
       if (cq.q_side > 0) wb += h.net;
       else wf -= h.net;
+      L.push_back({h.prim, wf, wb, h.on ? h.min_tri : INT32_MAX, h.on});
+    }
+    std::sort(L.begin(), L.end(), [](const GenLabel& a, const GenLabel& b) { return a.prim < b.prim; });
+    return L;
+  }
+  // Across a piece where only clean primitive q's surface crosses P's face, transversally:
+  // q's membership changes on both sides of the face (its winding number 0 <-> 1, or
+  // 0 <-> -1 when inside-out), nothing else. False where q's surface contains the atom.
+  bool toggle(GenLabels& L, int32_t q) const {
+    const int t = soup_.inside_out[q] ? 0 : 1;
+    auto it = std::lower_bound(L.begin(), L.end(), q,
+                               [](const GenLabel& a, int32_t p) { return a.prim < p; });
+    if (it == L.end() || it->prim != q) {
+      const int w = t == 1 ? 1 : -1;  // from 0 (outside, or inside when inside-out)
+      L.insert(it, {q, w, w, INT32_MAX, false});
+      return true;
+    }
+    if (it->on || it->wf != it->wb) return false;
+    const int w = it->wf >= t ? t - 1 : t;
+    if (w == 0) L.erase(it);
+    else it->wf = it->wb = w;
+    return true;
+  }
+  static bool same_labels(const GenLabels& a, const GenLabels& b) {
+    return a.size() == b.size() &&
+           std::equal(a.begin(), a.end(), b.begin(), [](const GenLabel& x, const GenLabel& y) {
+             return x.prim == y.prim && x.wf == y.wf && x.wb == y.wb && x.on == y.on;
+           });
+  }
+  // Winding numbers (README "Winding numbers"): primitive Q's set is where its winding number
+  // is at least t_Q (1, or 0 for an inside-out primitive: the complement of the flipped
+  // mesh's set). On either side of the atom Q's winding number is the ray's count, or that
+  // count changed by the net orientation of Q's coplanar triangles there (crossing a
+  // triangle from its front to its back adds 1). A primitive not ray-tested against itself
+  // (no self-intersections) is outside in front of its faces and inside behind them.
+  // `face`: the atom's face.
+  int8_t decide_labels(const GenLabels& L, int32_t face) const {
+    std::vector<int32_t> fr, bh;
+    bool self_front = false, self_behind = true;
+    int32_t min_tri = face;
+    for (const GenLabel& h : L) {
       const bool io = soup_.inside_out[h.prim];
       const int t = io ? 0 : 1;
-      const bool mf = wf >= t, mb = wb >= t;
+      const bool mf = h.wf >= t, mb = h.wb >= t;
       if (h.on) min_tri = std::min(min_tri, h.min_tri);
       if (h.prim == P_) {
         self_front = mf;
         self_behind = mb;
         continue;
       }
-      if (mf != io) fr.push_back(h.prim);  // (labels differing from far)
+      if (mf != io) fr.push_back(h.prim);  // (labels differing from far; L is sorted)
       if (mb != io) bh.push_back(h.prim);
     }
-    std::sort(fr.begin(), fr.end());
-    std::sort(bh.begin(), bh.end());
     bool front = in_.tree->eval(fr.data(), static_cast<int>(fr.size()), P_, self_front);
     bool behind = in_.tree->eval(bh.data(), static_cast<int>(bh.size()), P_, self_behind);
     if (front == behind) return kDiscard;
     // coincident atoms (coplanar triangles containing the origin, of any primitive) have the
     // same two sides, so the same decision: only the one on the lowest triangle is kept
-    if (min_tri < cq.face) return kDiscard;
+    if (min_tri < face) return kDiscard;
     return behind ? kKeep : kFlip;
   }
   const Ctx& c_;
@@ -790,6 +887,7 @@ void run_classify(const ClassifyInput& in, ClassifyOutput& out, ClassifyStats& s
     stats.ray_retries += l.ray_retries;
     stats.faces_trimmed_early += l.faces_trimmed_early;
     stats.covered_groups += l.covered_groups;
+    stats.carried_groups += l.carried_groups;
   }
 }
 

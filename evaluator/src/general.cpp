@@ -191,6 +191,68 @@ class CoverTest {
   std::map<int32_t, std::vector<int8_t>> cache_;
 };
 
+// The tags of a face's constraints (tag: the index of its piece in `ss`, in; a tessellation
+// tag, out): kGeneralSimpleTag + q where exactly one piece lies there, cut by a triangle g of
+// another clean primitive q whose interior it crosses (not along an edge line of g), and no
+// other constraint overlaps it on its line: near it only g's plane crosses the face, so
+// moving across it changes q's membership and nothing else (classify.cpp carries labels
+// across it). 0 elsewhere. `P`: the face's primitive (not self-intersecting).
+void simple_tags(const Soup& soup, const PointTable& pts, int k, int32_t P,
+                 const std::vector<FSeg>& ss, const std::vector<uint8_t>* winding,
+                 std::vector<TessInput::Con>& cons) {
+  const int32_t nt = soup.n_tris();
+  if (winding && (*winding)[P]) {
+    for (auto& c : cons) c.tag = 0;
+    return;
+  }
+  std::sort(cons.begin(), cons.end(), [](const TessInput::Con& x, const TessInput::Con& y) {
+    return std::tie(x.a, x.b, x.tag) < std::tie(y.a, y.b, y.tag);
+  });
+  std::vector<TessInput::Con> uc;
+  std::vector<int32_t> prim;  // per unique constraint: q when simple so far, else -1
+  for (size_t i = 0; i < cons.size();) {
+    size_t j = i;
+    while (j < cons.size() && cons[j].a == cons[i].a && cons[j].b == cons[i].b) ++j;
+    const int32_t a = cons[i].a, b = cons[i].b, g = ss[cons[i].tag].cut;
+    int32_t q = -1;
+    if (j - i == 1 && g < nt && soup.tri_prim[g] != P &&
+        !(winding && (*winding)[soup.tri_prim[g]])) {
+      const int32_t* v = soup.tv(g);
+      const int kg = dominant_axis(soup.vp(v[0]), soup.vp(v[1]), soup.vp(v[2]));
+      bool on_edge = false;
+      for (int e = 0; e < 3 && !on_edge; ++e)
+        on_edge = orient2d_points(pts, kg, v[e], v[(e + 1) % 3], a) == 0 &&
+                  orient2d_points(pts, kg, v[e], v[(e + 1) % 3], b) == 0;
+      if (!on_edge) q = soup.tri_prim[g];
+    }
+    uc.push_back({a, b, 0});
+    prim.push_back(q);
+    i = j;
+  }
+  // collinear constraints overlapping in more than a point: neither is simple
+  std::vector<Box> bx(uc.size());
+  for (size_t i = 0; i < uc.size(); ++i) {
+    bx[i] = pts.box_any(uc[i].a);
+    bx[i].add(pts.box_any(uc[i].b));
+  }
+  for (size_t i = 0; i < uc.size(); ++i)
+    for (size_t j = i + 1; j < uc.size(); ++j) {
+      if ((prim[i] < 0 && prim[j] < 0) || !bx[i].overlaps(bx[j])) continue;
+      const int32_t a = uc[i].a, b = uc[i].b, c = uc[j].a, d = uc[j].b;
+      if (orient2d_points(pts, k, a, b, c) != 0 || orient2d_points(pts, k, a, b, d) != 0) continue;
+      int axis = -1;
+      for (int x = 0; x < 3 && axis < 0; ++x)
+        if (x != k && compare_coord(pts, x, a, b) != 0) axis = x;
+      auto lt = [&](int32_t p, int32_t r) { return compare_coord(pts, axis, p, r) < 0; };
+      const int32_t lo1 = lt(a, b) ? a : b, hi1 = lo1 == a ? b : a;
+      const int32_t lo2 = lt(c, d) ? c : d, hi2 = lo2 == c ? d : c;
+      if (lt(lo2, hi1) && lt(lo1, hi2)) prim[i] = prim[j] = -1;
+    }
+  for (size_t i = 0; i < uc.size(); ++i)
+    if (prim[i] >= 0) uc[i].tag = kGeneralSimpleTag + prim[i];
+  cons = std::move(uc);
+}
+
 std::string face_name(const Soup& s, int32_t t) {
   std::ostringstream o;
   o << s.who(s.tri_prim[t]) << " (face " << s.tri_orig[t] << ")";
@@ -482,7 +544,8 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
       for (int e = 0; e < 3; ++e)
         if (along >> e & 1) edge_barrier[3 * static_cast<size_t>(f) + e] = 1;
       if (!along) {
-        in.cons.push_back({std::min(a, b), std::max(a, b), 0});
+        // (tag: the piece, until simple_tags)
+        in.cons.push_back({std::min(a, b), std::max(a, b), static_cast<int32_t>(i)});
         is_con[i] = 1;
       } else {
         needed.insert(needed.end(), {a, b});
@@ -539,6 +602,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
                pl.end());
     }
     add_points_with_lines(pl, in);
+    if (!prune) simple_tags(soup, pts, k, soup.tri_prim[f], ss, winding, in.cons);
     std::sort(in.cons.begin(), in.cons.end(), [](const TessInput::Con& x, const TessInput::Con& y) {
       return std::tie(x.a, x.b) < std::tie(y.a, y.b);
     });
@@ -566,6 +630,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   st.groups = cst.intra_groups;
   st.rays = cst.rays;
   st.covered_groups = cst.covered_groups;
+  st.carried_groups = cst.carried_groups;
   lap_us(st.us_classify);
 
   // 6. output triangles (canonical point ids), T-junctions split

@@ -46,6 +46,7 @@ struct GeneralStats {
   int64_t touched_faces = 0;
   int64_t groups = 0;
   int64_t covered_groups = 0;  // of them on a face of a lower primitive: discarded, no ray
+  int64_t carried_groups = 0;  // of them labelled across a simple piece from a neighbour, no ray
   int64_t rays = 0;
   int64_t tjunction_splits = 0;
   int64_t pseudo_pieces = 0;

@@ -325,6 +325,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   C("general_touched_faces", gst.touched_faces);
   C("general_groups", gst.groups);
   C("general_covered_groups", gst.covered_groups);
+  C("general_carried_groups", gst.carried_groups);
   C("general_rays", gst.rays);
   C("general_tjunction_splits", gst.tjunction_splits);
   C("general_pseudo_pieces", gst.pseudo_pieces);

@@ -54,6 +54,8 @@ struct ClassifyStats {
   int64_t faces_trimmed_early = 0;  // non-intersected faces dropped by their group's label
   // general path: groups lying on a face of a lower primitive (decided without a ray)
   int64_t covered_groups = 0;
+  // general path: groups labelled from a neighbour across a simple piece (no ray)
+  int64_t carried_groups = 0;
 };
 
 }  // namespace ncsg
