@@ -115,6 +115,13 @@ bool inside_flat_patch(const Soup& soup, int32_t y, int32_t u, int32_t w,
   return orient2d_axis(k, e0, e1, own) * orient2d_axis(k, e0, e1, far) < 0;
 }
 
+// A box holding the segment p-q (certified boxes of its ends).
+Box segment_box(const PointTable& pts, int32_t p, int32_t q) {
+  Box b = pts.box_any(p);
+  b.add(pts.box_any(q));
+  return b;
+}
+
 // The points on piece a-b (ends and crossings, `mid`: the crossings, any order) in order from
 // a to b: by the coordinate along which a and b differ, exact (all lie on the piece's line, so
 // distinct points differ there). Returned in `mid`, a first, b last.
@@ -231,10 +238,7 @@ void simple_tags(const Soup& soup, const PointTable& pts, int k, int32_t P,
   }
   // collinear constraints overlapping in more than a point: neither is simple
   std::vector<Box> bx(uc.size());
-  for (size_t i = 0; i < uc.size(); ++i) {
-    bx[i] = pts.box_any(uc[i].a);
-    bx[i].add(pts.box_any(uc[i].b));
-  }
+  for (size_t i = 0; i < uc.size(); ++i) bx[i] = segment_box(pts, uc[i].a, uc[i].b);
   for (size_t i = 0; i < uc.size(); ++i)
     for (size_t j = i + 1; j < uc.size(); ++j) {
       if ((prim[i] < 0 && prim[j] < 0) || !bx[i].overlaps(bx[j])) continue;
@@ -456,10 +460,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
       ss.push_back(s);
     }
     std::vector<Box> bx(ss.size());
-    for (size_t i = 0; i < ss.size(); ++i) {
-      bx[i] = pts.box_any(ss[i].p);
-      bx[i].add(pts.box_any(ss[i].q));
-    }
+    for (size_t i = 0; i < ss.size(); ++i) bx[i] = segment_box(pts, ss[i].p, ss[i].q);
     for (size_t i = 0; i < ss.size(); ++i)
       for (size_t j = i + 1; j < ss.size(); ++j) {
         const FSeg &a = ss[i], &b = ss[j];
