@@ -66,7 +66,7 @@ std::vector<int32_t> merge_equal_points(const PointTable& pts, int64_t& merged) 
 // p (a point of the face's plane) lies on the line of edge e of the face (corner ids c), in
 // projection k: by construction (a corner, or the crossing of that edge with a plane), else
 // by an exact orient2d
-bool on_face_edge(const PointTable& pts, int k, const int32_t* c, int e, int32_t p) {
+bool on_edge_by_construction(const PointTable& pts, const int32_t* c, int e, int32_t p) {
   int32_t u = c[e], v = c[(e + 1) % 3];
   if (p == u || p == v) return true;
   if (!pts.is_input(p)) {
@@ -75,7 +75,17 @@ bool on_face_edge(const PointTable& pts, int k, const int32_t* c, int e, int32_t
         key.b == std::max(u, v))
       return true;
   }
-  return orient2d_points(pts, k, u, v, p) == 0;
+  return false;
+}
+bool on_face_edge(const PointTable& pts, int k, const int32_t* c, int e, int32_t p) {
+  return on_edge_by_construction(pts, c, e, p) ||
+         orient2d_points(pts, k, c[e], c[(e + 1) % 3], p) == 0;
+}
+// orient2d of edge e of triangle c (corner ids) and p, 0 without arithmetic when p lies on
+// that edge by construction (an exact zero is the expensive case of orient2d)
+int orient_to_edge(const PointTable& pts, int k, const int32_t* c, int e, int32_t p) {
+  if (on_edge_by_construction(pts, c, e, p)) return 0;
+  return orient2d_points(pts, k, c[e], c[(e + 1) % 3], p);
 }
 
 // r lies strictly inside the segment p-q (3D, exact)
@@ -183,7 +193,7 @@ class CoverTest {
     const int32_t* v = soup_.tv(lower_[i]);
     int mask = 0;
     for (int e = 0; e < 3; ++e) {
-      int o = orient2d_points(pts_, k_, v[e], v[(e + 1) % 3], p) * sign_[i];
+      int o = orient_to_edge(pts_, k_, v, e, p) * sign_[i];
       if (o < 0) return m;
       if (o == 0) mask |= 1 << e;
     }
@@ -205,8 +215,8 @@ class CoverTest {
 // moving across it changes q's membership and nothing else (classify.cpp carries labels
 // across it). 0 elsewhere. `P`: the face's primitive (not self-intersecting).
 void simple_tags(const Soup& soup, const PointTable& pts, int k, int32_t P,
-                 const std::vector<FSeg>& ss, const std::vector<uint8_t>* winding,
-                 std::vector<TessInput::Con>& cons) {
+                 const std::vector<FSeg>& ss, const std::vector<int32_t>& pclass,
+                 const std::vector<uint8_t>* winding, std::vector<TessInput::Con>& cons) {
   const int32_t nt = soup.n_tris();
   if (winding && (*winding)[P]) {
     for (auto& c : cons) c.tag = 0;
@@ -217,6 +227,7 @@ void simple_tags(const Soup& soup, const PointTable& pts, int k, int32_t P,
   });
   std::vector<TessInput::Con> uc;
   std::vector<int32_t> prim;  // per unique constraint: q when simple so far, else -1
+  std::vector<int32_t> line;  // per unique constraint: its line (the plane class of a cut)
   for (size_t i = 0; i < cons.size();) {
     size_t j = i;
     while (j < cons.size() && cons[j].a == cons[i].a && cons[j].b == cons[i].b) ++j;
@@ -228,12 +239,12 @@ void simple_tags(const Soup& soup, const PointTable& pts, int k, int32_t P,
       const int kg = dominant_axis(soup.vp(v[0]), soup.vp(v[1]), soup.vp(v[2]));
       bool on_edge = false;
       for (int e = 0; e < 3 && !on_edge; ++e)
-        on_edge = orient2d_points(pts, kg, v[e], v[(e + 1) % 3], a) == 0 &&
-                  orient2d_points(pts, kg, v[e], v[(e + 1) % 3], b) == 0;
+        on_edge = on_face_edge(pts, kg, v, e, a) && on_face_edge(pts, kg, v, e, b);
       if (!on_edge) q = soup.tri_prim[g];
     }
     uc.push_back({a, b, 0});
     prim.push_back(q);
+    line.push_back(g < nt ? pclass[g] : g);
     i = j;
   }
   // collinear constraints overlapping in more than a point: neither is simple
@@ -243,7 +254,10 @@ void simple_tags(const Soup& soup, const PointTable& pts, int k, int32_t P,
     for (size_t j = i + 1; j < uc.size(); ++j) {
       if ((prim[i] < 0 && prim[j] < 0) || !bx[i].overlaps(bx[j])) continue;
       const int32_t a = uc[i].a, b = uc[i].b, c = uc[j].a, d = uc[j].b;
-      if (orient2d_points(pts, k, a, b, c) != 0 || orient2d_points(pts, k, a, b, d) != 0) continue;
+      // (cuts of one plane class: one line, known without arithmetic)
+      if (line[i] != line[j] &&
+          (orient2d_points(pts, k, a, b, c) != 0 || orient2d_points(pts, k, a, b, d) != 0))
+        continue;
       int axis = -1;
       for (int x = 0; x < 3 && axis < 0; ++x)
         if (x != k && compare_coord(pts, x, a, b) != 0) axis = x;
@@ -603,7 +617,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
                pl.end());
     }
     add_points_with_lines(pl, in);
-    if (!prune) simple_tags(soup, pts, k, soup.tri_prim[f], ss, winding, in.cons);
+    if (!prune) simple_tags(soup, pts, k, soup.tri_prim[f], ss, pclass, winding, in.cons);
     std::sort(in.cons.begin(), in.cons.end(), [](const TessInput::Con& x, const TessInput::Con& y) {
       return std::tie(x.a, x.b) < std::tie(y.a, y.b);
     });
