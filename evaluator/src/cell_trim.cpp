@@ -11,6 +11,18 @@
 
 namespace ncsg {
 
+bool CellGrid::range(int k, double a, double b, int32_t& i0, int32_t& i1) const {
+  if (b < lo[k] || a > hi[k]) return false;
+  double f0 = std::floor((a - lo[k]) / h[k]), f1 = std::floor((b - lo[k]) / h[k]);
+  i0 = static_cast<int32_t>(std::clamp(f0, 0.0, double(n[k] - 1)));
+  i1 = static_cast<int32_t>(std::clamp(f1, 0.0, double(n[k] - 1)));
+  while (i0 > 0 && bound(k, i0) >= a) --i0;            // cell i0 - 1 still reaches a
+  while (i0 < n[k] - 1 && bound(k, i0 + 1) < a) ++i0;  // cell i0 ends before a
+  while (i1 < n[k] - 1 && bound(k, i1 + 1) <= b) ++i1;
+  while (i1 > 0 && bound(k, i1) > b) --i1;
+  return i0 <= i1;
+}
+
 namespace {
 
 constexpr uint8_t kFree = 0, kTouched = 1, kOut = 2, kIn = 3;
@@ -19,29 +31,7 @@ constexpr int kMaxOutsideFills = 4;        // cells outside a primitive's range,
 constexpr double kCellsPerTriangle = 8.0;  // grid resolution
 constexpr int64_t kMaxCells = int64_t(1) << 22;
 
-// The grid: cell i along axis k is the closed interval [bound(k, i), bound(k, i + 1)].
-struct Grid {
-  double lo[3], hi[3], h[3];
-  int32_t n[3];
-  double mag = 0;  // the largest coordinate magnitude (error bounds)
-
-  double bound(int k, int32_t i) const { return i >= n[k] ? hi[k] : lo[k] + i * h[k]; }
-  int64_t cells() const { return int64_t(n[0]) * n[1] * n[2]; }
-  int64_t id(int32_t i, int32_t j, int32_t k) const { return (int64_t(k) * n[1] + j) * n[0] + i; }
-
-  // the cells [i0, i1] along axis k meeting [a, b] (exact comparisons with the bounds)
-  bool range(int k, double a, double b, int32_t& i0, int32_t& i1) const {
-    if (b < lo[k] || a > hi[k]) return false;
-    double f0 = std::floor((a - lo[k]) / h[k]), f1 = std::floor((b - lo[k]) / h[k]);
-    i0 = static_cast<int32_t>(std::clamp(f0, 0.0, double(n[k] - 1)));
-    i1 = static_cast<int32_t>(std::clamp(f1, 0.0, double(n[k] - 1)));
-    while (i0 > 0 && bound(k, i0) >= a) --i0;            // cell i0 - 1 still reaches a
-    while (i0 < n[k] - 1 && bound(k, i0 + 1) < a) ++i0;  // cell i0 ends before a
-    while (i1 < n[k] - 1 && bound(k, i1 + 1) <= b) ++i1;
-    while (i1 > 0 && bound(k, i1) > b) --i1;
-    return i0 <= i1;
-  }
-};
+using Grid = CellGrid;
 
 struct Range {
   int32_t lo[3], hi[3];
@@ -55,44 +45,52 @@ bool box_range(const Grid& g, const Box& b, Range& r) {
   return true;
 }
 
-// Calls fn(i, j, k) for the cells of t's box that t's plane may meet, until fn returns true:
-// a cell is skipped only if its centre is farther from the plane than its half-extent along
-// the normal by more than the rounding error of that test (a degree-3 polynomial in
-// coordinates bounded by g.mag). Returns the number of cells passed to fn.
+// Whether the plane of triangle t may meet a cell: false only if the cell's centre is farther
+// from the plane than its half-extent along the normal by more than the rounding error of that
+// test (a degree-3 polynomial in coordinates bounded by g.mag). A filter: "may meet" too often.
+struct PlaneFilter {
+  double a[3], nrm[3], reach;
+  PlaneFilter(const Grid& g, const Soup& soup, int32_t t) {
+    const int32_t* v = soup.tv(t);
+    const double *p = soup.vp(v[0]), *b = soup.vp(v[1]), *c = soup.vp(v[2]);
+    double e1[3], e2[3];
+    for (int k = 0; k < 3; ++k) {
+      a[k] = p[k];
+      e1[k] = b[k] - p[k];
+      e2[k] = c[k] - p[k];
+    }
+    nrm[0] = e1[1] * e2[2] - e1[2] * e2[1];
+    nrm[1] = e1[2] * e2[0] - e1[0] * e2[2];
+    nrm[2] = e1[0] * e2[1] - e1[1] * e2[0];
+    const double M = g.mag;
+    const double tol = 2048.0 * std::numeric_limits<double>::epsilon() * M * M * M;
+    double half[3];
+    for (int k = 0; k < 3; ++k) half[k] = 0.5 * g.h[k] * (1.0 + 1e-9);
+    reach = half[0] * std::fabs(nrm[0]) + half[1] * std::fabs(nrm[1]) + half[2] * std::fabs(nrm[2]) + tol;
+  }
+  bool may_meet(const Grid& g, int32_t i, int32_t j, int32_t k) const {
+    double cx = 0.5 * (g.bound(0, i) + g.bound(0, i + 1)) - a[0];
+    double cy = 0.5 * (g.bound(1, j) + g.bound(1, j + 1)) - a[1];
+    double cz = 0.5 * (g.bound(2, k) + g.bound(2, k + 1)) - a[2];
+    return std::fabs(nrm[0] * cx + nrm[1] * cy + nrm[2] * cz) <= reach;
+  }
+};
+
+// Calls fn(i, j, k) for the cells of t's box that t's plane may meet (PlaneFilter), until fn
+// returns true. Returns the number of cells passed to fn.
 template <class F>
 int64_t triangle_cells(const Grid& g, const Soup& soup, int32_t t, F&& fn) {
   Range r;
   if (!box_range(g, soup.tri_box[t], r)) return 0;
-  const int32_t* v = soup.tv(t);
-  const double *a = soup.vp(v[0]), *b = soup.vp(v[1]), *c = soup.vp(v[2]);
-  double e1[3], e2[3], nrm[3];
-  for (int k = 0; k < 3; ++k) {
-    e1[k] = b[k] - a[k];
-    e2[k] = c[k] - a[k];
-  }
-  nrm[0] = e1[1] * e2[2] - e1[2] * e2[1];
-  nrm[1] = e1[2] * e2[0] - e1[0] * e2[2];
-  nrm[2] = e1[0] * e2[1] - e1[1] * e2[0];
-  const double M = g.mag;
-  const double tol = 2048.0 * std::numeric_limits<double>::epsilon() * M * M * M;
-  double half[3];
-  for (int k = 0; k < 3; ++k) half[k] = 0.5 * g.h[k] * (1.0 + 1e-9);
-  const double reach = half[0] * std::fabs(nrm[0]) + half[1] * std::fabs(nrm[1]) +
-                       half[2] * std::fabs(nrm[2]) + tol;
+  const PlaneFilter pf(g, soup, t);
   int64_t seen = 0;
-  for (int32_t kk = r.lo[2]; kk <= r.hi[2]; ++kk) {
-    double cz = 0.5 * (g.bound(2, kk) + g.bound(2, kk + 1)) - a[2];
-    for (int32_t jj = r.lo[1]; jj <= r.hi[1]; ++jj) {
-      double cy = 0.5 * (g.bound(1, jj) + g.bound(1, jj + 1)) - a[1];
+  for (int32_t kk = r.lo[2]; kk <= r.hi[2]; ++kk)
+    for (int32_t jj = r.lo[1]; jj <= r.hi[1]; ++jj)
       for (int32_t ii = r.lo[0]; ii <= r.hi[0]; ++ii) {
-        double cx = 0.5 * (g.bound(0, ii) + g.bound(0, ii + 1)) - a[0];
-        double d = nrm[0] * cx + nrm[1] * cy + nrm[2] * cz;
-        if (std::fabs(d) > reach) continue;
+        if (!pf.may_meet(g, ii, jj, kk)) continue;
         ++seen;
         if (fn(ii, jj, kk)) return seen;
       }
-    }
-  }
   return seen;
 }
 
@@ -105,7 +103,7 @@ struct Killer {
 }  // namespace
 
 bool cell_trim(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bvhs,
-               std::vector<uint8_t>& dead, CellTrimStats& stats, int threads) {
+               std::vector<uint8_t>& dead, CellTrimStats& stats, int threads, KillGrid* kills) {
   const int np = soup.n_prims;
   if (np < 2) return true;
   // killers: (Q, label) forcing a node; the most used nodes get a bitset of killed cells
@@ -284,7 +282,63 @@ bool cell_trim(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bv
     }
   });
   for (int64_t m : made) stats.dead_triangles += m;
+  if (kills) {
+    kills->g_ = g;
+    kills->nwords_ = nwords;
+    kills->bits_.resize(kill.size());
+    for (size_t i = 0; i < kill.size(); ++i) kills->bits_[i] = kill[i].load(std::memory_order_relaxed);
+    kills->applies_ = applies;
+  }
   return true;
+}
+
+namespace {
+// the cells of segments are visited in boxes of at most this many cells (longer segments
+// are split in halves), so a long segment costs about its length in cells
+constexpr int64_t kSegmentBoxCells = 64;
+constexpr int kMaxSegmentSplits = 12;
+
+Box mid_box(const Box& a, const Box& b) {  // contains the midpoints of a and b, rounded out
+  Box m;
+  for (int k = 0; k < 3; ++k) {
+    m.lo[k] = std::nextafter(0.5 * a.lo[k] + 0.5 * b.lo[k], -HUGE_VAL);
+    m.hi[k] = std::nextafter(0.5 * a.hi[k] + 0.5 * b.hi[k], HUGE_VAL);
+  }
+  return m;
+}
+}  // namespace
+
+// b: a box holding every point of the segment between a point of box a and one of box c.
+bool KillGrid::box_killed(const Soup& soup, uint32_t mask, const Box& b, int32_t f, int32_t g,
+                          int depth, const Box& a, const Box& c) const {
+  Range r;
+  if (!box_range(g_, b, r)) return false;
+  if (r.cells() > kSegmentBoxCells && depth < kMaxSegmentSplits) {
+    Box m = mid_box(a, c), b1 = a, b2 = m;
+    b1.add(m);
+    b2.add(c);
+    return box_killed(soup, mask, b1, f, g, depth + 1, a, m) &&
+           box_killed(soup, mask, b2, f, g, depth + 1, m, c);
+  }
+  if (r.cells() > 64 * kSegmentBoxCells) return false;  // (degenerate boxes: not worth it)
+  const PlaneFilter pf(g_, soup, f), pg(g_, soup, g);
+  int64_t seen = 0;
+  for (int32_t kk = r.lo[2]; kk <= r.hi[2]; ++kk)
+    for (int32_t jj = r.lo[1]; jj <= r.hi[1]; ++jj)
+      for (int32_t ii = r.lo[0]; ii <= r.hi[0]; ++ii) {
+        if (!pf.may_meet(g_, ii, jj, kk) || !pg.may_meet(g_, ii, jj, kk)) continue;
+        ++seen;
+        if (!killed_cell(mask, g_.id(ii, jj, kk))) return false;
+      }
+  return seen > 0;
+}
+
+bool KillGrid::segment_killed(const Soup& soup, int32_t P, const Box& a, const Box& b, int32_t f,
+                              int32_t g) const {
+  if (empty() || !applies_[P]) return false;
+  Box s = a;
+  s.add(b);
+  return box_killed(soup, applies_[P], s, f, g, 0, a, b);
 }
 
 }  // namespace ncsg

@@ -36,10 +36,54 @@ struct CellTrimStats {
   int64_t killer_nodes = 0;   // distinct forced CSG nodes used
 };
 
+// The uniform grid: cell i along axis k is the closed interval [bound(k, i), bound(k, i + 1)].
+struct CellGrid {
+  double lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0}, h[3] = {1, 1, 1};
+  int32_t n[3] = {0, 0, 0};
+  double mag = 0;  // the largest coordinate magnitude (error bounds)
+
+  double bound(int k, int32_t i) const { return i >= n[k] ? hi[k] : lo[k] + i * h[k]; }
+  int64_t cells() const { return int64_t(n[0]) * n[1] * n[2]; }
+  int64_t id(int32_t i, int32_t j, int32_t k) const { return (int64_t(k) * n[1] + j) * n[0] + i; }
+  // the cells [i0, i1] along axis k meeting [a, b] (exact comparisons with the bounds)
+  bool range(int k, double a, double b, int32_t& i0, int32_t& i1) const;
+};
+
+// The killed cells, kept for the intersection phase (intersect.hpp): a segment on a live face
+// of P whose every cell is killed for P lies where the membership does not depend on P, so
+// the decisions on its two sides are equal -- a pseudo-intersection (Sheng §6.2.1) that need
+// not be tessellated there. Empty when no grid was laid (then nothing is killed).
+class KillGrid {
+ public:
+  bool empty() const { return nwords_ == 0; }
+  // Whether every cell that a segment on the planes of triangles f and g may meet, with
+  // endpoints in the boxes a and b, is killed for primitive P (conservative: false when unsure).
+  bool segment_killed(const Soup& soup, int32_t P, const Box& a, const Box& b, int32_t f,
+                      int32_t g) const;
+
+ private:
+  friend bool cell_trim(const Soup&, const CsgTree&, const std::vector<Bvh>&, std::vector<uint8_t>&,
+                        CellTrimStats&, int, KillGrid*);
+  bool killed_cell(uint32_t mask, int64_t c) const {
+    for (uint32_t m = mask; m; m &= m - 1)
+      if ((bits_[__builtin_ctz(m) * nwords_ + (c >> 6)] >> (c & 63)) & 1) return true;
+    return false;
+  }
+  bool box_killed(const Soup& soup, uint32_t mask, const Box& b, int32_t f, int32_t g, int depth,
+                  const Box& a, const Box& c) const;
+  CellGrid g_;
+  int64_t nwords_ = 0;
+  std::vector<uint64_t> bits_;     // one bitset per forced node
+  std::vector<uint32_t> applies_;  // per primitive: the nodes whose kills apply to it
+};
+
+
 // dead: per triangle, updated in place (live triangles may become dead, never the reverse).
 // Returns false (and changes nothing) when no grid fits the scene (cells far below the
 // coordinates' magnitude, or too many of them): trim.cpp then trims per triangle.
+// kills (optional): the killed cells, kept (KillGrid).
 bool cell_trim(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bvhs,
-               std::vector<uint8_t>& dead, CellTrimStats& stats, int threads);
+               std::vector<uint8_t>& dead, CellTrimStats& stats, int threads,
+               KillGrid* kills = nullptr);
 
 }  // namespace ncsg

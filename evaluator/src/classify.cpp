@@ -5,6 +5,7 @@
 #include <cmath>
 #include <deque>
 #include <functional>
+#include <iterator>
 #include <sstream>
 
 #include "parallel.hpp"
@@ -238,6 +239,7 @@ constexpr int32_t kUnusedAtom = -2;
 struct Group {
   int32_t lb, le;  // labels in the pool
   int32_t wb, we;  // winding numbers of the self-intersecting primitives in the wpool
+  int32_t ub, ue;  // primitives whose labels are unknown here, in the upool (sorted)
   int8_t dec;
 };
 
@@ -292,17 +294,29 @@ class PrimClassifier {
         wq = &wq_;
       }
       if (shoot(c_, P_, o, mk, S, st_, nullptr, wq) == kShootBadOrigin) continue;
-      int32_t g = new_group(S.data(), static_cast<int>(S.size()), wq ? &wq_.W : nullptr);
+      int32_t g = new_group(S.data(), static_cast<int>(S.size()), wq ? &wq_.W : nullptr, {});
       flood(seed, g);
-      while (!cands_.empty()) {
-        Cand cd = cands_.front();
-        cands_.pop_front();
+      // (an atom whose decision would depend on labels unknown across its segment waits: it
+      // may still be reached across another segment with known labels, and spare a ray)
+      while (!cands_.empty() || !deferred_.empty()) {
+        const bool waited = cands_.empty();
+        std::deque<Cand>& from = waited ? deferred_ : cands_;
+        Cand cd = from.front();
+        from.pop_front();
         if (group_of_[cd.atom] >= 0) {
           check_flip(cd.parent, group_of_[cd.atom], cd.q, cd.dw);
           continue;
         }
         toggled(cd.parent, cd.q, cd.dw, lab_, wlab_);
-        int32_t g2 = new_group(lab_.data(), static_cast<int>(lab_.size()), &wlab_);
+        const Group& par = groups_[cd.parent];
+        unk_.assign(upool_.begin() + par.ub, upool_.begin() + par.ue);
+        if (!waited && !unk_.empty() &&
+            decide_unknown(lab_.data(), static_cast<int>(lab_.size()), wlab_.data(),
+                           static_cast<int>(wlab_.size()), unk_.data(), static_cast<int>(unk_.size())) < 0) {
+          deferred_.push_back(cd);
+          continue;
+        }
+        int32_t g2 = new_group(lab_.data(), static_cast<int>(lab_.size()), &wlab_, unk_);
         flood(cd.atom, g2);
       }
     }
@@ -494,7 +508,7 @@ class PrimClassifier {
   std::vector<int32_t> atom_base_, atom_face_, group_of_;
   std::vector<Group> groups_;
   std::vector<int32_t> pool_;
-  std::deque<Cand> cands_;
+  std::deque<Cand> cands_, deferred_;
   std::vector<int32_t> stack_;
   std::vector<int32_t> lab_, flip_;  // scratch (no allocation per group)
   std::vector<std::pair<int32_t, int32_t>> wpool_, wlab_, wflip_;  // winding numbers
@@ -537,7 +551,9 @@ class PrimClassifier {
     return behind ? kKeep : kFlip;
   }
 
-  int32_t new_group(const int32_t* S, int n, const std::vector<std::pair<int32_t, int32_t>>* W = nullptr) {
+  // A group with labels S (and W), unknown for the primitives in U; decided by finalize().
+  int32_t new_group(const int32_t* S, int n, const std::vector<std::pair<int32_t, int32_t>>* W,
+                    const std::vector<int32_t>& U) {
     Group g;
     g.lb = static_cast<int32_t>(pool_.size());
     pool_.insert(pool_.end(), S, S + n);
@@ -545,12 +561,135 @@ class PrimClassifier {
     g.wb = static_cast<int32_t>(wpool_.size());
     if (W) wpool_.insert(wpool_.end(), W->begin(), W->end());
     g.we = static_cast<int32_t>(wpool_.size());
-    g.dec = in_.winding ? decide_winding(S, n, W ? *W : wlab_empty_) : decide(S, n);
+    g.ub = static_cast<int32_t>(upool_.size());
+    upool_.insert(upool_.end(), U.begin(), U.end());
+    g.ue = static_cast<int32_t>(upool_.size());
+    g.dec = kDiscard;
     groups_.push_back(g);
     return static_cast<int32_t>(groups_.size()) - 1;
   }
+
+  int8_t decide_labels(const Group& g) {
+    const int32_t* S = pool_.data() + g.lb;
+    const int n = g.le - g.lb;
+    if (!in_.winding) return decide(S, n);
+    wdec_.assign(wpool_.begin() + g.wb, wpool_.begin() + g.we);
+    return decide_winding(S, n, wdec_);
+  }
+
+  // The decision of group gi once flooded (its atoms in members_, the primitives whose
+  // left-out segments cross them in dropped_). Segments are dropped only where the
+  // membership does not depend on P (KillGrid), so the part of P's surface where it does
+  // is bounded by inserted segments: a group lies wholly in it (live) or wholly outside it.
+  // Its labels are exact where it was entered (a ray, or across a segment from a group with
+  // exact labels), except for its unknown primitives: with none, the decision there is the
+  // group's; with some, when it does not depend on them (three-valued evaluation), else a
+  // ray gives exact labels. A live group's labels hold all over it; a discarded one's may
+  // be wrong beyond its dropped segments, so those primitives become unknown there.
+  void finalize(int32_t gi) {
+    Group& g = groups_[gi];
+    int8_t d;
+    if (g.ub == g.ue) {
+      d = decide_labels(g);
+    } else {
+      d = decide_unknown(g);
+      if (d < 0) {
+        relabel_by_ray(gi);
+        d = decide_labels(groups_[gi]);
+      }
+    }
+    Group& h = groups_[gi];
+    h.dec = d;
+    if (d == kDiscard && !dropped_.empty()) {
+      std::sort(dropped_.begin(), dropped_.end());
+      dropped_.erase(std::unique(dropped_.begin(), dropped_.end()), dropped_.end());
+      unk_.clear();
+      std::set_union(upool_.begin() + h.ub, upool_.begin() + h.ue, dropped_.begin(), dropped_.end(),
+                     std::back_inserter(unk_));
+      h.ub = static_cast<int32_t>(upool_.size());
+      upool_.insert(upool_.end(), unk_.begin(), unk_.end());
+      h.ue = static_cast<int32_t>(upool_.size());
+    }
+  }
+
+  // Three-valued decision with the labels S (and W) where the primitives U (sorted) are of
+  // unknown label: -1 when it depends on them.
+  int8_t decide_unknown(const int32_t* S, int n, const std::pair<int32_t, int32_t>* W, int nw,
+                        const int32_t* ub, int nu) {
+    std::vector<int32_t>& L = dec_scratch_;
+    L.clear();
+    const int32_t* ue = ub + nu;
+    auto unknown = [&](int32_t q) { return std::binary_search(ub, ue, q); };
+    for (int i = 0; i < n; ++i)
+      if (!unknown(S[i])) L.push_back(S[i]);
+    bool self_front = false, self_behind = true;
+    const bool self_winding = in_.winding && (*in_.winding)[P_];
+    if (self_winding) {  // winding number 0 in front unless listed
+      const int tp = soup_.inside_out[P_] ? 0 : 1;
+      self_front = 0 >= tp;
+      self_behind = 1 >= tp;
+    }
+    for (int i = 0; i < nw; ++i) {
+      auto [q, w] = W[i];
+      const bool io = soup_.inside_out[q];
+      if (q == P_) {  // (P's own segments are never dropped: P is never unknown)
+        const int tp = io ? 0 : 1;
+        self_front = w >= tp;
+        self_behind = w + 1 >= tp;
+      } else if (!unknown(q) && (w >= (io ? 0 : 1)) != io) {
+        L.push_back(q);
+      }
+    }
+    std::sort(L.begin(), L.end());
+    if (self_winding && self_front == self_behind) return kDiscard;
+    const int nl = static_cast<int>(L.size());
+    int front = in_.tree->eval3(L.data(), nl, ub, nu, P_, self_front);
+    int behind = in_.tree->eval3(L.data(), nl, ub, nu, P_, self_behind);
+    if (front == 2 || behind == 2) return -1;
+    if (front == behind) return kDiscard;
+    return behind ? kKeep : kFlip;
+  }
+  int8_t decide_unknown(const Group& g) {
+    return decide_unknown(pool_.data() + g.lb, g.le - g.lb, wpool_.data() + g.wb, g.we - g.wb,
+                          upool_.data() + g.ub, g.ue - g.ub);
+  }
+
+  // Exact labels for group gi by a ray from one of its atoms; its unknowns are cleared.
+  void relabel_by_ray(int32_t gi) {
+    std::vector<int32_t> S;
+    for (size_t h = 0; h < members_.size() && h < 16; ++h) {
+      int32_t x = members_[h];
+      LoosePoint o;
+      MakeExact mk;
+      origin(x, o, mk);
+      WindQuery* wq = nullptr;
+      if (in_.winding) {
+        wq_.face = tb_ + (x < nf_ ? x : face_of_atom(x));
+        wq = &wq_;
+      }
+      if (shoot(c_, P_, o, mk, S, st_, nullptr, wq) == kShootBadOrigin) continue;
+      Group& g = groups_[gi];
+      g.lb = static_cast<int32_t>(pool_.size());
+      pool_.insert(pool_.end(), S.begin(), S.end());
+      g.le = static_cast<int32_t>(pool_.size());
+      g.wb = static_cast<int32_t>(wpool_.size());
+      if (wq) wpool_.insert(wpool_.end(), wq->W.begin(), wq->W.end());
+      g.we = static_cast<int32_t>(wpool_.size());
+      g.ub = g.ue = static_cast<int32_t>(upool_.size());
+      return;
+    }
+    std::ostringstream s;
+    s << soup_.who(P_) << ": could not classify a part of its surface (every sample point lies "
+         "on another primitive's surface); not supported yet";
+    throw UnsupportedError(s.str());
+  }
   std::vector<int32_t> dec_scratch_;
-  const std::vector<std::pair<int32_t, int32_t>> wlab_empty_;
+  std::vector<int32_t> upool_, unk_, members_, dropped_;
+  std::vector<std::pair<int32_t, int32_t>> wdec_;
+  struct Pending {
+    int32_t g, h, q, dw;
+  };
+  std::vector<Pending> pending_;  // consistency checks of the group being flooded
 
   // The labels across a segment of primitive q (dw == 0: q clean, its label toggles) or of a
   // self-intersecting q (its winding number changes by dw).
@@ -583,14 +722,39 @@ class PrimClassifier {
     if (!done) out.push_back(q);
   }
 
+  // The labels across a segment agree with those of the group found there (a certificate
+  // that no intersection was missed), on the primitives known in both groups.
   void check_flip(int32_t g, int32_t h, int32_t q, int32_t dw) {
     std::vector<int32_t>& t = flip_;
     toggled(g, q, dw, t, wflip_);
+    const Group& x = groups_[g];
     const Group& y = groups_[h];
-    bool ok = static_cast<int32_t>(t.size()) == y.le - y.lb &&
-              std::equal(t.begin(), t.end(), pool_.begin() + y.lb) &&
-              static_cast<int32_t>(wflip_.size()) == y.we - y.wb &&
-              std::equal(wflip_.begin(), wflip_.end(), wpool_.begin() + y.wb);
+    bool ok;
+    if (x.ub == x.ue && y.ub == y.ue) {
+      ok = static_cast<int32_t>(t.size()) == y.le - y.lb &&
+           std::equal(t.begin(), t.end(), pool_.begin() + y.lb) &&
+           static_cast<int32_t>(wflip_.size()) == y.we - y.wb &&
+           std::equal(wflip_.begin(), wflip_.end(), wpool_.begin() + y.wb);
+    } else {
+      auto known = [&](int32_t p) {
+        return !std::binary_search(upool_.begin() + x.ub, upool_.begin() + x.ue, p) &&
+               !std::binary_search(upool_.begin() + y.ub, upool_.begin() + y.ue, p);
+      };
+      auto same_known = [&](auto b1, auto e1, auto b2, auto e2, auto prim) {
+        for (;;) {
+          while (b1 != e1 && !known(prim(*b1))) ++b1;
+          while (b2 != e2 && !known(prim(*b2))) ++b2;
+          if (b1 == e1 || b2 == e2) return b1 == e1 && b2 == e2;
+          if (!(*b1 == *b2)) return false;
+          ++b1;
+          ++b2;
+        }
+      };
+      ok = same_known(t.begin(), t.end(), pool_.begin() + y.lb, pool_.begin() + y.le,
+                      [](int32_t p) { return p; }) &&
+           same_known(wflip_.begin(), wflip_.end(), wpool_.begin() + y.wb, wpool_.begin() + y.we,
+                      [](const std::pair<int32_t, int32_t>& p) { return p.first; });
+    }
     if (!ok) inconsistent();
   }
 
@@ -693,9 +857,20 @@ class PrimClassifier {
     group_of_[start] = g;
     stack_.clear();
     stack_.push_back(start);
+    members_.clear();
+    dropped_.clear();
+    pending_.clear();
     while (!stack_.empty()) {
       int32_t x = stack_.back();
       stack_.pop_back();
+      members_.push_back(x);
+      if (x >= nf_) {  // the left-out segments crossing this sub-triangle
+        int32_t i = face_of_atom(x), j = x - atom_base_[i];
+        const auto& sd = (*in_.tess)[(*in_.tess_of)[tb_ + i]].sub_dropped;
+        for (auto it = std::lower_bound(sd.begin(), sd.end(), std::make_pair(j, INT32_MIN));
+             it != sd.end() && it->first == j; ++it)
+          dropped_.push_back(it->second);
+      }
       neighbors(x, [&](int32_t y, int32_t q, int32_t dw) {
         if (q < 0) {
           if (group_of_[y] < 0) {
@@ -706,10 +881,12 @@ class PrimClassifier {
           }
         } else {
           if (group_of_[y] < 0) cands_.push_back({y, g, q, dw});
-          else check_flip(g, group_of_[y], q, dw);
+          else pending_.push_back({g, group_of_[y], q, dw});
         }
       });
     }
+    finalize(g);
+    for (const Pending& p : pending_) check_flip(p.g, p.h, p.q, p.dw);
   }
 };
 

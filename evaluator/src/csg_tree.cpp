@@ -173,3 +173,40 @@ bool CsgTree::eval(const int32_t* inside, int n, int32_t forced, bool forced_val
 }
 
 }  // namespace ncsg
+
+namespace ncsg {
+
+int CsgTree::eval3(const int32_t* inside, int n, const int32_t* unknown, int nu, int32_t forced,
+                   bool forced_value) const {
+  thread_local std::vector<int8_t> pv, first;
+  thread_local std::vector<int32_t> ntrue, nunk;
+  const size_t nn = nodes_.size();
+  pv.assign(leaf_far_.begin(), leaf_far_.end());
+  for (int i = 0; i < n; ++i) pv[inside[i]] = !leaf_far_[inside[i]];
+  for (int i = 0; i < nu; ++i) pv[unknown[i]] = 2;
+  if (forced >= 0) pv[forced] = forced_value;
+  first.assign(nn, 0);
+  ntrue.assign(nn, 0);
+  nunk.assign(nn, 0);
+  int v = 0;
+  for (size_t i = 0; i < nn; ++i) {  // postfix: children before parents
+    const CsgNode& x = nodes_[i];
+    const int32_t t = ntrue[i], u = nunk[i];
+    switch (x.op) {
+      case CsgOp::Leaf: v = pv[x.prim]; break;
+      case CsgOp::Union: v = t > 0 ? 1 : u > 0 ? 2 : 0; break;
+      case CsgOp::Intersection: v = t + u < x.nchild ? 0 : u > 0 ? 2 : 1; break;
+      case CsgOp::Difference:  // (the counts are of the subtracted operands)
+        v = first[i] == 0 || t > 0 ? 0 : first[i] == 2 || u > 0 ? 2 : 1;
+        break;
+      case CsgOp::Complement: v = t + u == 0 ? 1 : u > 0 ? 2 : 0; break;
+    }
+    if (x.parent < 0) continue;
+    if (x.first_child && nodes_[x.parent].op == CsgOp::Difference) first[x.parent] = static_cast<int8_t>(v);
+    else if (v == 1) ++ntrue[x.parent];
+    else if (v == 2) ++nunk[x.parent];
+  }
+  return v;
+}
+
+}  // namespace ncsg

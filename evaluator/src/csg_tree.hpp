@@ -34,6 +34,10 @@ class CsgTree {
   // Membership with the primitives in `inside` (sorted, unique) enclosing the point, every
   // other far, except primitive `forced` (if >= 0) whose label is `forced_value`.
   bool eval(const int32_t* inside, int n, int32_t forced, bool forced_value) const;
+  // The same in Kleene's three-valued logic, with the primitives in `unknown` of unknown label:
+  // 0 or 1 when the membership is that for every label they may have, else 2. O(tree size).
+  int eval3(const int32_t* inside, int n, const int32_t* unknown, int nu, int32_t forced,
+            bool forced_value) const;
   bool eval_far() const { return far_.empty() ? false : far_[root_]; }
 
   int32_t size() const { return static_cast<int32_t>(nodes_.size()); }

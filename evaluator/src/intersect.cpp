@@ -51,7 +51,7 @@ std::string face_of(const Soup& s, int32_t t) {
 void compute_intersections(const Soup& soup, const std::vector<std::pair<int32_t, int32_t>>& pairs,
                            PointTable& pts, Intersections& out, IntersectStats& stats,
                            int threads, const std::vector<uint8_t>* trimmed,
-                           const std::vector<uint8_t>* winding) {
+                           const std::vector<uint8_t>* winding, const KillGrid* kills) {
   const int32_t nt = soup.n_tris();
   stats.candidate_pairs = static_cast<int64_t>(pairs.size());
   // Only the pairs that meet are kept (most candidate pairs do not): per chunk of pairs, in
@@ -185,6 +185,30 @@ void compute_intersections(const Soup& soup, const std::vector<std::pair<int32_t
       out.seg_list[fill[out.segs[i].g]++] = i;
     }
   }
+  // pseudo-intersections known from the grid (segments of two primitives on live faces)
+  out.drop.clear();
+  if (kills && !kills->empty()) {
+    out.drop.assign(out.segs.size(), 0);
+    std::vector<int64_t> ndrop(out.segs.size(), 0);
+    parallel_for(static_cast<int64_t>(out.segs.size()), threads, [&](int64_t i) {
+      const Segment& s = out.segs[i];
+      const int32_t pf = soup.tri_prim[s.f], pg = soup.tri_prim[s.g];
+      if (pf == pg) return;  // (self-intersections: the face's own winding number)
+      Box a = pts.box_any(s.p[0]), b = pts.box_any(s.p[1]);
+      uint8_t d = 0;
+      if (!(trimmed && (*trimmed)[s.f]) && kills->segment_killed(soup, pf, a, b, s.f, s.g)) d |= 1;
+      if (!(trimmed && (*trimmed)[s.g]) && kills->segment_killed(soup, pg, a, b, s.f, s.g)) d |= 2;
+      out.drop[i] = d;
+    }, 256);
+    for (uint8_t d : out.drop) stats.dropped_segments += (d & 1) + (d >> 1);
+  }
+  // the segment between faces m and x, or -1
+  auto seg_between = [&](int32_t m, int32_t x) {
+    for (int32_t i = out.seg_begin[m]; i < out.seg_begin[m + 1]; ++i)
+      if (out.other_face(out.seg_list[i], m) == x) return out.seg_list[i];
+    return -1;
+  };
+
   out.intersected.clear();
   for (int32_t t = 0; t < nt; ++t)
     if (out.seg_begin[t + 1] > out.seg_begin[t]) out.intersected.push_back(t);
@@ -206,10 +230,12 @@ void compute_intersections(const Soup& soup, const std::vector<std::pair<int32_t
     }
     for (int32_t i = b; i < e; ++i) {
       int32_t si = out.seg_list[i];
+      if (out.dropped_on(si, f)) continue;
       int32_t gi = out.other_face(si, f);
       int32_t qi = soup.tri_prim[gi];
       for (int32_t j = i + 1; j < e; ++j) {
         int32_t sj = out.seg_list[j];
+        if (out.dropped_on(sj, f)) continue;
         int32_t gj = out.other_face(sj, f);
         // (two faces of a clean primitive meet only along their shared edges; those of a
         // self-intersecting one, `winding`, may cross each other, unless they share an edge)
@@ -254,20 +280,35 @@ void compute_intersections(const Soup& soup, const std::vector<std::pair<int32_t
     if (i == 0 || !(cr[i].key == cr[i - 1].key)) tkeys.push_back(cr[i].key);
     cross_id[i] = pts.size() + static_cast<int32_t>(tkeys.size()) - 1;
   }
-  // each crossing lies on exactly its three faces
+  // Each crossing lies on exactly its three faces, where both its segments are inserted: a face
+  // m misses it only when one of them is absent there -- its pair trimmed (two dead faces,
+  // trim.hpp) or the segment dropped on m as a pseudo-intersection (drop).
+  auto expected_on = [&](int32_t m, int32_t x, int32_t y) {
+    for (int32_t o : {x, y}) {
+      int32_t s = seg_between(m, o);
+      if (s < 0 && trimmed && (*trimmed)[m] && (*trimmed)[o]) return false;
+      if (s >= 0 && out.dropped_on(s, m)) return false;
+    }
+    return true;
+  };
   for (size_t i = 0, j; i < cr.size(); i = j) {
     j = i;
     while (j < cr.size() && cr[j].key == cr[i].key) ++j;
-    if (j - i != 3) {
-      const PointKey& k = cr[i].key;  // (found on one face only: the other two trimmed, trim.hpp)
-      int32_t f = cr[i].face, o1 = k.a == f ? k.b : k.a, o2 = k.c == f ? k.b : k.c;
-      if (j - i == 1 && trimmed && (*trimmed)[o1] && (*trimmed)[o2] && !(*trimmed)[f]) continue;
-      std::ostringstream s;
-      s << "inconsistent intersection: the crossing of the planes of " << face_of(soup, cr[i].key.a)
-        << ", " << face_of(soup, cr[i].key.b) << " and " << face_of(soup, cr[i].key.c)
-        << " was found on " << (j - i) << " of its 3 faces (a degenerate configuration); not supported yet";
-      throw UnsupportedError(s.str());
+    if (j - i == 3) continue;
+    const PointKey& k = cr[i].key;
+    bool ok = true;
+    for (int32_t m : {k.a, k.b, k.c}) {
+      bool found = false;
+      for (size_t h = i; h < j; ++h) found |= cr[h].face == m;
+      int32_t x = m == k.a ? k.b : k.a, y = m == k.c ? k.b : k.c;
+      if (!found && expected_on(m, x, y)) ok = false;
     }
+    if (ok) continue;
+    std::ostringstream s;
+    s << "inconsistent intersection: the crossing of the planes of " << face_of(soup, k.a)
+      << ", " << face_of(soup, k.b) << " and " << face_of(soup, k.c)
+      << " was found on " << (j - i) << " of its 3 faces (a degenerate configuration); not supported yet";
+    throw UnsupportedError(s.str());
   }
   stats.crossings = static_cast<int64_t>(tkeys.size());
   pts.append(tkeys, threads);

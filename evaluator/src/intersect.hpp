@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "cell_trim.hpp"
 #include "implicit_point.hpp"
 #include "mesh.hpp"
 
@@ -27,6 +28,14 @@ struct Intersections {
   // CSR over triangles: the crossing points (TPI point ids) inside each triangle
   std::vector<int32_t> cross_begin, cross_list;
   std::vector<int32_t> intersected;  // triangles with at least one segment, ascending
+  // per segment: bit 0 set when it is a pseudo-intersection on face f, bit 1 on face g, known
+  // before any tessellation (KillGrid: the membership does not depend on that face's
+  // primitive anywhere near it); it is then not inserted in that face, nor its crossings
+  std::vector<uint8_t> drop;
+
+  bool dropped_on(int32_t seg, int32_t face) const {
+    return !drop.empty() && ((drop[seg] >> (segs[seg].f == face ? 0 : 1)) & 1);
+  }
 
   int32_t other_face(int32_t seg, int32_t face) const {
     return segs[seg].f == face ? segs[seg].g : segs[seg].f;
@@ -40,11 +49,13 @@ struct IntersectStats {
   int64_t crossings = 0;
   int64_t point_contacts = 0;  // non-coplanar pairs meeting in a single point (no segment)
   int64_t edge_contacts = 0;   // non-coplanar pairs touching along an edge (no segment)
+  int64_t dropped_segments = 0;  // segment sides known to be pseudo-intersections (drop)
 };
 
 void compute_intersections(const Soup& soup, const std::vector<std::pair<int32_t, int32_t>>& pairs,
                            PointTable& pts, Intersections& out, IntersectStats& stats,
                            int threads, const std::vector<uint8_t>* trimmed = nullptr,
-                           const std::vector<uint8_t>* winding = nullptr);
+                           const std::vector<uint8_t>* winding = nullptr,
+                           const KillGrid* kills = nullptr);
 
 }  // namespace ncsg

@@ -78,6 +78,7 @@ void tessellate_intersected(const Soup& soup, const PointTable& pts, const Inter
     // points with the lines they lie on: the segment's line F x G, a face edge, or for a
     // crossing point the lines of its two other planes
     std::vector<std::pair<int32_t, int32_t>> pl;
+    std::vector<std::array<int32_t, 3>> left_out;  // segments not inserted: ends, primitive
     auto on_edge = [&](int32_t pid) {
       if (pts.is_input(pid)) return -1;
       const PointKey& k = pts.key(pid);
@@ -89,13 +90,22 @@ void tessellate_intersected(const Soup& soup, const PointTable& pts, const Inter
     for (int32_t i = isx.seg_begin[t]; i < isx.seg_begin[t + 1]; ++i) {
       const Segment& s = isx.segs[isx.seg_list[i]];
       int32_t g = s.f == t ? s.g : s.f;
+      // a pseudo-intersection known in advance is not inserted; its ends on the face's edges
+      // are (the faces across them keep theirs: the edge pieces must match for the flood fill)
+      const bool drop = isx.dropped_on(isx.seg_list[i], t);
       for (int32_t p : s.p) {
         // (an end at a corner: a segment of a self-intersecting primitive from a vertex
         // its two faces share; corners are not inserted as points)
         if (p == c[0] || p == c[1] || p == c[2]) continue;
-        pl.push_back({p, soup.plane_id[g]});
         int e = on_edge(p);
+        if (drop && e < 0) continue;
+        pl.push_back({p, soup.plane_id[g]});
         if (e >= 0) pl.push_back({p, edge_line(e)});
+      }
+      if (drop) {
+        ft.dropped.push_back(soup.tri_prim[g]);
+        left_out.push_back({s.p[0], s.p[1], soup.tri_prim[g]});
+        continue;
       }
       // the tag: g's primitive; g itself (after the primitives) for a self-intersecting
       // primitive, whose winding number changes by g's orientation (classify.cpp)
@@ -109,7 +119,17 @@ void tessellate_intersected(const Soup& soup, const PointTable& pts, const Inter
         if (x != t) pl.push_back({p, soup.plane_id[x]});
     }
     add_points_with_lines(pl, in);
+    std::sort(ft.dropped.begin(), ft.dropped.end());
+    ft.dropped.erase(std::unique(ft.dropped.begin(), ft.dropped.end()), ft.dropped.end());
     tessellate_face(pts, in, ft.tris);
+    std::vector<int32_t> met;
+    for (const auto& lo : left_out) {
+      met.clear();
+      subtris_meeting_segment(pts, ft.axis, ft.tris, lo[0], lo[1], met);
+      for (int32_t j : met) ft.sub_dropped.push_back({j, lo[2]});
+    }
+    std::sort(ft.sub_dropped.begin(), ft.sub_dropped.end());
+    ft.sub_dropped.erase(std::unique(ft.sub_dropped.begin(), ft.sub_dropped.end()), ft.sub_dropped.end());
     ft.pids = in.points;
     ft.plines = in.lines;
     ft.index_boundary_pieces();
@@ -176,6 +196,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   OctreeStats ost;
   std::vector<uint8_t> dead;
   TrimStats tst;
+  KillGrid kills;  // the grid's killed cells: pseudo-intersections known before tessellating
   int64_t all_pairs = 0;
   std::vector<std::pair<int32_t, int32_t>> pairs;
   if (opt.octree) {
@@ -184,7 +205,8 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
     R.phases.push_back({"octree", clk.lap()});
     note_exact("octree");
     if (opt.trim)
-      trim_candidate_pairs(soup, tree, bvhs, nb_begin, nb_list, pairs, dead, tst, threads, opt.cell_trim);
+      trim_candidate_pairs(soup, tree, bvhs, nb_begin, nb_list, pairs, dead, tst, threads, opt.cell_trim,
+                           &kills);
     else dead.assign(soup.n_tris(), 0);
     R.phases.push_back({"trim", clk.lap()});
     note_exact("trim");
@@ -192,7 +214,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
     // (phase "octree" keeps Sheng's name for phase 1; the broad phase is a BVH dual traversal)
     double trim_s = 0;
     pairs = trimmed_box_pairs(soup, tree, bvhs, nb_begin, nb_list, dead, tst, all_pairs, opt.trim,
-                              threads, trim_s, opt.cell_trim);
+                              threads, trim_s, opt.cell_trim, &kills);
     double both = clk.lap();
     R.phases.push_back({"octree", both - trim_s});
     R.phases.push_back({"trim", trim_s});
@@ -238,7 +260,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   {
     try {
       // intersect
-      compute_intersections(soup, pairs, pts, isx, ist, threads, &dead, wind);
+      compute_intersections(soup, pairs, pts, isx, ist, threads, &dead, wind, &kills);
       R.phases.push_back({"intersection", clk.lap()});
       note_exact("intersection");
 
@@ -299,6 +321,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   C("crossing_points", ist.crossings);
   C("point_contacts", ist.point_contacts);
   C("edge_contacts", ist.edge_contacts);
+  C("dropped_segments", ist.dropped_segments);
   C("sub_triangles", subtris);
   C("inter_primitive_groups", cst.inter_groups);
   C("primitives_without_overlap", cst.inactive_prims);

@@ -106,8 +106,9 @@ void prune_faces(const Soup& soup, const PointTable& pts, const std::vector<int3
       ess_pts.push_back(e.q);
     }
     sort_unique(ess_pts);
-    // can the first tessellation be written as it is?
-    bool direct = o.pseudo == 0;
+    // can the first tessellation be written as it is? (not when segments were left out of
+    // it: pass B then makes the same triangles as without leaving them out)
+    bool direct = o.pseudo == 0 && ft.dropped.empty();
     if (direct) {
       for (const SubTri& s : ft.tris) {
         for (int e = 0; e < 3 && direct; ++e) {
@@ -133,7 +134,10 @@ void prune_faces(const Soup& soup, const PointTable& pts, const std::vector<int3
     in.points = ess_pts;
     for (int k = 0; k < 3; ++k) in.points.insert(in.points.end(), need[k].begin(), need[k].end());
     sort_unique(in.points);
-    for (const Ess& e : o.ess) in.cons.push_back({e.p, e.q, 0});
+    for (const Ess& e : o.ess) in.cons.push_back({std::min(e.p, e.q), std::max(e.p, e.q), 0});
+    // (in a canonical order: the triangles do not depend on how the first tessellation ran)
+    std::sort(in.cons.begin(), in.cons.end(),
+              [](const TessInput::Con& x, const TessInput::Con& y) { return x.a != y.a ? x.a < y.a : x.b < y.b; });
     for (int32_t p : in.points) {
       auto it = std::lower_bound(ft.pids.begin(), ft.pids.end(), p);
       in.lines.push_back(it != ft.pids.end() && *it == p ? ft.plines[it - ft.pids.begin()] : no_lines());

@@ -26,6 +26,12 @@ struct FaceTess {
   // the face's points (besides its corners), ascending, and the lines each lies on
   std::vector<int32_t> pids;
   std::vector<PointLines> plines;
+  // primitives some of whose segments on this face were not inserted (pseudo-intersections
+  // known before tessellating, Intersections::drop): sorted; their labels are not tracked
+  // across this face (classify.cpp)
+  std::vector<int32_t> dropped;
+  // (sub-triangle, primitive): the sub-triangles such a left-out segment may cross, sorted
+  std::vector<std::pair<int32_t, int32_t>> sub_dropped;
 
   int32_t find_piece(int k, int32_t p, int32_t q) const;
   // bpieces from tris (after the tessellation)

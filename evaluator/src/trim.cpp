@@ -217,11 +217,11 @@ void trim_candidate_pairs(const Soup& soup, const CsgTree& tree, const std::vect
                           const std::vector<int32_t>& nb_begin, const std::vector<int32_t>& nb_list,
                           std::vector<std::pair<int32_t, int32_t>>& pairs,
                           std::vector<uint8_t>& dead, TrimStats& stats, int threads,
-                          bool cell_trimming) {
+                          bool cell_trimming, KillGrid* kills) {
   dead.assign(soup.n_tris(), 0);
   if (pairs.empty()) return;
   std::vector<TrimStats> local;
-  if (!(cell_trimming && cell_trim(soup, tree, bvhs, dead, stats.cell, threads)))
+  if (!(cell_trimming && cell_trim(soup, tree, bvhs, dead, stats.cell, threads, kills)))
     mark_dead_by_partners(soup, tree, bvhs, nb_begin, nb_list, pairs, dead, local, threads);
   sum_stats(local, dead, stats);
   size_t w = 0;
@@ -235,13 +235,13 @@ std::vector<std::pair<int32_t, int32_t>> trimmed_box_pairs(
     const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bvhs,
     const std::vector<int32_t>& nb_begin, const std::vector<int32_t>& nb_list,
     std::vector<uint8_t>& dead, TrimStats& stats, int64_t& box_pairs, bool trim, int threads,
-    double& trim_seconds, bool cell_trimming) {
+    double& trim_seconds, bool cell_trimming, KillGrid* kills) {
   const int np = soup.n_prims;
   auto t0 = std::chrono::steady_clock::now();
   dead.assign(soup.n_tris(), 0);
   std::vector<TrimStats> local(np);
   // per grid cell (finer; cell_trim.hpp), or per triangle where no grid fits
-  const bool by_cells = trim && cell_trimming && cell_trim(soup, tree, bvhs, dead, stats.cell, threads);
+  const bool by_cells = trim && cell_trimming && cell_trim(soup, tree, bvhs, dead, stats.cell, threads, kills);
   if (trim && !by_cells) {
     TrimCtx ctx(soup, tree, bvhs, nb_begin, nb_list);
     parallel_for(np, threads, [&](int64_t pp) {

@@ -44,22 +44,22 @@ struct TrimStats {
 
 // dead: per triangle (output); pairs: sorted candidate pairs, filtered in place. Dead
 // triangles per grid cell (cell_trim.hpp) when cell_trimming, else (or where no grid fits)
-// per triangle.
+// per triangle. kills (optional): the grid's killed cells, kept (KillGrid; empty without a grid).
 void trim_candidate_pairs(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bvhs,
                           const std::vector<int32_t>& nb_begin, const std::vector<int32_t>& nb_list,
                           std::vector<std::pair<int32_t, int32_t>>& pairs,
                           std::vector<uint8_t>& dead, TrimStats& stats, int threads,
-                          bool cell_trimming = true);
+                          bool cell_trimming = true, KillGrid* kills = nullptr);
 
 // The same without the octree: the overlapping triangle boxes of every pair of primitives by a
 // dual traversal of their BVHs (exactly the octree's candidate pairs), the dead triangles
 // marked first so pairs of two dead triangles are never listed. Sorted; box_pairs counts all;
 // trim_seconds: the time spent marking the dead triangles, per grid cell (cell_trim.hpp) when
-// cell_trimming, else (or where no grid fits) per triangle.
+// cell_trimming, else (or where no grid fits) per triangle; kills as above.
 std::vector<std::pair<int32_t, int32_t>> trimmed_box_pairs(
     const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bvhs,
     const std::vector<int32_t>& nb_begin, const std::vector<int32_t>& nb_list,
     std::vector<uint8_t>& dead, TrimStats& stats, int64_t& box_pairs, bool trim, int threads,
-    double& trim_seconds, bool cell_trimming = true);
+    double& trim_seconds, bool cell_trimming = true, KillGrid* kills = nullptr);
 
 }  // namespace ncsg

@@ -1,0 +1,116 @@
+"""Pseudo-intersections known before tessellating (evaluator README "Pseudo-intersections"):
+segments lying where the membership does not depend on a face's primitive (the grid's killed
+cells, cell_trim.hpp) are not inserted in that face, and the labels of their primitives are
+treated as unknown beyond them (classify.cpp). This changes the work, never the result.
+
+Each scene is evaluated with the grid (the default) and without it (cell_trim=False: every
+segment inserted, per-triangle trimming only); the outputs must be the same oriented triangles,
+and the grid must leave segments out and make fewer sub-triangles.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cases.registry import build_case
+from cases.shapes import icosphere
+from evaluator.adapter import flatten
+from harness.exact_match import same_triangles
+from harness.tree import Difference, Intersection, Primitive, Union
+
+_ncsg = pytest.importorskip("evaluator._ncsg")
+
+
+def _rotation(rng):
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    return q
+
+
+def _cone(rng, n=48, height=3.0, radius=0.6):
+    """A closed cone of n sliver faces from the apex to the rim (plus a fan base), with a
+    random axis through about the origin: the slivers of QuickCSG's knots42 scenes."""
+    ang = np.linspace(0, 2 * np.pi, n, endpoint=False) + rng.uniform(0, 1)
+    rim = np.c_[radius * np.cos(ang), radius * np.sin(ang), np.zeros(n)]
+    V = np.vstack([rim, [[0, 0, height]], [[0, 0, 0]]])
+    V[:, 2] -= 0.4 * height
+    F = [[i, (i + 1) % n, n] for i in range(n)] + [[(i + 1) % n, i, n + 1] for i in range(n)]
+    V = V @ _rotation(rng).T + rng.uniform(-0.05, 0.05, 3)
+    return V, np.array(F, dtype=np.int64)
+
+
+def _cones(k, seed):
+    rng = np.random.default_rng(seed)
+    return [Primitive(f"cone{i}", *_cone(rng)) for i in range(k)]
+
+
+def _spheres(k, radius, seed):
+    rng = np.random.default_rng(seed)
+    out = []
+    for i in range(k):
+        for j in range(k):
+            for l in range(k):
+                V, F = icosphere((0, 0, 0), radius, 2)
+                V = V @ _rotation(rng).T + np.array([i, j, l], float) + rng.uniform(-0.05, 0.05, 3)
+                out.append(Primitive(f"s{i}{j}{l}", V, F))
+    return out
+
+
+def _trees():
+    c = _cones(6, 1)
+    s = _spheres(3, 0.8, 2)
+    return {
+        "cones_intersection": Intersection(c),
+        "cones_union": Union(_cones(5, 3)),
+        "cones_difference": Difference([Intersection(c[:4]), c[4], c[5]]),
+        "spheres_union": Union(s),
+        "spheres_nested": Difference([Union(s[:14]), Intersection(s[10:20]), s[25]]),
+    }
+
+
+TREES = _trees()
+
+
+def _evaluate(tree, cell_trim, threads=2):
+    flat = flatten(tree)
+    return _ncsg.evaluate(flat.V, flat.F, flat.names, flat.ops, threads=threads,
+                          cell_trim=cell_trim)
+
+
+def _same(a, b):
+    same, why = same_triangles(a["V"], a["F"], b["V"], b["F"])
+    assert same, why
+    assert a["unbounded"] == b["unbounded"]
+
+
+@pytest.mark.parametrize("name", sorted(TREES))
+def test_leaving_pseudo_intersections_out_keeps_the_output(name):
+    grid = _evaluate(TREES[name], True)
+    plain = _evaluate(TREES[name], False)
+    assert grid["counters"]["general_path"] == 0
+    _same(grid, plain)
+
+
+@pytest.mark.parametrize("name", ["cones_intersection", "spheres_union"])
+def test_pseudo_intersections_are_left_out(name):
+    grid = _evaluate(TREES[name], True)["counters"]
+    plain = _evaluate(TREES[name], False)["counters"]
+    assert grid["dropped_segments"] > 0
+    assert plain["dropped_segments"] == 0
+    assert grid["sub_triangles"] < plain["sub_triangles"]
+
+
+@pytest.mark.parametrize("spec", ["ring_spheres:n=150,op=difference,seed=3",
+                                  "ring_spheres:n=60,op=alternate,run=2"])
+def test_ring_leaves_pseudo_intersections_out(spec):
+    tree = build_case(spec).tree
+    grid = _evaluate(tree, True)
+    plain = _evaluate(tree, False)
+    assert grid["counters"]["dropped_segments"] > 0
+    _same(grid, plain)
+
+
+def test_one_and_two_threads_agree():
+    one = _evaluate(TREES["cones_intersection"], True, threads=1)
+    two = _evaluate(TREES["cones_intersection"], True, threads=2)
+    assert one["counters"]["dropped_segments"] == two["counters"]["dropped_segments"]
+    assert (one["V"] == two["V"]).all() and (one["F"] == two["F"]).all()
