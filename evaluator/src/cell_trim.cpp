@@ -68,13 +68,13 @@ struct PlaneFilter {
     for (int k = 0; k < 3; ++k) half[k] = 0.5 * g.h[k] * (1.0 + 1e-9);
     reach = half[0] * std::fabs(nrm[0]) + half[1] * std::fabs(nrm[1]) + half[2] * std::fabs(nrm[2]) + tol;
   }
-  bool may_meet(const Grid& g, int32_t i, int32_t j, int32_t k) const {
-    double cx = 0.5 * (g.bound(0, i) + g.bound(0, i + 1)) - a[0];
-    double cy = 0.5 * (g.bound(1, j) + g.bound(1, j + 1)) - a[1];
-    double cz = 0.5 * (g.bound(2, k) + g.bound(2, k + 1)) - a[2];
-    return std::fabs(nrm[0] * cx + nrm[1] * cy + nrm[2] * cz) <= reach;
+  // d: the cell's centre minus a (cell_delta)
+  bool may_meet(double dx, double dy, double dz) const {
+    return std::fabs(nrm[0] * dx + nrm[1] * dy + nrm[2] * dz) <= reach;
   }
 };
+
+double cell_centre(const Grid& g, int k, int32_t i) { return 0.5 * (g.bound(k, i) + g.bound(k, i + 1)); }
 
 // Calls fn(i, j, k) for the cells of t's box that t's plane may meet (PlaneFilter), until fn
 // returns true. Returns the number of cells passed to fn.
@@ -84,13 +84,17 @@ int64_t triangle_cells(const Grid& g, const Soup& soup, int32_t t, F&& fn) {
   if (!box_range(g, soup.tri_box[t], r)) return 0;
   const PlaneFilter pf(g, soup, t);
   int64_t seen = 0;
-  for (int32_t kk = r.lo[2]; kk <= r.hi[2]; ++kk)
-    for (int32_t jj = r.lo[1]; jj <= r.hi[1]; ++jj)
+  for (int32_t kk = r.lo[2]; kk <= r.hi[2]; ++kk) {
+    const double cz = cell_centre(g, 2, kk) - pf.a[2];
+    for (int32_t jj = r.lo[1]; jj <= r.hi[1]; ++jj) {
+      const double cy = cell_centre(g, 1, jj) - pf.a[1];
       for (int32_t ii = r.lo[0]; ii <= r.hi[0]; ++ii) {
-        if (!pf.may_meet(g, ii, jj, kk)) continue;
+        if (!pf.may_meet(cell_centre(g, 0, ii) - pf.a[0], cy, cz)) continue;
         ++seen;
         if (fn(ii, jj, kk)) return seen;
       }
+    }
+  }
   return seen;
 }
 
@@ -323,13 +327,20 @@ bool KillGrid::box_killed(const Soup& soup, uint32_t mask, const Box& b, int32_t
   if (r.cells() > 64 * kSegmentBoxCells) return false;  // (degenerate boxes: not worth it)
   const PlaneFilter pf(g_, soup, f), pg(g_, soup, g);
   int64_t seen = 0;
-  for (int32_t kk = r.lo[2]; kk <= r.hi[2]; ++kk)
-    for (int32_t jj = r.lo[1]; jj <= r.hi[1]; ++jj)
+  for (int32_t kk = r.lo[2]; kk <= r.hi[2]; ++kk) {
+    const double cz = cell_centre(g_, 2, kk);
+    for (int32_t jj = r.lo[1]; jj <= r.hi[1]; ++jj) {
+      const double cy = cell_centre(g_, 1, jj);
       for (int32_t ii = r.lo[0]; ii <= r.hi[0]; ++ii) {
-        if (!pf.may_meet(g_, ii, jj, kk) || !pg.may_meet(g_, ii, jj, kk)) continue;
+        const double cx = cell_centre(g_, 0, ii);
+        if (!pf.may_meet(cx - pf.a[0], cy - pf.a[1], cz - pf.a[2]) ||
+            !pg.may_meet(cx - pg.a[0], cy - pg.a[1], cz - pg.a[2]))
+          continue;
         ++seen;
         if (!killed_cell(mask, g_.id(ii, jj, kk))) return false;
       }
+    }
+  }
   return seen > 0;
 }
 

@@ -7,6 +7,7 @@
 #include <functional>
 #include <iterator>
 #include <sstream>
+#include <unordered_map>
 
 #include "parallel.hpp"
 #include "predicates.hpp"
@@ -285,16 +286,8 @@ class PrimClassifier {
       if (atom_base_[i] >= 0 || (*in_.dead)[tb_ + i]) group_of_[i] = kUnusedAtom;
     for (int32_t seed = 0; seed < natoms_; ++seed) {
       if (group_of_[seed] >= 0 || group_of_[seed] == kUnusedAtom) continue;
-      LoosePoint o;
-      MakeExact mk;
-      origin(seed, o, mk);
-      WindQuery* wq = nullptr;
-      if (in_.winding) {
-        wq_.face = tb_ + (seed < nf_ ? seed : face_of_atom(seed));
-        wq = &wq_;
-      }
-      if (shoot(c_, P_, o, mk, S, st_, nullptr, wq) == kShootBadOrigin) continue;
-      int32_t g = new_group(S.data(), static_cast<int>(S.size()), wq ? &wq_.W : nullptr, {});
+      if (!shoot_from(seed, S)) continue;
+      int32_t g = new_group(S.data(), static_cast<int>(S.size()), in_.winding ? &wq_.W : nullptr, {});
       flood(seed, g);
       // (an atom whose decision would depend on labels unknown across its segment waits: it
       // may still be reached across another segment with known labels, and spare a ray)
@@ -310,9 +303,7 @@ class PrimClassifier {
         toggled(cd.parent, cd.q, cd.dw, lab_, wlab_);
         const Group& par = groups_[cd.parent];
         unk_.assign(upool_.begin() + par.ub, upool_.begin() + par.ue);
-        if (!waited && !unk_.empty() &&
-            decide_unknown(lab_.data(), static_cast<int>(lab_.size()), wlab_.data(),
-                           static_cast<int>(wlab_.size()), unk_.data(), static_cast<int>(unk_.size())) < 0) {
+        if (!waited && !unk_.empty() && undecided_across(cd)) {
           deferred_.push_back(cd);
           continue;
         }
@@ -509,6 +500,7 @@ class PrimClassifier {
   std::vector<Group> groups_;
   std::vector<int32_t> pool_;
   std::deque<Cand> cands_, deferred_;
+  std::unordered_map<uint64_t, bool> undecided_;  // undecided_across, by parent/segment
   std::vector<int32_t> stack_;
   std::vector<int32_t> lab_, flip_;  // scratch (no allocation per group)
   std::vector<std::pair<int32_t, int32_t>> wpool_, wlab_, wflip_;  // winding numbers
@@ -649,31 +641,48 @@ class PrimClassifier {
     if (front == behind) return kDiscard;
     return behind ? kKeep : kFlip;
   }
+  // Whether the atom across candidate cd's segment would be undecided with the labels
+  // toggled from its parent's (in lab_, wlab_, unk_); the same for every candidate of one
+  // parent, segment primitive and winding change, so remembered.
+  bool undecided_across(const Cand& cd) {
+    const uint64_t key = (uint64_t(uint32_t(cd.parent)) << 32) | (uint32_t(cd.q) << 2 | uint32_t(cd.dw + 1));
+    auto it = undecided_.find(key);
+    if (it != undecided_.end()) return it->second;
+    bool u = decide_unknown(lab_.data(), static_cast<int>(lab_.size()), wlab_.data(),
+                            static_cast<int>(wlab_.size()), unk_.data(), static_cast<int>(unk_.size())) < 0;
+    undecided_.emplace(key, u);
+    return u;
+  }
   int8_t decide_unknown(const Group& g) {
     return decide_unknown(pool_.data() + g.lb, g.le - g.lb, wpool_.data() + g.wb, g.we - g.wb,
                           upool_.data() + g.ub, g.ue - g.ub);
+  }
+
+  // Labels at the centroid of atom x by a ray: S (and the winding numbers in wq_.W); false
+  // when the centroid lies on another surface.
+  bool shoot_from(int32_t x, std::vector<int32_t>& S) {
+    LoosePoint o;
+    MakeExact mk;
+    origin(x, o, mk);
+    WindQuery* wq = nullptr;
+    if (in_.winding) {
+      wq_.face = tb_ + (x < nf_ ? x : face_of_atom(x));
+      wq = &wq_;
+    }
+    return shoot(c_, P_, o, mk, S, st_, nullptr, wq) != kShootBadOrigin;
   }
 
   // Exact labels for group gi by a ray from one of its atoms; its unknowns are cleared.
   void relabel_by_ray(int32_t gi) {
     std::vector<int32_t> S;
     for (size_t h = 0; h < members_.size() && h < 16; ++h) {
-      int32_t x = members_[h];
-      LoosePoint o;
-      MakeExact mk;
-      origin(x, o, mk);
-      WindQuery* wq = nullptr;
-      if (in_.winding) {
-        wq_.face = tb_ + (x < nf_ ? x : face_of_atom(x));
-        wq = &wq_;
-      }
-      if (shoot(c_, P_, o, mk, S, st_, nullptr, wq) == kShootBadOrigin) continue;
+      if (!shoot_from(members_[h], S)) continue;
       Group& g = groups_[gi];
       g.lb = static_cast<int32_t>(pool_.size());
       pool_.insert(pool_.end(), S.begin(), S.end());
       g.le = static_cast<int32_t>(pool_.size());
       g.wb = static_cast<int32_t>(wpool_.size());
-      if (wq) wpool_.insert(wpool_.end(), wq->W.begin(), wq->W.end());
+      if (in_.winding) wpool_.insert(wpool_.end(), wq_.W.begin(), wq_.W.end());
       g.we = static_cast<int32_t>(wpool_.size());
       g.ub = g.ue = static_cast<int32_t>(upool_.size());
       return;

@@ -125,7 +125,7 @@ void tessellate_intersected(const Soup& soup, const PointTable& pts, const Inter
     std::vector<int32_t> met;
     for (const auto& lo : left_out) {
       met.clear();
-      subtris_meeting_segment(pts, ft.axis, ft.tris, lo[0], lo[1], met);
+      subtris_meeting_segment(pts, ft.tris, lo[0], lo[1], met);
       for (int32_t j : met) ft.sub_dropped.push_back({j, lo[2]});
     }
     std::sort(ft.sub_dropped.begin(), ft.sub_dropped.end());

@@ -612,13 +612,8 @@ void tessellate_face(const PointTable& pts, const TessInput& in, std::vector<Sub
   cdt.output(out);
 }
 
-void subtris_meeting_segment(const PointTable& pts, int axis, const std::vector<SubTri>& tris,
-                             int32_t a, int32_t b, std::vector<int32_t>& out) {
-  // (the floating-point filters only: where they cannot decide, "may meet")
-  auto orient = [&](int32_t p, int32_t q, int32_t r) {
-    int o = orient2d_points_filtered(pts, axis, p, q, r);
-    return o == kUncertain ? 0 : o;
-  };
+void subtris_meeting_segment(const PointTable& pts, const std::vector<SubTri>& tris, int32_t a,
+                             int32_t b, std::vector<int32_t>& out) {
   Box sb = pts.box_any(a);
   sb.add(pts.box_any(b));
   for (size_t j = 0; j < tris.size(); ++j) {
@@ -626,18 +621,7 @@ void subtris_meeting_segment(const PointTable& pts, int axis, const std::vector<
     Box tb = pts.box_any(v[0]);
     tb.add(pts.box_any(v[1]));
     tb.add(pts.box_any(v[2]));
-    if (!tb.overlaps(sb)) continue;
-    const int s = orient(v[0], v[1], v[2]);
-    bool apart = false;
-    for (int e = 0; e < 3 && !apart && s != 0; ++e) {
-      const int32_t p = v[e], q = v[(e + 1) % 3];
-      apart = orient(p, q, a) * s < 0 && orient(p, q, b) * s < 0;
-    }
-    if (!apart) {
-      const int o0 = orient(a, b, v[0]), o1 = orient(a, b, v[1]), o2 = orient(a, b, v[2]);
-      apart = (o0 > 0 && o1 > 0 && o2 > 0) || (o0 < 0 && o1 < 0 && o2 < 0);
-    }
-    if (!apart) out.push_back(static_cast<int32_t>(j));
+    if (tb.overlaps(sb)) out.push_back(static_cast<int32_t>(j));
   }
 }
 

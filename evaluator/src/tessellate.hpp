@@ -76,12 +76,10 @@ struct SubTri {
 // coincide or two constraints overlap or cross.
 void tessellate_face(const PointTable& pts, const TessInput& in, std::vector<SubTri>& out);
 
-// The sub-triangles (indices into tris, a tessellation along axis) whose closed region may
-// meet the closed segment between points a and b of the face's plane: those not separated
-// from it by a line through one of their edges or through the segment (orient2d where the
-// floating-point filters decide it; a zero or an undecided sign counts as meeting: a superset),
-// appended to out.
-void subtris_meeting_segment(const PointTable& pts, int axis, const std::vector<SubTri>& tris,
-                             int32_t a, int32_t b, std::vector<int32_t>& out);
+// The sub-triangles (indices into tris) whose closed region may meet the closed segment
+// between points a and b, appended to out: those whose box meets the segment's (a superset;
+// an exact 2D separation test per pair cost more than what it saved later).
+void subtris_meeting_segment(const PointTable& pts, const std::vector<SubTri>& tris, int32_t a,
+                             int32_t b, std::vector<int32_t>& out);
 
 }  // namespace ncsg
