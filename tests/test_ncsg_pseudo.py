@@ -12,13 +12,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cases.registry import build_case
-from cases.shapes import icosphere
-from evaluator.adapter import flatten
-from harness.exact_match import same_triangles
-from harness.tree import Difference, Intersection, Primitive, Union
+from csgbench.cases.registry import build_case
+from csgbench.cases.shapes import icosphere
+from csgbench.evaluator.adapter import flatten
+from csgbench.harness.exact_match import same_triangles
+from csgbench.harness.tree import Difference, Intersection, Primitive, Union
 
-_ncsg = pytest.importorskip("evaluator._ncsg")
+_ncsg = pytest.importorskip("csgbench.evaluator._ncsg")
 
 
 def _rotation(rng):
@@ -76,6 +76,12 @@ def _evaluate(tree, cell_trim, threads=2):
                           cell_trim=cell_trim)
 
 
+def _untrimmed(tree, threads=2):
+    """No trimming at all: every pair of overlapping boxes tested, every segment inserted."""
+    flat = flatten(tree)
+    return _ncsg.evaluate(flat.V, flat.F, flat.names, flat.ops, threads=threads, trim=False)
+
+
 def _same(a, b):
     same, why = same_triangles(a["V"], a["F"], b["V"], b["F"])
     assert same, why
@@ -93,7 +99,7 @@ def test_leaving_pseudo_intersections_out_keeps_the_output(name):
 @pytest.mark.parametrize("name", ["cones_intersection", "spheres_union"])
 def test_pseudo_intersections_are_left_out(name):
     grid = _evaluate(TREES[name], True)["counters"]
-    plain = _evaluate(TREES[name], False)["counters"]
+    plain = _untrimmed(TREES[name])["counters"]
     assert grid["dropped_segments"] > 0
     assert plain["dropped_segments"] == 0
     assert grid["sub_triangles"] < plain["sub_triangles"]
@@ -114,3 +120,59 @@ def test_one_and_two_threads_agree():
     two = _evaluate(TREES["cones_intersection"], True, threads=2)
     assert one["counters"]["dropped_segments"] == two["counters"]["dropped_segments"]
     assert (one["V"] == two["V"]).all() and (one["F"] == two["F"]).all()
+
+
+# Pairs of faces whose possible meeting lies where neither primitive matters are not tested at
+# all (relevance boxes from the tree, live boxes from the grid: KillGrid::pair_needed); the
+# faces still split shared edges at the same points and the classification treats those
+# primitives as unknown beyond the live boxes. Untrimmed evaluation (trim=False: every pair of
+# overlapping boxes tested, every segment inserted) is the reference.
+def _far_cones(k, seed, length=6.0):
+    """Long slivered cones in all directions through about the origin: their n-ary
+    intersection lies in a small part of each cone (knots42's cones from 31 views)."""
+    rng = np.random.default_rng(seed)
+    return [Primitive(f"cone{i}", *_cone(rng, height=length, radius=0.5)) for i in range(k)]
+
+
+UNTESTED = {
+    "far_cones_intersection": Intersection(_far_cones(7, 4)),
+    "far_cones_difference": Difference([Intersection(_far_cones(5, 5)), *_far_cones(2, 6)]),
+    "cones_intersection": TREES["cones_intersection"],
+    "spheres_nested": TREES["spheres_nested"],
+}
+
+
+@pytest.mark.parametrize("name", sorted(UNTESTED))
+def test_untested_pairs_keep_the_output(name):
+    narrowed = _evaluate(UNTESTED[name], True)
+    plain = _untrimmed(UNTESTED[name])
+    assert narrowed["counters"]["general_path"] == 0
+    _same(narrowed, plain)
+
+
+@pytest.mark.parametrize("name", ["far_cones_intersection", "far_cones_difference"])
+def test_far_parts_of_an_intersection_are_not_tested(name):
+    narrowed = _evaluate(UNTESTED[name], True)["counters"]
+    plain = _untrimmed(UNTESTED[name])["counters"]
+    # triangles wholly outside their primitive's relevance box are dead, the rest's far
+    # pairs are not tested: fewer pairs, fewer sub-triangles
+    assert narrowed["relevance_dead"] > 0
+    assert narrowed["candidate_pairs"] < plain["candidate_pairs"]
+    assert narrowed["sub_triangles"] < plain["sub_triangles"]
+    assert narrowed["output_triangles"] == plain["output_triangles"]
+
+
+def test_far_cones_agree_with_libigl_nary():
+    from csgbench.harness.mesh import inspect_mesh
+    from csgbench.harness.registry import get_evaluator
+    ev = get_evaluator("libigl-nary")
+    try:
+        ev.check_available()
+    except Exception as exc:  # noqa: BLE001
+        pytest.skip(f"libigl-nary unavailable: {exc}")
+    tree = UNTESTED["far_cones_intersection"]
+    got = _evaluate(tree, True)
+    rep = inspect_mesh(got["V"], got["F"])
+    assert rep.closed and rep.oriented
+    want = inspect_mesh(*(lambda r: (r.V, r.F))(ev.evaluate(tree)))
+    assert rep.volume == pytest.approx(want.volume, rel=1e-9)

@@ -72,6 +72,25 @@ struct PlaneFilter {
   bool may_meet(double dx, double dy, double dz) const {
     return std::fabs(nrm[0] * dx + nrm[1] * dy + nrm[2] * dz) <= reach;
   }
+  // Narrows [i0, i1] to the cells of the row at centre offsets (cy, cz) from a that may pass
+  // may_meet: the test is linear in the cell's centre along x, so outside the interval of x
+  // where it holds, widened by far more than the rounding error of both computations, no cell
+  // passes. (The cells are still tested one by one: the same cells as a scan of the whole
+  // row, found in time proportional to the cells the plane crosses.)
+  void row(const Grid& g, double cy, double cz, int32_t& i0, int32_t& i1) const {
+    if (nrm[0] == 0 || i0 > i1) return;
+    const double d = nrm[1] * cy + nrm[2] * cz;
+    double x0 = (-reach - d) / nrm[0], x1 = (reach - d) / nrm[0];
+    if (x0 > x1) std::swap(x0, x1);
+    const double err = 1e-9 * (std::fabs(nrm[1] * cy) + std::fabs(nrm[2] * cz) + reach +
+                               std::fabs(nrm[0]) * 4.0 * g.mag);
+    const double margin = 2.0 + err / (std::fabs(nrm[0]) * g.h[0]);
+    const double f0 = std::floor((a[0] + x0 - g.lo[0]) / g.h[0] - 0.5 - margin);
+    const double f1 = std::ceil((a[0] + x1 - g.lo[0]) / g.h[0] - 0.5 + margin);
+    if (!(f0 <= f1)) return;  // (not finite: keep the whole row)
+    if (f0 > i0) i0 = f0 > i1 ? i1 + 1 : static_cast<int32_t>(f0);
+    if (f1 < i1) i1 = f1 < i0 ? i0 - 1 : static_cast<int32_t>(f1);
+  }
 };
 
 double cell_centre(const Grid& g, int k, int32_t i) { return 0.5 * (g.bound(k, i) + g.bound(k, i + 1)); }
@@ -88,7 +107,9 @@ int64_t triangle_cells(const Grid& g, const Soup& soup, int32_t t, F&& fn) {
     const double cz = cell_centre(g, 2, kk) - pf.a[2];
     for (int32_t jj = r.lo[1]; jj <= r.hi[1]; ++jj) {
       const double cy = cell_centre(g, 1, jj) - pf.a[1];
-      for (int32_t ii = r.lo[0]; ii <= r.hi[0]; ++ii) {
+      int32_t i0 = r.lo[0], i1 = r.hi[0];
+      pf.row(g, cy, cz, i0, i1);
+      for (int32_t ii = i0; ii <= i1; ++ii) {
         if (!pf.may_meet(cell_centre(g, 0, ii) - pf.a[0], cy, cz)) continue;
         ++seen;
         if (fn(ii, jj, kk)) return seen;
@@ -107,7 +128,8 @@ struct Killer {
 }  // namespace
 
 bool cell_trim(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bvhs,
-               std::vector<uint8_t>& dead, CellTrimStats& stats, int threads, KillGrid* kills) {
+               std::vector<uint8_t>& dead, CellTrimStats& stats, int threads, KillGrid* kills,
+               const std::vector<Box>* rel) {
   const int np = soup.n_prims;
   if (np < 2) return true;
   // killers: (Q, label) forcing a node; the most used nodes get a bitset of killed cells
@@ -144,9 +166,20 @@ bool cell_trim(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bv
   Grid g;
   Box world = Box::empty();
   for (int p = 0; p < np; ++p) world.add(soup.prim_box[p]);
+  // The grid's domain: where a triangle of a primitive it serves can matter (its relevance
+  // box, relevance.hpp, within its own box). Outside the domain every such primitive is
+  // irrelevant, so cells are spent only there.
+  Box dom = world;
+  if (rel) {
+    Box d = Box::empty();
+    for (int32_t p = 0; p < np; ++p)
+      if (applies[p]) d.add(box_meet((*rel)[p], soup.prim_box[p]));
+    dom = box_meet(d, world);
+    if (!(dom.lo[0] <= dom.hi[0])) return true;  // (their triangles are all dead already)
+  }
   double vol = 1, ext[3], emax = 0;
   for (int k = 0; k < 3; ++k) {
-    ext[k] = world.hi[k] - world.lo[k];
+    ext[k] = dom.hi[k] - dom.lo[k];
     emax = std::max(emax, ext[k]);
     g.mag = std::max(g.mag, std::max(std::fabs(world.lo[k]), std::fabs(world.hi[k])));
   }
@@ -158,8 +191,8 @@ bool cell_trim(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bv
   // cells far below the coordinates' magnitude would make the error bounds meaningless
   if (!(h > 1e-6 * g.mag)) return false;
   for (int k = 0; k < 3; ++k) {
-    g.lo[k] = world.lo[k];
-    g.hi[k] = world.hi[k];
+    g.lo[k] = dom.lo[k];
+    g.hi[k] = dom.hi[k];
     g.n[k] = static_cast<int32_t>(std::clamp(std::ceil(ext[k] / h), 1.0, 1e6));
     g.h[k] = std::max(ext[k], h) / g.n[k];
     if (ext[k] == 0) g.hi[k] = g.lo[k] + g.h[k];
@@ -194,7 +227,18 @@ bool cell_trim(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bv
     const Killer& K = killers[ki];
     const int32_t Q = K.prim;
     Range r;
-    if (!box_range(g, soup.prim_box[Q], r)) return;
+    if (!box_range(g, soup.prim_box[Q], r)) {  // Q's box misses the grid: all of it outside Q
+      if (fill_outside[ki])
+        for (int64_t c = 0; c < g.cells(); ++c) set(K.node, c);
+      return;
+    }
+    // Whether the cells just beyond the range's ends along each axis miss Q's box (a component
+    // reaching them is outside Q): not where Q's box reaches past the grid's domain.
+    bool open_lo[3], open_hi[3];
+    for (int k = 0; k < 3; ++k) {
+      open_lo[k] = r.lo[k] > 0 || soup.prim_box[Q].lo[k] >= g.lo[k];
+      open_hi[k] = r.hi[k] < g.n[k] - 1 || soup.prim_box[Q].hi[k] <= g.hi[k];
+    }
     if (fill_outside[ki]) {
       for (int32_t k = 0; k < g.n[2]; ++k)
         for (int32_t j = 0; j < g.n[1]; ++j)
@@ -230,7 +274,8 @@ bool cell_trim(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bv
           for (int d = -1; d <= 1; d += 2) {
             int32_t y = x[k] + d;
             if (y < 0 || y >= len[k]) {
-              reaches_out = true;  // the next cell misses Q's box: outside Q
+              // the next cell misses Q's box: outside Q
+              if (y < 0 ? open_lo[k] : open_hi[k]) reaches_out = true;
               continue;
             }
             int64_t nb = c + d * step[k];
@@ -260,7 +305,10 @@ bool cell_trim(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bv
   });
   stats.rays = rays.load();
 
-  // a live triangle whose every cell is killed for its primitive is dead
+  // A live triangle whose every cell is killed for its primitive is dead. With live boxes
+  // (KillGrid::live_) the others get the hull of their cells that are not killed: every point
+  // of t outside it lies only in killed cells, so P is irrelevant around it.
+  std::vector<Box>* live = kills && !kills->live_.empty() ? &kills->live_ : nullptr;
   std::vector<int64_t> made(np, 0);
   parallel_for(np, threads, [&](int64_t pp) {
     const int32_t P = static_cast<int32_t>(pp);
@@ -269,6 +317,7 @@ bool cell_trim(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bv
     for (int32_t t = soup.prim_tbegin[P]; t < soup.prim_tbegin[P + 1]; ++t) {
       if (dead[t]) continue;
       bool all = true;
+      Box hull = Box::empty();
       int64_t seen = triangle_cells(g, soup, t, [&](int32_t i, int32_t j, int32_t k) {
         int64_t c = g.id(i, j, k);
         bool killed = false;
@@ -276,12 +325,26 @@ bool cell_trim(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bv
           int node = __builtin_ctz(m);
           killed = (kill[node * nwords + (c >> 6)].load(std::memory_order_relaxed) >> (c & 63)) & 1;
         }
-        all = killed;
-        return !killed;  // one live cell keeps t
+        if (!killed) {
+          all = false;
+          if (!live) return true;  // one live cell keeps t
+          const int32_t x[3] = {i, j, k};
+          Box cb;
+          for (int a = 0; a < 3; ++a) {
+            cb.lo[a] = g.bound(a, x[a]);
+            cb.hi[a] = g.bound(a, x[a] + 1);
+          }
+          hull.add(cb);
+        }
+        return false;
       });
-      if (all && seen > 0) {
+      // (seen == 0: t misses the grid's domain, so it lies outside P's relevance box)
+      if (all && (seen > 0 || rel)) {
         dead[t] = 1;
         ++made[P];
+        if (live) (*live)[t] = Box::empty();
+      } else if (live) {
+        (*live)[t] = box_meet((*live)[t], hull);
       }
     }
   });
@@ -316,7 +379,9 @@ Box mid_box(const Box& a, const Box& b) {  // contains the midpoints of a and b,
 bool KillGrid::box_killed(const Soup& soup, uint32_t mask, const Box& b, int32_t f, int32_t g,
                           int depth, const Box& a, const Box& c) const {
   Range r;
-  if (!box_range(g_, b, r)) return false;
+  // (outside the grid's domain P is irrelevant: the domain holds P's relevance box within
+  // P's box, where the segment lies)
+  if (!box_range(g_, b, r)) return true;
   if (r.cells() > kSegmentBoxCells && depth < kMaxSegmentSplits) {
     Box m = mid_box(a, c), b1 = a, b2 = m;
     b1.add(m);
@@ -326,30 +391,79 @@ bool KillGrid::box_killed(const Soup& soup, uint32_t mask, const Box& b, int32_t
   }
   if (r.cells() > 64 * kSegmentBoxCells) return false;  // (degenerate boxes: not worth it)
   const PlaneFilter pf(g_, soup, f), pg(g_, soup, g);
-  int64_t seen = 0;
   for (int32_t kk = r.lo[2]; kk <= r.hi[2]; ++kk) {
     const double cz = cell_centre(g_, 2, kk);
     for (int32_t jj = r.lo[1]; jj <= r.hi[1]; ++jj) {
       const double cy = cell_centre(g_, 1, jj);
-      for (int32_t ii = r.lo[0]; ii <= r.hi[0]; ++ii) {
+      int32_t i0 = r.lo[0], i1 = r.hi[0];
+      pf.row(g_, cy - pf.a[1], cz - pf.a[2], i0, i1);
+      pg.row(g_, cy - pg.a[1], cz - pg.a[2], i0, i1);
+      for (int32_t ii = i0; ii <= i1; ++ii) {
         const double cx = cell_centre(g_, 0, ii);
         if (!pf.may_meet(cx - pf.a[0], cy - pf.a[1], cz - pf.a[2]) ||
             !pg.may_meet(cx - pg.a[0], cy - pg.a[1], cz - pg.a[2]))
           continue;
-        ++seen;
         if (!killed_cell(mask, g_.id(ii, jj, kk))) return false;
       }
     }
   }
-  return seen > 0;
+  // (no cell: the segment misses the grid's domain, as above)
+  return true;
 }
 
 bool KillGrid::segment_killed(const Soup& soup, int32_t P, const Box& a, const Box& b, int32_t f,
                               int32_t g) const {
-  if (empty() || !applies_[P]) return false;
   Box s = a;
   s.add(b);
+  if (!rel_.empty() && strictly_outside(s, rel_[P])) return true;
+  if (nwords_ == 0 || !applies_[P]) return false;
   return box_killed(soup, applies_[P], s, f, g, 0, a, b);
+}
+
+void KillGrid::init_live(const Soup& soup, const std::vector<uint8_t>& dead) {
+  live_.assign(soup.n_tris(), Box::empty());
+  mag_ = 0;
+  for (int32_t p = 0; p < soup.n_prims; ++p) {
+    for (int k = 0; k < 3; ++k)
+      mag_ = std::max({mag_, std::fabs(soup.prim_box[p].lo[k]), std::fabs(soup.prim_box[p].hi[k])});
+    for (int32_t t = soup.prim_tbegin[p]; t < soup.prim_tbegin[p + 1]; ++t)
+      if (!dead[t]) live_[t] = rel_.empty() ? soup.tri_box[t] : box_meet(soup.tri_box[t], rel_[p]);
+  }
+}
+
+void KillGrid::finish_live(const std::vector<uint8_t>& dead) {
+  for (size_t t = 0; t < live_.size(); ++t)
+    if (dead[t]) live_[t] = Box::empty();
+}
+
+namespace {
+// Whether the plane of triangle y may meet box b: false only if b's centre is farther from
+// the plane than b's half-extent along the normal by more than the rounding error of that
+// test (a degree-3 polynomial in coordinates bounded by mag).
+bool plane_may_meet(const Soup& soup, int32_t y, const Box& b, double mag) {
+  const int32_t* v = soup.tv(y);
+  const double *p = soup.vp(v[0]), *q = soup.vp(v[1]), *r = soup.vp(v[2]);
+  double e1[3], e2[3], n[3], c[3], h[3];
+  for (int k = 0; k < 3; ++k) {
+    e1[k] = q[k] - p[k];
+    e2[k] = r[k] - p[k];
+    c[k] = 0.5 * b.lo[k] + 0.5 * b.hi[k] - p[k];
+    h[k] = (0.5 * b.hi[k] - 0.5 * b.lo[k]) * (1.0 + 1e-9);
+  }
+  n[0] = e1[1] * e2[2] - e1[2] * e2[1];
+  n[1] = e1[2] * e2[0] - e1[0] * e2[2];
+  n[2] = e1[0] * e2[1] - e1[1] * e2[0];
+  const double tol = 4096.0 * std::numeric_limits<double>::epsilon() * mag * mag * mag;
+  const double reach = h[0] * std::fabs(n[0]) + h[1] * std::fabs(n[1]) + h[2] * std::fabs(n[2]) + tol;
+  return std::fabs(n[0] * c[0] + n[1] * c[1] + n[2] * c[2]) <= reach;
+}
+}  // namespace
+
+bool KillGrid::pair_needed(const Soup& soup, int32_t x, int32_t y) const {
+  const Box lx = box_meet(live_[x], soup.tri_box[y]);
+  if (lx.lo[0] <= lx.hi[0] && plane_may_meet(soup, y, lx, mag_)) return true;
+  const Box ly = box_meet(live_[y], soup.tri_box[x]);
+  return ly.lo[0] <= ly.hi[0] && plane_may_meet(soup, x, ly, mag_);
 }
 
 }  // namespace ncsg

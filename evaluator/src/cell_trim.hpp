@@ -26,6 +26,7 @@
 #include "bvh.hpp"
 #include "csg_tree.hpp"
 #include "mesh.hpp"
+#include "relevance.hpp"
 
 namespace ncsg {
 
@@ -52,18 +53,37 @@ struct CellGrid {
 // The killed cells, kept for the intersection phase (intersect.hpp): a segment on a live face
 // of P whose every cell is killed for P lies where the membership does not depend on P, so
 // the decisions on its two sides are equal -- a pseudo-intersection (Sheng §6.2.1) that need
-// not be tessellated there. Empty when no grid was laid (then nothing is killed).
+// not be tessellated there. Also a segment strictly outside P's relevance box (relevance.hpp):
+// the membership does not depend on P anywhere there. Empty when neither is known.
 class KillGrid {
  public:
-  bool empty() const { return nwords_ == 0; }
-  // Whether every cell that a segment on the planes of triangles f and g may meet, with
-  // endpoints in the boxes a and b, is killed for primitive P (conservative: false when unsure).
+  bool empty() const { return nwords_ == 0 && rel_.empty(); }
+  // Whether a segment on the planes of triangles f (of P) and g, with endpoints in the boxes a
+  // and b, lies strictly outside P's relevance box or in cells all killed for P (conservative:
+  // false when unsure).
   bool segment_killed(const Soup& soup, int32_t P, const Box& a, const Box& b, int32_t f,
                       int32_t g) const;
+  // the relevance boxes, per primitive (relevance.hpp)
+  void set_relevance(std::vector<Box> rel) { rel_ = std::move(rel); }
+
+  // Live boxes (per triangle t of P): a box outside which every point of t has a neighbourhood
+  // where the membership does not depend on P (outside P's relevance box, or only in cells
+  // killed for P); empty for a dead triangle. Before trimming: box(t) within P's relevance box
+  // (init_live); cell_trim narrows it to its cells that are not killed; then the dead ones
+  // are emptied (finish_live).
+  void init_live(const Soup& soup, const std::vector<uint8_t>& dead);
+  void finish_live(const std::vector<uint8_t>& dead);
+  bool has_live() const { return !live_.empty(); }
+  const Box& live(int32_t t) const { return live_[t]; }
+  // Whether the pair (x, y) of triangles of different primitives must be tested: the plane of
+  // one may meet the other's live box (within its own box). Otherwise their intersection, if
+  // any, lies where neither primitive matters: a pseudo-intersection on both faces
+  // (conservative filter with a rigorous rounding bound: true when unsure).
+  bool pair_needed(const Soup& soup, int32_t x, int32_t y) const;
 
  private:
   friend bool cell_trim(const Soup&, const CsgTree&, const std::vector<Bvh>&, std::vector<uint8_t>&,
-                        CellTrimStats&, int, KillGrid*);
+                        CellTrimStats&, int, KillGrid*, const std::vector<Box>*);
   bool killed_cell(uint32_t mask, int64_t c) const {
     for (uint32_t m = mask; m; m &= m - 1)
       if ((bits_[__builtin_ctz(m) * nwords_ + (c >> 6)] >> (c & 63)) & 1) return true;
@@ -75,15 +95,21 @@ class KillGrid {
   int64_t nwords_ = 0;
   std::vector<uint64_t> bits_;     // one bitset per forced node
   std::vector<uint32_t> applies_;  // per primitive: the nodes whose kills apply to it
+  std::vector<Box> rel_;           // per primitive: its relevance box (or none)
+  std::vector<Box> live_;          // per triangle: its live box (or none)
+  double mag_ = 0;                 // the largest coordinate magnitude (pair_needed's bound)
 };
 
 
 // dead: per triangle, updated in place (live triangles may become dead, never the reverse).
 // Returns false (and changes nothing) when no grid fits the scene (cells far below the
 // coordinates' magnitude, or too many of them): trim.cpp then trims per triangle.
-// kills (optional): the killed cells, kept (KillGrid).
+// kills (optional): the killed cells, kept (KillGrid). rel (optional): the primitives'
+// relevance boxes (relevance.hpp); the grid then covers only the part of the scene where some
+// primitive's triangles can matter (the rest is killed for every primitive the grid serves), so
+// its cells are finer where the result can be (n-ary intersections, differences).
 bool cell_trim(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bvhs,
                std::vector<uint8_t>& dead, CellTrimStats& stats, int threads,
-               KillGrid* kills = nullptr);
+               KillGrid* kills = nullptr, const std::vector<Box>* rel = nullptr);
 
 }  // namespace ncsg

@@ -672,6 +672,34 @@ class PrimClassifier {
     return shoot(c_, P_, o, mk, S, st_, nullptr, wq) != kShootBadOrigin;
   }
 
+  // Pairs of faces that were not tested (KillGrid::pair_needed) leave their segments out of
+  // both faces; such a segment on this face lies outside its live box, so an atom reaching
+  // outside that box may be crossed by one of any primitive whose box it meets: those
+  // primitives join the atom's left-out ones (dropped_).
+  void taint_untested(int32_t x) {
+    int32_t face;
+    Box b;
+    if (x < nf_) {
+      face = tb_ + x;
+      b = soup_.tri_box[face];
+    } else {
+      int32_t i = face_of_atom(x);
+      face = tb_ + i;
+      const SubTri& st = (*in_.tess)[(*in_.tess_of)[face]].tris[x - atom_base_[i]];
+      b = in_.pts->box_any(st.v[0]);
+      b.add(in_.pts->box_any(st.v[1]));
+      b.add(in_.pts->box_any(st.v[2]));
+    }
+    const Box& L = in_.kills->live(face);
+    bool inside = true;
+    for (int k = 0; k < 3; ++k) inside = inside && L.lo[k] <= b.lo[k] && b.hi[k] <= L.hi[k];
+    if (inside) return;
+    const auto& nb_begin = *in_.nb_begin;
+    const auto& nb_list = *in_.nb_list;
+    for (int32_t i = nb_begin[P_]; i < nb_begin[P_ + 1]; ++i)
+      if (soup_.prim_box[nb_list[i]].overlaps(b)) dropped_.push_back(nb_list[i]);
+  }
+
   // Exact labels for group gi by a ray from one of its atoms; its unknowns are cleared.
   void relabel_by_ray(int32_t gi) {
     std::vector<int32_t> S;
@@ -880,6 +908,7 @@ class PrimClassifier {
              it != sd.end() && it->first == j; ++it)
           dropped_.push_back(it->second);
       }
+      if (in_.kills && in_.kills->has_live()) taint_untested(x);
       neighbors(x, [&](int32_t y, int32_t q, int32_t dw) {
         if (q < 0) {
           if (group_of_[y] < 0) {

@@ -37,6 +37,9 @@ struct ClassifyInput {
   // general path, per face edge 3t + k: a piece of another surface lies along it (a label may
   // change across it); null: every face edge of an intersected face is a barrier
   const std::vector<uint8_t>* edge_barrier = nullptr;
+  // ordinary path: the live boxes of trimming (KillGrid::pair_needed); faces whose pairs were
+  // not tested have primitives of unknown label beyond their live box (classify.cpp)
+  const KillGrid* kills = nullptr;
 };
 
 struct ClassifyOutput {

@@ -41,6 +41,8 @@ class CsgTree {
   bool eval_far() const { return far_.empty() ? false : far_[root_]; }
 
   int32_t size() const { return static_cast<int32_t>(nodes_.size()); }
+  // postfix order: children before their parent; the root is the last node
+  const CsgNode& node(int32_t i) const { return nodes_[i]; }
   const std::vector<int32_t>& leaves_of(int32_t prim) const { return prim_leaves_[prim]; }
   bool uses(int32_t prim) const { return !prim_leaves_[prim].empty(); }
 

@@ -135,6 +135,15 @@ void compute_intersections(const Soup& soup, const std::vector<std::pair<int32_t
     ++run_len.back();
     out.segs[ends[i].slot / 2].p[ends[i].slot % 2] = pts.size() + static_cast<int32_t>(keys.size()) - 1;
   }
+  // Whether the pair of faces (m, o) of different primitives was not tested: both dead
+  // (trim.hpp), or, with live boxes, not needed (KillGrid::pair_needed: where they could meet
+  // neither primitive matters).
+  const bool live = kills && kills->has_live();
+  auto untested = [&](int32_t m, int32_t o) {
+    if (soup.tri_prim[m] == soup.tri_prim[o]) return false;
+    if (live) return !kills->pair_needed(soup, m, o);
+    return trimmed && (*trimmed)[m] && (*trimmed)[o];
+  };
   // An edge-plane point is shared by the faces on the edge: it ends exactly as many segments
   // as the edge has faces (two on a manifold edge, more on a non-manifold one, one if the edge
   // lost its partner face next to a dropped zero-area triangle).
@@ -144,11 +153,9 @@ void compute_intersections(const Soup& soup, const std::vector<std::pair<int32_t
       for (int i = 0; i < 3; ++i) {
         int32_t a = v[i], b = v[(i + 1) % 3];
         if (std::min(a, b) == k.a && std::max(a, b) == k.b) {
-          // Faces across the edge whose pair with k.c was trimmed (both dead: trim.hpp)
-          // have no segment ending here.
-          auto dropped = [&](int32_t slot) {
-            return trimmed && (*trimmed)[slot / 3] && (*trimmed)[k.c];
-          };
+          // Faces across the edge whose pair with k.c was not tested have no segment
+          // ending here.
+          auto dropped = [&](int32_t slot) { return untested(slot / 3, k.c); };
           int32_t s0 = 3 * t + i, n = 1;
           for (int32_t x = soup.fan_next[s0]; x >= 0 && x != s0; x = soup.fan_next[x])
             n += !dropped(x);
@@ -168,6 +175,44 @@ void compute_intersections(const Soup& soup, const std::vector<std::pair<int32_t
       << " segments instead of 2 (a degenerate configuration); not supported yet";
     throw UnsupportedError(s.str());
   }
+  // The faces around an edge must split it at the same points (the flood fill matches edge
+  // pieces across it): a face whose pair with k.c was not tested gets the edge-plane point
+  // anyway, on its edge without a segment (edge_begin / edge_list).
+  std::vector<std::pair<int32_t, int32_t>> extra;  // (face, point id)
+  if (live) {
+    std::vector<int32_t> owners;
+    for (size_t i = 0, e0 = 0; i < keys.size(); e0 += run_len[i], ++i) {
+      const PointKey& k = keys[i];
+      owners.clear();
+      int32_t s0 = -1;
+      for (size_t h = e0; h < e0 + run_len[i]; ++h) {
+        const Segment& sg = out.segs[ends[h].slot / 2];
+        for (int32_t t : {sg.f, sg.g}) {
+          const int32_t* v = soup.tv(t);
+          for (int j = 0; j < 3; ++j)
+            if (std::min(v[j], v[(j + 1) % 3]) == k.a && std::max(v[j], v[(j + 1) % 3]) == k.b) {
+              owners.push_back(t);
+              s0 = 3 * t + j;
+            }
+        }
+      }
+      if (s0 < 0) continue;
+      for (int32_t x = soup.fan_next[s0]; x >= 0 && x != s0; x = soup.fan_next[x])
+        if (std::find(owners.begin(), owners.end(), x / 3) == owners.end())
+          extra.push_back({x / 3, pts.size() + static_cast<int32_t>(i)});
+      if (soup.fan_next[s0] < 0 && soup.adj[s0] >= 0 &&
+          std::find(owners.begin(), owners.end(), soup.adj[s0] / 3) == owners.end())
+        extra.push_back({soup.adj[s0] / 3, pts.size() + static_cast<int32_t>(i)});
+    }
+    std::sort(extra.begin(), extra.end());
+    extra.erase(std::unique(extra.begin(), extra.end()), extra.end());
+  }
+  stats.edge_points_added = static_cast<int64_t>(extra.size());
+  out.edge_begin.assign(nt + 1, 0);
+  for (const auto& x : extra) ++out.edge_begin[x.first + 1];
+  for (int32_t t = 0; t < nt; ++t) out.edge_begin[t + 1] += out.edge_begin[t];
+  out.edge_list.resize(extra.size());
+  for (size_t i = 0; i < extra.size(); ++i) out.edge_list[i] = extra[i].second;
   pts.append(keys, threads);
 
   // per-face segment lists
@@ -211,7 +256,8 @@ void compute_intersections(const Soup& soup, const std::vector<std::pair<int32_t
 
   out.intersected.clear();
   for (int32_t t = 0; t < nt; ++t)
-    if (out.seg_begin[t + 1] > out.seg_begin[t]) out.intersected.push_back(t);
+    if (out.seg_begin[t + 1] > out.seg_begin[t] || out.edge_begin[t + 1] > out.edge_begin[t])
+      out.intersected.push_back(t);
   stats.intersected_faces = static_cast<int64_t>(out.intersected.size());
 
   // crossings of segments of different primitives (or of faces of a self-intersecting
@@ -286,7 +332,7 @@ void compute_intersections(const Soup& soup, const std::vector<std::pair<int32_t
   auto expected_on = [&](int32_t m, int32_t x, int32_t y) {
     for (int32_t o : {x, y}) {
       int32_t s = seg_between(m, o);
-      if (s < 0 && trimmed && (*trimmed)[m] && (*trimmed)[o]) return false;
+      if (s < 0 && untested(m, o)) return false;
       if (s >= 0 && out.dropped_on(s, m)) return false;
     }
     return true;

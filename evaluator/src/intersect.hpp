@@ -27,7 +27,11 @@ struct Intersections {
   std::vector<int32_t> seg_begin, seg_list;
   // CSR over triangles: the crossing points (TPI point ids) inside each triangle
   std::vector<int32_t> cross_begin, cross_list;
-  std::vector<int32_t> intersected;  // triangles with at least one segment, ascending
+  // CSR over triangles: edge-plane points on a triangle's edges that end no segment on it
+  // (its pair with that plane's face was not tested, KillGrid::pair_needed; the faces across
+  // the edge have them): inserted so that both faces split the edge at the same points
+  std::vector<int32_t> edge_begin, edge_list;
+  std::vector<int32_t> intersected;  // triangles with a segment or an edge point, ascending
   // per segment: bit 0 set when it is a pseudo-intersection on face f, bit 1 on face g, known
   // before any tessellation (KillGrid: the membership does not depend on that face's
   // primitive anywhere near it); it is then not inserted in that face, nor its crossings
@@ -50,6 +54,7 @@ struct IntersectStats {
   int64_t point_contacts = 0;  // non-coplanar pairs meeting in a single point (no segment)
   int64_t edge_contacts = 0;   // non-coplanar pairs touching along an edge (no segment)
   int64_t dropped_segments = 0;  // segment sides known to be pseudo-intersections (drop)
+  int64_t edge_points_added = 0;  // edge_list entries
 };
 
 void compute_intersections(const Soup& soup, const std::vector<std::pair<int32_t, int32_t>>& pairs,

@@ -112,6 +112,14 @@ void tessellate_intersected(const Soup& soup, const PointTable& pts, const Inter
       int32_t q = soup.tri_prim[g];
       in.cons.push_back({s.p[0], s.p[1], winding && (*winding)[q] ? soup.n_prims + g : q});
     }
+    // edge points without a segment here (the pair was not tested; Intersections::edge_list)
+    for (int32_t i = isx.edge_begin[t]; i < isx.edge_begin[t + 1]; ++i) {
+      int32_t p = isx.edge_list[i];
+      int e = on_edge(p);
+      if (e < 0) throw InternalError("tessellation: an added edge point is not on the face's edges");
+      pl.push_back({p, soup.plane_id[pts.key(p).c]});
+      pl.push_back({p, edge_line(e)});
+    }
     for (int32_t i = isx.cross_begin[t]; i < isx.cross_begin[t + 1]; ++i) {
       int32_t p = isx.cross_list[i];
       const PointKey& k = pts.key(p);
@@ -199,29 +207,42 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   KillGrid kills;  // the grid's killed cells: pseudo-intersections known before tessellating
   int64_t all_pairs = 0;
   std::vector<std::pair<int32_t, int32_t>> pairs;
-  if (opt.octree) {
-    pairs = octree_candidate_pairs(soup, active, ost, threads);
-    all_pairs = static_cast<int64_t>(pairs.size());
-    R.phases.push_back({"octree", clk.lap()});
-    note_exact("octree");
-    if (opt.trim)
-      trim_candidate_pairs(soup, tree, bvhs, nb_begin, nb_list, pairs, dead, tst, threads, opt.cell_trim,
-                           &kills);
-    else dead.assign(soup.n_tris(), 0);
-    R.phases.push_back({"trim", clk.lap()});
-    note_exact("trim");
-  } else {
-    // (phase "octree" keeps Sheng's name for phase 1; the broad phase is a BVH dual traversal)
-    double trim_s = 0;
-    pairs = trimmed_box_pairs(soup, tree, bvhs, nb_begin, nb_list, dead, tst, all_pairs, opt.trim,
-                              threads, trim_s, opt.cell_trim, &kills);
-    double both = clk.lap();
-    R.phases.push_back({"octree", both - trim_s});
-    R.phases.push_back({"trim", trim_s});
-    note_exact("octree");
-  }
-  // the self-intersecting pairs join the intersection phase (never trimmed)
-  pairs.insert(pairs.end(), selfx.pairs.begin(), selfx.pairs.end());
+  // (with_kills: the killed cells and live boxes kept, and the pairs narrowed to the needed
+  // ones, KillGrid::pair_needed; the general path takes all pairs of a live triangle)
+  auto broad_phase = [&](bool with_kills) {
+    KillGrid* kp = with_kills ? &kills : nullptr;
+    // (phases and exact counts of the first run only: a rerun counts as the general path's)
+    auto phase = [&](const char* name, double sec) {
+      if (!with_kills) return;
+      R.phases.push_back({name, sec});
+    };
+    auto exact = [&](const char* name) {
+      if (with_kills) note_exact(name);
+    };
+    if (opt.octree) {
+      pairs = octree_candidate_pairs(soup, active, ost, threads);
+      all_pairs = static_cast<int64_t>(pairs.size());
+      phase("octree", with_kills ? clk.lap() : 0);
+      exact("octree");
+      if (opt.trim)
+        trim_candidate_pairs(soup, tree, bvhs, nb_begin, nb_list, pairs, dead, tst, threads, opt.cell_trim, kp);
+      else dead.assign(soup.n_tris(), 0);
+      phase("trim", with_kills ? clk.lap() : 0);
+      exact("trim");
+    } else {
+      // (phase "octree" keeps Sheng's name for phase 1; the broad phase is a BVH dual traversal)
+      double trim_s = 0;
+      pairs = trimmed_box_pairs(soup, tree, bvhs, nb_begin, nb_list, dead, tst, all_pairs, opt.trim,
+                                threads, trim_s, opt.cell_trim, kp);
+      double both = with_kills ? clk.lap() : 0;
+      phase("octree", both - trim_s);
+      phase("trim", trim_s);
+      exact("octree");
+    }
+    // the self-intersecting pairs join the intersection phase (never trimmed)
+    pairs.insert(pairs.end(), selfx.pairs.begin(), selfx.pairs.end());
+  };
+  broad_phase(true);
   const std::vector<uint8_t>* wind = winding ? &selfx.prim : nullptr;
 
   // The ordinary pipeline (general position, with the contacts tritri.cpp handles); a
@@ -247,6 +268,11 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
     pts.reset(nullptr);
     isx = Intersections();
     tess.clear();
+    if (kills.has_live()) {  // (the general path assumes every pair of a live triangle tested)
+      kills = KillGrid();
+      tst = TrimStats();
+      broad_phase(false);
+    }
     evaluate_general(soup, bvhs, tree, pairs, active, nb_begin, nb_list, dead, threads, R.V, R.F,
                      gst, wind);
     pairs.clear();
@@ -274,6 +300,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
       // classify
       ClassifyInput cin{&soup, &pts, &tree, &bvhs, &active, &nb_begin, &nb_list, &tess_of, &tess, &dead,
                         wind};
+      cin.kills = &kills;
       ClassifyOutput cls;
       classify(cin, cls, cst, threads);
       R.unbounded = tree.eval_far();
@@ -308,6 +335,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   C("box_pairs", all_pairs);
   C("dead_triangles", tst.dead_triangles);
   C("trimmed_pairs", tst.trimmed_pairs);
+  C("relevance_dead", tst.relevance_dead);
   C("trim_rays", tst.label_rays);
   C("trim_prim_pairs", tst.killer_pairs);
   C("cell_trim_cells", tst.cell.cells);
@@ -322,6 +350,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   C("point_contacts", ist.point_contacts);
   C("edge_contacts", ist.edge_contacts);
   C("dropped_segments", ist.dropped_segments);
+  C("edge_points_added", ist.edge_points_added);
   C("sub_triangles", subtris);
   C("inter_primitive_groups", cst.inter_groups);
   C("primitives_without_overlap", cst.inactive_prims);

@@ -221,12 +221,22 @@ void trim_candidate_pairs(const Soup& soup, const CsgTree& tree, const std::vect
   dead.assign(soup.n_tris(), 0);
   if (pairs.empty()) return;
   std::vector<TrimStats> local;
-  if (!(cell_trimming && cell_trim(soup, tree, bvhs, dead, stats.cell, threads, kills)))
+  std::vector<Box> rel = relevance_boxes(soup, tree);
+  stats.relevance_dead = mark_dead_outside_relevance(soup, rel, dead);
+  if (kills) {
+    kills->set_relevance(rel);
+    kills->init_live(soup, dead);
+  }
+  const bool by_cells = cell_trimming && cell_trim(soup, tree, bvhs, dead, stats.cell, threads, kills, &rel);
+  if (!by_cells)
     mark_dead_by_partners(soup, tree, bvhs, nb_begin, nb_list, pairs, dead, local, threads);
   sum_stats(local, dead, stats);
+  if (kills) kills->finish_live(dead);
   size_t w = 0;
   for (size_t r = 0; r < pairs.size(); ++r)
-    if (!(dead[pairs[r].first] && dead[pairs[r].second])) pairs[w++] = pairs[r];
+    if (kills ? kills->pair_needed(soup, pairs[r].first, pairs[r].second)
+              : !(dead[pairs[r].first] && dead[pairs[r].second]))
+      pairs[w++] = pairs[r];
   stats.trimmed_pairs = static_cast<int64_t>(pairs.size() - w);
   pairs.resize(w);
 }
@@ -240,8 +250,19 @@ std::vector<std::pair<int32_t, int32_t>> trimmed_box_pairs(
   auto t0 = std::chrono::steady_clock::now();
   dead.assign(soup.n_tris(), 0);
   std::vector<TrimStats> local(np);
-  // per grid cell (finer; cell_trim.hpp), or per triangle where no grid fits
-  const bool by_cells = trim && cell_trimming && cell_trim(soup, tree, bvhs, dead, stats.cell, threads, kills);
+  // outside their primitives' relevance boxes (relevance.hpp); then per grid cell (finer;
+  // cell_trim.hpp), or per triangle where no grid fits
+  std::vector<Box> rel;
+  if (trim) {
+    rel = relevance_boxes(soup, tree);
+    stats.relevance_dead = mark_dead_outside_relevance(soup, rel, dead);
+  }
+  const bool by_cells =
+      trim && cell_trimming && cell_trim(soup, tree, bvhs, dead, stats.cell, threads, kills, &rel);
+  if (kills && trim) {
+    kills->set_relevance(std::move(rel));
+    kills->init_live(soup, dead);
+  }
   if (trim && !by_cells) {
     TrimCtx ctx(soup, tree, bvhs, nb_begin, nb_list);
     parallel_for(np, threads, [&](int64_t pp) {
@@ -255,6 +276,8 @@ std::vector<std::pair<int32_t, int32_t>> trimmed_box_pairs(
     });
   }
   sum_stats(local, dead, stats);
+  const KillGrid* lv = kills && trim ? kills : nullptr;
+  if (lv) kills->finish_live(dead);
   trim_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   // the pairs (t < u) of overlapping boxes of triangles of different primitives, except those
   // of two dead triangles; per primitive P those with u in a later primitive, sorted
@@ -270,9 +293,29 @@ std::vector<std::pair<int32_t, int32_t>> trimmed_box_pairs(
         bvhs[P].cross_pairs(bvhs[Q], soup.tri_box, [&](int32_t x, int32_t y) { out.push_back({x, y}); });
         continue;
       }
+      const auto& tbox = soup.tri_box;
+      if (lv) {
+        // pairs needed (KillGrid::pair_needed): y meets x's live box, or x meets y's; each
+        // once (the second pass skips those the first one enumerated)
+        bvhs[P].query_box(soup.prim_box[Q], [&](int32_t x) {
+          const Box& L = lv->live(x);
+          if (L.lo[0] <= L.hi[0])
+            bvhs[Q].query_box(L, [&](int32_t y) {
+              if (L.overlaps(tbox[y]) && lv->pair_needed(soup, x, y)) out.push_back({x, y});
+            });
+        });
+        bvhs[Q].query_box(soup.prim_box[P], [&](int32_t y) {
+          const Box& L = lv->live(y);
+          if (L.lo[0] <= L.hi[0])
+            bvhs[P].query_box(L, [&](int32_t x) {
+              if (L.overlaps(tbox[x]) && !lv->live(x).overlaps(tbox[y]) && lv->pair_needed(soup, x, y))
+                out.push_back({x, y});
+            });
+        });
+        continue;
+      }
       // (x live, any y) and (x dead, y live): never enumerates the dead-dead pairs
       // (query_box reports the items of every leaf it reaches: boxes are checked here)
-      const auto& tbox = soup.tri_box;
       bvhs[P].query_box(soup.prim_box[Q], [&](int32_t x) {
         if (!dead[x])
           bvhs[Q].query_box(tbox[x], [&](int32_t y) {

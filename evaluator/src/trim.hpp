@@ -39,6 +39,7 @@ struct TrimStats {
   int64_t trimmed_pairs = 0;
   int64_t label_rays = 0;
   int64_t killer_pairs = 0;  // (P, Q) pairs examined
+  int64_t relevance_dead = 0;  // dead: strictly outside the primitive's relevance box
   CellTrimStats cell;        // the finer trimming per grid cell (cell_trim.hpp)
 };
 
