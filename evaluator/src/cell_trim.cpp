@@ -11,6 +11,18 @@
 
 namespace ncsg {
 
+bool CellGrid::range(int k, double a, double b, int32_t& i0, int32_t& i1) const {
+  if (b < lo[k] || a > hi[k]) return false;
+  double f0 = std::floor((a - lo[k]) / h[k]), f1 = std::floor((b - lo[k]) / h[k]);
+  i0 = static_cast<int32_t>(std::clamp(f0, 0.0, double(n[k] - 1)));
+  i1 = static_cast<int32_t>(std::clamp(f1, 0.0, double(n[k] - 1)));
+  while (i0 > 0 && bound(k, i0) >= a) --i0;            // cell i0 - 1 still reaches a
+  while (i0 < n[k] - 1 && bound(k, i0 + 1) < a) ++i0;  // cell i0 ends before a
+  while (i1 < n[k] - 1 && bound(k, i1 + 1) <= b) ++i1;
+  while (i1 > 0 && bound(k, i1) > b) --i1;
+  return i0 <= i1;
+}
+
 namespace {
 
 constexpr uint8_t kFree = 0, kTouched = 1, kOut = 2, kIn = 3;
@@ -19,29 +31,7 @@ constexpr int kMaxOutsideFills = 4;        // cells outside a primitive's range,
 constexpr double kCellsPerTriangle = 8.0;  // grid resolution
 constexpr int64_t kMaxCells = int64_t(1) << 22;
 
-// The grid: cell i along axis k is the closed interval [bound(k, i), bound(k, i + 1)].
-struct Grid {
-  double lo[3], hi[3], h[3];
-  int32_t n[3];
-  double mag = 0;  // the largest coordinate magnitude (error bounds)
-
-  double bound(int k, int32_t i) const { return i >= n[k] ? hi[k] : lo[k] + i * h[k]; }
-  int64_t cells() const { return int64_t(n[0]) * n[1] * n[2]; }
-  int64_t id(int32_t i, int32_t j, int32_t k) const { return (int64_t(k) * n[1] + j) * n[0] + i; }
-
-  // the cells [i0, i1] along axis k meeting [a, b] (exact comparisons with the bounds)
-  bool range(int k, double a, double b, int32_t& i0, int32_t& i1) const {
-    if (b < lo[k] || a > hi[k]) return false;
-    double f0 = std::floor((a - lo[k]) / h[k]), f1 = std::floor((b - lo[k]) / h[k]);
-    i0 = static_cast<int32_t>(std::clamp(f0, 0.0, double(n[k] - 1)));
-    i1 = static_cast<int32_t>(std::clamp(f1, 0.0, double(n[k] - 1)));
-    while (i0 > 0 && bound(k, i0) >= a) --i0;            // cell i0 - 1 still reaches a
-    while (i0 < n[k] - 1 && bound(k, i0 + 1) < a) ++i0;  // cell i0 ends before a
-    while (i1 < n[k] - 1 && bound(k, i1 + 1) <= b) ++i1;
-    while (i1 > 0 && bound(k, i1) > b) --i1;
-    return i0 <= i1;
-  }
-};
+using Grid = CellGrid;
 
 struct Range {
   int32_t lo[3], hi[3];
@@ -55,39 +45,72 @@ bool box_range(const Grid& g, const Box& b, Range& r) {
   return true;
 }
 
-// Calls fn(i, j, k) for the cells of t's box that t's plane may meet, until fn returns true:
-// a cell is skipped only if its centre is farther from the plane than its half-extent along
-// the normal by more than the rounding error of that test (a degree-3 polynomial in
-// coordinates bounded by g.mag). Returns the number of cells passed to fn.
+// Whether the plane of triangle t may meet a cell: false only if the cell's centre is farther
+// from the plane than its half-extent along the normal by more than the rounding error of that
+// test (a degree-3 polynomial in coordinates bounded by g.mag). A filter: "may meet" too often.
+struct PlaneFilter {
+  double a[3], nrm[3], reach;
+  PlaneFilter(const Grid& g, const Soup& soup, int32_t t) {
+    const int32_t* v = soup.tv(t);
+    const double *p = soup.vp(v[0]), *b = soup.vp(v[1]), *c = soup.vp(v[2]);
+    double e1[3], e2[3];
+    for (int k = 0; k < 3; ++k) {
+      a[k] = p[k];
+      e1[k] = b[k] - p[k];
+      e2[k] = c[k] - p[k];
+    }
+    nrm[0] = e1[1] * e2[2] - e1[2] * e2[1];
+    nrm[1] = e1[2] * e2[0] - e1[0] * e2[2];
+    nrm[2] = e1[0] * e2[1] - e1[1] * e2[0];
+    const double M = g.mag;
+    const double tol = 2048.0 * std::numeric_limits<double>::epsilon() * M * M * M;
+    double half[3];
+    for (int k = 0; k < 3; ++k) half[k] = 0.5 * g.h[k] * (1.0 + 1e-9);
+    reach = half[0] * std::fabs(nrm[0]) + half[1] * std::fabs(nrm[1]) + half[2] * std::fabs(nrm[2]) + tol;
+  }
+  // d: the cell's centre minus a (cell_delta)
+  bool may_meet(double dx, double dy, double dz) const {
+    return std::fabs(nrm[0] * dx + nrm[1] * dy + nrm[2] * dz) <= reach;
+  }
+  // Narrows [i0, i1] to the cells of the row at centre offsets (cy, cz) from a that may pass
+  // may_meet: the test is linear in the cell's centre along x, so outside the interval of x
+  // where it holds, widened by far more than the rounding error of both computations, no cell
+  // passes. (The cells are still tested one by one: the same cells as a scan of the whole
+  // row, found in time proportional to the cells the plane crosses.)
+  void row(const Grid& g, double cy, double cz, int32_t& i0, int32_t& i1) const {
+    if (nrm[0] == 0 || i0 > i1) return;
+    const double d = nrm[1] * cy + nrm[2] * cz;
+    double x0 = (-reach - d) / nrm[0], x1 = (reach - d) / nrm[0];
+    if (x0 > x1) std::swap(x0, x1);
+    const double err = 1e-9 * (std::fabs(nrm[1] * cy) + std::fabs(nrm[2] * cz) + reach +
+                               std::fabs(nrm[0]) * 4.0 * g.mag);
+    const double margin = 2.0 + err / (std::fabs(nrm[0]) * g.h[0]);
+    const double f0 = std::floor((a[0] + x0 - g.lo[0]) / g.h[0] - 0.5 - margin);
+    const double f1 = std::ceil((a[0] + x1 - g.lo[0]) / g.h[0] - 0.5 + margin);
+    if (!(f0 <= f1)) return;  // (not finite: keep the whole row)
+    if (f0 > i0) i0 = f0 > i1 ? i1 + 1 : static_cast<int32_t>(f0);
+    if (f1 < i1) i1 = f1 < i0 ? i0 - 1 : static_cast<int32_t>(f1);
+  }
+};
+
+double cell_centre(const Grid& g, int k, int32_t i) { return 0.5 * (g.bound(k, i) + g.bound(k, i + 1)); }
+
+// Calls fn(i, j, k) for the cells of t's box that t's plane may meet (PlaneFilter), until fn
+// returns true. Returns the number of cells passed to fn.
 template <class F>
 int64_t triangle_cells(const Grid& g, const Soup& soup, int32_t t, F&& fn) {
   Range r;
   if (!box_range(g, soup.tri_box[t], r)) return 0;
-  const int32_t* v = soup.tv(t);
-  const double *a = soup.vp(v[0]), *b = soup.vp(v[1]), *c = soup.vp(v[2]);
-  double e1[3], e2[3], nrm[3];
-  for (int k = 0; k < 3; ++k) {
-    e1[k] = b[k] - a[k];
-    e2[k] = c[k] - a[k];
-  }
-  nrm[0] = e1[1] * e2[2] - e1[2] * e2[1];
-  nrm[1] = e1[2] * e2[0] - e1[0] * e2[2];
-  nrm[2] = e1[0] * e2[1] - e1[1] * e2[0];
-  const double M = g.mag;
-  const double tol = 2048.0 * std::numeric_limits<double>::epsilon() * M * M * M;
-  double half[3];
-  for (int k = 0; k < 3; ++k) half[k] = 0.5 * g.h[k] * (1.0 + 1e-9);
-  const double reach = half[0] * std::fabs(nrm[0]) + half[1] * std::fabs(nrm[1]) +
-                       half[2] * std::fabs(nrm[2]) + tol;
+  const PlaneFilter pf(g, soup, t);
   int64_t seen = 0;
   for (int32_t kk = r.lo[2]; kk <= r.hi[2]; ++kk) {
-    double cz = 0.5 * (g.bound(2, kk) + g.bound(2, kk + 1)) - a[2];
+    const double cz = cell_centre(g, 2, kk) - pf.a[2];
     for (int32_t jj = r.lo[1]; jj <= r.hi[1]; ++jj) {
-      double cy = 0.5 * (g.bound(1, jj) + g.bound(1, jj + 1)) - a[1];
-      for (int32_t ii = r.lo[0]; ii <= r.hi[0]; ++ii) {
-        double cx = 0.5 * (g.bound(0, ii) + g.bound(0, ii + 1)) - a[0];
-        double d = nrm[0] * cx + nrm[1] * cy + nrm[2] * cz;
-        if (std::fabs(d) > reach) continue;
+      const double cy = cell_centre(g, 1, jj) - pf.a[1];
+      int32_t i0 = r.lo[0], i1 = r.hi[0];
+      pf.row(g, cy, cz, i0, i1);
+      for (int32_t ii = i0; ii <= i1; ++ii) {
+        if (!pf.may_meet(cell_centre(g, 0, ii) - pf.a[0], cy, cz)) continue;
         ++seen;
         if (fn(ii, jj, kk)) return seen;
       }
@@ -105,7 +128,8 @@ struct Killer {
 }  // namespace
 
 bool cell_trim(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bvhs,
-               std::vector<uint8_t>& dead, CellTrimStats& stats, int threads) {
+               std::vector<uint8_t>& dead, CellTrimStats& stats, int threads, KillGrid* kills,
+               const std::vector<Box>* rel) {
   const int np = soup.n_prims;
   if (np < 2) return true;
   // killers: (Q, label) forcing a node; the most used nodes get a bitset of killed cells
@@ -142,9 +166,20 @@ bool cell_trim(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bv
   Grid g;
   Box world = Box::empty();
   for (int p = 0; p < np; ++p) world.add(soup.prim_box[p]);
+  // The grid's domain: where a triangle of a primitive it serves can matter (its relevance
+  // box, relevance.hpp, within its own box). Outside the domain every such primitive is
+  // irrelevant, so cells are spent only there.
+  Box dom = world;
+  if (rel) {
+    Box d = Box::empty();
+    for (int32_t p = 0; p < np; ++p)
+      if (applies[p]) d.add(box_meet((*rel)[p], soup.prim_box[p]));
+    dom = box_meet(d, world);
+    if (!(dom.lo[0] <= dom.hi[0])) return true;  // (their triangles are all dead already)
+  }
   double vol = 1, ext[3], emax = 0;
   for (int k = 0; k < 3; ++k) {
-    ext[k] = world.hi[k] - world.lo[k];
+    ext[k] = dom.hi[k] - dom.lo[k];
     emax = std::max(emax, ext[k]);
     g.mag = std::max(g.mag, std::max(std::fabs(world.lo[k]), std::fabs(world.hi[k])));
   }
@@ -156,8 +191,8 @@ bool cell_trim(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bv
   // cells far below the coordinates' magnitude would make the error bounds meaningless
   if (!(h > 1e-6 * g.mag)) return false;
   for (int k = 0; k < 3; ++k) {
-    g.lo[k] = world.lo[k];
-    g.hi[k] = world.hi[k];
+    g.lo[k] = dom.lo[k];
+    g.hi[k] = dom.hi[k];
     g.n[k] = static_cast<int32_t>(std::clamp(std::ceil(ext[k] / h), 1.0, 1e6));
     g.h[k] = std::max(ext[k], h) / g.n[k];
     if (ext[k] == 0) g.hi[k] = g.lo[k] + g.h[k];
@@ -192,7 +227,18 @@ bool cell_trim(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bv
     const Killer& K = killers[ki];
     const int32_t Q = K.prim;
     Range r;
-    if (!box_range(g, soup.prim_box[Q], r)) return;
+    if (!box_range(g, soup.prim_box[Q], r)) {  // Q's box misses the grid: all of it outside Q
+      if (fill_outside[ki])
+        for (int64_t c = 0; c < g.cells(); ++c) set(K.node, c);
+      return;
+    }
+    // Whether the cells just beyond the range's ends along each axis miss Q's box (a component
+    // reaching them is outside Q): not where Q's box reaches past the grid's domain.
+    bool open_lo[3], open_hi[3];
+    for (int k = 0; k < 3; ++k) {
+      open_lo[k] = r.lo[k] > 0 || soup.prim_box[Q].lo[k] >= g.lo[k];
+      open_hi[k] = r.hi[k] < g.n[k] - 1 || soup.prim_box[Q].hi[k] <= g.hi[k];
+    }
     if (fill_outside[ki]) {
       for (int32_t k = 0; k < g.n[2]; ++k)
         for (int32_t j = 0; j < g.n[1]; ++j)
@@ -228,7 +274,8 @@ bool cell_trim(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bv
           for (int d = -1; d <= 1; d += 2) {
             int32_t y = x[k] + d;
             if (y < 0 || y >= len[k]) {
-              reaches_out = true;  // the next cell misses Q's box: outside Q
+              // the next cell misses Q's box: outside Q
+              if (y < 0 ? open_lo[k] : open_hi[k]) reaches_out = true;
               continue;
             }
             int64_t nb = c + d * step[k];
@@ -258,7 +305,10 @@ bool cell_trim(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bv
   });
   stats.rays = rays.load();
 
-  // a live triangle whose every cell is killed for its primitive is dead
+  // A live triangle whose every cell is killed for its primitive is dead. With live boxes
+  // (KillGrid::live_) the others get the hull of their cells that are not killed: every point
+  // of t outside it lies only in killed cells, so P is irrelevant around it.
+  std::vector<Box>* live = kills && !kills->live_.empty() ? &kills->live_ : nullptr;
   std::vector<int64_t> made(np, 0);
   parallel_for(np, threads, [&](int64_t pp) {
     const int32_t P = static_cast<int32_t>(pp);
@@ -267,6 +317,7 @@ bool cell_trim(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bv
     for (int32_t t = soup.prim_tbegin[P]; t < soup.prim_tbegin[P + 1]; ++t) {
       if (dead[t]) continue;
       bool all = true;
+      Box hull = Box::empty();
       int64_t seen = triangle_cells(g, soup, t, [&](int32_t i, int32_t j, int32_t k) {
         int64_t c = g.id(i, j, k);
         bool killed = false;
@@ -274,17 +325,145 @@ bool cell_trim(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bv
           int node = __builtin_ctz(m);
           killed = (kill[node * nwords + (c >> 6)].load(std::memory_order_relaxed) >> (c & 63)) & 1;
         }
-        all = killed;
-        return !killed;  // one live cell keeps t
+        if (!killed) {
+          all = false;
+          if (!live) return true;  // one live cell keeps t
+          const int32_t x[3] = {i, j, k};
+          Box cb;
+          for (int a = 0; a < 3; ++a) {
+            cb.lo[a] = g.bound(a, x[a]);
+            cb.hi[a] = g.bound(a, x[a] + 1);
+          }
+          hull.add(cb);
+        }
+        return false;
       });
-      if (all && seen > 0) {
+      // (seen == 0: t misses the grid's domain, so it lies outside P's relevance box)
+      if (all && (seen > 0 || rel)) {
         dead[t] = 1;
         ++made[P];
+        if (live) (*live)[t] = Box::empty();
+      } else if (live) {
+        (*live)[t] = box_meet((*live)[t], hull);
       }
     }
   });
   for (int64_t m : made) stats.dead_triangles += m;
+  if (kills) {
+    kills->g_ = g;
+    kills->nwords_ = nwords;
+    kills->bits_.resize(kill.size());
+    for (size_t i = 0; i < kill.size(); ++i) kills->bits_[i] = kill[i].load(std::memory_order_relaxed);
+    kills->applies_ = applies;
+  }
   return true;
+}
+
+namespace {
+// the cells of segments are visited in boxes of at most this many cells (longer segments
+// are split in halves), so a long segment costs about its length in cells
+constexpr int64_t kSegmentBoxCells = 64;
+constexpr int kMaxSegmentSplits = 12;
+
+Box mid_box(const Box& a, const Box& b) {  // contains the midpoints of a and b, rounded out
+  Box m;
+  for (int k = 0; k < 3; ++k) {
+    m.lo[k] = std::nextafter(0.5 * a.lo[k] + 0.5 * b.lo[k], -HUGE_VAL);
+    m.hi[k] = std::nextafter(0.5 * a.hi[k] + 0.5 * b.hi[k], HUGE_VAL);
+  }
+  return m;
+}
+}  // namespace
+
+// b: a box holding every point of the segment between a point of box a and one of box c.
+bool KillGrid::box_killed(const Soup& soup, uint32_t mask, const Box& b, int32_t f, int32_t g,
+                          int depth, const Box& a, const Box& c) const {
+  Range r;
+  // (outside the grid's domain P is irrelevant: the domain holds P's relevance box within
+  // P's box, where the segment lies)
+  if (!box_range(g_, b, r)) return true;
+  if (r.cells() > kSegmentBoxCells && depth < kMaxSegmentSplits) {
+    Box m = mid_box(a, c), b1 = a, b2 = m;
+    b1.add(m);
+    b2.add(c);
+    return box_killed(soup, mask, b1, f, g, depth + 1, a, m) &&
+           box_killed(soup, mask, b2, f, g, depth + 1, m, c);
+  }
+  if (r.cells() > 64 * kSegmentBoxCells) return false;  // (degenerate boxes: not worth it)
+  const PlaneFilter pf(g_, soup, f), pg(g_, soup, g);
+  for (int32_t kk = r.lo[2]; kk <= r.hi[2]; ++kk) {
+    const double cz = cell_centre(g_, 2, kk);
+    for (int32_t jj = r.lo[1]; jj <= r.hi[1]; ++jj) {
+      const double cy = cell_centre(g_, 1, jj);
+      int32_t i0 = r.lo[0], i1 = r.hi[0];
+      pf.row(g_, cy - pf.a[1], cz - pf.a[2], i0, i1);
+      pg.row(g_, cy - pg.a[1], cz - pg.a[2], i0, i1);
+      for (int32_t ii = i0; ii <= i1; ++ii) {
+        const double cx = cell_centre(g_, 0, ii);
+        if (!pf.may_meet(cx - pf.a[0], cy - pf.a[1], cz - pf.a[2]) ||
+            !pg.may_meet(cx - pg.a[0], cy - pg.a[1], cz - pg.a[2]))
+          continue;
+        if (!killed_cell(mask, g_.id(ii, jj, kk))) return false;
+      }
+    }
+  }
+  // (no cell: the segment misses the grid's domain, as above)
+  return true;
+}
+
+bool KillGrid::segment_killed(const Soup& soup, int32_t P, const Box& a, const Box& b, int32_t f,
+                              int32_t g) const {
+  Box s = a;
+  s.add(b);
+  if (!rel_.empty() && strictly_outside(s, rel_[P])) return true;
+  if (nwords_ == 0 || !applies_[P]) return false;
+  return box_killed(soup, applies_[P], s, f, g, 0, a, b);
+}
+
+void KillGrid::init_live(const Soup& soup, const std::vector<uint8_t>& dead) {
+  live_.assign(soup.n_tris(), Box::empty());
+  mag_ = 0;
+  for (int32_t p = 0; p < soup.n_prims; ++p) {
+    for (int k = 0; k < 3; ++k)
+      mag_ = std::max({mag_, std::fabs(soup.prim_box[p].lo[k]), std::fabs(soup.prim_box[p].hi[k])});
+    for (int32_t t = soup.prim_tbegin[p]; t < soup.prim_tbegin[p + 1]; ++t)
+      if (!dead[t]) live_[t] = rel_.empty() ? soup.tri_box[t] : box_meet(soup.tri_box[t], rel_[p]);
+  }
+}
+
+void KillGrid::finish_live(const std::vector<uint8_t>& dead) {
+  for (size_t t = 0; t < live_.size(); ++t)
+    if (dead[t]) live_[t] = Box::empty();
+}
+
+namespace {
+// Whether the plane of triangle y may meet box b: false only if b's centre is farther from
+// the plane than b's half-extent along the normal by more than the rounding error of that
+// test (a degree-3 polynomial in coordinates bounded by mag).
+bool plane_may_meet(const Soup& soup, int32_t y, const Box& b, double mag) {
+  const int32_t* v = soup.tv(y);
+  const double *p = soup.vp(v[0]), *q = soup.vp(v[1]), *r = soup.vp(v[2]);
+  double e1[3], e2[3], n[3], c[3], h[3];
+  for (int k = 0; k < 3; ++k) {
+    e1[k] = q[k] - p[k];
+    e2[k] = r[k] - p[k];
+    c[k] = 0.5 * b.lo[k] + 0.5 * b.hi[k] - p[k];
+    h[k] = (0.5 * b.hi[k] - 0.5 * b.lo[k]) * (1.0 + 1e-9);
+  }
+  n[0] = e1[1] * e2[2] - e1[2] * e2[1];
+  n[1] = e1[2] * e2[0] - e1[0] * e2[2];
+  n[2] = e1[0] * e2[1] - e1[1] * e2[0];
+  const double tol = 4096.0 * std::numeric_limits<double>::epsilon() * mag * mag * mag;
+  const double reach = h[0] * std::fabs(n[0]) + h[1] * std::fabs(n[1]) + h[2] * std::fabs(n[2]) + tol;
+  return std::fabs(n[0] * c[0] + n[1] * c[1] + n[2] * c[2]) <= reach;
+}
+}  // namespace
+
+bool KillGrid::pair_needed(const Soup& soup, int32_t x, int32_t y) const {
+  const Box lx = box_meet(live_[x], soup.tri_box[y]);
+  if (lx.lo[0] <= lx.hi[0] && plane_may_meet(soup, y, lx, mag_)) return true;
+  const Box ly = box_meet(live_[y], soup.tri_box[x]);
+  return ly.lo[0] <= ly.hi[0] && plane_may_meet(soup, x, ly, mag_);
 }
 
 }  // namespace ncsg

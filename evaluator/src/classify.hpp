@@ -42,6 +42,9 @@ struct ClassifyInput {
   // a part of t); null: none are known (every group shoots its ray)
   const std::vector<int32_t>* lower_coplanar_begin = nullptr;
   const std::vector<int32_t>* lower_coplanar_list = nullptr;
+  // ordinary path: the live boxes of trimming (KillGrid::pair_needed); faces whose pairs were
+  // not tested have primitives of unknown label beyond their live box (classify.cpp)
+  const KillGrid* kills = nullptr;
 };
 
 struct ClassifyOutput {

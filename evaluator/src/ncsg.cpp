@@ -78,6 +78,7 @@ void tessellate_intersected(const Soup& soup, const PointTable& pts, const Inter
     // points with the lines they lie on: the segment's line F x G, a face edge, or for a
     // crossing point the lines of its two other planes
     std::vector<std::pair<int32_t, int32_t>> pl;
+    std::vector<std::array<int32_t, 3>> left_out;  // segments not inserted: ends, primitive
     auto on_edge = [&](int32_t pid) {
       if (pts.is_input(pid)) return -1;
       const PointKey& k = pts.key(pid);
@@ -89,18 +90,35 @@ void tessellate_intersected(const Soup& soup, const PointTable& pts, const Inter
     for (int32_t i = isx.seg_begin[t]; i < isx.seg_begin[t + 1]; ++i) {
       const Segment& s = isx.segs[isx.seg_list[i]];
       int32_t g = s.f == t ? s.g : s.f;
+      // a pseudo-intersection known in advance is not inserted; its ends on the face's edges
+      // are (the faces across them keep theirs: the edge pieces must match for the flood fill)
+      const bool drop = isx.dropped_on(isx.seg_list[i], t);
       for (int32_t p : s.p) {
         // (an end at a corner: a segment of a self-intersecting primitive from a vertex
         // its two faces share; corners are not inserted as points)
         if (p == c[0] || p == c[1] || p == c[2]) continue;
-        pl.push_back({p, soup.plane_id[g]});
         int e = on_edge(p);
+        if (drop && e < 0) continue;
+        pl.push_back({p, soup.plane_id[g]});
         if (e >= 0) pl.push_back({p, edge_line(e)});
+      }
+      if (drop) {
+        ft.dropped.push_back(soup.tri_prim[g]);
+        left_out.push_back({s.p[0], s.p[1], soup.tri_prim[g]});
+        continue;
       }
       // the tag: g's primitive; g itself (after the primitives) for a self-intersecting
       // primitive, whose winding number changes by g's orientation (classify.cpp)
       int32_t q = soup.tri_prim[g];
       in.cons.push_back({s.p[0], s.p[1], winding && (*winding)[q] ? soup.n_prims + g : q});
+    }
+    // edge points without a segment here (the pair was not tested; Intersections::edge_list)
+    for (int32_t i = isx.edge_begin[t]; i < isx.edge_begin[t + 1]; ++i) {
+      int32_t p = isx.edge_list[i];
+      int e = on_edge(p);
+      if (e < 0) throw InternalError("tessellation: an added edge point is not on the face's edges");
+      pl.push_back({p, soup.plane_id[pts.key(p).c]});
+      pl.push_back({p, edge_line(e)});
     }
     for (int32_t i = isx.cross_begin[t]; i < isx.cross_begin[t + 1]; ++i) {
       int32_t p = isx.cross_list[i];
@@ -109,7 +127,17 @@ void tessellate_intersected(const Soup& soup, const PointTable& pts, const Inter
         if (x != t) pl.push_back({p, soup.plane_id[x]});
     }
     add_points_with_lines(pl, in);
+    std::sort(ft.dropped.begin(), ft.dropped.end());
+    ft.dropped.erase(std::unique(ft.dropped.begin(), ft.dropped.end()), ft.dropped.end());
     tessellate_face(pts, in, ft.tris);
+    std::vector<int32_t> met;
+    for (const auto& lo : left_out) {
+      met.clear();
+      subtris_meeting_segment(pts, ft.tris, lo[0], lo[1], met);
+      for (int32_t j : met) ft.sub_dropped.push_back({j, lo[2]});
+    }
+    std::sort(ft.sub_dropped.begin(), ft.sub_dropped.end());
+    ft.sub_dropped.erase(std::unique(ft.sub_dropped.begin(), ft.sub_dropped.end()), ft.sub_dropped.end());
     ft.pids = std::move(in.points);
     ft.plines = std::move(in.lines);
     ft.index_boundary_pieces();
@@ -179,30 +207,45 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   OctreeStats ost;
   std::vector<uint8_t> dead;
   TrimStats tst;
+  KillGrid kills;  // the grid's killed cells: pseudo-intersections known before tessellating
   int64_t all_pairs = 0;
   std::vector<std::pair<int32_t, int32_t>> pairs;
-  if (opt.octree) {
-    pairs = octree_candidate_pairs(soup, active, ost, threads);
-    all_pairs = static_cast<int64_t>(pairs.size());
-    R.phases.push_back({"octree", clk.lap()});
-    note_exact("octree");
-    if (opt.trim)
-      trim_candidate_pairs(soup, tree, bvhs, nb_begin, nb_list, pairs, dead, tst, threads, opt.cell_trim);
-    else dead.assign(soup.n_tris(), 0);
-    R.phases.push_back({"trim", clk.lap()});
-    note_exact("trim");
-  } else {
-    // (phase "octree" keeps Sheng's name for phase 1; the broad phase is a BVH dual traversal)
-    double trim_s = 0;
-    pairs = trimmed_box_pairs(soup, tree, bvhs, nb_begin, nb_list, dead, tst, all_pairs, opt.trim,
-                              threads, trim_s, opt.cell_trim);
-    double both = clk.lap();
-    R.phases.push_back({"octree", both - trim_s});
-    R.phases.push_back({"trim", trim_s});
-    note_exact("octree");
-  }
-  // the self-intersecting pairs join the intersection phase (never trimmed)
-  pairs.insert(pairs.end(), selfx.pairs.begin(), selfx.pairs.end());
+  // (with_kills: the killed cells and live boxes kept, and the pairs narrowed to the needed
+  // ones, KillGrid::pair_needed; the general path takes all pairs of a live triangle)
+  auto broad_phase = [&](bool with_kills) {
+    KillGrid* kp = with_kills ? &kills : nullptr;
+    // (phases and exact counts of the first run only: a rerun counts as the general path's)
+    auto phase = [&](const char* name, double sec) {
+      if (!with_kills) return;
+      R.phases.push_back({name, sec});
+    };
+    auto exact = [&](const char* name) {
+      if (with_kills) note_exact(name);
+    };
+    if (opt.octree) {
+      pairs = octree_candidate_pairs(soup, active, ost, threads);
+      all_pairs = static_cast<int64_t>(pairs.size());
+      phase("octree", with_kills ? clk.lap() : 0);
+      exact("octree");
+      if (opt.trim)
+        trim_candidate_pairs(soup, tree, bvhs, nb_begin, nb_list, pairs, dead, tst, threads, opt.cell_trim, kp);
+      else dead.assign(soup.n_tris(), 0);
+      phase("trim", with_kills ? clk.lap() : 0);
+      exact("trim");
+    } else {
+      // (phase "octree" keeps Sheng's name for phase 1; the broad phase is a BVH dual traversal)
+      double trim_s = 0;
+      pairs = trimmed_box_pairs(soup, tree, bvhs, nb_begin, nb_list, dead, tst, all_pairs, opt.trim,
+                                threads, trim_s, opt.cell_trim, kp);
+      double both = with_kills ? clk.lap() : 0;
+      phase("octree", both - trim_s);
+      phase("trim", trim_s);
+      exact("octree");
+    }
+    // the self-intersecting pairs join the intersection phase (never trimmed)
+    pairs.insert(pairs.end(), selfx.pairs.begin(), selfx.pairs.end());
+  };
+  broad_phase(true);
   const std::vector<uint8_t>* wind = winding ? &selfx.prim : nullptr;
 
   // The ordinary pipeline (general position, with the contacts tritri.cpp handles); a
@@ -228,6 +271,11 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
     pts.reset(nullptr);
     isx = Intersections();
     tess.clear();
+    if (kills.has_live()) {  // (the general path assumes every pair of a live triangle tested)
+      kills = KillGrid();
+      tst = TrimStats();
+      broad_phase(false);
+    }
     evaluate_general(soup, bvhs, tree, pairs, active, nb_begin, nb_list, dead, threads, R.V, R.F,
                      gst, wind);
     pairs.clear();
@@ -241,7 +289,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   {
     try {
       // intersect
-      compute_intersections(soup, pairs, pts, isx, ist, threads, &dead, wind);
+      compute_intersections(soup, pairs, pts, isx, ist, threads, &dead, wind, &kills);
       R.phases.push_back({"intersection", clk.lap()});
       note_exact("intersection");
 
@@ -255,6 +303,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
       // classify
       ClassifyInput cin{&soup, &pts, &tree, &bvhs, &active, &nb_begin, &nb_list, &tess_of, &tess, &dead,
                         wind};
+      cin.kills = &kills;
       ClassifyOutput cls;
       classify(cin, cls, cst, threads);
       R.unbounded = tree.eval_far();
@@ -289,6 +338,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   C("box_pairs", all_pairs);
   C("dead_triangles", tst.dead_triangles);
   C("trimmed_pairs", tst.trimmed_pairs);
+  C("relevance_dead", tst.relevance_dead);
   C("trim_rays", tst.label_rays);
   C("trim_prim_pairs", tst.killer_pairs);
   C("cell_trim_cells", tst.cell.cells);
@@ -302,6 +352,8 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   C("crossing_points", ist.crossings);
   C("point_contacts", ist.point_contacts);
   C("edge_contacts", ist.edge_contacts);
+  C("dropped_segments", ist.dropped_segments);
+  C("edge_points_added", ist.edge_points_added);
   C("sub_triangles", subtris);
   C("inter_primitive_groups", cst.inter_groups);
   C("primitives_without_overlap", cst.inactive_prims);

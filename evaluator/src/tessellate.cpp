@@ -652,4 +652,17 @@ void tessellate_face(const PointTable& pts, const TessInput& in, std::vector<Sub
   cdt.output(out);
 }
 
+void subtris_meeting_segment(const PointTable& pts, const std::vector<SubTri>& tris, int32_t a,
+                             int32_t b, std::vector<int32_t>& out) {
+  Box sb = pts.box_any(a);
+  sb.add(pts.box_any(b));
+  for (size_t j = 0; j < tris.size(); ++j) {
+    const int32_t* v = tris[j].v;
+    Box tb = pts.box_any(v[0]);
+    tb.add(pts.box_any(v[1]));
+    tb.add(pts.box_any(v[2]));
+    if (tb.overlaps(sb)) out.push_back(static_cast<int32_t>(j));
+  }
+}
+
 }  // namespace ncsg

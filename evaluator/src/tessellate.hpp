@@ -80,4 +80,10 @@ struct SubTri {
 // coincide or two constraints overlap or cross.
 void tessellate_face(const PointTable& pts, const TessInput& in, std::vector<SubTri>& out);
 
+// The sub-triangles (indices into tris) whose closed region may meet the closed segment
+// between points a and b, appended to out: those whose box meets the segment's (a superset;
+// an exact 2D separation test per pair cost more than what it saved later).
+void subtris_meeting_segment(const PointTable& pts, const std::vector<SubTri>& tris, int32_t a,
+                             int32_t b, std::vector<int32_t>& out);
+
 }  // namespace ncsg
