@@ -88,12 +88,17 @@ def _same(a, b):
     assert a["unbounded"] == b["unbounded"]
 
 
+def _trimmed_is(tree, reference):
+    """The grid-trimmed evaluation (ordinary path) gives the reference's triangles."""
+    trimmed = _evaluate(tree, True)
+    assert trimmed["counters"]["general_path"] == 0
+    _same(trimmed, reference)
+    return trimmed
+
+
 @pytest.mark.parametrize("name", sorted(TREES))
 def test_leaving_pseudo_intersections_out_keeps_the_output(name):
-    grid = _evaluate(TREES[name], True)
-    plain = _evaluate(TREES[name], False)
-    assert grid["counters"]["general_path"] == 0
-    _same(grid, plain)
+    _trimmed_is(TREES[name], _evaluate(TREES[name], False))
 
 
 @pytest.mark.parametrize("name", ["cones_intersection", "spheres_union"])
@@ -144,10 +149,7 @@ UNTESTED = {
 
 @pytest.mark.parametrize("name", sorted(UNTESTED))
 def test_untested_pairs_keep_the_output(name):
-    narrowed = _evaluate(UNTESTED[name], True)
-    plain = _untrimmed(UNTESTED[name])
-    assert narrowed["counters"]["general_path"] == 0
-    _same(narrowed, plain)
+    _trimmed_is(UNTESTED[name], _untrimmed(UNTESTED[name]))
 
 
 @pytest.mark.parametrize("name", ["far_cones_intersection", "far_cones_difference"])
