@@ -40,7 +40,7 @@ def tables(tmp_path, recs):
     path = tmp_path / "perf.jsonl"
     path.write_text("".join(json.dumps(r) + "\n" for r in recs), encoding="utf-8")
     ctx = Context.from_data(load_results([path]))
-    scenes, targets = perf_tables(ctx)
+    scenes, targets, _ = perf_tables(ctx)
     return ctx, {r[0]: dict(zip(scenes.columns, r)) for r in scenes.rows}, \
         {r[0]: dict(zip(targets.columns, r)) for r in targets.rows}
 
@@ -181,3 +181,44 @@ def test_quickcsg_one_core_times_are_the_target_on_t1_and_sprocket(tmp_path):
     assert row["Verdict"] == "met"
     row = target_row(targets, "ncsg below QuickCSG's published time on Sprocket (0.069 s")
     assert row["Verdict"] == "missed"
+
+
+def phased(spec, phases_per_repeat, counters=None):
+    """ncsg repeats carrying phase timings (and counters)."""
+    recs = repeats(spec, "ncsg", [sum(p.values()) for p in phases_per_repeat])
+    for rec, phases in zip(recs, phases_per_repeat):
+        rec.update(phases=phases, counters=dict(counters or {}))
+    return recs
+
+
+def phase_rows(tmp_path, recs):
+    path = tmp_path / "perf.jsonl"
+    path.write_text("".join(json.dumps(r) + "\n" for r in recs), encoding="utf-8")
+    _, _, table = perf_tables(Context.from_data(load_results([path])))
+    return {r[0]: dict(zip(table.columns, r)) for r in table.rows}
+
+
+def test_phase_shares_are_medians_over_the_summed_phases(tmp_path):
+    recs = phased("gear", [{"validate": 1.0, "intersection": 3.0, "output": 0.0},
+                           {"validate": 1.0, "intersection": 3.0, "output": 1.0},
+                           {"validate": 9.0, "intersection": 3.0, "output": 0.0}])
+    row = phase_rows(tmp_path, recs)["gear"]
+    # medians 1, 3, 0 (a phase a record lacks counts 0): shares of their sum, 4
+    assert row["validate (%)"] == "25" and row["intersection (%)"] == "75"
+    assert row["output (%)"] == "0" and row["general (%)"] == "0"
+    assert row["General path"] == "no" and row["Largest sub-phase"] == "–"
+
+
+def test_the_largest_sub_phase_and_the_general_path_are_named(tmp_path):
+    counters = {"general_path": 1, "general_us_classify": 3_000_000, "general_us_points": 500_000,
+                "validate_us_bvh": 1_000_000, "output_triangles": 10**9}
+    recs = phased("menger", [{"validate": 2.0, "general": 8.0}] * 3, counters)
+    row = phase_rows(tmp_path, recs)["menger"]
+    assert row["general (%)"] == "80"
+    assert row["General path"] == "yes"
+    assert row["Largest sub-phase"] == "general_us_classify 30 %"
+
+
+def test_scenes_without_phase_timings_have_no_phase_row(tmp_path):
+    recs = repeats("gear", "ncsg", [1.0] * 3) + repeats("gear", "manifold3d", [2.0] * 3)
+    assert phase_rows(tmp_path, recs) == {}

@@ -50,7 +50,7 @@ SECTIONS = [
     ("real", "Real scenes: CSG written by others (OpenSCAD, QuickCSG)",
      [["real_scenes"], ["real_scenes_published"]], []),
     ("perf", "Performance vs manifold3d (issue #16)",
-     [["perf_targets"], ["perf_scenes"]], []),
+     [["perf_targets"], ["perf_scenes"], ["perf_phases"]], []),
     ("identities", "Boolean identities (Barki Table 3 laws)",
      [["identity_laws"], ["identity_families"]], ["identity_pass_rates"]),
 ]

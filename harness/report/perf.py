@@ -15,6 +15,7 @@ from csgbench.harness.records import end_to_end_s
 
 from .aggregate import NOT_MEASURED, NOT_RUN, Cell, format_number
 from .context import CaseRef, Context
+from .perf_profile import phase_table
 from .ratios import COMPUTE_ONLY, END_TO_END, Ratio, here_time_ratios
 from .real_scenes import quickcsg_published_times, quickcsg_scene_of
 from .sheng import fit_loglog_slope, ring_cases
@@ -238,5 +239,6 @@ def _targets_table(ctx: Context, rows: list[_Row]) -> Table:
 
 
 def perf_tables(ctx: Context) -> list[Table]:
+    """The per-scene ratios, the targets, and where ncsg's time goes on each scene."""
     rows = _rows(ctx)
-    return [_scene_table(ctx, rows), _targets_table(ctx, rows)]
+    return [_scene_table(ctx, rows), _targets_table(ctx, rows), phase_table(ctx, OURS)]
