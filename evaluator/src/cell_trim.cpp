@@ -30,6 +30,7 @@ constexpr int kMaxKillerNodes = 16;
 constexpr int kMaxOutsideFills = 4;        // cells outside a primitive's range, per node
 constexpr double kCellsPerTriangle = 8.0;  // grid resolution
 constexpr int64_t kMaxCells = int64_t(1) << 22;
+constexpr int64_t kLiveHullCells = 64;     // live boxes narrowed for triangles spanning more
 
 using Grid = CellGrid;
 
@@ -316,8 +317,12 @@ bool cell_trim(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bv
     if (!mask) return;
     for (int32_t t = soup.prim_tbegin[P]; t < soup.prim_tbegin[P + 1]; ++t) {
       if (dead[t]) continue;
-      bool all = true;
+      bool all = true, killed_first = false;
       Box hull = Box::empty();
+      // (the hull costs a scan of all of t's cells: only where it can be much smaller than
+      // t's box -- t spans many cells, or its first cell is killed)
+      Range tr;
+      const bool wide = box_range(g, soup.tri_box[t], tr) && tr.cells() > kLiveHullCells;
       int64_t seen = triangle_cells(g, soup, t, [&](int32_t i, int32_t j, int32_t k) {
         int64_t c = g.id(i, j, k);
         bool killed = false;
@@ -325,9 +330,10 @@ bool cell_trim(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bv
           int node = __builtin_ctz(m);
           killed = (kill[node * nwords + (c >> 6)].load(std::memory_order_relaxed) >> (c & 63)) & 1;
         }
+        if (killed && all) killed_first = true;
         if (!killed) {
           all = false;
-          if (!live) return true;  // one live cell keeps t
+          if (!live || !(wide || killed_first)) return true;  // one live cell keeps t
           const int32_t x[3] = {i, j, k};
           Box cb;
           for (int a = 0; a < 3; ++a) {
@@ -343,7 +349,7 @@ bool cell_trim(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bv
         dead[t] = 1;
         ++made[P];
         if (live) (*live)[t] = Box::empty();
-      } else if (live) {
+      } else if (live && (wide || killed_first)) {
         (*live)[t] = box_meet((*live)[t], hull);
       }
     }

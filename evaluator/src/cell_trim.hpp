@@ -69,8 +69,9 @@ class KillGrid {
   // Live boxes (per triangle t of P): a box outside which every point of t has a neighbourhood
   // where the membership does not depend on P (outside P's relevance box, or only in cells
   // killed for P); empty for a dead triangle. Before trimming: box(t) within P's relevance box
-  // (init_live); cell_trim narrows it to its cells that are not killed; then the dead ones
-  // are emptied (finish_live).
+  // (init_live, on both trimming paths, trim.cpp); cell_trim narrows it to the hull of t's
+  // cells that are not killed, where that can be much smaller (t spans many cells, or its
+  // first cell is killed); then the dead ones are emptied (finish_live).
   void init_live(const Soup& soup, const std::vector<uint8_t>& dead);
   void finish_live(const std::vector<uint8_t>& dead);
   bool has_live() const { return !live_.empty(); }

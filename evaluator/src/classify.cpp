@@ -812,6 +812,14 @@ class PrimClassifier {
   // outside that box may be crossed by one of any primitive whose box it meets: those
   // primitives join the atom's left-out ones (dropped_).
   void taint_untested(int32_t x) {
+    {  // (a face whose live box holds its box has all its segments: nothing to do)
+      const int32_t f = tb_ + (x < nf_ ? x : face_of_atom(x));
+      const Box& L = in_.kills->live(f);
+      const Box& B = soup_.tri_box[f];
+      bool whole = true;
+      for (int k = 0; k < 3; ++k) whole = whole && L.lo[k] <= B.lo[k] && B.hi[k] <= L.hi[k];
+      if (whole) return;
+    }
     int32_t face;
     Box b;
     if (x < nf_) {

@@ -211,6 +211,26 @@ void mark_dead_by_partners(const Soup& soup, const CsgTree& tree, const std::vec
   });
 }
 
+// The triangles that cannot bound the result, for both paths: those outside their
+// primitives' relevance boxes (relevance.hpp); then those whose every grid cell is killed
+// (finer; cell_trim.hpp), or, where no grid fits, per_triangle()'s. With kills, the live
+// boxes are set before the grid narrows them (KillGrid::init_live) and emptied for the dead
+// triangles after.
+template <class PerTriangle>
+void mark_dead(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bvhs,
+               std::vector<uint8_t>& dead, TrimStats& stats, int threads, bool cell_trimming,
+               KillGrid* kills, PerTriangle&& per_triangle) {
+  std::vector<Box> rel = relevance_boxes(soup, tree);
+  stats.relevance_dead = mark_dead_outside_relevance(soup, rel, dead);
+  if (kills) {
+    kills->set_relevance(rel);
+    kills->init_live(soup, dead);
+  }
+  if (!(cell_trimming && cell_trim(soup, tree, bvhs, dead, stats.cell, threads, kills, &rel)))
+    per_triangle();
+  if (kills) kills->finish_live(dead);
+}
+
 }  // namespace
 
 void trim_candidate_pairs(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bvhs,
@@ -221,17 +241,10 @@ void trim_candidate_pairs(const Soup& soup, const CsgTree& tree, const std::vect
   dead.assign(soup.n_tris(), 0);
   if (pairs.empty()) return;
   std::vector<TrimStats> local;
-  std::vector<Box> rel = relevance_boxes(soup, tree);
-  stats.relevance_dead = mark_dead_outside_relevance(soup, rel, dead);
-  if (kills) {
-    kills->set_relevance(rel);
-    kills->init_live(soup, dead);
-  }
-  const bool by_cells = cell_trimming && cell_trim(soup, tree, bvhs, dead, stats.cell, threads, kills, &rel);
-  if (!by_cells)
+  mark_dead(soup, tree, bvhs, dead, stats, threads, cell_trimming, kills, [&] {
     mark_dead_by_partners(soup, tree, bvhs, nb_begin, nb_list, pairs, dead, local, threads);
+  });
   sum_stats(local, dead, stats);
-  if (kills) kills->finish_live(dead);
   size_t w = 0;
   for (size_t r = 0; r < pairs.size(); ++r)
     if (kills ? kills->pair_needed(soup, pairs[r].first, pairs[r].second)
@@ -250,34 +263,21 @@ std::vector<std::pair<int32_t, int32_t>> trimmed_box_pairs(
   auto t0 = std::chrono::steady_clock::now();
   dead.assign(soup.n_tris(), 0);
   std::vector<TrimStats> local(np);
-  // outside their primitives' relevance boxes (relevance.hpp); then per grid cell (finer;
-  // cell_trim.hpp), or per triangle where no grid fits
-  std::vector<Box> rel;
-  if (trim) {
-    rel = relevance_boxes(soup, tree);
-    stats.relevance_dead = mark_dead_outside_relevance(soup, rel, dead);
-  }
-  const bool by_cells =
-      trim && cell_trimming && cell_trim(soup, tree, bvhs, dead, stats.cell, threads, kills, &rel);
-  if (kills && trim) {
-    kills->set_relevance(std::move(rel));
-    kills->init_live(soup, dead);
-  }
-  if (trim && !by_cells) {
-    TrimCtx ctx(soup, tree, bvhs, nb_begin, nb_list);
-    parallel_for(np, threads, [&](int64_t pp) {
-      const int32_t P = static_cast<int32_t>(pp), tb = soup.prim_tbegin[P];
-      ctx.mark_dead(P, dead, local[P], [&](int32_t Q, const std::vector<int32_t>& cand,
-                                           std::vector<int32_t>& hasq, int32_t round) {
-        // an already dead triangle is treated as blocked (smaller components: still exact)
-        for (int32_t t : cand)
-          if (dead[t] || bvhs[Q].any_overlap(soup.tri_box, soup.tri_box[t])) hasq[t - tb] = round;
+  if (trim)
+    mark_dead(soup, tree, bvhs, dead, stats, threads, cell_trimming, kills, [&] {
+      TrimCtx ctx(soup, tree, bvhs, nb_begin, nb_list);
+      parallel_for(np, threads, [&](int64_t pp) {
+        const int32_t P = static_cast<int32_t>(pp), tb = soup.prim_tbegin[P];
+        ctx.mark_dead(P, dead, local[P], [&](int32_t Q, const std::vector<int32_t>& cand,
+                                             std::vector<int32_t>& hasq, int32_t round) {
+          // an already dead triangle is treated as blocked (smaller components: still exact)
+          for (int32_t t : cand)
+            if (dead[t] || bvhs[Q].any_overlap(soup.tri_box, soup.tri_box[t])) hasq[t - tb] = round;
+        });
       });
     });
-  }
   sum_stats(local, dead, stats);
   const KillGrid* lv = kills && trim ? kills : nullptr;
-  if (lv) kills->finish_live(dead);
   trim_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   // the pairs (t < u) of overlapping boxes of triangles of different primitives, except those
   // of two dead triangles; per primitive P those with u in a later primitive, sorted
