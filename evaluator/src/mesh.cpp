@@ -188,16 +188,30 @@ Topo topology(const std::vector<LFace>& faces, const double* V, int threads) {
     bool fwd;      // used as lo -> hi
     bool operator<(const E& o) const { return key != o.key ? key < o.key : slot < o.slot; }
   };
-  std::vector<E> edges;
-  edges.reserve(3 * faces.size());
-  for (size_t i = 0; i < faces.size(); ++i)
-    for (int k = 0; k < 3; ++k) {
-      uint64_t u = static_cast<uint32_t>(faces[i].v[k]), v = static_cast<uint32_t>(faces[i].v[(k + 1) % 3]);
-      bool fwd = u < v;
-      uint64_t lo = fwd ? u : v, hi = fwd ? v : u;
-      edges.push_back({(lo << 32) | hi, static_cast<int32_t>(3 * i + k), fwd});
-    }
-  parallel_sort(edges, threads);  // (slots are unique: one order for any thread count)
+  // The edges ordered by (key, slot): bucketed by their lower vertex in slot order (a
+  // counting sort, linear), then each bucket -- the few edges at one vertex -- by higher
+  // vertex. The same order as one sort of all (key, slot), without its n log n.
+  int32_t nv = 0;
+  for (const LFace& f : faces) nv = std::max({nv, f.v[0] + 1, f.v[1] + 1, f.v[2] + 1});
+  std::vector<int32_t> start(static_cast<size_t>(nv) + 1, 0);
+  for (const LFace& f : faces)
+    for (int k = 0; k < 3; ++k) ++start[std::min(f.v[k], f.v[(k + 1) % 3]) + 1];
+  for (int32_t v = 0; v < nv; ++v) start[v + 1] += start[v];
+  std::vector<E> edges(3 * faces.size());
+  {
+    std::vector<int32_t> fill(start.begin(), start.end() - 1);
+    for (size_t i = 0; i < faces.size(); ++i)
+      for (int k = 0; k < 3; ++k) {
+        uint64_t u = static_cast<uint32_t>(faces[i].v[k]), v = static_cast<uint32_t>(faces[i].v[(k + 1) % 3]);
+        bool fwd = u < v;
+        uint64_t lo = fwd ? u : v, hi = fwd ? v : u;
+        edges[fill[lo]++] = {(lo << 32) | hi, static_cast<int32_t>(3 * i + k), fwd};
+      }
+  }
+  parallel_for(nv, threads, [&](int64_t v) {
+    auto b = edges.begin() + start[v], e = edges.begin() + start[v + 1];
+    if (e - b > 1) std::sort(b, e);
+  }, 4096);
   Topo t;
   t.adj.assign(3 * faces.size(), -1);
   t.ring.assign(3 * faces.size(), -1);
