@@ -94,6 +94,20 @@ struct WindQuery {
   std::vector<std::pair<int32_t, int32_t>> W;
 };
 
+// Whether triangle t (corners a, b, c) lies in the plane of face `face` (corners f). Exactly
+// coplanar triangles abound along the rays of coplanar scenes, and each costs three exact
+// zeros of orient3d: certified first without predicates, by the plane classes or by all six
+// points sharing one coordinate (an axis-parallel plane).
+bool coplanar_with_face(const ClassifyInput& in, int32_t t, int32_t face, const double* a,
+                        const double* b, const double* c, const int32_t* f) {
+  if (in.plane_class && (*in.plane_class)[t] == (*in.plane_class)[face]) return true;
+  const Soup& soup = *in.soup;
+  const double *p = soup.vp(f[0]), *q = soup.vp(f[1]), *r = soup.vp(f[2]);
+  for (int k = 0; k < 3; ++k)
+    if (a[k] == p[k] && b[k] == p[k] && c[k] == p[k] && q[k] == p[k] && r[k] == p[k]) return true;
+  return orient3d(a, b, c, p) == 0 && orient3d(a, b, c, q) == 0 && orient3d(a, b, c, r) == 0;
+}
+
 ShootResult shoot(const Ctx& c, int32_t P, LoosePoint& o, const MakeExact& mk,
                   std::vector<int32_t>& S, ClassifyStats& st, CopQuery* cq = nullptr,
                   WindQuery* wq = nullptr) {
@@ -167,9 +181,7 @@ ShootResult shoot(const Ctx& c, int32_t P, LoosePoint& o, const MakeExact& mk,
         // coplanar with that face -- decided on input points, without the origin's exact
         // coordinates, which an interval never proves to be on a plane)
         const int32_t* f = cq ? cq->corners : nullptr;
-        const bool coplanar_face = f && orient3d(a, b, cc, soup.vp(f[0])) == 0 &&
-                                   orient3d(a, b, cc, soup.vp(f[1])) == 0 &&
-                                   orient3d(a, b, cc, soup.vp(f[2])) == 0;
+        const bool coplanar_face = f && coplanar_with_face(c.in, t, cq->face, a, b, cc, f);
         int so = coplanar_face ? 0 : side_of_plane_loose(a, b, cc, o, mk);
         int sq = orient3d(a, b, cc, q);
         if (so == 0) {

@@ -45,6 +45,10 @@ struct ClassifyInput {
   // ordinary path: the live boxes of trimming (KillGrid::pair_needed); faces whose pairs were
   // not tested have primitives of unknown label beyond their live box (classify.cpp)
   const KillGrid* kills = nullptr;
+  // general path, per triangle: its plane class (general.cpp): triangles of one class are
+  // exactly coplanar (a certificate without predicates; different classes may still be);
+  // null: none known
+  const std::vector<int32_t>* plane_class = nullptr;
 };
 
 struct ClassifyOutput {
