@@ -678,16 +678,11 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   std::sort(used.begin(), used.end());
   used.erase(std::unique(used.begin(), used.end()), used.end());
   std::vector<Box> ubox(used.size());
-  double wmax = 0;
-  for (size_t i = 0; i < used.size(); ++i) {
-    ubox[i] = pts.box_any(used[i]);
-    wmax = std::max(wmax, ubox[i].hi[0] - ubox[i].lo[0]);
-  }
-  std::vector<int32_t> byx(used.size());
-  std::iota(byx.begin(), byx.end(), 0);
-  std::sort(byx.begin(), byx.end(), [&](int32_t a, int32_t b) { return ubox[a].lo[0] < ubox[b].lo[0]; });
-  std::vector<double> xs(byx.size());
-  for (size_t i = 0; i < byx.size(); ++i) xs[i] = ubox[byx[i]].lo[0];
+  for (size_t i = 0; i < used.size(); ++i) ubox[i] = pts.box_any(used[i]);
+  // (a BVH over the points' boxes: the candidates of an edge are the points in its box, which
+  // a sort along one axis cannot isolate in lattice-like CAD scenes)
+  Bvh point_bvh;
+  point_bvh.build(ubox, 0, static_cast<int32_t>(used.size()), threads);
   std::vector<std::vector<std::array<int32_t, 3>>> split(out.size());
   std::vector<int64_t> nsplit(out.size(), 0);
   parallel_for(static_cast<int64_t>(out.size()), threads, [&](int64_t oi) {
@@ -697,12 +692,11 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
       int32_t p = o.v[e], q = o.v[(e + 1) % 3];
       Box eb = pts.box_any(p);
       eb.add(pts.box_any(q));
-      auto it = std::lower_bound(xs.begin(), xs.end(), eb.lo[0] - wmax);
-      for (size_t i = it - xs.begin(); i < xs.size() && xs[i] <= eb.hi[0]; ++i) {
-        int32_t r = used[byx[i]];
-        if (r == p || r == q || !ubox[byx[i]].overlaps(eb)) continue;
+      point_bvh.query_box(eb, [&](int32_t u) {
+        const int32_t r = used[u];
+        if (r == p || r == q || !ubox[u].overlaps(eb)) return;
         if (inside_segment(pts, p, q, r)) on.push_back(r);
-      }
+      });
     }
     if (on.empty()) return;
     nsplit[oi] = 1;

@@ -23,6 +23,7 @@ void PointTable::reset(const Soup* soup) {
   iv_.clear();
   approx_.clear();
   box_.clear();
+  explicit_.clear();
   xplanes_.clear();
   soup_ = soup;
   n_input_ = soup ? soup->n_verts() : 0;
@@ -67,8 +68,8 @@ HP<Exact> PointTable::compute_exact(const PointKey& k) const {
 }
 
 const HP<Exact>& PointTable::exact(int32_t id, HP<Exact>& tmp) const {
-  if (id < n_input_) {
-    tmp = hp_input<Exact>(soup_->vp(id));
+  if (is_explicit(id)) {
+    tmp = hp_input<Exact>(xyz(id));
     return tmp;
   }
   auto& slot = ex_[id - n_input_];
@@ -101,8 +102,60 @@ void exact_approx(const HP<Exact>& p, double out[3]) {
   for (int k = 0; k < 3; ++k) out[k] = exact_ratio_to_double(p.v[k], p.v[3]);
 }
 
+namespace {
+// The coordinate k that the three points of a plane share (an axis-parallel plane), with its
+// value; -1 if none. (Three non-collinear points share at most one coordinate.)
+int plane_axis(const double* const p[3], double& value) {
+  for (int k = 0; k < 3; ++k)
+    if (p[0][k] == p[1][k] && p[1][k] == p[2][k]) {
+      value = p[0][k];
+      return k;
+    }
+  return -1;
+}
+}  // namespace
+
+// Points of axis-parallel planes and lines, whose coordinates are input doubles (CAD scenes
+// are full of them): three planes x_a = u, x_b = v, x_c = w over distinct axes meet at the
+// point with those coordinates; an edge parallel to axis k (its ends share the other two
+// coordinates) meets the plane x_k = w at its ends' coordinates with x_k = w. Comparisons
+// only.
+bool PointTable::axis_point(const PointKey& k, double out[3]) const {
+  if (k.kind == static_cast<uint8_t>(PKind::LPI)) {
+    const double* t[3];
+    plane_points(k.c, t);
+    double w;
+    const int a = plane_axis(t, w);
+    if (a < 0) return false;
+    const double *p = soup_->vp(k.a), *q = soup_->vp(k.b);
+    for (int j = 0; j < 3; ++j)
+      if (j != a && p[j] != q[j]) return false;
+    for (int j = 0; j < 3; ++j) out[j] = j == a ? w : p[j];
+    return true;
+  }
+  const double *P1[3], *P2[3], *P3[3];
+  plane_points(k.a, P1);
+  plane_points(k.b, P2);
+  plane_points(k.c, P3);
+  double u, v, w;
+  const int a = plane_axis(P1, u), b = plane_axis(P2, v), c = plane_axis(P3, w);
+  if (a < 0 || b < 0 || c < 0 || a == b || b == c || a == c) return false;
+  out[a] = u;
+  out[b] = v;
+  out[c] = w;
+  return true;
+}
+
 void PointTable::init_point(size_t i) {
   const PointKey& k = keys_[i];
+  double e[3];
+  if (axis_point(k, e)) {
+    explicit_[i] = 1;
+    iv_[i] = hp_input<Interval>(e);
+    approx_[i] = {e[0], e[1], e[2]};
+    for (int c = 0; c < 3; ++c) box_[i].lo[c] = box_[i].hi[c] = e[c];
+    return;
+  }
   HP<Interval> iv = raw_point<Interval>(*this, k);
   int sw = sign_of(iv.v[3]);
   if (sw == kUncertain) sw = sign_of(raw_point<Exact>(*this, k).v[3]);
@@ -142,6 +195,7 @@ int32_t PointTable::append(const std::vector<PointKey>& keys, int threads) {
   iv_.resize(keys_.size());
   approx_.resize(keys_.size());
   box_.resize(keys_.size());
+  explicit_.resize(keys_.size(), 0);
   for (size_t i = old; i < keys_.size(); ++i) ex_.emplace_back(nullptr);
   parallel_for(static_cast<int64_t>(keys.size()), threads,
                [&](int64_t i) { init_point(old + static_cast<size_t>(i)); }, 256);
@@ -367,7 +421,7 @@ static int side_of_plane_radius_filter(const double* a, const double* b, const d
 int side_of_plane(const PointTable& pts, int32_t t, int32_t id) {
   const Soup& s = pts.soup();
   const int32_t* v = s.tv(t);
-  if (pts.is_input(id)) return orient3d(s.vp(v[0]), s.vp(v[1]), s.vp(v[2]), s.vp(id));
+  if (pts.is_explicit(id)) return orient3d(s.vp(v[0]), s.vp(v[1]), s.vp(v[2]), pts.xyz(id));
   {
     int r0 = side_of_plane_radius_filter(s.vp(v[0]), s.vp(v[1]), s.vp(v[2]), pts.box(id));
     if (r0 != kUncertain) return r0;
@@ -417,8 +471,8 @@ namespace {
 
 // Centre c and radius r (|exact - c| <= r (1 + 2^-53)) of coordinate k of point id.
 inline void centre_radius(const PointTable& pts, int32_t id, int k, double& c, double& r) {
-  if (pts.is_input(id)) {
-    c = pts.soup().vp(id)[k];
+  if (pts.is_explicit(id)) {
+    c = pts.xyz(id)[k];
     r = 0;
     return;
   }
@@ -456,10 +510,8 @@ int orient2d_radius_filter(const PointTable& pts, int k, int32_t p, int32_t q, i
 }  // namespace
 
 int orient2d_points_filtered(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r) {
-  if (pts.is_input(p) && pts.is_input(q) && pts.is_input(r)) {
-    const Soup& s = pts.soup();
-    return orient2d_axis(k, s.vp(p), s.vp(q), s.vp(r));
-  }
+  if (pts.is_explicit(p) && pts.is_explicit(q) && pts.is_explicit(r))
+    return orient2d_axis(k, pts.xyz(p), pts.xyz(q), pts.xyz(r));
   {
     int s0 = orient2d_radius_filter(pts, k, p, q, r);
     if (s0 != kUncertain) return s0;
@@ -467,7 +519,7 @@ int orient2d_points_filtered(const PointTable& pts, int k, int32_t p, int32_t q,
   {
     int i = (k + 1) % 3, j = (k + 2) % 3;
     auto civ = [&](int32_t id, int c) {
-      if (pts.is_input(id)) return Interval(pts.soup().vp(id)[c]);
+      if (pts.is_explicit(id)) return Interval(pts.xyz(id)[c]);
       return coord_iv(pts.box(id), c);
     };
     Interval px = civ(p, i), py = civ(p, j);
@@ -491,6 +543,10 @@ bool same_point(const PointTable& pts, int32_t p, int32_t q) {
   if (p == q) return true;
   Box a = pts.box_any(p), b = pts.box_any(q);
   if (!a.overlaps(b)) return false;
+  if (pts.is_explicit(p) && pts.is_explicit(q)) {
+    const double *x = pts.xyz(p), *y = pts.xyz(q);
+    return x[0] == y[0] && x[1] == y[1] && x[2] == y[2];
+  }
   return same_point_gmp(pts, p, q);
 }
 
@@ -499,8 +555,8 @@ int compare_coord(const PointTable& pts, int k, int32_t p, int32_t q) {
   Box a = pts.box_any(p), b = pts.box_any(q);
   if (a.hi[k] < b.lo[k]) return -1;
   if (b.hi[k] < a.lo[k]) return 1;
-  if (pts.is_input(p) && pts.is_input(q)) {
-    double x = pts.soup().vp(p)[k], y = pts.soup().vp(q)[k];
+  if (pts.is_explicit(p) && pts.is_explicit(q)) {
+    double x = pts.xyz(p)[k], y = pts.xyz(q)[k];
     return x < y ? -1 : (x > y ? 1 : 0);
   }
   HP<Interval> P = pts.ival(p), Q = pts.ival(q);

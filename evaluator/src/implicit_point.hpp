@@ -156,6 +156,13 @@ class PointTable {
   int32_t n_input() const { return n_input_; }
   int32_t size() const { return n_input_ + static_cast<int32_t>(keys_.size()); }
   bool is_input(int32_t id) const { return id < n_input_; }
+  // An input point, or an implicit one whose exact coordinates are doubles by construction
+  // (axis_point): xyz(id) are then its exact coordinates, and the predicates on it are those
+  // of input points (double filters, then expansions), never GMP.
+  bool is_explicit(int32_t id) const { return id < n_input_ || explicit_[id - n_input_]; }
+  const double* xyz(int32_t id) const {
+    return id < n_input_ ? soup_->vp(id) : approx_[id - n_input_].data();
+  }
   const PointKey& key(int32_t id) const { return keys_[id - n_input_]; }
 
   // Append implicit points with these keys (sorted, unique); computes their filters and
@@ -187,9 +194,11 @@ class PointTable {
   std::vector<HP<Interval>> iv_;
   std::vector<std::array<double, 3>> approx_;
   std::vector<Box> box_;
+  std::vector<uint8_t> explicit_;
   mutable std::deque<std::atomic<HP<Exact>*>> ex_;
   HP<Exact> compute_exact(const PointKey& k) const;
   void init_point(size_t i);
+  bool axis_point(const PointKey& k, double out[3]) const;
 
  public:
   ~PointTable();
