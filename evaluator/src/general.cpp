@@ -27,33 +27,30 @@ struct FSeg {
   int32_t face, p, q, cut;  // point ids, cutting plane id
 };
 
-// Exact point identity: canon[id] = the smallest id with exactly the same coordinates.
-std::vector<int32_t> merge_equal_points(const PointTable& pts, int64_t& merged) {
+// Exact point identity: canon[id] = the smallest id with exactly the same coordinates. Equal
+// points have overlapping boxes; the candidates of each point come from a BVH over the boxes
+// (a sweep along x is quadratic in the points of one plane x = c, which CAD scenes are made
+// of). The classes, hence canon, do not depend on the order the pairs are met in.
+std::vector<int32_t> merge_equal_points(const PointTable& pts, int64_t& merged, int threads) {
   const int32_t n = pts.size();
   std::vector<Box> box(n);
   for (int32_t i = 0; i < n; ++i) box[i] = pts.box_any(i);
-  std::vector<int32_t> order(n);
-  std::iota(order.begin(), order.end(), 0);
-  std::sort(order.begin(), order.end(), [&](int32_t a, int32_t b) {
-    return box[a].lo[0] != box[b].lo[0] ? box[a].lo[0] < box[b].lo[0] : a < b;
-  });
+  Bvh bvh;
+  bvh.build(box, 0, n, threads);
   std::vector<int32_t> parent(n);
   std::iota(parent.begin(), parent.end(), 0);
   auto find = [&](int32_t x) {
     while (parent[x] != x) x = parent[x] = parent[parent[x]];
     return x;
   };
-  for (int32_t i = 0; i < n; ++i) {
-    int32_t a = order[i];
-    for (int32_t j = i + 1; j < n && box[order[j]].lo[0] <= box[a].hi[0]; ++j) {
-      int32_t b = order[j];
-      if (!box[a].overlaps(box[b])) continue;
+  for (int32_t a = 0; a < n; ++a)
+    bvh.query_box(box[a], [&](int32_t b) {
+      if (b <= a || !box[a].overlaps(box[b])) return;
       int32_t ra = find(a), rb = find(b);
-      if (ra == rb || !same_point(pts, a, b)) continue;
+      if (ra == rb || !same_point(pts, a, b)) return;
       if (ra < rb) parent[rb] = ra;
       else parent[ra] = rb;
-    }
-  }
+    });
   std::vector<int32_t> canon(n);
   merged = 0;
   for (int32_t i = 0; i < n; ++i) {
@@ -421,7 +418,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     return std::tie(a.face, a.p, a.q, a.cut) < std::tie(b.face, b.p, b.q, b.cut);
   });
   int64_t merged = 0;
-  std::vector<int32_t> canon = merge_equal_points(pts, merged);
+  std::vector<int32_t> canon = merge_equal_points(pts, merged, threads);
   lap_us(st.us_points);
 
   // 3. per face: segments (canonical endpoints) and their crossings
@@ -500,7 +497,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   int32_t tfirst = pts.append(tkeys, threads);
   st.crossings = static_cast<int64_t>(tkeys.size());
   st.points = pts.size() - pts.n_input();
-  canon = merge_equal_points(pts, merged);
+  canon = merge_equal_points(pts, merged, threads);
   st.merged_points = merged;
   lap_us(st.us_points);
 
