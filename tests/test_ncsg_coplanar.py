@@ -371,3 +371,26 @@ def test_turned_boxes_sharing_cap_planes_vs_nef(ev, nef, kind):
     assert c["general_covered_parts"] > 0, c
     assert (c["general_covered_groups"] + c["general_carried_groups"] + c["general_rays"]
             <= c["general_groups"]), c
+
+
+# ------------------------------------------------- points of axis-parallel planes and lines
+# Bars like thingiCSG's 20x20 (coordinates k / 6, not dyadic): where three axis-parallel
+# planes meet, or an axis-parallel edge meets an axis-parallel plane, the point's exact
+# coordinates are input doubles (PointTable::axis_point); the output then has exactly those
+# coordinates, not an approximation one ulp off.
+
+def test_points_of_axis_parallel_planes_are_output_exactly_vs_nef(ev, nef):
+    n, d = 6, 1.0 / 6
+    xbars = [P(f"x{i}", box((i * d, 0.0, 0.0), (i * d + 0.5 * d, 1.0, 0.5 * d))) for i in range(n)]
+    ybars = [P(f"y{i}", box((0.0, i * d, 0.0), (1.0, i * d + 0.5 * d, 0.5 * d))) for i in range(n)]
+    tree = Difference(Union(*xbars), Union(*ybars))
+    got = check(ev, nef, tree)
+    coords = [np.unique(np.concatenate([b.V[:, k] for b in xbars + ybars])) for k in range(3)]
+    near = exact = 0
+    for v in np.asarray(got.V, float):
+        nearest = [c[np.argmin(np.abs(c - x))] for c, x in zip(coords, v)]
+        if np.all(np.abs(np.array(nearest) - v) <= 1e-12):
+            near += 1
+            exact += bool(np.all(np.array(nearest) == v))
+    assert near > 0
+    assert exact == near, f"{near - exact} of {near} lattice vertices are off their exact coordinates"
