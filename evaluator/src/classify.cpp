@@ -103,8 +103,8 @@ bool coplanar_with_face(const ClassifyInput& in, int32_t t, int32_t face, const 
   if (in.plane_class && (*in.plane_class)[t] == (*in.plane_class)[face]) return true;
   const Soup& soup = *in.soup;
   const double *p = soup.vp(f[0]), *q = soup.vp(f[1]), *r = soup.vp(f[2]);
-  for (int k = 0; k < 3; ++k)
-    if (a[k] == p[k] && b[k] == p[k] && c[k] == p[k] && q[k] == p[k] && r[k] == p[k]) return true;
+  const double* six[6] = {a, b, c, p, q, r};
+  if (shared_coordinate(six, 6) >= 0) return true;
   return orient3d(a, b, c, p) == 0 && orient3d(a, b, c, q) == 0 && orient3d(a, b, c, r) == 0;
 }
 
@@ -824,31 +824,18 @@ class PrimClassifier {
   // outside that box may be crossed by one of any primitive whose box it meets: those
   // primitives join the atom's left-out ones (dropped_).
   void taint_untested(int32_t x) {
-    {  // (a face whose live box holds its box has all its segments: nothing to do)
-      const int32_t f = tb_ + (x < nf_ ? x : face_of_atom(x));
-      const Box& L = in_.kills->live(f);
-      const Box& B = soup_.tri_box[f];
-      bool whole = true;
-      for (int k = 0; k < 3; ++k) whole = whole && L.lo[k] <= B.lo[k] && B.hi[k] <= L.hi[k];
-      if (whole) return;
-    }
-    int32_t face;
-    Box b;
-    if (x < nf_) {
-      face = tb_ + x;
-      b = soup_.tri_box[face];
-    } else {
-      int32_t i = face_of_atom(x);
-      face = tb_ + i;
+    const int32_t i = x < nf_ ? x : face_of_atom(x), face = tb_ + i;
+    const Box& L = in_.kills->live(face);
+    // (a face whose live box holds its box has all its segments: nothing to do)
+    if (L.contains(soup_.tri_box[face])) return;
+    Box b = soup_.tri_box[face];
+    if (x >= nf_) {
       const SubTri& st = (*in_.tess)[(*in_.tess_of)[face]].tris[x - atom_base_[i]];
       b = in_.pts->box_any(st.v[0]);
       b.add(in_.pts->box_any(st.v[1]));
       b.add(in_.pts->box_any(st.v[2]));
+      if (L.contains(b)) return;
     }
-    const Box& L = in_.kills->live(face);
-    bool inside = true;
-    for (int k = 0; k < 3; ++k) inside = inside && L.lo[k] <= b.lo[k] && b.hi[k] <= L.hi[k];
-    if (inside) return;
     const auto& nb_begin = *in_.nb_begin;
     const auto& nb_list = *in_.nb_list;
     for (int32_t i = nb_begin[P_]; i < nb_begin[P_ + 1]; ++i)

@@ -103,15 +103,12 @@ void exact_approx(const HP<Exact>& p, double out[3]) {
 }
 
 namespace {
-// The coordinate k that the three points of a plane share (an axis-parallel plane), with its
-// value; -1 if none. (Three non-collinear points share at most one coordinate.)
+// The axis of a plane through three points that share one coordinate (shared_coordinate; three
+// non-collinear points share at most one), with its value; -1 if none.
 int plane_axis(const double* const p[3], double& value) {
-  for (int k = 0; k < 3; ++k)
-    if (p[0][k] == p[1][k] && p[1][k] == p[2][k]) {
-      value = p[0][k];
-      return k;
-    }
-  return -1;
+  const int k = shared_coordinate(p, 3);
+  if (k >= 0) value = p[0][k];
+  return k;
 }
 }  // namespace
 

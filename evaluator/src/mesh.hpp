@@ -50,6 +50,10 @@ struct Box {
     return lo[0] <= b.hi[0] && b.lo[0] <= hi[0] && lo[1] <= b.hi[1] && b.lo[1] <= hi[1] &&
            lo[2] <= b.hi[2] && b.lo[2] <= hi[2];
   }
+  bool contains(const Box& b) const {  // b within this closed box
+    return lo[0] <= b.lo[0] && b.hi[0] <= hi[0] && lo[1] <= b.lo[1] && b.hi[1] <= hi[1] &&
+           lo[2] <= b.lo[2] && b.hi[2] <= hi[2];
+  }
   bool valid() const { return lo[0] <= hi[0]; }
 };
 

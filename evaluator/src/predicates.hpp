@@ -59,6 +59,17 @@ int dominant_axis(const double* a, const double* b, const double* c);
 // True iff a, b, c are exactly collinear (the triangle has zero area).
 bool collinear3d(const double* a, const double* b, const double* c);
 
+// The first coordinate k that the n points all share exactly, or -1 (comparisons only). For
+// the corners of triangles: they lie in the axis-parallel plane x_k = p[0][k].
+inline int shared_coordinate(const double* const* p, int n) {
+  for (int k = 0; k < 3; ++k) {
+    int i = 1;
+    while (i < n && p[i][k] == p[0][k]) ++i;
+    if (i == n) return k;
+  }
+  return -1;
+}
+
 // ----------------------------------------------------------------- generic templates
 
 template <class T>
