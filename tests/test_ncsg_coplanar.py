@@ -394,3 +394,39 @@ def test_points_of_axis_parallel_planes_are_output_exactly_vs_nef(ev, nef):
             exact += bool(np.all(np.array(nearest) == v))
     assert near > 0
     assert exact == near, f"{near - exact} of {near} lattice vertices are off their exact coordinates"
+
+
+# ------------------------------------------ one point built many ways, rays from exact origins
+# Turned boxes whose caps share the planes z = 0 and z = 1 build each corner of the caps'
+# arrangement several ways: an edge of one cap crossing another box's wall, the crossing of two
+# walls' cuts on a third cap, two coplanar cap edges crossing. A point's construction names
+# three planes meeting in it alone, so copies with the same three planes are one point with no
+# exact equality test (general_merged_by_planes). A ray from a group on a cap starts at a point
+# with double coordinates in the cap's plane (general_explicit_rays): its predicates are
+# input-point ones. Neither may change the result.
+
+@pytest.mark.parametrize("kind", ["union", "intersection", "difference"])
+def test_points_built_several_ways_are_merged_by_their_planes_vs_nef(ev, nef, kind):
+    boxes = [P(f"b{i}", _turned_box(0.45 * i + 0.1, (0.07 * i, -0.05 * i))) for i in range(6)]
+    tree = {"union": lambda: Union(*boxes), "intersection": lambda: Intersection(*boxes),
+            "difference": lambda: Difference(boxes[0], Union(*boxes[1:]))}[kind]()
+    got = check(ev, nef, tree, haus=kind == "difference")
+    c = got.counters
+    assert 0 < c["general_merged_by_planes"] <= c["general_merged_points"], c
+    # (the walls' crossings on the caps are the copies: most merges need no arithmetic)
+    assert 2 * c["general_merged_by_planes"] > c["general_merged_points"], c
+
+
+def test_rays_from_axis_parallel_caps_start_at_exact_double_points_vs_nef(ev, nef):
+    boxes = [P(f"b{i}", _turned_box(0.45 * i + 0.1, (0.07 * i, -0.05 * i))) for i in range(6)]
+    got = check(ev, nef, Difference(Union(*boxes[:3]), Union(*boxes[3:])), haus=True)
+    c = got.counters
+    assert 0 < c["general_explicit_rays"] < c["general_rays"], c
+
+
+def test_merged_points_and_exact_origins_keep_threads_bit_identical(ev):
+    boxes = [P(f"b{i}", _turned_box(0.45 * i + 0.1, (0.07 * i, -0.05 * i))) for i in range(6)]
+    tree = Difference(Union(*boxes[:3]), Union(*boxes[3:]))
+    one, two = ev.evaluate(tree, threads=1), ev.evaluate(tree, threads=2)
+    assert np.array_equal(np.asarray(one.V), np.asarray(two.V))
+    assert np.array_equal(np.asarray(one.F), np.asarray(two.F))

@@ -41,6 +41,7 @@ namespace {
 using MakeExact = std::function<void(LoosePoint&)>;
 
 int orient2d_loose(int k, const double* a, const double* b, LoosePoint& P, const MakeExact& mk) {
+  if (P.is_explicit) return orient2d_axis(k, a, b, P.xyz);
   int r = sign_of(orient2d_h_expr(k, hp_input<Interval>(a), hp_input<Interval>(b), P.iv));
   if (r != kUncertain) return r;
   if (!P.has_exact) mk(P);
@@ -239,6 +240,7 @@ ShootResult shoot(const Ctx& c, int32_t P, LoosePoint& o, const MakeExact& mk,
     }
     if (!retry) {
       ++st.rays;
+      st.explicit_rays += o.is_explicit;
       if (wq) std::sort(wq->W.begin(), wq->W.end());
       return kShootOk;
     }
@@ -955,23 +957,65 @@ class PrimClassifier {
     if (variant == 3) return hp_centroid(m, c, a);
     return m;
   }
+  // On a face in an axis-parallel plane x_k = w, the sample's nearest double point with
+  // x_k = w lies exactly on the face; when a filter proves it strictly inside the atom's
+  // triangle (corners C, in projection k) it is the ray origin, and every predicate of the
+  // ray on it is an input-point one (a double filter; the sample's own coordinates, of high
+  // degree when its corners are implicit, are never needed). CAD faces mostly lie in such
+  // planes. False: the sample itself is used.
+  static bool explicit_origin(const HP<Interval>& s, const HP<Interval> C[3], int k, double w,
+                              LoosePoint& o) {
+    Box b;
+    if (!quotient_box(s, b)) return false;
+    double p[3];
+    for (int j = 0; j < 3; ++j) p[j] = 0.5 * (b.lo[j] + b.hi[j]);
+    p[k] = w;
+    const HP<Interval> P = hp_input<Interval>(p);
+    int side = 0;
+    for (int e = 0; e < 3; ++e) {
+      const int r = sign_of(orient2d_h_expr(k, C[e], C[(e + 1) % 3], P));
+      if (r == kUncertain || r == 0 || (side != 0 && r != side)) return false;
+      side = r;
+    }
+    o.iv = P;
+    o.is_explicit = true;
+    std::copy(p, p + 3, o.xyz);
+    return true;
+  }
+  static void make_explicit_exact(LoosePoint& p) {
+    p.ex = hp_input<Exact>(p.xyz);
+    p.has_exact = true;
+  }
   void origin(int32_t atom, LoosePoint& o, MakeExact& mk, int variant = 0) const {
+    const int32_t face = tb_ + (atom < nf_ ? atom : face_of_atom(atom));
+    const int32_t* fv = soup_.tv(face);
+    const double* fc[3] = {soup_.vp(fv[0]), soup_.vp(fv[1]), soup_.vp(fv[2])};
+    const int k = shared_coordinate(fc, 3);
     if (atom < nf_) {
-      const int32_t* v = soup_.tv(tb_ + atom);
-      const double *a = soup_.vp(v[0]), *b = soup_.vp(v[1]), *cc = soup_.vp(v[2]);
-      o.iv = sample(hp_input<Interval>(a), hp_input<Interval>(b), hp_input<Interval>(cc), variant);
+      const double *a = fc[0], *b = fc[1], *cc = fc[2];
+      const HP<Interval> C[3] = {hp_input<Interval>(a), hp_input<Interval>(b), hp_input<Interval>(cc)};
+      o.iv = sample(C[0], C[1], C[2], variant);
+      if (k >= 0 && explicit_origin(o.iv, C, k, a[k], o)) {
+        mk = make_explicit_exact;
+        return;
+      }
       mk = [a, b, cc, variant](LoosePoint& p) {
         p.ex = sample(hp_input<Exact>(a), hp_input<Exact>(b), hp_input<Exact>(cc), variant);
         p.has_exact = true;
       };
       return;
     }
-    // a sub-triangle: find its face
+    // a sub-triangle of its face
     int32_t i = face_of_atom(atom);
     int32_t tix = (*in_.tess_of)[tb_ + i];
     const SubTri& st = (*in_.tess)[tix].tris[atom - atom_base_[i]];
     const PointTable* pts = in_.pts;
-    o.iv = sample(pts->ival(st.v[0]), pts->ival(st.v[1]), pts->ival(st.v[2]), variant);
+    const HP<Interval> C[3] = {pts->ival(st.v[0]), pts->ival(st.v[1]), pts->ival(st.v[2])};
+    o.iv = sample(C[0], C[1], C[2], variant);
+    if (k >= 0 && explicit_origin(o.iv, C, k, fc[0][k], o)) {
+      mk = make_explicit_exact;
+      return;
+    }
     int32_t p0 = st.v[0], p1 = st.v[1], p2 = st.v[2];
     mk = [pts, p0, p1, p2, variant](LoosePoint& p) {
       HP<Exact> t0, t1, t2;
@@ -1106,6 +1150,7 @@ void run_classify(const ClassifyInput& in, ClassifyOutput& out, ClassifyStats& s
     stats.inactive_prims += l.inactive_prims;
     stats.intra_groups += l.intra_groups;
     stats.rays += l.rays;
+    stats.explicit_rays += l.explicit_rays;
     stats.ray_retries += l.ray_retries;
     stats.faces_trimmed_early += l.faces_trimmed_early;
     stats.covered_groups += l.covered_groups;

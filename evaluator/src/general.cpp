@@ -27,29 +27,187 @@ struct FSeg {
   int32_t face, p, q, cut;  // point ids, cutting plane id
 };
 
-// Exact point identity: canon[id] = the smallest id with exactly the same coordinates. Equal
-// points have overlapping boxes; the candidates of each point come from a BVH over the boxes
-// (a sweep along x is quadratic in the points of one plane x = c, which CAD scenes are made
-// of). The classes, hence canon, do not depend on the order the pairs are met in.
-std::vector<int32_t> merge_equal_points(const PointTable& pts, int64_t& merged, int threads) {
-  const int32_t n = pts.size();
-  std::vector<Box> box(n);
-  for (int32_t i = 0; i < n; ++i) box[i] = pts.box_any(i);
-  Bvh bvh;
-  bvh.build(box, 0, n, threads);
-  std::vector<int32_t> parent(n);
-  std::iota(parent.begin(), parent.end(), 0);
+// Three plane classes whose planes meet in one point only, sorted; none (-1) when a
+// point's construction does not name them. Points with the same triple are the same point.
+using PlaneTriple = std::array<int32_t, 3>;
+constexpr PlaneTriple kNoTriple{-1, -1, -1};
+
+// The plane triples of the implicit points, from their constructions, without arithmetic
+// (CAD scenes build one point many ways: an edge of one cube's cap crossing another's side
+// is also the crossing, on a third cube's coplanar cap, of two cuts; exact equality tests of
+// such copies were most of the general path's point phase). Lines are named by two plane
+// classes: an edge of exactly two faces whose classes differ (soup.plane_id joins coplanar
+// neighbours, so such faces are not coplanar) is the line of their planes.
+class PointPlanes {
+ public:
+  PointPlanes(const Soup& soup, const std::vector<int32_t>& pclass) : soup_(soup), pclass_(pclass) {
+    const int32_t nv = soup.n_verts(), nt = soup.n_tris();
+    vt_begin_.assign(nv + 1, 0);
+    for (int32_t v : soup.T) ++vt_begin_[v + 1];
+    for (int32_t v = 0; v < nv; ++v) vt_begin_[v + 1] += vt_begin_[v];
+    vt_slot_.resize(soup.T.size());
+    std::vector<int32_t> fill(vt_begin_.begin(), vt_begin_.end() - 1);
+    for (int32_t s = 0; s < 3 * nt; ++s) vt_slot_[fill[soup.T[s]]++] = s;
+  }
+  // an extra plane of the point table (id >= n_tris) through the edge (c, d)
+  void add_extra_plane(int32_t id, int32_t c, int32_t d) {
+    const size_t i = static_cast<size_t>(id - soup_.n_tris());
+    if (extra_edge_.size() <= i) extra_edge_.resize(i + 1, {-1, -1});
+    extra_edge_[i] = {c, d};
+  }
+  // The line of edge (u, v) as two plane classes, or false.
+  bool edge_line(int32_t u, int32_t v, int32_t out[2]) const {
+    for (int32_t i = vt_begin_[u]; i < vt_begin_[u + 1]; ++i) {
+      const int32_t s = vt_slot_[i], t = s / 3, j = s % 3;
+      if (soup_.T[3 * t + (j + 1) % 3] != v) continue;  // half-edge u -> v of t
+      const int32_t a = soup_.adj[s];
+      if (a < 0 || soup_.fan_next[s] != a || soup_.fan_next[a] != s) return false;
+      out[0] = pclass_[t];
+      out[1] = pclass_[a / 3];
+      return out[0] != out[1];
+    }
+    // the half-edge v -> u: the same edge seen from the other face
+    for (int32_t i = vt_begin_[v]; i < vt_begin_[v + 1]; ++i) {
+      const int32_t s = vt_slot_[i], t = s / 3, j = s % 3;
+      if (soup_.T[3 * t + (j + 1) % 3] != u) continue;
+      const int32_t a = soup_.adj[s];
+      if (a < 0 || soup_.fan_next[s] != a || soup_.fan_next[a] != s) return false;
+      out[0] = pclass_[t];
+      out[1] = pclass_[a / 3];
+      return out[0] != out[1];
+    }
+    return false;
+  }
+  // The line where plane `cut` (a triangle, or an extra plane through an edge of a triangle
+  // coplanar with the face) cuts the plane of class `fc`: the class other than fc, or -1.
+  int32_t cut_line(int32_t fc, int32_t cut) const {
+    if (cut < soup_.n_tris()) return pclass_[cut] == fc ? -1 : pclass_[cut];
+    const size_t x = static_cast<size_t>(cut - soup_.n_tris());
+    if (x >= extra_edge_.size() || extra_edge_[x][0] < 0) return -1;
+    const auto& e = extra_edge_[x];
+    int32_t l[2];
+    if (!edge_line(e[0], e[1], l)) return -1;
+    return l[0] == fc ? l[1] : (l[1] == fc ? l[0] : -1);
+  }
+  // A point of the lines (fc, x) and (fc, y) in the plane of class fc (they cross there once)
+  static PlaneTriple crossing(int32_t fc, int32_t x, int32_t y) {
+    if (x < 0 || y < 0 || x == y) return kNoTriple;
+    PlaneTriple r{fc, x, y};
+    std::sort(r.begin(), r.end());
+    return r;
+  }
+  // An LPI point of the table: edge (a, b) with a triangle's plane (a well-defined crossing,
+  // so that plane does not hold the edge's line), or with the extra plane through a coplanar
+  // edge (c, d) (the crossing of the two edges: in the plane of a class both edges lie on).
+  PlaneTriple lpi(const PointKey& k) const {
+    int32_t e[2];
+    if (!edge_line(k.a, k.b, e)) return kNoTriple;
+    if (k.c < soup_.n_tris()) {
+      const int32_t c = pclass_[k.c];
+      if (c == e[0] || c == e[1]) return kNoTriple;
+      PlaneTriple r{e[0], e[1], c};
+      std::sort(r.begin(), r.end());
+      return r;
+    }
+    const size_t x = static_cast<size_t>(k.c - soup_.n_tris());
+    if (x >= extra_edge_.size() || extra_edge_[x][0] < 0) return kNoTriple;
+    const auto& cd = extra_edge_[x];
+    int32_t g[2];
+    if (!edge_line(cd[0], cd[1], g)) return kNoTriple;
+    for (int i = 0; i < 2; ++i)
+      for (int j = 0; j < 2; ++j)
+        if (e[i] == g[j]) return crossing(e[i], e[1 - i], g[1 - j]);
+    return kNoTriple;
+  }
+
+  // Per point, the plane classes it lies on by construction (CSR over the canonical ids
+  // `canon`): an input vertex on the planes of its triangles, an implicit point on those of
+  // its triple, and a point on those of every point merged into it.
+  void index_points(const std::vector<int32_t>& canon, const std::vector<PlaneTriple>& triple,
+                    int32_t n_input) {
+    canon_ = canon;
+    const int32_t n = static_cast<int32_t>(canon.size());
+    // (counted, filled, then each point's few classes sorted: a global sort of the pairs
+    // cost as much as the merging it serves)
+    std::vector<int32_t> cnt(n + 1, 0);
+    for (int32_t v = 0; v < n_input; ++v) cnt[canon[v] + 1] += vt_begin_[v + 1] - vt_begin_[v];
+    for (size_t i = 0; i < triple.size(); ++i)
+      if (triple[i][0] >= 0) cnt[canon[n_input + i] + 1] += 3;
+    for (int32_t i = 0; i < n; ++i) cnt[i + 1] += cnt[i];
+    std::vector<int32_t> all(cnt[n]);
+    std::vector<int32_t> fill(cnt.begin(), cnt.end() - 1);
+    for (int32_t v = 0; v < n_input; ++v)
+      for (int32_t i = vt_begin_[v]; i < vt_begin_[v + 1]; ++i)
+        all[fill[canon[v]]++] = pclass_[vt_slot_[i] / 3];
+    for (size_t i = 0; i < triple.size(); ++i)
+      if (triple[i][0] >= 0)
+        for (int32_t c : triple[i]) all[fill[canon[n_input + i]]++] = c;
+    on_begin_.assign(n + 1, 0);
+    on_plane_.clear();
+    on_plane_.reserve(all.size());
+    for (int32_t p = 0; p < n; ++p) {
+      auto b = all.begin() + cnt[p], e = all.begin() + cnt[p + 1];
+      std::sort(b, e);
+      on_plane_.insert(on_plane_.end(), b, std::unique(b, e));
+      on_begin_[p + 1] = static_cast<int32_t>(on_plane_.size());
+    }
+  }
+  // Point p lies on the plane of class c, by construction (false: not known)
+  bool on_plane(int32_t p, int32_t c) const {
+    if (c < 0 || p + 1 >= static_cast<int32_t>(on_begin_.size())) return false;
+    p = canon_[p];
+    return std::binary_search(on_plane_.begin() + on_begin_[p], on_plane_.begin() + on_begin_[p + 1], c);
+  }
+
+ private:
+  const Soup& soup_;
+  const std::vector<int32_t>& pclass_;
+  std::vector<int32_t> vt_begin_, vt_slot_;  // CSR: per vertex, its half-edges 3t + j
+  std::vector<int32_t> canon_, on_begin_, on_plane_;  // index_points
+  std::vector<std::array<int32_t, 2>> extra_edge_;
+};
+
+// Exact point identity: canon[id] = the smallest id with exactly the same coordinates, kept
+// in `parent` (a union-find over all points) across calls; points [from, n) are new. Points
+// with one plane triple are united first, with no arithmetic; the remaining candidates of
+// each new point come from a BVH over the boxes (equal points have overlapping boxes; a sweep
+// along x is quadratic in the points of one plane x = c, which CAD scenes are made of). The
+// classes, hence canon, do not depend on the order the pairs are met in.
+std::vector<int32_t> merge_equal_points(const PointTable& pts, const std::vector<PlaneTriple>& triple,
+                                        std::vector<int32_t>& parent, int32_t from,
+                                        int64_t& merged, int64_t& by_planes, int threads) {
+  const int32_t n = pts.size(), ni = pts.n_input();
+  parent.resize(n);
+  std::iota(parent.begin() + from, parent.end(), from);
   auto find = [&](int32_t x) {
     while (parent[x] != x) x = parent[x] = parent[parent[x]];
     return x;
   };
-  for (int32_t a = 0; a < n; ++a)
+  auto unite = [&](int32_t a, int32_t b) {
+    int32_t ra = find(a), rb = find(b);
+    if (ra == rb) return false;
+    if (ra < rb) parent[rb] = ra;
+    else parent[ra] = rb;
+    return true;
+  };
+  std::vector<int32_t> order;
+  for (int32_t i = ni; i < n; ++i)
+    if (triple[i - ni][0] >= 0) order.push_back(i);
+  std::sort(order.begin(), order.end(), [&](int32_t a, int32_t b) {
+    return std::tie(triple[a - ni], a) < std::tie(triple[b - ni], b);
+  });
+  for (size_t i = 1; i < order.size(); ++i)
+    if (triple[order[i] - ni] == triple[order[i - 1] - ni] && unite(order[i - 1], order[i]))
+      ++by_planes;
+  std::vector<Box> box(n);
+  for (int32_t i = 0; i < n; ++i) box[i] = pts.box_any(i);
+  Bvh bvh;
+  bvh.build(box, 0, n, threads);
+  for (int32_t a = from; a < n; ++a)
     bvh.query_box(box[a], [&](int32_t b) {
-      if (b <= a || !box[a].overlaps(box[b])) return;
-      int32_t ra = find(a), rb = find(b);
-      if (ra == rb || !same_point(pts, a, b)) return;
-      if (ra < rb) parent[rb] = ra;
-      else parent[ra] = rb;
+      // (pairs of old points were settled by an earlier call; new pairs are met once)
+      if ((b >= from && b <= a) || !box[a].overlaps(box[b]) || find(a) == find(b)) return;
+      if (same_point(pts, a, b)) unite(a, b);
     });
   std::vector<int32_t> canon(n);
   merged = 0;
@@ -359,6 +517,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   lap_us(st.us_pieces);
 
   // 2. extra planes (through an edge, off its face's plane) and the implicit points
+  PointPlanes planes(soup, pclass);
   std::map<std::tuple<int32_t, int32_t, int32_t>, int32_t> xplane;
   auto plane_id = [&](int32_t c, int32_t d, int32_t k, int32_t face) {
     auto key = std::make_tuple(c, d, k);
@@ -374,6 +533,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
       throw UnsupportedError(s.str());
     }
     int32_t id = pts.add_plane(soup.vp(c), soup.vp(d), r);
+    planes.add_extra_plane(id, c, d);
     xplane.emplace(key, id);
     return id;
   };
@@ -404,7 +564,8 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   res.clear();
   std::sort(keys.begin(), keys.end());
   keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
-  int32_t first = pts.append(keys, threads);
+  const int32_t first = pts.append(keys, threads);
+  if (first != pts.n_input()) throw InternalError("general path: the point table was not empty");
   auto id_of = [&](const PointKey& k) {
     if (k.kind == static_cast<uint8_t>(PKind::Input)) return k.a;
     return first + static_cast<int32_t>(std::lower_bound(keys.begin(), keys.end(), k) - keys.begin());
@@ -417,8 +578,13 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   std::sort(segs.begin(), segs.end(), [](const FSeg& a, const FSeg& b) {
     return std::tie(a.face, a.p, a.q, a.cut) < std::tie(b.face, b.p, b.q, b.cut);
   });
+  std::vector<PlaneTriple> triple(keys.size());
+  for (size_t i = 0; i < keys.size(); ++i) triple[i] = planes.lpi(keys[i]);
   int64_t merged = 0;
-  std::vector<int32_t> canon = merge_equal_points(pts, merged, threads);
+  std::vector<int32_t> parent;
+  std::vector<int32_t> canon =
+      merge_equal_points(pts, triple, parent, 0, merged, st.merged_by_planes, threads);
+  planes.index_points(canon, triple, pts.n_input());
   lap_us(st.us_points);
 
   // 3. per face: segments (canonical endpoints) and their crossings
@@ -434,6 +600,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   st.touched_faces = static_cast<int64_t>(faces.size());
   std::vector<int> axis(faces.size());
   std::vector<std::vector<PointKey>> fcross(faces.size());
+  std::vector<std::vector<PlaneTriple>> fcross_planes(faces.size());  // parallel to fcross
   // per face: its pieces (canonical ends, p < q), and per crossing (parallel to fcross) the
   // two pieces it lies on
   std::vector<std::vector<FSeg>> fpieces(faces.size());
@@ -472,33 +639,58 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     }
     std::vector<Box> bx(ss.size());
     for (size_t i = 0; i < ss.size(); ++i) bx[i] = segment_box(pts, ss[i].p, ss[i].q);
+    // per piece, the plane class cutting its line out of the face (-1: not known); a point
+    // on that plane by construction is on the line (the exact zero of orient2d is the
+    // expensive case, and CAD scenes are full of points on other pieces' lines)
+    std::vector<int32_t> line(ss.size());
+    for (size_t i = 0; i < ss.size(); ++i) line[i] = planes.cut_line(pclass[f], ss[i].cut);
+    auto side = [&](size_t i, int32_t r) {
+      if (planes.on_plane(r, line[i])) return 0;
+      return orient2d_points(pts, k, ss[i].p, ss[i].q, r);
+    };
     for (size_t i = 0; i < ss.size(); ++i)
       for (size_t j = i + 1; j < ss.size(); ++j) {
         const FSeg &a = ss[i], &b = ss[j];
         if (a.p == b.p || a.p == b.q || a.q == b.p || a.q == b.q) continue;
         // (cuts of one plane class cut one line out of the face: no proper crossing)
         if (plane_class(a.cut) == plane_class(b.cut) || !bx[i].overlaps(bx[j])) continue;
-        int o1 = orient2d_points(pts, k, a.p, a.q, b.p), o2 = orient2d_points(pts, k, a.p, a.q, b.q);
+        int o1 = side(i, b.p), o2 = side(i, b.q);
         if (o1 * o2 >= 0) continue;
-        int o3 = orient2d_points(pts, k, b.p, b.q, a.p), o4 = orient2d_points(pts, k, b.p, b.q, a.q);
+        int o3 = side(j, a.p), o4 = side(j, a.q);
         if (o3 * o4 >= 0) continue;
         int32_t t3[3] = {plane_class(f), plane_class(a.cut), plane_class(b.cut)};
         std::sort(t3, t3 + 3);
         fcross[fi].push_back(PointKey{static_cast<uint8_t>(PKind::TPI), t3[0], t3[1], t3[2]});
+        fcross_planes[fi].push_back(PointPlanes::crossing(
+            pclass[f], planes.cut_line(pclass[f], a.cut), planes.cut_line(pclass[f], b.cut)));
         fcross_on[fi].push_back({static_cast<int32_t>(i), static_cast<int32_t>(j)});
       }
   }, 8);
   for (int64_t x : covered_pieces) st.covered_parts += x;
   lap_us(st.us_crossings);
   std::vector<PointKey> tkeys;
-  for (const auto& v : fcross) tkeys.insert(tkeys.end(), v.begin(), v.end());
-  std::sort(tkeys.begin(), tkeys.end());
-  tkeys.erase(std::unique(tkeys.begin(), tkeys.end()), tkeys.end());
-  int32_t tfirst = pts.append(tkeys, threads);
+  std::vector<std::pair<PointKey, PlaneTriple>> tkey_planes;
+  for (size_t fi = 0; fi < fcross.size(); ++fi)
+    for (size_t j = 0; j < fcross[fi].size(); ++j)
+      tkey_planes.push_back({fcross[fi][j], fcross_planes[fi][j]});
+  fcross_planes.clear();
+  // (a key built in several faces: any of its triples names it; the largest is taken, so a
+  // named one wins over none)
+  std::sort(tkey_planes.begin(), tkey_planes.end(), [](const auto& x, const auto& y) {
+    return std::tie(x.first, x.second) < std::tie(y.first, y.second);
+  });
+  for (size_t i = 0; i < tkey_planes.size(); ++i)
+    if (i + 1 == tkey_planes.size() || !(tkey_planes[i].first == tkey_planes[i + 1].first)) {
+      tkeys.push_back(tkey_planes[i].first);
+      triple.push_back(tkey_planes[i].second);
+    }
+  tkey_planes.clear();
+  const int32_t tfirst = pts.append(tkeys, threads);
   st.crossings = static_cast<int64_t>(tkeys.size());
   st.points = pts.size() - pts.n_input();
-  canon = merge_equal_points(pts, merged, threads);
+  canon = merge_equal_points(pts, triple, parent, tfirst, merged, st.merged_by_planes, threads);
   st.merged_points = merged;
+  planes.index_points(canon, triple, pts.n_input());
   lap_us(st.us_points);
 
   // 4. tessellation of every touched face
@@ -537,9 +729,16 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     std::sort(ends.begin(), ends.end());
     ends.erase(std::unique(ends.begin(), ends.end()), ends.end());
     std::vector<uint8_t> on_edges(ends.size());  // bit e: on the line of face edge e
+    // (a point on the plane across a face edge, by construction, is on the edge's line)
+    int32_t across[3];
+    for (int e = 0; e < 3; ++e) {
+      int32_t l[2];
+      across[e] = planes.edge_line(c[e], c[(e + 1) % 3], l) ? (l[0] == pclass[f] ? l[1] : l[0]) : -1;
+    }
     for (size_t j = 0; j < ends.size(); ++j)
       for (int e = 0; e < 3; ++e)
-        if (on_face_edge(pts, k, c, e, ends[j])) on_edges[j] |= 1 << e;
+        if (planes.on_plane(ends[j], across[e]) || on_face_edge(pts, k, c, e, ends[j]))
+          on_edges[j] |= 1 << e;
     auto edges_of = [&](int32_t p) {
       return on_edges[std::lower_bound(ends.begin(), ends.end(), p) - ends.begin()];
     };
@@ -641,6 +840,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   classify_general(cin, cls, cst, threads);
   st.groups = cst.intra_groups;
   st.rays = cst.rays;
+  st.explicit_rays = cst.explicit_rays;
   st.covered_groups = cst.covered_groups;
   st.carried_groups = cst.carried_groups;
   lap_us(st.us_classify);

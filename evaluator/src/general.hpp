@@ -41,6 +41,7 @@ struct GeneralStats {
   int64_t coplanar_pieces = 0;  // of them from coplanar pairs
   int64_t points = 0;           // implicit points constructed
   int64_t merged_points = 0;    // points equal to another (ids merged)
+  int64_t merged_by_planes = 0;  // of them known equal by their planes, with no arithmetic
   int64_t crossings = 0;        // crossing points inside faces
   int64_t covered_parts = 0;    // parts of pieces inside a lower primitive's face: dropped
   int64_t touched_faces = 0;
@@ -48,6 +49,7 @@ struct GeneralStats {
   int64_t covered_groups = 0;  // of them on a face of a lower primitive: discarded, no ray
   int64_t carried_groups = 0;  // of them labelled across a simple piece from a neighbour, no ray
   int64_t rays = 0;
+  int64_t explicit_rays = 0;  // of them from an origin with double coordinates
   int64_t tjunction_splits = 0;
   int64_t pseudo_pieces = 0;
   int64_t retessellated_faces = 0;  // output triangles split at points inside their edges

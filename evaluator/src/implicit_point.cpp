@@ -572,6 +572,7 @@ int compare_gmp(const PointTable& pts, int k, int32_t p, int32_t q) {
 
 int side_of_plane_loose(const double* a, const double* b, const double* c, LoosePoint& P,
                         const std::function<void(LoosePoint&)>& make_exact) {
+  if (P.is_explicit) return orient3d(a, b, c, P.xyz);
   int r = sign_of(plane_side_expr(a, b, c, P.iv));
   if (r != kUncertain) return r;
   if (!P.has_exact) make_exact(P);
@@ -580,6 +581,7 @@ int side_of_plane_loose(const double* a, const double* b, const double* c, Loose
 
 int orient3d_loose(LoosePoint& P, const double* q, const double* a, const double* b,
                    const std::function<void(LoosePoint&)>& make_exact) {
+  if (P.is_explicit) return orient3d(P.xyz, q, a, b);
   int r = sign_of(orient3d_h_expr(P.iv, q, a, b));
   if (r != kUncertain) return r;
   if (!P.has_exact) make_exact(P);

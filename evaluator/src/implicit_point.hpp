@@ -241,6 +241,9 @@ struct LoosePoint {
   HP<Interval> iv;
   HP<Exact> ex;
   bool has_exact = false;
+  // its exact coordinates are the doubles xyz (the predicates on it are input-point ones)
+  bool is_explicit = false;
+  double xyz[3] = {0, 0, 0};
 };
 int side_of_plane_loose(const double* a, const double* b, const double* c, LoosePoint& P,
                         const std::function<void(LoosePoint&)>& make_exact);

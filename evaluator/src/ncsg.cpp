@@ -359,6 +359,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   C("primitives_without_overlap", cst.inactive_prims);
   C("intra_primitive_groups", cst.intra_groups);
   C("rays", cst.rays);
+  C("explicit_rays", cst.explicit_rays);
   C("ray_retries", cst.ray_retries);
   C("faces_trimmed_early", cst.faces_trimmed_early);
   C("essential_pieces", os.essential_pieces);
@@ -374,6 +375,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   C("general_coplanar_pieces", gst.coplanar_pieces);
   C("general_points", gst.points);
   C("general_merged_points", gst.merged_points);
+  C("general_merged_by_planes", gst.merged_by_planes);
   C("general_crossings", gst.crossings);
   C("general_covered_parts", gst.covered_parts);
   C("general_touched_faces", gst.touched_faces);
@@ -381,6 +383,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   C("general_covered_groups", gst.covered_groups);
   C("general_carried_groups", gst.carried_groups);
   C("general_rays", gst.rays);
+  C("general_explicit_rays", gst.explicit_rays);
   C("general_tjunction_splits", gst.tjunction_splits);
   C("general_pseudo_pieces", gst.pseudo_pieces);
   C("general_retessellated_faces", gst.retessellated_faces);

@@ -56,6 +56,7 @@ struct ClassifyStats {
   int64_t inactive_prims = 0;     // primitives whose box meets no other: far labels, no ray
   int64_t intra_groups = 0;       // flood-fill groups (second level)
   int64_t rays = 0;               // rays shot
+  int64_t explicit_rays = 0;      // of them from an origin with double coordinates
   int64_t ray_retries = 0;        // directions rejected (ray through an edge or vertex)
   int64_t faces_trimmed_early = 0;  // non-intersected faces dropped by their group's label
   // general path: groups lying on a face of a lower primitive (decided without a ray)
