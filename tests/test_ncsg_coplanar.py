@@ -400,8 +400,8 @@ def test_points_of_axis_parallel_planes_are_output_exactly_vs_nef(ev, nef):
 # Turned boxes whose caps share the planes z = 0 and z = 1 build each corner of the caps'
 # arrangement several ways: an edge of one cap crossing another box's wall, the crossing of two
 # walls' cuts on a third cap, two coplanar cap edges crossing. A point's construction names
-# three planes meeting in it alone, so copies with the same three planes are one point with no
-# exact equality test (general_merged_by_planes). A ray from a group on a cap starts at a point
+# three planes meeting in it alone, so copies with the same three planes are one point, built
+# once, with no exact equality test (general_merged_by_planes). A ray from a group on a cap starts at a point
 # with double coordinates in the cap's plane (general_explicit_rays): its predicates are
 # input-point ones. Neither may change the result.
 
@@ -412,9 +412,9 @@ def test_points_built_several_ways_are_merged_by_their_planes_vs_nef(ev, nef, ki
             "difference": lambda: Difference(boxes[0], Union(*boxes[1:]))}[kind]()
     got = check(ev, nef, tree, haus=kind == "difference")
     c = got.counters
-    assert 0 < c["general_merged_by_planes"] <= c["general_merged_points"], c
-    # (the walls' crossings on the caps are the copies: most merges need no arithmetic)
-    assert 2 * c["general_merged_by_planes"] > c["general_merged_points"], c
+    # (the walls' crossings on the caps are the copies: most copies are never constructed,
+    # fewer need an exact equality test)
+    assert c["general_merged_by_planes"] > c["general_merged_points"] >= 0, c
 
 
 def test_rays_from_axis_parallel_caps_start_at_exact_double_points_vs_nef(ev, nef):

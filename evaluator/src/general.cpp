@@ -142,6 +142,16 @@ class PointPlanes {
     for (size_t i = 0; i < triple.size(); ++i)
       if (triple[i][0] >= 0)
         for (int32_t c : triple[i]) all[fill[canon[n_input + i]]++] = c;
+    tri_begin_.assign(n + 1, 0);
+    for (size_t i = 0; i < triple.size(); ++i)
+      if (triple[i][0] >= 0) ++tri_begin_[canon[n_input + i] + 1];
+    for (int32_t i = 0; i < n; ++i) tri_begin_[i + 1] += tri_begin_[i];
+    tri_of_.resize(tri_begin_[n]);
+    {
+      std::vector<int32_t> at(tri_begin_.begin(), tri_begin_.end() - 1);
+      for (size_t i = 0; i < triple.size(); ++i)
+        if (triple[i][0] >= 0) tri_of_[at[canon[n_input + i]]++] = triple[i];
+    }
     on_begin_.assign(n + 1, 0);
     on_plane_.clear();
     on_plane_.reserve(all.size());
@@ -158,47 +168,46 @@ class PointPlanes {
     p = canon_[p];
     return std::binary_search(on_plane_.begin() + on_begin_[p], on_plane_.begin() + on_begin_[p + 1], c);
   }
+  // Two plane classes whose planes hold the points p and q and meet in a line (they are two
+  // of one point's triple, so not one plane): that line is p-q. False: none known.
+  bool common_line(int32_t p, int32_t q, int32_t out[2]) const {
+    for (int side = 0; side < 2; ++side) {
+      const int32_t a = canon_[side ? q : p], b = side ? p : q;
+      for (int32_t t = tri_begin_[a]; t < tri_begin_[a + 1]; ++t)
+        for (int i = 0; i < 3; ++i)
+          for (int j = i + 1; j < 3; ++j)
+            if (on_plane(b, tri_of_[t][i]) && on_plane(b, tri_of_[t][j])) {
+              out[0] = tri_of_[t][i];
+              out[1] = tri_of_[t][j];
+              return true;
+            }
+    }
+    return false;
+  }
 
  private:
   const Soup& soup_;
   const std::vector<int32_t>& pclass_;
   std::vector<int32_t> vt_begin_, vt_slot_;  // CSR: per vertex, its half-edges 3t + j
-  std::vector<int32_t> canon_, on_begin_, on_plane_;  // index_points
+  std::vector<int32_t> canon_, on_begin_, on_plane_, tri_begin_;  // index_points
+  std::vector<PlaneTriple> tri_of_;  // CSR (tri_begin_): the triples of each canonical point
   std::vector<std::array<int32_t, 2>> extra_edge_;
 };
 
 // Exact point identity: canon[id] = the smallest id with exactly the same coordinates, kept
-// in `parent` (a union-find over all points) across calls; points [from, n) are new. Points
-// with one plane triple are united first, with no arithmetic; the remaining candidates of
-// each new point come from a BVH over the boxes (equal points have overlapping boxes; a sweep
-// along x is quadratic in the points of one plane x = c, which CAD scenes are made of). The
-// classes, hence canon, do not depend on the order the pairs are met in.
-std::vector<int32_t> merge_equal_points(const PointTable& pts, const std::vector<PlaneTriple>& triple,
-                                        std::vector<int32_t>& parent, int32_t from,
-                                        int64_t& merged, int64_t& by_planes, int threads) {
-  const int32_t n = pts.size(), ni = pts.n_input();
+// in `parent` (a union-find over all points) across calls; points [from, n) are new. The
+// candidates of each new point come from a BVH over the boxes (equal points have overlapping
+// boxes; a sweep along x is quadratic in the points of one plane x = c, which CAD scenes are
+// made of). The classes, hence canon, do not depend on the order the pairs are met in.
+std::vector<int32_t> merge_equal_points(const PointTable& pts, std::vector<int32_t>& parent,
+                                        int32_t from, int64_t& merged, int threads) {
+  const int32_t n = pts.size();
   parent.resize(n);
   std::iota(parent.begin() + from, parent.end(), from);
   auto find = [&](int32_t x) {
     while (parent[x] != x) x = parent[x] = parent[parent[x]];
     return x;
   };
-  auto unite = [&](int32_t a, int32_t b) {
-    int32_t ra = find(a), rb = find(b);
-    if (ra == rb) return false;
-    if (ra < rb) parent[rb] = ra;
-    else parent[ra] = rb;
-    return true;
-  };
-  std::vector<int32_t> order;
-  for (int32_t i = ni; i < n; ++i)
-    if (triple[i - ni][0] >= 0) order.push_back(i);
-  std::sort(order.begin(), order.end(), [&](int32_t a, int32_t b) {
-    return std::tie(triple[a - ni], a) < std::tie(triple[b - ni], b);
-  });
-  for (size_t i = 1; i < order.size(); ++i)
-    if (triple[order[i] - ni] == triple[order[i - 1] - ni] && unite(order[i - 1], order[i]))
-      ++by_planes;
   std::vector<Box> box(n);
   for (int32_t i = 0; i < n; ++i) box[i] = pts.box_any(i);
   Bvh bvh;
@@ -206,8 +215,11 @@ std::vector<int32_t> merge_equal_points(const PointTable& pts, const std::vector
   for (int32_t a = from; a < n; ++a)
     bvh.query_box(box[a], [&](int32_t b) {
       // (pairs of old points were settled by an earlier call; new pairs are met once)
-      if ((b >= from && b <= a) || !box[a].overlaps(box[b]) || find(a) == find(b)) return;
-      if (same_point(pts, a, b)) unite(a, b);
+      if ((b >= from && b <= a) || !box[a].overlaps(box[b])) return;
+      int32_t ra = find(a), rb = find(b);
+      if (ra == rb || !same_point(pts, a, b)) return;
+      if (ra < rb) parent[rb] = ra;
+      else parent[ra] = rb;
     });
   std::vector<int32_t> canon(n);
   merged = 0;
@@ -243,15 +255,22 @@ int orient_to_edge(const PointTable& pts, int k, const int32_t* c, int e, int32_
   return orient2d_points(pts, k, c[e], c[(e + 1) % 3], p);
 }
 
-// r lies strictly inside the segment p-q (3D, exact)
-bool inside_segment(const PointTable& pts, int32_t p, int32_t q, int32_t r) {
-  for (int k = 0; k < 3; ++k)
-    if (orient2d_points(pts, k, p, q, r) != 0) return false;
+// r, a point of the line p-q, lies strictly between p and q (exact)
+bool between_on_line(const PointTable& pts, int32_t p, int32_t q, int32_t r) {
   for (int k = 0; k < 3; ++k) {
     int s = compare_coord(pts, k, p, q);
     if (s != 0) return compare_coord(pts, k, p, r) == s && compare_coord(pts, k, r, q) == s;
   }
   return false;
+}
+// r lies strictly inside the segment p-q (3D, exact). The projections are tried from axis
+// `first` (the dominant axis of p-q's face): there a point off the line is told by one
+// nonzero orient2d, where in a projection along the face's plane (an axis-parallel face
+// seen edge-on) every point of the face gives an exact zero, the expensive case.
+bool inside_segment(const PointTable& pts, int32_t p, int32_t q, int32_t r, int first) {
+  for (int j = 0; j < 3; ++j)
+    if (orient2d_points(pts, (first + j) % 3, p, q, r) != 0) return false;
+  return between_on_line(pts, p, q, r);
 }
 
 // Whether edge (u, w) of triangle y is inside a flat patch of y's surface: the edge is
@@ -564,26 +583,57 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   res.clear();
   std::sort(keys.begin(), keys.end());
   keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
-  const int32_t first = pts.append(keys, threads);
+  // Keys with one plane triple are one point: only the smallest of them is constructed (so
+  // the smallest id of every class of equal points, canon below, is the same construction
+  // as if all were), the others are its aliases. `named`: triple -> point id.
+  std::map<PlaneTriple, int32_t> named;
+  std::vector<PointKey> built;
+  std::vector<PlaneTriple> triple;  // per constructed implicit point
+  std::vector<int32_t> key_id(keys.size());
+  for (size_t i = 0; i < keys.size(); ++i) {
+    const PlaneTriple t = planes.lpi(keys[i]);
+    if (t[0] >= 0) {
+      auto it = named.find(t);
+      if (it != named.end()) {
+        key_id[i] = it->second;
+        ++st.merged_by_planes;
+        continue;
+      }
+      named.emplace(t, pts.n_input() + static_cast<int32_t>(built.size()));
+    }
+    key_id[i] = pts.n_input() + static_cast<int32_t>(built.size());
+    built.push_back(keys[i]);
+    triple.push_back(t);
+  }
+  const int32_t first = pts.append(built, threads);
   if (first != pts.n_input()) throw InternalError("general path: the point table was not empty");
-  auto id_of = [&](const PointKey& k) {
-    if (k.kind == static_cast<uint8_t>(PKind::Input)) return k.a;
-    return first + static_cast<int32_t>(std::lower_bound(keys.begin(), keys.end(), k) - keys.begin());
+  built.clear();
+  auto key_index = [&](const PointKey& k) {
+    return static_cast<int32_t>(std::lower_bound(keys.begin(), keys.end(), k) - keys.begin());
   };
+  // (sorted by the keys' own order, then named by their points: the order of the pieces is
+  // that of the keys, whichever copies were built)
   std::vector<FSeg> segs;
   segs.reserve(raw.size());
-  for (const RawSeg& r : raw) segs.push_back({r.face, id_of(r.p), id_of(r.q), r.cut});
+  const int32_t kInputBase = -1 - pts.n_input();  // input vertex v sorts as kInputBase + v
+  auto order_of = [&](const PointKey& k) {
+    return k.kind == static_cast<uint8_t>(PKind::Input) ? kInputBase + k.a : key_index(k);
+  };
+  for (const RawSeg& r : raw) segs.push_back({r.face, order_of(r.p), order_of(r.q), r.cut});
   raw.clear();
   st.segments = static_cast<int64_t>(segs.size());
   std::sort(segs.begin(), segs.end(), [](const FSeg& a, const FSeg& b) {
     return std::tie(a.face, a.p, a.q, a.cut) < std::tie(b.face, b.p, b.q, b.cut);
   });
-  std::vector<PlaneTriple> triple(keys.size());
-  for (size_t i = 0; i < keys.size(); ++i) triple[i] = planes.lpi(keys[i]);
+  for (FSeg& g : segs) {
+    g.p = g.p < 0 ? g.p - kInputBase : key_id[g.p];
+    g.q = g.q < 0 ? g.q - kInputBase : key_id[g.q];
+  }
+  keys.clear();
+  key_id.clear();
   int64_t merged = 0;
   std::vector<int32_t> parent;
-  std::vector<int32_t> canon =
-      merge_equal_points(pts, triple, parent, 0, merged, st.merged_by_planes, threads);
+  std::vector<int32_t> canon = merge_equal_points(pts, parent, 0, merged, threads);
   planes.index_points(canon, triple, pts.n_input());
   lap_us(st.us_points);
 
@@ -668,7 +718,9 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   }, 8);
   for (int64_t x : covered_pieces) st.covered_parts += x;
   lap_us(st.us_crossings);
-  std::vector<PointKey> tkeys;
+  std::vector<PointKey> tkeys;       // the crossings' keys (sorted)
+  std::vector<int32_t> tkey_id;      // their points (an earlier point with their triple, or new)
+  std::vector<PointKey> tbuilt;
   std::vector<std::pair<PointKey, PlaneTriple>> tkey_planes;
   for (size_t fi = 0; fi < fcross.size(); ++fi)
     for (size_t j = 0; j < fcross[fi].size(); ++j)
@@ -679,16 +731,31 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   std::sort(tkey_planes.begin(), tkey_planes.end(), [](const auto& x, const auto& y) {
     return std::tie(x.first, x.second) < std::tie(y.first, y.second);
   });
-  for (size_t i = 0; i < tkey_planes.size(); ++i)
-    if (i + 1 == tkey_planes.size() || !(tkey_planes[i].first == tkey_planes[i + 1].first)) {
-      tkeys.push_back(tkey_planes[i].first);
-      triple.push_back(tkey_planes[i].second);
+  const int32_t tfirst = pts.size();
+  for (size_t i = 0; i < tkey_planes.size(); ++i) {
+    if (i + 1 < tkey_planes.size() && tkey_planes[i].first == tkey_planes[i + 1].first) continue;
+    const PlaneTriple& t = tkey_planes[i].second;
+    tkeys.push_back(tkey_planes[i].first);
+    if (t[0] >= 0) {
+      auto it = named.find(t);
+      if (it != named.end()) {
+        tkey_id.push_back(it->second);
+        ++st.merged_by_planes;
+        continue;
+      }
+      named.emplace(t, tfirst + static_cast<int32_t>(tbuilt.size()));
     }
+    tkey_id.push_back(tfirst + static_cast<int32_t>(tbuilt.size()));
+    tbuilt.push_back(tkey_planes[i].first);
+    triple.push_back(t);
+  }
   tkey_planes.clear();
-  const int32_t tfirst = pts.append(tkeys, threads);
+  named.clear();
+  if (pts.append(tbuilt, threads) != tfirst) throw InternalError("general path: crossing ids");
+  tbuilt.clear();
   st.crossings = static_cast<int64_t>(tkeys.size());
   st.points = pts.size() - pts.n_input();
-  canon = merge_equal_points(pts, triple, parent, tfirst, merged, st.merged_by_planes, threads);
+  canon = merge_equal_points(pts, parent, tfirst, merged, threads);
   st.merged_points = merged;
   planes.index_points(canon, triple, pts.n_input());
   lap_us(st.us_points);
@@ -770,8 +837,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     std::vector<std::pair<int32_t, int32_t>> on_piece;  // (piece, crossing point)
     for (size_t j = 0; j < fcross[fi].size(); ++j) {
       const PointKey& key = fcross[fi][j];
-      int32_t x = local(tfirst + static_cast<int32_t>(
-                                     std::lower_bound(tkeys.begin(), tkeys.end(), key) - tkeys.begin()));
+      int32_t x = local(tkey_id[std::lower_bound(tkeys.begin(), tkeys.end(), key) - tkeys.begin()]);
       for (int32_t plane : {key.a, key.b, key.c})
         if (plane != pclass[f]) pl.push_back({x, line_of_plane(plane)});
       if (prune) {
@@ -889,10 +955,15 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
       int32_t p = o.v[e], q = o.v[(e + 1) % 3];
       Box eb = pts.box_any(p);
       eb.add(pts.box_any(q));
+      // (a point on both planes of the edge's line, by construction, is on the line: the
+      // exact zeros of orient2d, in all three projections, are not needed for it)
+      int32_t line[2];
+      const bool named = planes.common_line(p, q, line);
       point_bvh.query_box(eb, [&](int32_t u) {
         const int32_t r = used[u];
         if (r == p || r == q || !ubox[u].overlaps(eb)) return;
-        if (inside_segment(pts, p, q, r)) on.push_back(r);
+        const bool on_line = named && planes.on_plane(r, line[0]) && planes.on_plane(r, line[1]);
+        if (on_line ? between_on_line(pts, p, q, r) : inside_segment(pts, p, q, r, o.axis)) on.push_back(r);
       });
     }
     if (on.empty()) return;
