@@ -9,6 +9,7 @@
 #include <numeric>
 #include <sstream>
 #include <tuple>
+#include <unordered_map>
 
 #include "classify.hpp"
 #include "implicit_point.hpp"
@@ -167,6 +168,19 @@ class PointPlanes {
     if (c < 0 || p + 1 >= static_cast<int32_t>(on_begin_.size())) return false;
     p = canon_[p];
     return std::binary_search(on_plane_.begin() + on_begin_[p], on_plane_.begin() + on_begin_[p + 1], c);
+  }
+  // The plane class across edge e of triangle t (the edge's line is where that plane meets
+  // t's), or -1: not a manifold edge, or the face across is coplanar
+  int32_t across(int32_t t, int e) const {
+    const int32_t s = 3 * t + e, a = soup_.adj[s];
+    if (a < 0 || soup_.fan_next[s] != a || soup_.fan_next[a] != s) return -1;
+    const int32_t c = pclass_[a / 3];
+    return c == pclass_[t] ? -1 : c;
+  }
+  // p lies on the line of edge e of triangle t, by construction (false: not known)
+  bool on_edge(int32_t p, int32_t t, int e) const {
+    const int32_t c = across(t, e);
+    return c >= 0 && on_plane(p, pclass_[t]) && on_plane(p, c);
   }
   // Two plane classes whose planes hold the points p and q and meet in a line (they are two
   // of one point's triple, so not one plane): that line is p-q. False: none known.
@@ -329,9 +343,11 @@ void order_along(const PointTable& pts, int k, int32_t a, int32_t b, std::vector
 // the open part is in g's interior (g is convex). Containment is cached per (point, g).
 class CoverTest {
  public:
-  CoverTest(const Soup& soup, const PointTable& pts, int k, const int32_t* lower, int32_t n)
-      : soup_(soup), pts_(pts), k_(k), lower_(lower, lower + n) {
+  CoverTest(const Soup& soup, const PointTable& pts, const PointPlanes& planes, int k,
+            const int32_t* lower, int32_t n)
+      : soup_(soup), pts_(pts), planes_(planes), k_(k), lower_(lower, lower + n) {
     for (int32_t g : lower_) {
+      across_.push_back({planes.across(g, 0), planes.across(g, 1), planes.across(g, 2)});
       const int32_t* v = soup.tv(g);
       Box b = Box::empty();
       for (int e = 0; e < 3; ++e) b.add(soup.vp(v[e]));
@@ -340,8 +356,7 @@ class CoverTest {
     }
   }
   bool covered_part(int32_t u, int32_t v) {
-    std::vector<int8_t>& cu = cache(u);  // (std::map: references stay valid)
-    std::vector<int8_t>& cv = cache(v);
+    const size_t cu = cache(u), cv = cache(v);
     for (size_t i = 0; i < lower_.size(); ++i) {
       int mu = in_closed(u, cu, i);
       if (mu < 0) continue;
@@ -353,21 +368,24 @@ class CoverTest {
 
  private:
   static constexpr int8_t kUnknown = -2;
-  std::vector<int8_t>& cache(int32_t p) {
-    auto it = cache_.find(p);
-    if (it == cache_.end()) it = cache_.emplace(p, std::vector<int8_t>(lower_.size(), kUnknown)).first;
+  // the offset of p's results (one per lower triangle) in pool_
+  size_t cache(int32_t p) {
+    auto [it, added] = cache_.try_emplace(p, pool_.size());
+    if (added) pool_.resize(pool_.size() + lower_.size(), kUnknown);
     return it->second;
   }
   // -1: p outside g = lower_[i]; else the bit mask of g's edge lines p lies on
-  int in_closed(int32_t p, std::vector<int8_t>& cp, size_t i) {
-    int8_t& m = cp[i];
+  int in_closed(int32_t p, size_t cp, size_t i) {
+    int8_t& m = pool_[cp + i];
     if (m != kUnknown) return m;
     m = -1;
     if (!pts_.box_any(p).overlaps(box_[i])) return m;
     const int32_t* v = soup_.tv(lower_[i]);
     int mask = 0;
     for (int e = 0; e < 3; ++e) {
-      int o = orient_to_edge(pts_, k_, v, e, p) * sign_[i];
+      // (p lies in the face's plane, which is g's: on the plane across an edge of g by
+      // construction, it is on that edge's line)
+      int o = planes_.on_plane(p, across_[i][e]) ? 0 : orient_to_edge(pts_, k_, v, e, p) * sign_[i];
       if (o < 0) return m;
       if (o == 0) mask |= 1 << e;
     }
@@ -375,11 +393,14 @@ class CoverTest {
   }
   const Soup& soup_;
   const PointTable& pts_;
+  const PointPlanes& planes_;
   int k_;
   std::vector<int32_t> lower_;
+  std::vector<std::array<int32_t, 3>> across_;  // per lower triangle: PointPlanes::across
   std::vector<Box> box_;
   std::vector<int> sign_;
-  std::map<int32_t, std::vector<int8_t>> cache_;
+  std::unordered_map<int32_t, size_t> cache_;  // point -> offset in pool_
+  std::vector<int8_t> pool_;
 };
 
 // The tags of a face's constraints (tag: the index of its piece in `ss`, in; a tessellation
@@ -388,7 +409,7 @@ class CoverTest {
 // other constraint overlaps it on its line: near it only g's plane crosses the face, so
 // moving across it changes q's membership and nothing else (classify.cpp carries labels
 // across it). 0 elsewhere. `P`: the face's primitive (not self-intersecting).
-void simple_tags(const Soup& soup, const PointTable& pts, int k, int32_t P,
+void simple_tags(const Soup& soup, const PointTable& pts, const PointPlanes& planes, int k, int32_t P,
                  const std::vector<FSeg>& ss, const std::vector<int32_t>& pclass,
                  const std::vector<uint8_t>* winding, std::vector<TessInput::Con>& cons) {
   const int32_t nt = soup.n_tris();
@@ -413,7 +434,8 @@ void simple_tags(const Soup& soup, const PointTable& pts, int k, int32_t P,
       const int kg = dominant_axis(soup.vp(v[0]), soup.vp(v[1]), soup.vp(v[2]));
       bool on_edge = false;
       for (int e = 0; e < 3 && !on_edge; ++e)
-        on_edge = on_face_edge(pts, kg, v, e, a) && on_face_edge(pts, kg, v, e, b);
+        on_edge = (planes.on_edge(a, g, e) || on_face_edge(pts, kg, v, e, a)) &&
+                  (planes.on_edge(b, g, e) || on_face_edge(pts, kg, v, e, b));
       if (!on_edge) q = soup.tri_prim[g];
     }
     uc.push_back({a, b, 0});
@@ -668,7 +690,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
                        !(winding && (*winding)[soup.tri_prim[f]]);
     std::unique_ptr<CoverTest> cover;
     if (prune)
-      cover = std::make_unique<CoverTest>(soup, pts, k, &cop_list[cop_begin[f]],
+      cover = std::make_unique<CoverTest>(soup, pts, planes, k, &cop_list[cop_begin[f]],
                                           cop_begin[f + 1] - cop_begin[f]);
     for (int32_t i = fbeg[fi]; i < fbeg[fi + 1]; ++i) {
       FSeg s = segs[i];
@@ -797,11 +819,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     ends.erase(std::unique(ends.begin(), ends.end()), ends.end());
     std::vector<uint8_t> on_edges(ends.size());  // bit e: on the line of face edge e
     // (a point on the plane across a face edge, by construction, is on the edge's line)
-    int32_t across[3];
-    for (int e = 0; e < 3; ++e) {
-      int32_t l[2];
-      across[e] = planes.edge_line(c[e], c[(e + 1) % 3], l) ? (l[0] == pclass[f] ? l[1] : l[0]) : -1;
-    }
+    const int32_t across[3] = {planes.across(f, 0), planes.across(f, 1), planes.across(f, 2)};
     for (size_t j = 0; j < ends.size(); ++j)
       for (int e = 0; e < 3; ++e)
         if (planes.on_plane(ends[j], across[e]) || on_face_edge(pts, k, c, e, ends[j]))
@@ -849,7 +867,8 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
       // the parts of the pieces between the points on them; those inside a face of a
       // primitive before f's are dropped (covered_part), and the points only they need
       std::sort(on_piece.begin(), on_piece.end());
-      CoverTest cover(soup, pts, k, &cop_list[cop_begin[f]], cop_begin[f + 1] - cop_begin[f]);
+      CoverTest cover(soup, pts, planes, k, &cop_list[cop_begin[f]],
+                      cop_begin[f + 1] - cop_begin[f]);
       in.cons.clear();
       std::vector<int32_t> along_line;
       size_t h = 0;
@@ -879,7 +898,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
                pl.end());
     }
     add_points_with_lines(pl, in);
-    if (!prune) simple_tags(soup, pts, k, soup.tri_prim[f], ss, pclass, winding, in.cons);
+    if (!prune) simple_tags(soup, pts, planes, k, soup.tri_prim[f], ss, pclass, winding, in.cons);
     std::sort(in.cons.begin(), in.cons.end(), [](const TessInput::Con& x, const TessInput::Con& y) {
       return std::tie(x.a, x.b) < std::tie(y.a, y.b);
     });
