@@ -990,38 +990,28 @@ class PrimClassifier {
     const int32_t face = tb_ + (atom < nf_ ? atom : face_of_atom(atom));
     const int32_t* fv = soup_.tv(face);
     const double* fc[3] = {soup_.vp(fv[0]), soup_.vp(fv[1]), soup_.vp(fv[2])};
-    const int k = shared_coordinate(fc, 3);
+    HP<Interval> C[3];  // the atom's corners
     if (atom < nf_) {
+      for (int j = 0; j < 3; ++j) C[j] = hp_input<Interval>(fc[j]);
       const double *a = fc[0], *b = fc[1], *cc = fc[2];
-      const HP<Interval> C[3] = {hp_input<Interval>(a), hp_input<Interval>(b), hp_input<Interval>(cc)};
-      o.iv = sample(C[0], C[1], C[2], variant);
-      if (k >= 0 && explicit_origin(o.iv, C, k, a[k], o)) {
-        mk = make_explicit_exact;
-        return;
-      }
       mk = [a, b, cc, variant](LoosePoint& p) {
         p.ex = sample(hp_input<Exact>(a), hp_input<Exact>(b), hp_input<Exact>(cc), variant);
         p.has_exact = true;
       };
-      return;
+    } else {  // a sub-triangle of its face
+      const SubTri& st = (*in_.tess)[(*in_.tess_of)[face]].tris[atom - atom_base_[face - tb_]];
+      const PointTable* pts = in_.pts;
+      for (int j = 0; j < 3; ++j) C[j] = pts->ival(st.v[j]);
+      int32_t p0 = st.v[0], p1 = st.v[1], p2 = st.v[2];
+      mk = [pts, p0, p1, p2, variant](LoosePoint& p) {
+        HP<Exact> t0, t1, t2;
+        p.ex = sample(pts->exact(p0, t0), pts->exact(p1, t1), pts->exact(p2, t2), variant);
+        p.has_exact = true;
+      };
     }
-    // a sub-triangle of its face
-    int32_t i = face_of_atom(atom);
-    int32_t tix = (*in_.tess_of)[tb_ + i];
-    const SubTri& st = (*in_.tess)[tix].tris[atom - atom_base_[i]];
-    const PointTable* pts = in_.pts;
-    const HP<Interval> C[3] = {pts->ival(st.v[0]), pts->ival(st.v[1]), pts->ival(st.v[2])};
     o.iv = sample(C[0], C[1], C[2], variant);
-    if (k >= 0 && explicit_origin(o.iv, C, k, fc[0][k], o)) {
-      mk = make_explicit_exact;
-      return;
-    }
-    int32_t p0 = st.v[0], p1 = st.v[1], p2 = st.v[2];
-    mk = [pts, p0, p1, p2, variant](LoosePoint& p) {
-      HP<Exact> t0, t1, t2;
-      p.ex = sample(pts->exact(p0, t0), pts->exact(p1, t1), pts->exact(p2, t2), variant);
-      p.has_exact = true;
-    };
+    const int k = shared_coordinate(fc, 3);
+    if (k >= 0 && explicit_origin(o.iv, C, k, fc[0][k], o)) mk = make_explicit_exact;
   }
 
   int32_t face_of_atom(int32_t atom) const { return atom_face_[atom - nf_]; }

@@ -56,26 +56,16 @@ class PointPlanes {
     if (extra_edge_.size() <= i) extra_edge_.resize(i + 1, {-1, -1});
     extra_edge_[i] = {c, d};
   }
-  // The line of edge (u, v) as two plane classes, or false.
+  // The line of edge (u, v) as two plane classes (its faces', see across), or false.
   bool edge_line(int32_t u, int32_t v, int32_t out[2]) const {
     for (int32_t i = vt_begin_[u]; i < vt_begin_[u + 1]; ++i) {
-      const int32_t s = vt_slot_[i], t = s / 3, j = s % 3;
-      if (soup_.T[3 * t + (j + 1) % 3] != v) continue;  // half-edge u -> v of t
-      const int32_t a = soup_.adj[s];
-      if (a < 0 || soup_.fan_next[s] != a || soup_.fan_next[a] != s) return false;
+      const int32_t t = vt_slot_[i] / 3, j = vt_slot_[i] % 3;
+      // edge j of t runs u -> v; edge j + 2 runs v -> u
+      const int e = soup_.T[3 * t + (j + 1) % 3] == v ? j : (soup_.T[3 * t + (j + 2) % 3] == v ? (j + 2) % 3 : -1);
+      if (e < 0) continue;
       out[0] = pclass_[t];
-      out[1] = pclass_[a / 3];
-      return out[0] != out[1];
-    }
-    // the half-edge v -> u: the same edge seen from the other face
-    for (int32_t i = vt_begin_[v]; i < vt_begin_[v + 1]; ++i) {
-      const int32_t s = vt_slot_[i], t = s / 3, j = s % 3;
-      if (soup_.T[3 * t + (j + 1) % 3] != u) continue;
-      const int32_t a = soup_.adj[s];
-      if (a < 0 || soup_.fan_next[s] != a || soup_.fan_next[a] != s) return false;
-      out[0] = pclass_[t];
-      out[1] = pclass_[a / 3];
-      return out[0] != out[1];
+      out[1] = across(t, e);
+      return out[1] >= 0;
     }
     return false;
   }
@@ -122,11 +112,12 @@ class PointPlanes {
   }
 
   // Per point, the plane classes it lies on by construction (CSR over the canonical ids
-  // `canon`): an input vertex on the planes of its triangles, an implicit point on those of
-  // its triple, and a point on those of every point merged into it.
+  // `canon`, which must outlive the queries): an input vertex on the planes of its
+  // triangles, an implicit point on those of its triple, and a point on those of every point
+  // merged into it.
   void index_points(const std::vector<int32_t>& canon, const std::vector<PlaneTriple>& triple,
                     int32_t n_input) {
-    canon_ = canon;
+    canon_ = &canon;
     const int32_t n = static_cast<int32_t>(canon.size());
     // (counted, filled, then each point's few classes sorted: a global sort of the pairs
     // cost as much as the merging it serves)
@@ -166,7 +157,7 @@ class PointPlanes {
   // Point p lies on the plane of class c, by construction (false: not known)
   bool on_plane(int32_t p, int32_t c) const {
     if (c < 0 || p + 1 >= static_cast<int32_t>(on_begin_.size())) return false;
-    p = canon_[p];
+    p = (*canon_)[p];
     return std::binary_search(on_plane_.begin() + on_begin_[p], on_plane_.begin() + on_begin_[p + 1], c);
   }
   // The plane class across edge e of triangle t (the edge's line is where that plane meets
@@ -177,16 +168,11 @@ class PointPlanes {
     const int32_t c = pclass_[a / 3];
     return c == pclass_[t] ? -1 : c;
   }
-  // p lies on the line of edge e of triangle t, by construction (false: not known)
-  bool on_edge(int32_t p, int32_t t, int e) const {
-    const int32_t c = across(t, e);
-    return c >= 0 && on_plane(p, pclass_[t]) && on_plane(p, c);
-  }
   // Two plane classes whose planes hold the points p and q and meet in a line (they are two
   // of one point's triple, so not one plane): that line is p-q. False: none known.
   bool common_line(int32_t p, int32_t q, int32_t out[2]) const {
     for (int side = 0; side < 2; ++side) {
-      const int32_t a = canon_[side ? q : p], b = side ? p : q;
+      const int32_t a = (*canon_)[side ? q : p], b = side ? p : q;
       for (int32_t t = tri_begin_[a]; t < tri_begin_[a + 1]; ++t)
         for (int i = 0; i < 3; ++i)
           for (int j = i + 1; j < 3; ++j)
@@ -203,7 +189,8 @@ class PointPlanes {
   const Soup& soup_;
   const std::vector<int32_t>& pclass_;
   std::vector<int32_t> vt_begin_, vt_slot_;  // CSR: per vertex, its half-edges 3t + j
-  std::vector<int32_t> canon_, on_begin_, on_plane_, tri_begin_;  // index_points
+  const std::vector<int32_t>* canon_ = nullptr;  // index_points: the caller's, kept current
+  std::vector<int32_t> on_begin_, on_plane_, tri_begin_;
   std::vector<PlaneTriple> tri_of_;  // CSR (tri_begin_): the triples of each canonical point
   std::vector<std::array<int32_t, 2>> extra_edge_;
 };
@@ -244,10 +231,12 @@ std::vector<int32_t> merge_equal_points(const PointTable& pts, std::vector<int32
   return canon;
 }
 
-// p (a point of the face's plane) lies on the line of edge e of the face (corner ids c), in
-// projection k: by construction (a corner, or the crossing of that edge with a plane), else
-// by an exact orient2d
-bool on_edge_by_construction(const PointTable& pts, const int32_t* c, int e, int32_t p) {
+// p, a point of triangle t's plane, lies on the line of t's edge e by construction: a
+// corner, the crossing of that edge with a plane, or a point on the plane across the edge
+// (PointPlanes: the edge's line is where that plane meets t's)
+bool on_edge_by_construction(const PointTable& pts, const PointPlanes& planes, int32_t t, int e,
+                             int32_t p) {
+  const int32_t* c = pts.soup().tv(t);
   int32_t u = c[e], v = c[(e + 1) % 3];
   if (p == u || p == v) return true;
   if (!pts.is_input(p)) {
@@ -256,16 +245,22 @@ bool on_edge_by_construction(const PointTable& pts, const int32_t* c, int e, int
         key.b == std::max(u, v))
       return true;
   }
-  return false;
+  return planes.on_plane(p, planes.across(t, e));
 }
-bool on_face_edge(const PointTable& pts, int k, const int32_t* c, int e, int32_t p) {
-  return on_edge_by_construction(pts, c, e, p) ||
+// p (a point of t's plane) lies on the line of t's edge e, in projection k: by construction,
+// else by an exact orient2d
+bool on_face_edge(const PointTable& pts, const PointPlanes& planes, int k, int32_t t, int e,
+                  int32_t p) {
+  const int32_t* c = pts.soup().tv(t);
+  return on_edge_by_construction(pts, planes, t, e, p) ||
          orient2d_points(pts, k, c[e], c[(e + 1) % 3], p) == 0;
 }
-// orient2d of edge e of triangle c (corner ids) and p, 0 without arithmetic when p lies on
-// that edge by construction (an exact zero is the expensive case of orient2d)
-int orient_to_edge(const PointTable& pts, int k, const int32_t* c, int e, int32_t p) {
-  if (on_edge_by_construction(pts, c, e, p)) return 0;
+// orient2d of edge e of triangle t and p (a point of t's plane), 0 without arithmetic when p
+// lies on that edge by construction (an exact zero is the expensive case of orient2d)
+int orient_to_edge(const PointTable& pts, const PointPlanes& planes, int k, int32_t t, int e,
+                   int32_t p) {
+  if (on_edge_by_construction(pts, planes, t, e, p)) return 0;
+  const int32_t* c = pts.soup().tv(t);
   return orient2d_points(pts, k, c[e], c[(e + 1) % 3], p);
 }
 
@@ -347,7 +342,6 @@ class CoverTest {
             const int32_t* lower, int32_t n)
       : soup_(soup), pts_(pts), planes_(planes), k_(k), lower_(lower, lower + n) {
     for (int32_t g : lower_) {
-      across_.push_back({planes.across(g, 0), planes.across(g, 1), planes.across(g, 2)});
       const int32_t* v = soup.tv(g);
       Box b = Box::empty();
       for (int e = 0; e < 3; ++e) b.add(soup.vp(v[e]));
@@ -380,12 +374,10 @@ class CoverTest {
     if (m != kUnknown) return m;
     m = -1;
     if (!pts_.box_any(p).overlaps(box_[i])) return m;
-    const int32_t* v = soup_.tv(lower_[i]);
     int mask = 0;
     for (int e = 0; e < 3; ++e) {
-      // (p lies in the face's plane, which is g's: on the plane across an edge of g by
-      // construction, it is on that edge's line)
-      int o = planes_.on_plane(p, across_[i][e]) ? 0 : orient_to_edge(pts_, k_, v, e, p) * sign_[i];
+      // (p lies in the face's plane, which is g's)
+      int o = orient_to_edge(pts_, planes_, k_, lower_[i], e, p) * sign_[i];
       if (o < 0) return m;
       if (o == 0) mask |= 1 << e;
     }
@@ -396,7 +388,6 @@ class CoverTest {
   const PointPlanes& planes_;
   int k_;
   std::vector<int32_t> lower_;
-  std::vector<std::array<int32_t, 3>> across_;  // per lower triangle: PointPlanes::across
   std::vector<Box> box_;
   std::vector<int> sign_;
   std::unordered_map<int32_t, size_t> cache_;  // point -> offset in pool_
@@ -432,10 +423,10 @@ void simple_tags(const Soup& soup, const PointTable& pts, const PointPlanes& pla
         !(winding && (*winding)[soup.tri_prim[g]])) {
       const int32_t* v = soup.tv(g);
       const int kg = dominant_axis(soup.vp(v[0]), soup.vp(v[1]), soup.vp(v[2]));
+      // (a and b lie on g's plane: the piece is cut out of the face by it)
       bool on_edge = false;
       for (int e = 0; e < 3 && !on_edge; ++e)
-        on_edge = (planes.on_edge(a, g, e) || on_face_edge(pts, kg, v, e, a)) &&
-                  (planes.on_edge(b, g, e) || on_face_edge(pts, kg, v, e, b));
+        on_edge = on_face_edge(pts, planes, kg, g, e, a) && on_face_edge(pts, planes, kg, g, e, b);
       if (!on_edge) q = soup.tri_prim[g];
     }
     uc.push_back({a, b, 0});
@@ -609,24 +600,23 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   // the smallest id of every class of equal points, canon below, is the same construction
   // as if all were), the others are its aliases. `named`: triple -> point id.
   std::map<PlaneTriple, int32_t> named;
-  std::vector<PointKey> built;
+  std::vector<PointKey> built;      // the keys to construct, appended from id `base`
   std::vector<PlaneTriple> triple;  // per constructed implicit point
-  std::vector<int32_t> key_id(keys.size());
-  for (size_t i = 0; i < keys.size(); ++i) {
-    const PlaneTriple t = planes.lpi(keys[i]);
+  auto point_of = [&](const PointKey& key, const PlaneTriple& t, int32_t base) {
+    const int32_t id = base + static_cast<int32_t>(built.size());
     if (t[0] >= 0) {
-      auto it = named.find(t);
-      if (it != named.end()) {
-        key_id[i] = it->second;
+      auto [it, added] = named.try_emplace(t, id);
+      if (!added) {
         ++st.merged_by_planes;
-        continue;
+        return it->second;
       }
-      named.emplace(t, pts.n_input() + static_cast<int32_t>(built.size()));
     }
-    key_id[i] = pts.n_input() + static_cast<int32_t>(built.size());
-    built.push_back(keys[i]);
+    built.push_back(key);
     triple.push_back(t);
-  }
+    return id;
+  };
+  std::vector<int32_t> key_id(keys.size());
+  for (size_t i = 0; i < keys.size(); ++i) key_id[i] = point_of(keys[i], planes.lpi(keys[i]), pts.n_input());
   const int32_t first = pts.append(built, threads);
   if (first != pts.n_input()) throw InternalError("general path: the point table was not empty");
   built.clear();
@@ -701,7 +691,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
       if (cover && cover->covered_part(s.p, s.q)) {
         bool along = false;
         for (int e = 0; e < 3 && !along; ++e)
-          along = on_face_edge(pts, k, c, e, s.p) && on_face_edge(pts, k, c, e, s.q);
+          along = on_face_edge(pts, planes, k, f, e, s.p) && on_face_edge(pts, planes, k, f, e, s.q);
         if (!along) {
           ++covered_pieces[fi];
           continue;
@@ -740,42 +730,40 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   }, 8);
   for (int64_t x : covered_pieces) st.covered_parts += x;
   lap_us(st.us_crossings);
-  std::vector<PointKey> tkeys;       // the crossings' keys (sorted)
-  std::vector<int32_t> tkey_id;      // their points (an earlier point with their triple, or new)
-  std::vector<PointKey> tbuilt;
-  std::vector<std::pair<PointKey, PlaneTriple>> tkey_planes;
-  for (size_t fi = 0; fi < fcross.size(); ++fi)
+  // the crossings' points, per face parallel to fcross: the same key built in several faces
+  // is one point (any of its triples names it; the largest is taken, so a named one wins
+  // over none)
+  struct Crossing {
+    PointKey key;
+    PlaneTriple planes;
+    int32_t fi, j;
+  };
+  std::vector<Crossing> all_cross;
+  std::vector<std::vector<int32_t>> fcross_id(faces.size());
+  for (size_t fi = 0; fi < fcross.size(); ++fi) {
+    fcross_id[fi].resize(fcross[fi].size());
     for (size_t j = 0; j < fcross[fi].size(); ++j)
-      tkey_planes.push_back({fcross[fi][j], fcross_planes[fi][j]});
+      all_cross.push_back({fcross[fi][j], fcross_planes[fi][j], static_cast<int32_t>(fi),
+                           static_cast<int32_t>(j)});
+  }
   fcross_planes.clear();
-  // (a key built in several faces: any of its triples names it; the largest is taken, so a
-  // named one wins over none)
-  std::sort(tkey_planes.begin(), tkey_planes.end(), [](const auto& x, const auto& y) {
-    return std::tie(x.first, x.second) < std::tie(y.first, y.second);
+  std::sort(all_cross.begin(), all_cross.end(), [](const Crossing& x, const Crossing& y) {
+    return std::tie(x.key, x.planes) < std::tie(y.key, y.planes);
   });
   const int32_t tfirst = pts.size();
-  for (size_t i = 0; i < tkey_planes.size(); ++i) {
-    if (i + 1 < tkey_planes.size() && tkey_planes[i].first == tkey_planes[i + 1].first) continue;
-    const PlaneTriple& t = tkey_planes[i].second;
-    tkeys.push_back(tkey_planes[i].first);
-    if (t[0] >= 0) {
-      auto it = named.find(t);
-      if (it != named.end()) {
-        tkey_id.push_back(it->second);
-        ++st.merged_by_planes;
-        continue;
-      }
-      named.emplace(t, tfirst + static_cast<int32_t>(tbuilt.size()));
-    }
-    tkey_id.push_back(tfirst + static_cast<int32_t>(tbuilt.size()));
-    tbuilt.push_back(tkey_planes[i].first);
-    triple.push_back(t);
+  st.crossings = 0;
+  for (size_t b = 0; b < all_cross.size();) {
+    size_t e = b + 1;
+    while (e < all_cross.size() && all_cross[e].key == all_cross[b].key) ++e;
+    const int32_t id = point_of(all_cross[b].key, all_cross[e - 1].planes, tfirst);
+    for (size_t i = b; i < e; ++i) fcross_id[all_cross[i].fi][all_cross[i].j] = id;
+    ++st.crossings;
+    b = e;
   }
-  tkey_planes.clear();
+  all_cross.clear();
   named.clear();
-  if (pts.append(tbuilt, threads) != tfirst) throw InternalError("general path: crossing ids");
-  tbuilt.clear();
-  st.crossings = static_cast<int64_t>(tkeys.size());
+  if (pts.append(built, threads) != tfirst) throw InternalError("general path: crossing ids");
+  built.clear();
   st.points = pts.size() - pts.n_input();
   canon = merge_equal_points(pts, parent, tfirst, merged, threads);
   st.merged_points = merged;
@@ -818,12 +806,9 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     std::sort(ends.begin(), ends.end());
     ends.erase(std::unique(ends.begin(), ends.end()), ends.end());
     std::vector<uint8_t> on_edges(ends.size());  // bit e: on the line of face edge e
-    // (a point on the plane across a face edge, by construction, is on the edge's line)
-    const int32_t across[3] = {planes.across(f, 0), planes.across(f, 1), planes.across(f, 2)};
     for (size_t j = 0; j < ends.size(); ++j)
       for (int e = 0; e < 3; ++e)
-        if (planes.on_plane(ends[j], across[e]) || on_face_edge(pts, k, c, e, ends[j]))
-          on_edges[j] |= 1 << e;
+        if (on_face_edge(pts, planes, k, f, e, ends[j])) on_edges[j] |= 1 << e;
     auto edges_of = [&](int32_t p) {
       return on_edges[std::lower_bound(ends.begin(), ends.end(), p) - ends.begin()];
     };
@@ -855,7 +840,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     std::vector<std::pair<int32_t, int32_t>> on_piece;  // (piece, crossing point)
     for (size_t j = 0; j < fcross[fi].size(); ++j) {
       const PointKey& key = fcross[fi][j];
-      int32_t x = local(tkey_id[std::lower_bound(tkeys.begin(), tkeys.end(), key) - tkeys.begin()]);
+      int32_t x = local(fcross_id[fi][j]);
       for (int32_t plane : {key.a, key.b, key.c})
         if (plane != pclass[f]) pl.push_back({x, line_of_plane(plane)});
       if (prune) {
