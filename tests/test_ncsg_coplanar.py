@@ -430,3 +430,66 @@ def test_merged_points_and_exact_origins_keep_threads_bit_identical(ev):
     one, two = ev.evaluate(tree, threads=1), ev.evaluate(tree, threads=2)
     assert np.array_equal(np.asarray(one.V), np.asarray(two.V))
     assert np.array_equal(np.asarray(one.F), np.asarray(two.F))
+
+
+# ------------------------------------------ pieces along an edge whose surface stays on one side
+# A turned box's wall meets a cap plane z = 1 it shares with other boxes along the edge of its
+# own cap: on a cap of another box that piece changes the wall's primitive's membership below
+# the cap only. Below a cap of a box in a union, that box is inside, the union too, whatever
+# the others are: the piece separates nothing the cap's decision depends on and is dropped
+# (general_one_sided_pieces), with the labels the tree ignores there made canonical. Where
+# the side the surface stays on is not fixed by the box (an intersection, lids on the caps,
+# a box cutting the union's caps from outside the union), the piece stays.
+
+def _turned_prism(angle, half, z0, z1, shift=(0.0, 0.0)):
+    V, F = box((-half, -half, z0), (half, half, z1))
+    c, s = np.cos(angle), np.sin(angle)
+    W = V.copy()
+    W[:, 0] = c * V[:, 0] - s * V[:, 1] + shift[0]
+    W[:, 1] = s * V[:, 0] + c * V[:, 1] + shift[1]
+    return W, F
+
+
+def _star(n, half=1.0, z0=0.0, z1=1.0, tag="b"):
+    return [P(f"{tag}{i}", _turned_prism(0.37 * i + 0.05, half, z0, z1, (0.03 * i, -0.02 * i)))
+            for i in range(n)]
+
+
+ONE_SIDED = {
+    # the walls of every box stay below the shared top caps and above the bottom ones
+    "union": lambda: Union(*_star(5)),
+    # the same box at two leaves (deduplicated: one primitive, two leaves)
+    "nested_unions_one_box_twice": lambda: (lambda b: Union(Union(*b[:3]), Union(b[1], *b[3:])))(_star(5)),
+    # a slab sharing the cap planes, outside the union: its edges on the caps stay
+    "union_in_intersection": lambda: Intersection(Union(*_star(4)), P("slab", box((-0.8, -0.8, 0.0), (0.8, 0.8, 1.0)))),
+    # the union subtracted from a slab sharing its cap planes: below a box's cap the box is
+    # inside, so the difference is empty there whatever the slab and the other boxes are
+    "slab_minus_union": lambda: Difference(P("slab", box((-1.2, -1.2, 0.0), (1.2, 1.2, 1.0))), Union(*_star(4))),
+    # lids standing on the caps (walls above them, where the box is outside)
+    "union_minus_lids": lambda: Difference(Union(*_star(4)), Union(*_star(2, 0.6, 1.0, 2.0, "lid"))),
+    "union_with_lids": lambda: Union(*_star(3), *_star(2, 0.6, 1.0, 2.0, "lid")),
+    "intersection": lambda: Intersection(*_star(4)),
+}
+
+
+@pytest.mark.parametrize("kind", sorted(ONE_SIDED))
+def test_one_sided_pieces_dropped_only_where_the_tree_ignores_them_vs_nef(ev, nef, kind):
+    got = check(ev, nef, ONE_SIDED[kind](), haus=kind in ("union", "union_in_intersection"))
+    c = got.counters
+    if kind in ("union", "nested_unions_one_box_twice", "slab_minus_union", "union_with_lids"):
+        assert c["general_one_sided_pieces"] > 0, c
+    if kind == "intersection":
+        # (in front of a cap the box is outside, the intersection too; the walls are behind)
+        assert c["general_one_sided_pieces"] == 0, c
+
+
+def test_one_sided_pieces_of_inside_out_operands_vs_nef(ev, nef):
+    from tests.test_ncsg_general import flipped
+    b = _star(3)
+    lid = _turned_prism(0.2, 0.6, 1.0, 2.0)
+    # an inside-out lid: its complement's walls rise from the caps where the boxes are inside
+    ours = Union(*b, P("lid_f", flipped(lid)))
+    ref = Union(*b, Complement(P("lid", lid)))
+    check(ev, nef, ours, ref_tree=ref)
+    ours = Intersection(Union(*b), P("lid_f", flipped(lid)))
+    check(ev, nef, ours, ref_tree=Difference(Union(*b), P("lid", lid)))

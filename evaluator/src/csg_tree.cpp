@@ -77,8 +77,30 @@ void CsgTree::build(const std::vector<std::pair<int32_t, int64_t>>& ops, int n_p
 
 int32_t CsgTree::forced_ancestor(int32_t prim, bool enclosed) const {
   if (prim_leaves_[prim].size() != 1) return -1;
-  int32_t n = prim_leaves_[prim][0];
-  bool v = enclosed != static_cast<bool>(leaf_far_[prim]);
+  return fixed_top(prim_leaves_[prim][0], enclosed != static_cast<bool>(leaf_far_[prim]));
+}
+
+std::vector<int32_t> CsgTree::fixed_nodes(int32_t prim, bool value) const {
+  std::vector<int32_t> tops;
+  for (int32_t l : prim_leaves_[prim]) {
+    int32_t t = fixed_top(l, value);
+    if (t >= 0) tops.push_back(t);
+  }
+  return tops;
+}
+
+bool CsgTree::leaves_under_any(int32_t prim, const std::vector<int32_t>& nodes) const {
+  if (nodes.empty() || prim_leaves_[prim].empty()) return false;
+  for (int32_t l : prim_leaves_[prim]) {
+    bool under = false;
+    for (int32_t n : nodes) under = under || (l >= sub_lo_[n] && l <= n);
+    if (!under) return false;
+  }
+  return true;
+}
+
+// The highest node fixed by leaf n's value v (-1: not even its parent).
+int32_t CsgTree::fixed_top(int32_t n, bool v) const {
   int32_t top = -1;
   while (nodes_[n].parent >= 0) {
     const CsgNode& c = nodes_[n];

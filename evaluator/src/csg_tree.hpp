@@ -53,6 +53,12 @@ class CsgTree {
   int32_t forced_ancestor(int32_t prim, bool enclosed) const;
   // all leaves of prim lie in the subtree of node (postfix range [lo, node])
   bool leaves_under(int32_t prim, int32_t node) const;
+  // For a primitive with any number of leaves: per leaf, the highest node fixed when prim's
+  // membership (its leaves' value, not its mesh's enclosure) is `value` (leaves fixing none
+  // omitted). The tree's value does not depend on a primitive all of whose leaves lie under
+  // these nodes (leaves_under_any) wherever prim's membership is that value.
+  std::vector<int32_t> fixed_nodes(int32_t prim, bool value) const;
+  bool leaves_under_any(int32_t prim, const std::vector<int32_t>& nodes) const;
 
  private:
   std::vector<CsgNode> nodes_;
@@ -64,6 +70,7 @@ class CsgTree {
   int32_t root_ = -1;
   std::vector<int32_t> sub_lo_;       // postfix: the subtree of node i is [sub_lo_[i], i]
   bool node_value(int32_t n, int32_t count, bool first) const;
+  int32_t fixed_top(int32_t leaf, bool value) const;
 };
 
 }  // namespace ncsg

@@ -308,6 +308,49 @@ bool inside_flat_patch(const Soup& soup, int32_t y, int32_t u, int32_t w,
   return orient2d_axis(k, e0, e1, own) * orient2d_axis(k, e0, e1, far) < 0;
 }
 
+// Whether a piece on face f along the edge u-w of triangle y (of another clean primitive Q;
+// u, w on f's plane) separates nothing f's decision depends on. Q's surface near the open
+// edge is y and the triangle across it (a manifold edge): when each of them is coplanar with
+// f or on one side s of f's plane (the same for both, not both coplanar: that is a flat
+// patch), the other side's half-space near the piece holds none of Q's surface, so crossing
+// the piece changes Q's membership on side s only. Where P's own membership on side s (in
+// front: outside, behind: inside, whether P is inside-out or not) fixes nodes over every leaf
+// of Q (`forced`, per primitive and side: CsgTree::fixed_nodes), the tree's value there does
+// not depend on Q, so neither does P's decision: a group holding both sides of the piece has
+// the labels of one sample (carried ones come from it too), right on the other side, right or
+// ignored on side s. When one of the two is coplanar, the piece also bounds the part of f
+// that coincides with Q's face: that part is f's to output (classify keeps the lowest copy)
+// only if Q comes after P, and then nothing is separated. A piece along an edge of f marks a
+// barrier (classify carries no label across it) and is kept.
+bool one_sided_piece(const Soup& soup, const CsgTree& tree,
+                     const std::vector<std::vector<int32_t>>& forced,
+                     int32_t f, int32_t y, int32_t u, int32_t w,
+                     const std::vector<uint8_t>* winding) {
+  const int32_t P = soup.tri_prim[f], Q = soup.tri_prim[y];
+  if (P == Q || (winding && ((*winding)[P] || (*winding)[Q]))) return false;
+  const int32_t* v = soup.tv(y);
+  int j = 0;
+  while (j < 3 && !((v[j] == u && v[(j + 1) % 3] == w) || (v[j] == w && v[(j + 1) % 3] == u))) ++j;
+  if (j == 3) return false;
+  const int32_t e = 3 * y + j, a = soup.adj[e];
+  if (a < 0 || soup.fan_next[e] != a || soup.fan_next[a] != e) return false;
+  const int32_t* fv = soup.tv(f);
+  const double *f0 = soup.vp(fv[0]), *f1 = soup.vp(fv[1]), *f2 = soup.vp(fv[2]);
+  const int s1 = orient3d(f0, f1, f2, soup.vp(v[(j + 2) % 3]));
+  const int s2 = orient3d(f0, f1, f2, soup.vp(soup.T[3 * (a / 3) + (a % 3 + 2) % 3]));
+  if (s1 * s2 < 0 || (s1 == 0 && s2 == 0)) return false;
+  if ((s1 == 0 || s2 == 0) && Q < P) return false;
+  const int side = s1 != 0 ? s1 : s2;
+  if (!tree.leaves_under_any(Q, forced[2 * static_cast<size_t>(P) + (side < 0)])) return false;
+  const int k = dominant_axis(f0, f1, f2);
+  const double *pu = soup.vp(u), *pw = soup.vp(w);
+  for (int i = 0; i < 3; ++i) {
+    const double *a0 = soup.vp(fv[i]), *a1 = soup.vp(fv[(i + 1) % 3]);
+    if (orient2d_axis(k, a0, a1, pu) == 0 && orient2d_axis(k, a0, a1, pw) == 0) return false;
+  }
+  return true;
+}
+
 // A box holding the segment p-q (certified boxes of its ends).
 Box segment_box(const PointTable& pts, int32_t p, int32_t q) {
   Box b = pts.box_any(p);
@@ -485,12 +528,33 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   // (pieces on dead faces are not needed: those faces are discarded whole; coplanar pieces
   // inside flat patches of the other surface are not constraints, inside_flat_patch)
   std::vector<std::vector<GSeg>> res(pairs.size());
-  std::vector<int64_t> flat_pieces(pairs.size(), 0);
+  std::vector<int64_t> flat_pieces(pairs.size(), 0), one_sided(pairs.size(), 0);
+  // per primitive and side (front, behind): the nodes its membership there fixes
+  std::vector<std::vector<int32_t>> forced(2 * static_cast<size_t>(soup.n_prims));
+  for (int32_t q = 0; q < soup.n_prims; ++q)
+    for (int b = 0; b < 2; ++b) forced[2 * static_cast<size_t>(q) + b] = tree.fixed_nodes(q, b == 1);
   std::vector<uint8_t> coplanar_pair(pairs.size(), 0);  // pieces from a coplanar pair test
   parallel_for(static_cast<int64_t>(pairs.size()), threads, [&](int64_t i) {
     GSeg g[8];
     auto [t1, t2] = pairs[i];
     int n = tri_tri_general(soup, t1, t2, g);
+    // a piece along an edge of the other triangle y lying in the face's plane (coplanar:
+    // the cut is the extra plane through y's edge; else two of y's corners on the plane)
+    auto one_sided_edge_piece = [&](const GSeg& x) {
+      const int32_t y = x.face == t1 ? t2 : t1;
+      const int32_t* yv = soup.tv(y);
+      if (x.cut.tri < 0) {
+        auto corner = [&](int32_t p) { return p == yv[0] || p == yv[1] || p == yv[2]; };
+        return corner(x.cut.c) && corner(x.cut.d) &&
+               one_sided_piece(soup, tree, forced, x.face, y, x.cut.c, x.cut.d, winding);
+      }
+      const int32_t* fv = soup.tv(x.face);
+      int32_t on[3], n_on = 0;
+      for (int e = 0; e < 3; ++e)
+        if (orient3d(soup.vp(fv[0]), soup.vp(fv[1]), soup.vp(fv[2]), soup.vp(yv[e])) == 0)
+          on[n_on++] = yv[e];
+      return n_on == 2 && one_sided_piece(soup, tree, forced, x.face, y, on[0], on[1], winding);
+    };
     for (int j = 0; j < n; ++j) coplanar_pair[i] |= g[j].cut.tri < 0;
     for (int j = 0; j < n; ++j) {
       if (dead[g[j].face]) continue;
@@ -499,10 +563,15 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
         ++flat_pieces[i];
         continue;
       }
+      if (one_sided_edge_piece(g[j])) {
+        ++one_sided[i];
+        continue;
+      }
       res[i].push_back(g[j]);
     }
   }, 64);
   for (int64_t x : flat_pieces) st.flat_patch_pieces += x;
+  for (int64_t x : one_sided) st.one_sided_pieces += x;
   // per face, the live triangles of primitives before its own exactly coplanar with it that
   // it meets (two coplanar triangles overlapping in area have pieces: each one's edges inside
   // the other): where one of them covers a group of the face, the group is discarded without

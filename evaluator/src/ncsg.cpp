@@ -372,6 +372,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   C("self_intersecting_pairs", self_pairs);
   C("general_segments", gst.segments);
   C("general_flat_patch_pieces", gst.flat_patch_pieces);
+  C("general_one_sided_pieces", gst.one_sided_pieces);
   C("general_coplanar_pieces", gst.coplanar_pieces);
   C("general_points", gst.points);
   C("general_merged_points", gst.merged_points);
