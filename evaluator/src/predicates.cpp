@@ -104,6 +104,23 @@ double orient3d_naive(const double* a, const double* b, const double* c, const d
   return ux * (vy * wz - vz * wy) - uy * (vx * wz - vz * wx) + uz * (vx * wy - vy * wx);
 }
 
+// Three of the four points in one axis-parallel plane x_k = w (the faces of CAD inputs,
+// where the filter fails because the answer is an exact zero): the determinant is that
+// triple's orient2d dropping k times the fourth point's offset along k (the other components
+// of the triple's normal vanish), with the sign of the permutation bringing the triple first.
+// Both factors are exact without expansions; 2 when no triple shares a coordinate.
+static int orient3d_axis_plane(const double* a, const double* b, const double* c, const double* d) {
+  auto cmp = [](double x, double y) { return (x > y) - (x < y); };
+  for (int k = 0; k < 3; ++k) {
+    const bool ab = a[k] == b[k], cd = c[k] == d[k];
+    if (ab && b[k] == c[k]) return cmp(d[k], a[k]) * orient2d_axis(k, a, b, c);
+    if (ab && b[k] == d[k]) return -cmp(c[k], a[k]) * orient2d_axis(k, a, b, d);
+    if (cd && a[k] == c[k]) return cmp(b[k], a[k]) * orient2d_axis(k, a, c, d);
+    if (cd && b[k] == c[k]) return -cmp(a[k], b[k]) * orient2d_axis(k, b, c, d);
+  }
+  return 2;
+}
+
 int orient3d(const double* a, const double* b, const double* c, const double* d) {
   double ux = b[0] - a[0], uy = b[1] - a[1], uz = b[2] - a[2];
   double vx = c[0] - a[0], vy = c[1] - a[1], vz = c[2] - a[2];
@@ -120,6 +137,8 @@ int orient3d(const double* a, const double* b, const double* c, const double* d)
   } else if (perm == 0 && std::fabs(ux) + std::fabs(uy) + std::fabs(uz) == 0) {
     return 0;  // a == b exactly
   }
+  const int s = orient3d_axis_plane(a, b, c, d);
+  if (s != 2) return s;
   return orient3d_exact(a, b, c, d);
 }
 

@@ -56,6 +56,32 @@ TEST(orient3d_exactly_coplanar) {
   CHECK_EQ(orient3d(a, b, c, up), orient3d_exact(a, b, c, up));
 }
 
+TEST(orient3d_with_three_points_in_an_axis_parallel_plane_agrees_with_gmp) {
+  // every way three of the four points can share a coordinate, on the plane and a few ulps
+  // off it, against the GMP determinant
+  uint64_t seed = 12345;
+  auto rnd = [&]() {
+    seed = seed * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(static_cast<int64_t>(seed >> 40) % 2001 - 1000) / 64.0;
+  };
+  int zeros = 0, nonzeros = 0;
+  for (int it = 0; it < 4000; ++it) {
+    double p[4][3];
+    for (auto& q : p)
+      for (double& x : q) x = rnd();
+    const int k = it % 3, skip = (it / 3) % 4, ulps = (it / 12) % 3 - 1;
+    const double w = p[(skip + 1) % 4][k];
+    for (int i = 0; i < 4; ++i)
+      if (i != skip) p[i][k] = w;
+    if (it % 5 == 0) p[skip][k] = bump(w, ulps);  // the fourth point on the plane or next to it
+    if (it % 7 == 0) std::memcpy(p[(skip + 2) % 4], p[(skip + 1) % 4], sizeof p[0]);  // repeated
+    const int got = orient3d(p[0], p[1], p[2], p[3]);
+    CHECK_EQ(got, orient3d_gmp(p[0], p[1], p[2], p[3]));
+    (got == 0 ? zeros : nonzeros)++;
+  }
+  CHECK(zeros > 100 && nonzeros > 100);
+}
+
 TEST(orient3d_filter_falls_back_where_doubles_fail) {
   // Points nearly on a plane, perturbed by a few ulps: the naive determinant has the wrong
   // sign for some; the filtered predicate must agree with the exact one on all of them and
