@@ -493,3 +493,17 @@ def test_one_sided_pieces_of_inside_out_operands_vs_nef(ev, nef):
     check(ev, nef, ours, ref_tree=ref)
     ours = Intersection(Union(*b), P("lid_f", flipped(lid)))
     check(ev, nef, ours, ref_tree=Difference(Union(*b), P("lid", lid)))
+
+
+def test_groups_holding_both_sides_of_a_dropped_piece_get_one_label_set_vs_nef(ev, nef):
+    # (identity sweep, coplanar family, seed 50: two boxes with 2 x 2 grids on their sides
+    # overlapping flush with the plane z = 1.) On the shared cap the later box's edges are
+    # dropped from the earlier one's triangles; a group then spans the part on the later
+    # box's cap and the part beside it, and its labels must not depend on where it was
+    # sampled, or carrying them across a wall meets a group labelled from the other part
+    from csgbench.cases.shapes import box_subdivided
+    A = P("P", box_subdivided(np.array([-0.875, -0.5, -0.625]), np.array([0.625, 0.25, 1.0]), 2))
+    B = P("Q", box_subdivided(np.array([-0.875, -0.375, -0.375]), np.array([0.625, 0.75, 1.0]), 2))
+    for tree in (Union(A, B), Union(B, A)):
+        got = check(ev, nef, tree, haus=True)
+        assert got.counters["general_one_sided_pieces"] > 0, got.counters

@@ -364,6 +364,9 @@ class PrimClassifier {
   static constexpr int kSampleAtoms = 16;
   void run_general() {
     if (!setup()) return;
+    const bool clean = !(in_.winding && (*in_.winding)[P_]);
+    for (int b = 0; b < 2; ++b)
+      forced_[b] = clean ? in_.tree->fixed_nodes(P_, b == 1) : std::vector<int32_t>();
     std::vector<int8_t> dec(natoms_, -1);
     // (unused ids; dead faces, trim.hpp, are discarded whole and never seed or join a group)
     for (int32_t i = 0; i < nf_; ++i)
@@ -580,7 +583,35 @@ class PrimClassifier {
       L.push_back({h.prim, wf, wb, h.on ? h.min_tri : INT32_MAX, h.on});
     }
     std::sort(L.begin(), L.end(), [](const GenLabel& a, const GenLabel& b) { return a.prim < b.prim; });
+    canonical_labels(L);
     return L;
+  }
+  // On a side of P's surface where P's membership fixes a node of the tree (forced_), the
+  // labels of the primitives under it do not change any decision, and the general path drops
+  // pieces across which only they change (general.cpp, one_sided_piece): a group may then
+  // hold points where they differ. Such a label is given the other side's value (it is the
+  // same all over the group), and where it comes after P, not "on" (a coincidence with a
+  // later primitive's face discards nothing), so every group's labels are one set wherever
+  // they were sampled or carried from. Winding 0 on both sides, not on: no label.
+  void canonical_labels(GenLabels& L) const {
+    if (forced_[0].empty() && forced_[1].empty()) return;
+    size_t n = 0;
+    for (GenLabel h : L) {
+      if (h.prim != P_) {
+        for (int b = 0; b < 2; ++b) {
+          if (!in_.tree->leaves_under_any(h.prim, forced_[b])) continue;
+          if (b == 0) h.wf = h.wb;
+          else h.wb = h.wf;
+          if (h.prim > P_) {
+            h.on = false;
+            h.min_tri = INT32_MAX;
+          }
+        }
+        if (h.wf == 0 && h.wb == 0 && !h.on) continue;
+      }
+      L[n++] = h;
+    }
+    L.resize(n);
   }
   // Across a piece where only clean primitive q's surface crosses P's face, transversally:
   // q's membership changes on both sides of the face (its winding number 0 <-> 1, or
@@ -645,6 +676,7 @@ class PrimClassifier {
   ClassifyOutput& out_;
   ClassifyStats& st_;
   int32_t tb_ = 0, nf_ = 0, natoms_ = 0;
+  std::vector<int32_t> forced_[2];  // general path: the nodes P fixes in front of / behind its faces
   std::vector<int32_t> atom_base_, atom_face_, group_of_;
   std::vector<Group> groups_;
   std::vector<int32_t> pool_;

@@ -316,12 +316,13 @@ bool inside_flat_patch(const Soup& soup, int32_t y, int32_t u, int32_t w,
 // the piece changes Q's membership on side s only. Where P's own membership on side s (in
 // front: outside, behind: inside, whether P is inside-out or not) fixes nodes over every leaf
 // of Q (`forced`, per primitive and side: CsgTree::fixed_nodes), the tree's value there does
-// not depend on Q, so neither does P's decision: a group holding both sides of the piece has
-// the labels of one sample (carried ones come from it too), right on the other side, right or
-// ignored on side s. When one of the two is coplanar, the piece also bounds the part of f
-// that coincides with Q's face: that part is f's to output (classify keeps the lowest copy)
-// only if Q comes after P, and then nothing is separated. A piece along an edge of f marks a
-// barrier (classify carries no label across it) and is kept.
+// not depend on Q, so neither does P's decision. A group then holds both sides of the piece:
+// classify.cpp gives the labels the tree ignores one value over the group (canonical_labels),
+// so labels from samples on either side, or carried to it, agree. When one of the two is
+// coplanar, the piece also bounds the part of f that coincides with Q's face: that part is
+// f's to output (classify keeps the lowest copy) only if Q comes after P, and then nothing
+// is separated. A piece along an edge of f marks a barrier (classify carries no label across
+// it) and is kept.
 bool one_sided_piece(const Soup& soup, const CsgTree& tree,
                      const std::vector<std::vector<int32_t>>& forced,
                      int32_t f, int32_t y, int32_t u, int32_t w,
