@@ -264,13 +264,27 @@ int orient_to_edge(const PointTable& pts, const PointPlanes& planes, int k, int3
   return orient2d_points(pts, k, c[e], c[(e + 1) % 3], p);
 }
 
+// An axis other than `skip` along which the distinct points a and b differ, with
+// dir = compare_coord(a, b) there; -1 if none. An axis where their certified boxes are apart
+// is taken first: along an axis-parallel line the other coordinates are equal, and
+// comparing them costs an exact zero.
+int axis_apart(const PointTable& pts, int skip, int32_t a, int32_t b, int& dir) {
+  const Box ba = pts.box_any(a), bb = pts.box_any(b);
+  for (int j = 0; j < 3; ++j) {
+    if (j == skip) continue;
+    dir = ba.hi[j] < bb.lo[j] ? -1 : (bb.hi[j] < ba.lo[j] ? 1 : 0);
+    if (dir != 0) return j;
+  }
+  for (int j = 0; j < 3; ++j)
+    if (j != skip && (dir = compare_coord(pts, j, a, b)) != 0) return j;
+  return -1;
+}
+
 // r, a point of the line p-q, lies strictly between p and q (exact)
 bool between_on_line(const PointTable& pts, int32_t p, int32_t q, int32_t r) {
-  for (int k = 0; k < 3; ++k) {
-    int s = compare_coord(pts, k, p, q);
-    if (s != 0) return compare_coord(pts, k, p, r) == s && compare_coord(pts, k, r, q) == s;
-  }
-  return false;
+  int s = 0;
+  const int k = axis_apart(pts, -1, p, q, s);
+  return k >= 0 && compare_coord(pts, k, p, r) == s && compare_coord(pts, k, r, q) == s;
 }
 // r lies strictly inside the segment p-q (3D, exact). The projections are tried from axis
 // `first` (the dominant axis of p-q's face): there a point off the line is told by one
@@ -363,9 +377,8 @@ Box segment_box(const PointTable& pts, int32_t p, int32_t q) {
 // a to b: by the coordinate along which a and b differ, exact (all lie on the piece's line, so
 // distinct points differ there). Returned in `mid`, a first, b last.
 void order_along(const PointTable& pts, int k, int32_t a, int32_t b, std::vector<int32_t>& mid) {
-  int axis = -1, dir = 0;
-  for (int j = 0; j < 3 && !dir; ++j)
-    if (j != k && (dir = compare_coord(pts, j, a, b)) != 0) axis = j;
+  int dir = 0;
+  const int axis = axis_apart(pts, k, a, b, dir);
   if (axis < 0) throw InternalError("general path: a piece whose ends coincide in projection");
   mid.push_back(a);
   mid.push_back(b);
@@ -489,9 +502,8 @@ void simple_tags(const Soup& soup, const PointTable& pts, const PointPlanes& pla
       if (line[i] != line[j] &&
           (orient2d_points(pts, k, a, b, c) != 0 || orient2d_points(pts, k, a, b, d) != 0))
         continue;
-      int axis = -1;
-      for (int x = 0; x < 3 && axis < 0; ++x)
-        if (x != k && compare_coord(pts, x, a, b) != 0) axis = x;
+      int dir = 0;
+      const int axis = axis_apart(pts, k, a, b, dir);
       auto lt = [&](int32_t p, int32_t r) { return compare_coord(pts, axis, p, r) < 0; };
       const int32_t lo1 = lt(a, b) ? a : b, hi1 = lo1 == a ? b : a;
       const int32_t lo2 = lt(c, d) ? c : d, hi2 = lo2 == c ? d : c;
