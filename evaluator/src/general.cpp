@@ -555,6 +555,11 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     // the cut is the extra plane through y's edge; else two of y's corners on the plane)
     auto one_sided_edge_piece = [&](const GSeg& x) {
       const int32_t y = x.face == t1 ? t2 : t1;
+      const size_t P = static_cast<size_t>(soup.tri_prim[x.face]);
+      const int32_t Q = soup.tri_prim[y];
+      // (before any predicate: the other primitive lies under a node P fixes on some side)
+      if (!tree.leaves_under_any(Q, forced[2 * P]) && !tree.leaves_under_any(Q, forced[2 * P + 1]))
+        return false;
       const int32_t* yv = soup.tv(y);
       if (x.cut.tri < 0) {
         auto corner = [&](int32_t p) { return p == yv[0] || p == yv[1] || p == yv[2]; };
