@@ -366,7 +366,7 @@ class PrimClassifier {
     if (!setup()) return;
     const bool clean = !(in_.winding && (*in_.winding)[P_]);
     for (int b = 0; b < 2; ++b)
-      forced_[b] = clean ? in_.tree->fixed_nodes(P_, b == 1) : std::vector<int32_t>();
+      forced_[b] = clean && in_.fixed_nodes ? &(*in_.fixed_nodes)[2 * static_cast<size_t>(P_) + b] : nullptr;
     std::vector<int8_t> dec(natoms_, -1);
     // (unused ids; dead faces, trim.hpp, are discarded whole and never seed or join a group)
     for (int32_t i = 0; i < nf_; ++i)
@@ -594,12 +594,12 @@ class PrimClassifier {
   // later primitive's face discards nothing), so every group's labels are one set wherever
   // they were sampled or carried from. Winding 0 on both sides, not on: no label.
   void canonical_labels(GenLabels& L) const {
-    if (forced_[0].empty() && forced_[1].empty()) return;
+    if (!forced_[0] && !forced_[1]) return;
     size_t n = 0;
     for (GenLabel h : L) {
       if (h.prim != P_) {
         for (int b = 0; b < 2; ++b) {
-          if (!in_.tree->leaves_under_any(h.prim, forced_[b])) continue;
+          if (!forced_[b] || !in_.tree->leaves_under_any(h.prim, *forced_[b])) continue;
           if (b == 0) h.wf = h.wb;
           else h.wb = h.wf;
           if (h.prim > P_) {
@@ -676,7 +676,7 @@ class PrimClassifier {
   ClassifyOutput& out_;
   ClassifyStats& st_;
   int32_t tb_ = 0, nf_ = 0, natoms_ = 0;
-  std::vector<int32_t> forced_[2];  // general path: the nodes P fixes in front of / behind its faces
+  const std::vector<int32_t>* forced_[2] = {nullptr, nullptr};  // ClassifyInput::fixed_nodes of P
   std::vector<int32_t> atom_base_, atom_face_, group_of_;
   std::vector<Group> groups_;
   std::vector<int32_t> pool_;

@@ -49,6 +49,10 @@ struct ClassifyInput {
   // exactly coplanar (a certificate without predicates; different classes may still be);
   // null: none known
   const std::vector<int32_t>* plane_class = nullptr;
+  // general path, per primitive and side (2p: in front, 2p + 1: behind its faces): the nodes
+  // its membership there fixes (CsgTree::fixed_nodes; general.cpp drops the pieces only the
+  // primitives under them cross, classify makes their labels canonical); null: none
+  const std::vector<std::vector<int32_t>>* fixed_nodes = nullptr;
 };
 
 struct ClassifyOutput {

@@ -991,7 +991,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
 
   // 5. classification
   ClassifyInput cin{&soup, &pts, &tree, &bvhs, &active, &nb_begin, &nb_list, &tess_of, &tess, &dead,
-                    winding, &edge_barrier, &cop_begin, &cop_list, nullptr, &pclass};
+                    winding, &edge_barrier, &cop_begin, &cop_list, nullptr, &pclass, &forced};
   ClassifyOutput cls;
   ClassifyStats cst;
   classify_general(cin, cls, cst, threads);
