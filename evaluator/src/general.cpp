@@ -204,7 +204,6 @@ std::vector<int32_t> merge_equal_points(const PointTable& pts, std::vector<int32
                                         int32_t from, int64_t& merged, int threads) {
   const int32_t n = pts.size();
   parent.resize(n);
-  std::iota(parent.begin() + from, parent.end(), from);
   auto find = [&](int32_t x) {
     while (parent[x] != x) x = parent[x] = parent[parent[x]];
     return x;
@@ -213,15 +212,29 @@ std::vector<int32_t> merge_equal_points(const PointTable& pts, std::vector<int32
   for (int32_t i = 0; i < n; ++i) box[i] = pts.box_any(i);
   Bvh bvh;
   bvh.build(box, 0, n, threads);
-  for (int32_t a = from; a < n; ++a)
+  // Per new point a, in parallel: the smallest earlier point equal to it, or -1. Its
+  // candidates are tried in increasing order and the first equal one ends the search, so a
+  // point of a class of k copies mostly costs one exact test. (Pairs of old points were
+  // settled by an earlier call.) Equality is transitive: joining a to that point's class,
+  // in increasing a, gives every class with its smallest point as root.
+  std::vector<int32_t> earlier(static_cast<size_t>(n - from), -1);
+  parallel_for(n - from, threads, [&](int64_t i) {
+    const int32_t a = from + static_cast<int32_t>(i);
+    std::vector<int32_t> cand;
     bvh.query_box(box[a], [&](int32_t b) {
-      // (pairs of old points were settled by an earlier call; new pairs are met once)
-      if ((b >= from && b <= a) || !box[a].overlaps(box[b])) return;
-      int32_t ra = find(a), rb = find(b);
-      if (ra == rb || !same_point(pts, a, b)) return;
-      if (ra < rb) parent[rb] = ra;
-      else parent[ra] = rb;
+      if (b < a && box[a].overlaps(box[b])) cand.push_back(b);
     });
+    std::sort(cand.begin(), cand.end());
+    for (int32_t b : cand)
+      if (same_point(pts, a, b)) {
+        earlier[i] = b;
+        return;
+      }
+  }, 256);
+  for (int32_t a = from; a < n; ++a) {
+    const int32_t b = earlier[a - from];
+    parent[a] = b < 0 ? a : find(b);
+  }
   std::vector<int32_t> canon(n);
   merged = 0;
   for (int32_t i = 0; i < n; ++i) {
@@ -681,7 +694,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
       raw.push_back(x);
     }
   res.clear();
-  std::sort(keys.begin(), keys.end());
+  parallel_sort(keys, threads);
   keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
   // Keys with one plane triple are one point: only the smallest of them is constructed (so
   // the smallest id of every class of equal points, canon below, is the same construction
@@ -713,15 +726,18 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   // (sorted by the keys' own order, then named by their points: the order of the pieces is
   // that of the keys, whichever copies were built)
   std::vector<FSeg> segs;
-  segs.reserve(raw.size());
   const int32_t kInputBase = -1 - pts.n_input();  // input vertex v sorts as kInputBase + v
   auto order_of = [&](const PointKey& k) {
     return k.kind == static_cast<uint8_t>(PKind::Input) ? kInputBase + k.a : key_index(k);
   };
-  for (const RawSeg& r : raw) segs.push_back({r.face, order_of(r.p), order_of(r.q), r.cut});
+  segs.resize(raw.size());
+  parallel_for(static_cast<int64_t>(raw.size()), threads, [&](int64_t i) {
+    const RawSeg& r = raw[i];
+    segs[i] = {r.face, order_of(r.p), order_of(r.q), r.cut};
+  }, 4096);
   raw.clear();
   st.segments = static_cast<int64_t>(segs.size());
-  std::sort(segs.begin(), segs.end(), [](const FSeg& a, const FSeg& b) {
+  parallel_sort(segs, threads, [](const FSeg& a, const FSeg& b) {
     return std::tie(a.face, a.p, a.q, a.cut) < std::tie(b.face, b.p, b.q, b.cut);
   });
   for (FSeg& g : segs) {

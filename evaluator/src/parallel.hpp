@@ -89,4 +89,15 @@ void parallel_sort(V& v, int threads) {
   in_arena(threads, [&] { tbb::parallel_sort(v.begin(), v.end()); });
 }
 
+// The same with a comparator (a strict total order on the elements that can differ: equal
+// elements are indistinguishable, so the result does not depend on the schedule).
+template <class V, class Less>
+void parallel_sort(V& v, int threads, Less less) {
+  if (threads <= 1 || v.size() < 4096) {
+    std::sort(v.begin(), v.end(), less);
+    return;
+  }
+  in_arena(threads, [&] { tbb::parallel_sort(v.begin(), v.end(), less); });
+}
+
 }  // namespace ncsg
