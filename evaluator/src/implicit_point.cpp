@@ -459,40 +459,30 @@ int orient2d_gmp(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r) 
   return sign_of(orient2d_h_expr(k, pts.exact(p, t1), pts.exact(q, t2), pts.exact(r, t3)));
 }
 
-// Stage 0 of orient2d on implicit points: the same determinant of coordinate differences as
-// stage 1, in plain doubles from the centres of the certified boxes, with a rigorous bound on
-// its error (the boxes' radii propagated to first and second order, plus the rounding of every
-// operation). About a quarter of the cost of the outward-rounded intervals of stage 1, which
-// still decide what this bound leaves open.
-namespace {
-
-// Centre c and radius r (|exact - c| <= r (1 + 2^-53)) of coordinate k of point id.
-inline void centre_radius(const PointTable& pts, int32_t id, int k, double& c, double& r) {
-  if (pts.is_explicit(id)) {
-    c = pts.xyz(id)[k];
-    r = 0;
-    return;
+// (stage 0 of orient2d_points: implicit_point.hpp)
+Ball2 projected_ball(const PointTable& pts, int k, int32_t id) {
+  Ball2 b;
+  for (int x = 0; x < 2; ++x) {
+    const int c = (k + 1 + x) % 3;
+    if (pts.is_explicit(id)) {
+      b.c[x] = pts.xyz(id)[c];
+      b.r[x] = 0;
+      continue;
+    }
+    const Box& bx = pts.box(id);
+    b.c[x] = 0.5 * (bx.lo[c] + bx.hi[c]);
+    b.r[x] = std::max(bx.hi[c] - b.c[x], b.c[x] - bx.lo[c]);
   }
-  const Box& b = pts.box(id);
-  c = 0.5 * (b.lo[k] + b.hi[k]);
-  r = std::max(b.hi[k] - c, c - b.lo[k]);
+  return b;
 }
 
-int orient2d_radius_filter(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r) {
+int orient2d_ball_filter(const Ball2& p, const Ball2& q, const Ball2& r) {
   constexpr double u = 0x1p-53;
-  const int i = (k + 1) % 3, j = (k + 2) % 3;
-  double pi, pri, pj, prj, qi, qri, qj, qrj, ri, rri, rj, rrj;
-  centre_radius(pts, p, i, pi, pri);
-  centre_radius(pts, p, j, pj, prj);
-  centre_radius(pts, q, i, qi, qri);
-  centre_radius(pts, q, j, qj, qrj);
-  centre_radius(pts, r, i, ri, rri);
-  centre_radius(pts, r, j, rj, rrj);
-  const double ux = qi - pi, uy = qj - pj, vx = ri - pi, vy = rj - pj;
+  const double ux = q.c[0] - p.c[0], uy = q.c[1] - p.c[1], vx = r.c[0] - p.c[0], vy = r.c[1] - p.c[1];
   const double l = ux * vy, rr = uy * vx, det = l - rr;
   // errors of the differences: both radii and the rounding of the subtraction
-  const double eux = qri + pri + u * std::fabs(ux), euy = qrj + prj + u * std::fabs(uy);
-  const double evx = rri + pri + u * std::fabs(vx), evy = rrj + prj + u * std::fabs(vy);
+  const double eux = q.r[0] + p.r[0] + u * std::fabs(ux), euy = q.r[1] + p.r[1] + u * std::fabs(uy);
+  const double evx = r.r[0] + p.r[0] + u * std::fabs(vx), evy = r.r[1] + p.r[1] + u * std::fabs(vy);
   double e = std::fabs(ux) * evy + std::fabs(vy) * eux + eux * evy + std::fabs(uy) * evx +
              std::fabs(vx) * euy + euy * evx + 3 * u * (std::fabs(l) + std::fabs(rr));
   // (about 20 rounded operations on non-negative terms, and the radii's own rounding:
@@ -504,13 +494,12 @@ int orient2d_radius_filter(const PointTable& pts, int k, int32_t p, int32_t q, i
   return kUncertain;
 }
 
-}  // namespace
-
 int orient2d_points_filtered(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r) {
   if (pts.is_explicit(p) && pts.is_explicit(q) && pts.is_explicit(r))
     return orient2d_axis(k, pts.xyz(p), pts.xyz(q), pts.xyz(r));
   {
-    int s0 = orient2d_radius_filter(pts, k, p, q, r);
+    int s0 = orient2d_ball_filter(projected_ball(pts, k, p), projected_ball(pts, k, q),
+                                  projected_ball(pts, k, r));
     if (s0 != kUncertain) return s0;
   }
   {

@@ -219,6 +219,17 @@ int side_of_plane(const PointTable& pts, int32_t t, int32_t id);
 int orient2d_points(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r);
 // The same from the floating-point filters only: kUncertain where they cannot decide.
 int orient2d_points_filtered(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r);
+// Stage 0 of orient2d_points: a point's coordinates along axes (k + 1) % 3 and (k + 2) % 3
+// (its projection along k) as centres of its certified box with radii, |exact - c| <=
+// r (1 + 2^-53), r = 0 for explicit points; and the sign of orient2d on three such balls from
+// plain doubles with a rigorous bound on the error (the radii propagated to first and second
+// order, plus the rounding of every operation), or kUncertain. About a quarter of the cost of
+// the outward-rounded intervals of stage 1, which decide what this bound leaves open.
+struct Ball2 {
+  double c[2], r[2];
+};
+Ball2 projected_ball(const PointTable& pts, int k, int32_t id);
+int orient2d_ball_filter(const Ball2& p, const Ball2& q, const Ball2& r);
 // Exact equality of two points.
 bool same_point(const PointTable& pts, int32_t p, int32_t q);
 // Sign of coordinate k of p minus that of q.

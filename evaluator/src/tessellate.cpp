@@ -36,6 +36,7 @@ class Cdt {
     star_b_.clear();
     vert_tri_.clear();
     uv_.clear();
+    ball_.clear();
     legal_stack_.clear();
     sorted_pid_.clear();
     last_ = 0;
@@ -73,6 +74,7 @@ class Cdt {
   int32_t insert(int32_t pid, const PointLines& lines, const std::array<double, 2>& uv) {
     int32_t t, where;
     cur_lines_ = lines;
+    cur_ball_ = projected_ball(*pts_, axis_, pid);
     int kind = locate(pid, t, where);
     if (kind == 2) {  // coincides with a vertex
       int32_t lv = tris_[t].v[where];
@@ -136,6 +138,8 @@ class Cdt {
   std::vector<int32_t> pid_;       // local vertex -> point id
   std::vector<PointLines> lines_;  // local vertex -> lines it lies on
   PointLines cur_lines_ = no_lines();
+  std::vector<Ball2> ball_;  // local vertex -> projected_ball
+  Ball2 cur_ball_{};
   std::vector<int32_t> star_a_;
   mutable std::vector<int32_t> star_b_;
   std::vector<int32_t> vert_tri_;  // local vertex -> a live triangle containing it
@@ -147,6 +151,7 @@ class Cdt {
 
   int32_t add_vertex(int32_t pid, const PointLines& lines, const std::array<double, 2>& uv) {
     uv_.push_back(uv);
+    ball_.push_back(projected_ball(*pts_, axis_, pid));
     pid_.push_back(pid);
     lines_.push_back(lines);
     vert_tri_.push_back(-1);
@@ -161,20 +166,27 @@ class Cdt {
     }
     return false;
   }
+  // (each first from the local vertices' balls, projected_ball: contiguous here, where the
+  // point table's boxes are scattered reads, and most calls are decided by them)
   int orient(int32_t a, int32_t b, int32_t c) const {
     if (share_line(lines_[a], lines_[b], lines_[c])) return 0;
-    return sign_ * orient2d_points(*pts_, axis_, pid_[a], pid_[b], pid_[c]);
+    int s = orient2d_ball_filter(ball_[a], ball_[b], ball_[c]);
+    if (s == kUncertain) s = orient2d_points(*pts_, axis_, pid_[a], pid_[b], pid_[c]);
+    return sign_ * s;
   }
   // The same, or kUncertain where only the exact stage could decide (optional decisions).
   int orient_filtered(int32_t a, int32_t b, int32_t c) const {
     if (share_line(lines_[a], lines_[b], lines_[c])) return 0;
-    int s = orient2d_points_filtered(*pts_, axis_, pid_[a], pid_[b], pid_[c]);
+    int s = orient2d_ball_filter(ball_[a], ball_[b], ball_[c]);
+    if (s == kUncertain) s = orient2d_points_filtered(*pts_, axis_, pid_[a], pid_[b], pid_[c]);
     return s == kUncertain ? s : sign_ * s;
   }
-  // with the point being inserted (pid, lines in cur_lines_)
+  // with the point being inserted (pid, lines in cur_lines_, ball in cur_ball_)
   int orient_pid(int32_t a, int32_t b, int32_t pid) const {
     if (share_line(lines_[a], lines_[b], cur_lines_)) return 0;
-    return sign_ * orient2d_points(*pts_, axis_, pid_[a], pid_[b], pid);
+    int s = orient2d_ball_filter(ball_[a], ball_[b], cur_ball_);
+    if (s == kUncertain) s = orient2d_points(*pts_, axis_, pid_[a], pid_[b], pid);
+    return sign_ * s;
   }
 
   void set_tri(int32_t t, int32_t a, int32_t b, int32_t c) {

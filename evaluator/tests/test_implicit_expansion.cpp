@@ -115,6 +115,10 @@ int compare_all(const Soup& s, const PointTable& pts, int& decided, int& total) 
           // exact sign or undecided, never a wrong sign
           int f = orient2d_points_filtered(pts, k, p, q, r);
           CHECK(f == kUncertain || f == g);
+          // and the ball filter alone, as the triangulator calls it first
+          int b = orient2d_ball_filter(projected_ball(pts, k, p), projected_ball(pts, k, q),
+                                       projected_ball(pts, k, r));
+          CHECK(b == kUncertain || b == g);
           zeros += g == 0;
         }
       }
