@@ -112,6 +112,23 @@ void Bvh::build(const std::vector<Box>& boxes, int32_t begin, int32_t end, int t
   }
 }
 
+void Bvh::node_unions(const std::vector<Box>& boxes, std::vector<Box>& out) const {
+  out.assign(nodes_.size(), Box::empty());
+  for (size_t x = nodes_.size(); x-- > 0;) {  // (children after their parent)
+    const Node& nd = nodes_[x];
+    Box& b = out[x];
+    if (nd.count) {
+      for (int32_t i = 0; i < nd.count; ++i) {
+        const Box& c = boxes[items_[nd.first + i]];
+        if (c.valid()) b.add(c);
+      }
+    } else {
+      b = out[nd.first];
+      b.add(out[nd.first + 1]);
+    }
+  }
+}
+
 void Bvh::self_pair_tasks(size_t want, std::vector<NodePair>& tasks) const {
   tasks.clear();
   if (nodes_.empty()) return;

@@ -85,6 +85,17 @@ class Bvh {
   template <class F>
   void cross_pairs(const Bvh& o, const std::vector<Box>& boxes, F&& fn) const;
 
+  // Per node, the union of its items' boxes in `boxes` (indexed by item id; empty boxes
+  // add nothing): bounds of some other per-item box than the one the tree was built on.
+  void node_unions(const std::vector<Box>& boxes, std::vector<Box>& out) const;
+
+  // Dual traversal from the two roots: node pairs (a of this tree, b of o) for which
+  // enter(a, b) holds are split (a leaf against an inner node descends the inner one), and
+  // leaf(x, y) is called for every item pair of two leaves reached (deterministic order).
+  template <class Enter, class Leaf>
+  void dual_walk(const Bvh& o, Enter&& enter, Leaf&& leaf) const;
+  const Node& node(int32_t i) const { return nodes_[i]; }
+
   static bool segment_meets_box(const double* p, const double* q, const Box& b, double slack);
 
  private:
@@ -153,6 +164,36 @@ void Bvh::cross_pairs(const Bvh& o, const std::vector<Box>& boxes, F&& fn) const
           if (bx.overlaps(boxes[y])) fn(x, y);
         }
       }
+    } else if (na.count) {
+      stack.push_back({a, nb.first + 1});
+      stack.push_back({a, nb.first});
+    } else if (nb.count) {
+      stack.push_back({na.first + 1, b});
+      stack.push_back({na.first, b});
+    } else {
+      stack.push_back({na.first + 1, nb.first + 1});
+      stack.push_back({na.first + 1, nb.first});
+      stack.push_back({na.first, nb.first + 1});
+      stack.push_back({na.first, nb.first});
+    }
+  }
+}
+
+template <class Enter, class Leaf>
+void Bvh::dual_walk(const Bvh& o, Enter&& enter, Leaf&& leaf) const {
+  if (nodes_.empty() || o.nodes_.empty()) return;
+  std::vector<std::pair<int32_t, int32_t>> stack;
+  stack.reserve(64);
+  stack.push_back({0, 0});
+  while (!stack.empty()) {
+    auto [a, b] = stack.back();
+    stack.pop_back();
+    if (!enter(a, b)) continue;
+    const Node& na = nodes_[a];
+    const Node& nb = o.nodes_[b];
+    if (na.count && nb.count) {
+      for (int32_t i = 0; i < na.count; ++i)
+        for (int32_t j = 0; j < nb.count; ++j) leaf(items_[na.first + i], o.items_[nb.first + j]);
     } else if (na.count) {
       stack.push_back({a, nb.first + 1});
       stack.push_back({a, nb.first});

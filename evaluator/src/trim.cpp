@@ -231,6 +231,25 @@ void mark_dead(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bv
   if (kills) kills->finish_live(dead);
 }
 
+// Sort pairs whose first items lie in [lo, hi): a counting sort on the first (a
+// comparison sort of scenes' hundreds of thousands of pairs cost a tenth of their time),
+// then each first item's few seconds.
+void sort_by_first(std::vector<std::pair<int32_t, int32_t>>& v, int32_t lo, int32_t hi) {
+  if (v.size() < 64) {
+    std::sort(v.begin(), v.end());
+    return;
+  }
+  std::vector<int32_t> at(static_cast<size_t>(hi - lo) + 1, 0);
+  for (const auto& p : v) ++at[p.first - lo + 1];
+  for (size_t i = 1; i < at.size(); ++i) at[i] += at[i - 1];
+  std::vector<std::pair<int32_t, int32_t>> out(v.size());
+  std::vector<int32_t> fill(at.begin(), at.end() - 1);
+  for (const auto& p : v) out[fill[p.first - lo]++] = p;
+  for (size_t i = 0; i + 1 < at.size(); ++i)
+    if (at[i + 1] - at[i] > 1) std::sort(out.begin() + at[i], out.begin() + at[i + 1]);
+  v.swap(out);
+}
+
 }  // namespace
 
 void trim_candidate_pairs(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bvhs,
@@ -283,6 +302,19 @@ std::vector<std::pair<int32_t, int32_t>> trimmed_box_pairs(
   // of two dead triangles; per primitive P those with u in a later primitive, sorted
   std::vector<std::vector<std::pair<int32_t, int32_t>>> per(np);
   std::vector<int64_t> all(np, 0);
+  // Trimmed, a pair (x, y) is listed where x's "own" box meets y's box or y's meets x's: the
+  // own box is the live box (with kills; pair_needed then decides), else the triangle's box
+  // if it is not dead. Per tree node, the union of its items' own boxes bounds them, so a
+  // dual traversal drops node pairs of which neither side's own boxes meet the other's.
+  const auto& tbox = soup.tri_box;
+  std::vector<Box> own;
+  std::vector<std::vector<Box>> node_own(trim ? np : 0);
+  if (trim) {
+    own.resize(tbox.size());
+    for (size_t t = 0; t < own.size(); ++t)
+      own[t] = lv ? lv->live(static_cast<int32_t>(t)) : (dead[t] ? Box::empty() : tbox[t]);
+    parallel_for(np, threads, [&](int64_t pp) { bvhs[pp].node_unions(own, node_own[pp]); });
+  }
   parallel_for(np, threads, [&](int64_t pp) {
     const int32_t P = static_cast<int32_t>(pp);
     auto& out = per[P];
@@ -293,43 +325,20 @@ std::vector<std::pair<int32_t, int32_t>> trimmed_box_pairs(
         bvhs[P].cross_pairs(bvhs[Q], soup.tri_box, [&](int32_t x, int32_t y) { out.push_back({x, y}); });
         continue;
       }
-      const auto& tbox = soup.tri_box;
-      if (lv) {
-        // pairs needed (KillGrid::pair_needed): y meets x's live box, or x meets y's; each
-        // once (the second pass skips those the first one enumerated)
-        bvhs[P].query_box(soup.prim_box[Q], [&](int32_t x) {
-          const Box& L = lv->live(x);
-          if (L.lo[0] <= L.hi[0])
-            bvhs[Q].query_box(L, [&](int32_t y) {
-              if (L.overlaps(tbox[y]) && lv->pair_needed(soup, x, y)) out.push_back({x, y});
-            });
-        });
-        bvhs[Q].query_box(soup.prim_box[P], [&](int32_t y) {
-          const Box& L = lv->live(y);
-          if (L.lo[0] <= L.hi[0])
-            bvhs[P].query_box(L, [&](int32_t x) {
-              if (L.overlaps(tbox[x]) && !lv->live(x).overlaps(tbox[y]) && lv->pair_needed(soup, x, y))
-                out.push_back({x, y});
-            });
-        });
-        continue;
-      }
-      // (x live, any y) and (x dead, y live): never enumerates the dead-dead pairs
-      // (query_box reports the items of every leaf it reaches: boxes are checked here)
-      bvhs[P].query_box(soup.prim_box[Q], [&](int32_t x) {
-        if (!dead[x])
-          bvhs[Q].query_box(tbox[x], [&](int32_t y) {
-            if (tbox[x].overlaps(tbox[y])) out.push_back({x, y});
+      const Bvh &A = bvhs[P], &B = bvhs[Q];
+      const std::vector<Box>&oa = node_own[P], &ob = node_own[Q];
+      A.dual_walk(
+          B,
+          [&](int32_t a, int32_t b) {
+            return oa[a].overlaps(B.node(b).box) || ob[b].overlaps(A.node(a).box);
+          },
+          [&](int32_t x, int32_t y) {
+            if ((own[x].overlaps(tbox[y]) || own[y].overlaps(tbox[x])) &&
+                (!lv || lv->pair_needed(soup, x, y)))
+              out.push_back({x, y});
           });
-      });
-      bvhs[Q].query_box(soup.prim_box[P], [&](int32_t y) {
-        if (!dead[y])
-          bvhs[P].query_box(tbox[y], [&](int32_t x) {
-            if (dead[x] && tbox[x].overlaps(tbox[y])) out.push_back({x, y});
-          });
-      });
     }
-    std::sort(out.begin(), out.end());
+    sort_by_first(out, soup.prim_tbegin[P], soup.prim_tbegin[P + 1]);
     all[P] = static_cast<int64_t>(out.size());
   });
   size_t total = 0;
