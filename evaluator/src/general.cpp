@@ -559,11 +559,25 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   std::vector<std::vector<int32_t>> forced(2 * static_cast<size_t>(soup.n_prims));
   for (int32_t q = 0; q < soup.n_prims; ++q)
     for (int b = 0; b < 2; ++b) forced[2 * static_cast<size_t>(q) + b] = tree.fixed_nodes(q, b == 1);
-  std::vector<uint8_t> coplanar_pair(pairs.size(), 0);  // pieces from a coplanar pair test
+  // per triangle, bit j: edge j lies inside its flat patch (its coplanar pieces on other
+  // faces are not constraints: inside_flat_patch), so coplanar pair tests do not clip it. Cap
+  // fans are made of such edges, and most coplanar pairs are two slivers of two caps.
+  std::vector<uint8_t> inner_edges(nt, 0);
+  parallel_for(nt, threads, [&](int64_t t) {
+    const int32_t* v = soup.tv(static_cast<int32_t>(t));
+    for (int j = 0; j < 3; ++j)
+      if (inside_flat_patch(soup, static_cast<int32_t>(t), v[j], v[(j + 1) % 3], winding))
+        inner_edges[t] |= 1 << j;
+  }, 1024);
+  std::vector<uint8_t> coplanar_pair(pairs.size(), 0);  // coplanar, in contact
   parallel_for(static_cast<int64_t>(pairs.size()), threads, [&](int64_t i) {
     GSeg g[8];
     auto [t1, t2] = pairs[i];
-    int n = tri_tri_general(soup, t1, t2, g);
+    bool coplanar = false;
+    int skipped = 0;
+    int n = tri_tri_general(soup, t1, t2, g, inner_edges.data(), &coplanar, &skipped);
+    coplanar_pair[i] = coplanar;
+    flat_pieces[i] = skipped;
     // a piece along an edge of the other triangle y lying in the face's plane (coplanar:
     // the cut is the extra plane through y's edge; else two of y's corners on the plane)
     auto one_sided_edge_piece = [&](const GSeg& x) {
@@ -586,14 +600,8 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
           on[n_on++] = yv[e];
       return n_on == 2 && one_sided_piece(soup, tree, forced, x.face, y, on[0], on[1], winding);
     };
-    for (int j = 0; j < n; ++j) coplanar_pair[i] |= g[j].cut.tri < 0;
     for (int j = 0; j < n; ++j) {
       if (dead[g[j].face]) continue;
-      if (g[j].cut.tri < 0 &&
-          inside_flat_patch(soup, g[j].face == t1 ? t2 : t1, g[j].cut.c, g[j].cut.d, winding)) {
-        ++flat_pieces[i];
-        continue;
-      }
       if (one_sided_edge_piece(g[j])) {
         ++one_sided[i];
         continue;

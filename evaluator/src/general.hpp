@@ -37,7 +37,7 @@ namespace ncsg {
 
 struct GeneralStats {
   int64_t segments = 0;         // pieces from the pair tests (on faces)
-  int64_t flat_patch_pieces = 0;  // coplanar pieces inside a flat patch of the other surface (dropped)
+  int64_t flat_patch_pieces = 0;  // edges inside a flat patch not clipped by coplanar pair tests
   int64_t one_sided_pieces = 0;  // along another primitive's edge whose surface stays on a
                                  // side of the face where P fixes the tree (dropped)
   int64_t coplanar_pieces = 0;  // of them from coplanar pairs

@@ -519,7 +519,10 @@ bool clip_edge(const Soup& soup, int k, const int32_t* ia, int32_t ip, int32_t i
 
 }  // namespace
 
-int tri_tri_general(const Soup& soup, int32_t t1, int32_t t2, GSeg out[8]) {
+int tri_tri_general(const Soup& soup, int32_t t1, int32_t t2, GSeg out[8], const uint8_t* inner,
+                    bool* coplanar, int* skipped) {
+  if (coplanar) *coplanar = false;
+  if (skipped) *skipped = 0;
   PairSetup ps;
   if (!ps.init(soup, t1, t2)) return 0;
   const int32_t *ia = ps.ia, *ib = ps.ib;
@@ -531,12 +534,18 @@ int tri_tri_general(const Soup& soup, int32_t t1, int32_t t2, GSeg out[8]) {
   if (sB[0] == 0 && sB[1] == 0 && sB[2] == 0) {
     int k = dominant_axis(A[0], A[1], A[2]);
     if (!tri_tri_2d(k, A, B)) return 0;
+    if (coplanar) *coplanar = true;
     for (int side = 0; side < 2; ++side) {
       const int32_t* ix = side == 0 ? ia : ib;  // the face the pieces lie on
       const int32_t* iy = side == 0 ? ib : ia;  // the triangle whose edges are clipped
       int32_t face = side == 0 ? t1 : t2;
+      const uint8_t skip = inner ? inner[side == 0 ? t2 : t1] : 0;
       int ky = dominant_axis(soup.vp(iy[0]), soup.vp(iy[1]), soup.vp(iy[2]));
       for (int j = 0; j < 3; ++j) {
+        if (skip >> j & 1) {
+          if (skipped) ++*skipped;
+          continue;
+        }
         int32_t u = iy[j], w = iy[(j + 1) % 3];
         GEnd e0, e1;
         if (!clip_edge(soup, k, ix, u, w, ky, e0, e1)) continue;

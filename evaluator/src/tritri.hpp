@@ -80,6 +80,12 @@ struct GSeg {
 // The pieces of positive length of the intersection of the closed triangles t1, t2 (of
 // different primitives), on each of them. Not coplanar: the common segment, on both faces.
 // Coplanar: the parts of each one's edges inside the other (closed). Returns the count.
-int tri_tri_general(const Soup& soup, int32_t t1, int32_t t2, GSeg out[8]);
+// inner (optional, per triangle): bit j set where edge j of the triangle is not to be clipped
+// (general.cpp: it lies inside a flat patch, where its pieces would be dropped); *skipped
+// (optional) counts those edges of a coplanar pair in contact. *coplanar (optional): whether
+// the triangles are coplanar and meet (closed), whatever pieces are made.
+int tri_tri_general(const Soup& soup, int32_t t1, int32_t t2, GSeg out[8],
+                    const uint8_t* inner = nullptr, bool* coplanar = nullptr,
+                    int* skipped = nullptr);
 
 }  // namespace ncsg
