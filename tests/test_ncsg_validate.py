@@ -3,6 +3,8 @@ certified as height fields, triangles whose boxes only touch decided in the touc
 edge partners of different plane classes. Each shortcut must still reject what it should."""
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -72,8 +74,11 @@ def test_umbrella_winding_twice_is_self_intersecting():
     V = np.vstack([ring, [0, 0, 0], [0, 0, -1]])
     v, w, n = 2 * m, 2 * m + 1, 2 * m
     F = [[v, i, (i + 1) % n] for i in range(n)] + [[w, (i + 1) % n, i] for i in range(n)]
-    with pytest.raises(ValueError, match="self-intersecting"):
+    with pytest.raises(ValueError, match="self-intersecting") as err:
         run((V, np.array(F)))
+    # (the pair reported, the smallest, is two of the fan's triangles, faces 0 to n - 1)
+    faces = [int(x) for x in re.search(r"faces (\d+) and (\d+)", str(err.value)).groups()]
+    assert max(faces) < n, str(err.value)
 
 
 def test_umbrella_winding_once_is_valid():
@@ -85,3 +90,33 @@ def test_umbrella_winding_once_is_valid():
     F = [[v, i, (i + 1) % m] for i in range(m)] + [[w, (i + 1) % m, i] for i in range(m)]
     res = Ncsg().evaluate(Union(Primitive("cone", V, np.array(F))))
     assert len(res.F) == 2 * m
+
+
+def _spiral_fan(turns, m=9):
+    # a flat fan in z = 0 from v (the origin) to ring points on a spiral (radius growing, so
+    # all distinct) spanning `turns` of a full turn, closed by a cone below and two walls
+    # through v: v's umbrella is no height field (the walls), so the fan's own chain decides
+    ang = 2 * np.pi * turns * np.arange(m + 1) / m
+    rad = 1.0 + np.arange(m + 1) / m
+    ring = np.column_stack([rad * np.cos(ang), rad * np.sin(ang), np.zeros(m + 1)])
+    V = np.vstack([ring, [0, 0, 0], [0, 0, -1]])
+    v, w = m + 1, m + 2
+    F = ([[v, i, i + 1] for i in range(m)] + [[w, i + 1, i] for i in range(m)] +
+         [[v, m, w], [v, w, 0]])
+    return V, np.array(F)
+
+
+def test_flat_fan_spanning_more_than_a_turn_is_self_intersecting():
+    # (the cone below winds more than once too: the pair reported, the smallest, must be
+    # two of the fan's own triangles, faces 0 to m - 1)
+    with pytest.raises(ValueError, match="self-intersecting") as err:
+        run(_spiral_fan(1.3))
+    faces = [int(x) for x in re.search(r"faces (\d+) and (\d+)", str(err.value)).groups()]
+    assert max(faces) < 9, str(err.value)
+
+
+@pytest.mark.parametrize("turns", [0.45, 0.8])
+def test_flat_fan_spanning_less_than_a_turn_is_valid(turns):
+    V, F = _spiral_fan(turns)
+    res = Ncsg(strict=True).evaluate(Union(Primitive("fan", V, F)))
+    assert len(res.F) == len(F)

@@ -1,7 +1,10 @@
 #include "validate.hpp"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
+#include <climits>
+#include <cstdint>
 #include <sstream>
 
 #include "parallel.hpp"
@@ -121,6 +124,117 @@ void certify_umbrellas(const Soup& s, int threads, std::vector<uint8_t>& cert) {
   });
 }
 
+// The triangles of one flat patch (plane_id) around vertex v (slots 3t + corner of v, at
+// least 3): are two of them sharing only v certified to meet only there? Certificate: their
+// wedges (x, y) at v form one chain through shared edges v-y = v-x' (each x and each y once),
+// open or closed, project (dropping the patch's dominant coordinate) with one strict
+// orientation, and, counted by half-open quadrants as in umbrella_certified, an open chain
+// crosses at most 3 quadrant boundaries (so it spans less than a full turn) and a closed one
+// exactly 4. The wedges, each of angle in (0, pi), then follow each other around v without
+// overlapping, and the coplanar triangles in them meet only at v where not consecutive. A cap
+// of an extruded polygon is such a fan, from one rim vertex, whose umbrella also holds the
+// sides (not a height field): its slivers were otherwise tested pairwise.
+bool patch_fan_certified(const Soup& s, int32_t v, const int32_t* slots, int32_t n,
+                         std::vector<std::array<int32_t, 2>>& wx,
+                         std::vector<std::array<int32_t, 2>>& wy) {
+  wx.clear();  // (x, wedge) and (y, wedge), sorted
+  wy.clear();
+  for (int32_t i = 0; i < n; ++i) {
+    const int32_t t = slots[i] / 3, c = slots[i] % 3;
+    wx.push_back({s.T[3 * t + (c + 1) % 3], i});
+    wy.push_back({s.T[3 * t + (c + 2) % 3], i});
+  }
+  std::sort(wx.begin(), wx.end());
+  std::sort(wy.begin(), wy.end());
+  for (int32_t i = 1; i < n; ++i)
+    if (wx[i][0] == wx[i - 1][0] || wy[i][0] == wy[i - 1][0]) return false;
+  auto find = [](const std::vector<std::array<int32_t, 2>>& w, int32_t key) {
+    auto it = std::lower_bound(w.begin(), w.end(), std::array<int32_t, 2>{key, INT32_MIN});
+    return it != w.end() && (*it)[0] == key ? (*it)[1] : -1;
+  };
+  // the start: the wedge whose x is no wedge's y (none: a closed chain, start anywhere)
+  int32_t start = -1, starts = 0;
+  for (int32_t i = 0; i < n; ++i)
+    if (find(wy, wx[i][0]) < 0) {
+      start = wx[i][1];
+      ++starts;
+    }
+  if (starts > 1) return false;
+  const bool closed = starts == 0;
+  if (closed) start = 0;
+  auto xy = [&](int32_t i, int32_t& x, int32_t& y) {
+    const int32_t t = slots[i] / 3, c = slots[i] % 3;
+    x = s.T[3 * t + (c + 1) % 3];
+    y = s.T[3 * t + (c + 2) % 3];
+  };
+  const double* pv = s.vp(v);
+  int32_t x0, y0;
+  xy(start, x0, y0);
+  const int k = dominant_axis(pv, s.vp(x0), s.vp(y0));
+  const int i2 = (k + 1) % 3, j2 = (k + 2) % 3;
+  auto same2 = [&](const double* p, const double* q) { return p[i2] == q[i2] && p[j2] == q[j2]; };
+  int sgn = 0, total = 0;
+  int32_t w = start;
+  for (int32_t step = 0; step < n; ++step) {
+    int32_t x, y;
+    xy(w, x, y);
+    const double *px = s.vp(x), *py = s.vp(y);
+    if (same2(pv, px) || same2(pv, py) || same2(px, py)) return false;
+    const int o = orient2d_axis(k, pv, px, py);
+    if (o == 0 || (sgn != 0 && o != sgn)) return false;
+    sgn = o;
+    const int qa = quadrant(k, pv, px, sgn < 0), qb = quadrant(k, pv, py, sgn < 0);
+    if (qa < 0 || qb < 0) return false;
+    total += (qb - qa + 4) % 4;
+    const int32_t next = find(wx, y);
+    if (step + 1 < n) {
+      if (next < 0 || next == start) return false;
+      w = next;
+    } else if (closed ? next != start : next >= 0) {
+      return false;
+    }
+  }
+  return closed ? total == 4 : total <= 3;
+}
+
+// Per vertex whose umbrella is not certified: the flat patches whose triangles around it are
+// (patch_fan_certified), as sorted keys (vertex << 32 | patch).
+void certify_patch_fans(const Soup& s, const std::vector<uint8_t>& cert, int threads,
+                        std::vector<uint64_t>& out) {
+  const int32_t nv = s.n_verts(), nt = s.n_tris();
+  std::vector<int32_t> beg(nv + 1, 0), slot(3 * static_cast<size_t>(nt));
+  for (int32_t v : s.T) ++beg[v + 1];
+  for (int32_t v = 0; v < nv; ++v) beg[v + 1] += beg[v];
+  {
+    std::vector<int32_t> fill(beg.begin(), beg.end() - 1);
+    for (int32_t i = 0; i < 3 * nt; ++i) slot[fill[s.T[i]]++] = i;
+  }
+  const int64_t chunk = 1024, nchunks = (nv + chunk - 1) / chunk;
+  std::vector<std::vector<uint64_t>> found(nchunks);
+  parallel_for(nchunks, threads, [&](int64_t ci) {
+    std::vector<std::pair<int32_t, int32_t>> by;  // (patch, slot)
+    std::vector<int32_t> run;
+    std::vector<std::array<int32_t, 2>> wx, wy;
+    const int32_t e = static_cast<int32_t>(std::min<int64_t>(nv, (ci + 1) * chunk));
+    for (int32_t v = static_cast<int32_t>(ci * chunk); v < e; ++v) {
+      if (cert[v] || beg[v + 1] - beg[v] < 3) continue;
+      by.clear();
+      for (int32_t i = beg[v]; i < beg[v + 1]; ++i) by.push_back({s.plane_id[slot[i] / 3], slot[i]});
+      std::sort(by.begin(), by.end());
+      for (size_t a = 0, b; a < by.size(); a = b) {
+        for (b = a; b < by.size() && by[b].first == by[a].first; ++b) {}
+        if (b - a < 3) continue;
+        run.clear();
+        for (size_t i = a; i < b; ++i) run.push_back(by[i].second);
+        if (patch_fan_certified(s, v, run.data(), static_cast<int32_t>(run.size()), wx, wy))
+          found[ci].push_back(static_cast<uint64_t>(v) << 32 | static_cast<uint32_t>(by[a].first));
+      }
+    }
+  });
+  out.clear();
+  for (auto& f : found) out.insert(out.end(), f.begin(), f.end());  // (chunks in vertex order)
+}
+
 // Closed segments p1p2 and q1q2 in the projection dropping k meet; q1 == q2 (a point) is
 // allowed, and both points (same_point below) are compared directly (orient2d on repeated
 // points is an exact zero that costs the exact stage).
@@ -205,7 +319,8 @@ int touching_boxes_meet(const Soup& s, int32_t x, int32_t y) {
 }
 
 // Do triangles x and y of the same primitive intersect improperly? cert: certify_umbrellas.
-bool bad_pair(const Soup& s, int32_t x, int32_t y, const std::vector<uint8_t>& cert) {
+bool bad_pair(const Soup& s, int32_t x, int32_t y, const std::vector<uint8_t>& cert,
+              const std::vector<uint64_t>& fans) {
   const int32_t* a = s.tv(x);
   const int32_t* b = s.tv(y);
   int shared = 0, ia = -1, ib = -1;
@@ -216,9 +331,13 @@ bool bad_pair(const Soup& s, int32_t x, int32_t y, const std::vector<uint8_t>& c
         ia = i;
         ib = j;
       }
-  if (shared == 1 && cert[a[ia]]) return false;  // meet only at the shared vertex
   // exactly coplanar (certified by the plane classes): straight to the 2D tests
   bool coplanar = s.plane_id[x] == s.plane_id[y];
+  if (shared == 1) {  // meet only at the shared vertex?
+    if (cert[a[ia]]) return false;
+    const uint64_t key = static_cast<uint64_t>(a[ia]) << 32 | static_cast<uint32_t>(s.plane_id[x]);
+    if (coplanar && std::binary_search(fans.begin(), fans.end(), key)) return false;
+  }
   if (shared == 2 && !coplanar) {
     // partners across their shared edge were compared by the plane classes' exact orient3d
     // (mesh.cpp): different classes, not coplanar, so no fold
@@ -273,6 +392,8 @@ void find_self_intersections(const Soup& soup, const std::vector<Bvh>& bvhs, int
   out.pairs.clear();
   std::vector<uint8_t> cert;
   certify_umbrellas(soup, threads, cert);
+  std::vector<uint64_t> fans;
+  certify_patch_fans(soup, cert, threads, fans);
   // independent parts of every primitive's self traversal (a large primitive in many), all
   // run by one parallel loop; each part keeps its own pairs. (A clean primitive costs the
   // same with strict or not: every pair is tested once. With strict, all pairs are found
@@ -292,7 +413,7 @@ void find_self_intersections(const Soup& soup, const std::vector<Bvh>& bvhs, int
   parallel_for(static_cast<int64_t>(tasks.size()), threads, [&](int64_t i) {
     auto& mine = found[i];
     bvhs[tasks[i].prim].self_pairs_from(tasks[i].start, soup.tri_box, [&](int32_t x, int32_t y) {
-      if (bad_pair(soup, x, y, cert)) mine.push_back({std::min(x, y), std::max(x, y)});
+      if (bad_pair(soup, x, y, cert, fans)) mine.push_back({std::min(x, y), std::max(x, y)});
     });
   });
   std::vector<std::vector<std::pair<int32_t, int32_t>>> per(soup.n_prims);
