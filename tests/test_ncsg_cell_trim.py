@@ -65,3 +65,49 @@ def test_octree_path_trims_per_cell_too(spec):
     assert octree["counters"]["cell_trim_cells"] > 0
     same, why = same_triangles(bvh["V"], bvh["F"], octree["V"], octree["F"])
     assert same, why
+
+
+# ------------------------------------------- slivers: rows of cells narrowed by the edges
+# Prisms whose caps are fans from one rim vertex (as OpenSCAD makes them): long slivers
+# whose boxes the grid covers with many cells they do not meet. Cell trimming skips those
+# cells (EdgeFilter in cell_trim.cpp), which must never drop a cell a sliver does meet.
+
+def _rim_fan_prism(n, r, h, rot, shift):
+    import numpy as np
+    a = 2 * np.pi * np.arange(n) / n
+    ring = np.column_stack([r * np.cos(a), r * np.sin(a)])
+    V = np.vstack([np.column_stack([ring, np.zeros(n)]), np.column_stack([ring, np.full(n, h)])])
+    b, t = np.arange(n), n + np.arange(n)
+    F = [[b[i], b[(i + 1) % n], t[(i + 1) % n]] for i in range(n)]
+    F += [[b[i], t[(i + 1) % n], t[i]] for i in range(n)]
+    F += [[b[0], b[i + 1], b[i]] for i in range(1, n - 1)]
+    F += [[t[0], t[i], t[i + 1]] for i in range(1, n - 1)]
+    return V @ rot.T + shift, np.array(F)
+
+
+def _rotation(rng):
+    import numpy as np
+    q, r = np.linalg.qr(rng.normal(size=(3, 3)))
+    q = q * np.sign(np.diag(r))
+    return q if np.linalg.det(q) > 0 else -q
+
+
+@pytest.mark.parametrize("kind", ["union", "difference", "intersection"])
+def test_cell_trimming_keeps_the_output_of_sliver_fans(kind):
+    import numpy as np
+    from csgbench.harness.tree import Difference, Intersection, Primitive, Union
+    rng = np.random.default_rng(5)
+    prisms = [Primitive(f"p{i}", *_rim_fan_prism(64, 1.0, 0.4, _rotation(rng), rng.uniform(-0.6, 0.6, 3)))
+              for i in range(6)]
+    if kind == "union":
+        tree = Union(*prisms)
+    elif kind == "difference":
+        tree = Difference(prisms[0], Union(*prisms[1:]))
+    else:
+        tree = Union(*(Intersection(prisms[i], prisms[i + 1]) for i in range(0, 6, 2)))
+    flat = flatten(tree)
+    per_cell, per_triangle = (_ncsg.evaluate(flat.V, flat.F, flat.names, flat.ops, threads=2,
+                                             cell_trim=c) for c in (True, False))
+    same, why = same_triangles(per_cell["V"], per_cell["F"], per_triangle["V"], per_triangle["F"])
+    assert same, why
+    assert per_cell["counters"]["cell_trim_cells"] > 0

@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "parallel.hpp"
+#include "predicates.hpp"
 #include "trim.hpp"
 
 namespace ncsg {
@@ -31,6 +32,8 @@ constexpr int kMaxOutsideFills = 4;        // cells outside a primitive's range,
 constexpr double kCellsPerTriangle = 8.0;  // grid resolution
 constexpr int64_t kMaxCells = int64_t(1) << 22;
 constexpr int64_t kLiveHullCells = 64;     // live boxes narrowed for triangles spanning more
+constexpr int32_t kEdgeFilterRow = 8;      // rows narrowed by the edges from this many cells,
+constexpr double kEdgeFilterFill = 0.2;    // for triangles covering at most this part of their box
 
 using Grid = CellGrid;
 
@@ -96,6 +99,69 @@ struct PlaneFilter {
 
 double cell_centre(const Grid& g, int k, int32_t i) { return 0.5 * (g.bound(k, i) + g.bound(k, i + 1)); }
 
+// Whether a cell may meet the triangle itself, not only its plane, along a row of cells in x:
+// in the projection dropping the triangle's dominant axis k (1 or 2; the rows run in x, so
+// for k = 0 PlaneFilter::row already leaves a cell or two), a cell meets the triangle only if
+// its projection is not strictly outside any of the three edges' half-planes. For a row at a
+// fixed centre in the other projected axis o, each edge bounds the cells' centres in x on
+// one side; the interval is widened by far more than the rounding error of the computation
+// (which involves the coordinates' magnitude, g.mag), and by two cells. Slivers of cap fans
+// span boxes many times their area: their rows shrink to the cells they cross.
+struct EdgeFilter {
+  bool on = false;
+  int o = 1;
+  double nx[3], no[3], ex[3], eo[3];  // per edge: f = nx (x - ex) + no (y_o - eo) >= 0 inside
+  EdgeFilter(const Grid& g, const Soup& soup, int32_t t, const Range& r) {
+    if (r.len(0) < kEdgeFilterRow) return;  // (short rows: the filter costs more than it saves)
+    const int32_t* v = soup.tv(t);
+    const double* P[3] = {soup.vp(v[0]), soup.vp(v[1]), soup.vp(v[2])};
+    const int k = dominant_axis(P[0], P[1], P[2]);
+    if (k == 0) return;
+    o = 3 - k;
+    const double area = (P[1][0] - P[0][0]) * (P[2][o] - P[0][o]) - (P[1][o] - P[0][o]) * (P[2][0] - P[0][0]);
+    const double M = g.mag;
+    if (!(std::fabs(area) > 1e-6 * M * M)) return;  // (nearly degenerate projection: no filter)
+    // (only for slivers, whose projection covers a small part of their box: for others the
+    // rows lose a cell or two, which costs more than it saves)
+    const Box& b = soup.tri_box[t];
+    if (std::fabs(area) > 2 * kEdgeFilterFill * (b.hi[0] - b.lo[0]) * (b.hi[o] - b.lo[o])) return;
+    const double sgn = area > 0 ? 1.0 : -1.0;
+    for (int e = 0; e < 3; ++e) {
+      const double *a = P[e], *b = P[(e + 1) % 3];
+      nx[e] = -sgn * (b[o] - a[o]);
+      no[e] = sgn * (b[0] - a[0]);
+      ex[e] = a[0];
+      eo[e] = a[o];
+    }
+    on = true;
+  }
+  // narrows [i0, i1] for the row whose cells' centres are at co along o
+  void row(const Grid& g, double co, int32_t& i0, int32_t& i1) const {
+    if (!on || i0 > i1) return;
+    const double hx = 0.5 * g.h[0], ho = 0.5 * g.h[o], M = g.mag;
+    for (int e = 0; e < 3 && i0 <= i1; ++e) {
+      // max over the cell of f = nx (cx - ex) + |nx| hx + no (co - eo) + |no| ho >= 0
+      const double rest = no[e] * (co - eo[e]) + std::fabs(no[e]) * ho + std::fabs(nx[e]) * hx;
+      const double err = 1e-9 * (std::fabs(rest) + std::fabs(nx[e]) * 4.0 * M) + 1e-12 * M * M;
+      if (nx[e] == 0) {  // (an edge along x bounds the whole row)
+        if (rest + err < 0) i1 = i0 - 1;
+        continue;
+      }
+      const double x = ex[e] - rest / nx[e];  // f's bound on the centre: cx >= x (nx > 0)
+      const double margin = 2.0 + err / (std::fabs(nx[e]) * g.h[0]);
+      const double f = (x - g.lo[0]) / g.h[0] - 0.5;
+      if (!std::isfinite(f)) continue;
+      if (nx[e] > 0) {
+        const double f0 = std::floor(f - margin);
+        if (f0 > i0) i0 = f0 > i1 ? i1 + 1 : static_cast<int32_t>(f0);
+      } else {
+        const double f1 = std::ceil(f + margin);
+        if (f1 < i1) i1 = f1 < i0 ? i0 - 1 : static_cast<int32_t>(f1);
+      }
+    }
+  }
+};
+
 // Calls fn(i, j, k) for the cells of t's box that t's plane may meet (PlaneFilter), until fn
 // returns true. Returns the number of cells passed to fn.
 template <class F>
@@ -103,13 +169,15 @@ int64_t triangle_cells(const Grid& g, const Soup& soup, int32_t t, F&& fn) {
   Range r;
   if (!box_range(g, soup.tri_box[t], r)) return 0;
   const PlaneFilter pf(g, soup, t);
+  const EdgeFilter ef(g, soup, t, r);
   int64_t seen = 0;
   for (int32_t kk = r.lo[2]; kk <= r.hi[2]; ++kk) {
-    const double cz = cell_centre(g, 2, kk) - pf.a[2];
+    const double zc = cell_centre(g, 2, kk), cz = zc - pf.a[2];
     for (int32_t jj = r.lo[1]; jj <= r.hi[1]; ++jj) {
-      const double cy = cell_centre(g, 1, jj) - pf.a[1];
+      const double yc = cell_centre(g, 1, jj), cy = yc - pf.a[1];
       int32_t i0 = r.lo[0], i1 = r.hi[0];
       pf.row(g, cy, cz, i0, i1);
+      ef.row(g, ef.o == 1 ? yc : zc, i0, i1);
       for (int32_t ii = i0; ii <= i1; ++ii) {
         if (!pf.may_meet(cell_centre(g, 0, ii) - pf.a[0], cy, cz)) continue;
         ++seen;
