@@ -288,8 +288,15 @@ bool cell_trim(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bv
     }
 
   std::atomic<int64_t> rays{0};
-  auto set = [&](int node, int64_t cell) {
-    kill[node * nwords + (cell >> 6)].fetch_or(uint64_t(1) << (cell & 63), std::memory_order_relaxed);
+  // kill cells [c0, c1] (consecutive ids) for a node, a word at a time
+  auto set_range = [&](int node, int64_t c0, int64_t c1) {
+    for (int64_t w = c0 >> 6; c0 <= c1; ++w) {
+      const int64_t end = std::min(c1, w * 64 + 63);
+      const int a = static_cast<int>(c0 & 63), b = static_cast<int>(end & 63);
+      const uint64_t bits = (b == 63 ? ~uint64_t(0) : (uint64_t(1) << (b + 1)) - 1) & (~uint64_t(0) << a);
+      kill[node * nwords + w].fetch_or(bits, std::memory_order_relaxed);
+      c0 = end + 1;
+    }
   };
   // label the cells of each killer's range and set the killed ones
   parallel_for(static_cast<int64_t>(killers.size()), threads, [&](int64_t ki) {
@@ -297,8 +304,7 @@ bool cell_trim(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bv
     const int32_t Q = K.prim;
     Range r;
     if (!box_range(g, soup.prim_box[Q], r)) {  // Q's box misses the grid: all of it outside Q
-      if (fill_outside[ki])
-        for (int64_t c = 0; c < g.cells(); ++c) set(K.node, c);
+      if (fill_outside[ki]) set_range(K.node, 0, g.cells() - 1);
       return;
     }
     // Whether the cells just beyond the range's ends along each axis miss Q's box (a component
@@ -308,12 +314,17 @@ bool cell_trim(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bv
       open_lo[k] = r.lo[k] > 0 || soup.prim_box[Q].lo[k] >= g.lo[k];
       open_hi[k] = r.hi[k] < g.n[k] - 1 || soup.prim_box[Q].hi[k] <= g.hi[k];
     }
-    if (fill_outside[ki]) {
+    if (fill_outside[ki]) {  // (per row of cells along x: the parts outside the range)
       for (int32_t k = 0; k < g.n[2]; ++k)
-        for (int32_t j = 0; j < g.n[1]; ++j)
-          for (int32_t i = 0; i < g.n[0]; ++i)
-            if (i < r.lo[0] || i > r.hi[0] || j < r.lo[1] || j > r.hi[1] || k < r.lo[2] || k > r.hi[2])
-              set(K.node, g.id(i, j, k));
+        for (int32_t j = 0; j < g.n[1]; ++j) {
+          const int64_t row = g.id(0, j, k), last = row + g.n[0] - 1;
+          if (j < r.lo[1] || j > r.hi[1] || k < r.lo[2] || k > r.hi[2]) {
+            set_range(K.node, row, last);
+            continue;
+          }
+          if (r.lo[0] > 0) set_range(K.node, row, row + r.lo[0] - 1);
+          if (r.hi[0] < g.n[0] - 1) set_range(K.node, row + r.hi[0] + 1, last);
+        }
     }
     const int32_t L0 = r.len(0), L1 = r.len(1), L2 = r.len(2);
     auto local = [&](int32_t i, int32_t j, int32_t k) {
@@ -325,51 +336,83 @@ bool cell_trim(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bv
         lab[local(i, j, k)] = kTouched;
         return false;
       });
-    std::vector<int64_t> comp, stack;
-    for (int64_t s = 0; s < static_cast<int64_t>(lab.size()); ++s) {
-      if (lab[s] != kFree) continue;
-      comp.clear();
-      stack.assign(1, s);
-      lab[s] = kOut;  // provisional: visited
-      bool reaches_out = false;
-      while (!stack.empty()) {
-        int64_t c = stack.back();
-        stack.pop_back();
-        comp.push_back(c);
-        int32_t x[3] = {int32_t(c % L0), int32_t((c / L0) % L1), int32_t(c / (int64_t(L0) * L1))};
-        const int32_t len[3] = {L0, L1, L2};
-        const int64_t step[3] = {1, L0, int64_t(L0) * L1};
-        for (int k = 0; k < 3; ++k)
-          for (int d = -1; d <= 1; d += 2) {
-            int32_t y = x[k] + d;
-            if (y < 0 || y >= len[k]) {
-              // the next cell misses Q's box: outside Q
-              if (y < 0 ? open_lo[k] : open_hi[k]) reaches_out = true;
-              continue;
-            }
-            int64_t nb = c + d * step[k];
-            if (lab[nb] != kFree) continue;
-            lab[nb] = kOut;
-            stack.push_back(nb);
-          }
+    // The components of the cells no triangle of Q meets, by runs of consecutive free cells
+    // along x (a few per row, where a cell-by-cell flood fill visited every cell of the
+    // range): runs of neighbouring rows (y or z) sharing an x are joined. A component
+    // reaching past the range's ends into cells missing Q's box is outside Q; another is
+    // labelled by a ray from its first cell in scan order.
+    struct Run {
+      int32_t x0, x1, row;  // row = z * L1 + y
+    };
+    std::vector<Run> runs;
+    std::vector<int32_t> row_begin(static_cast<size_t>(L1) * L2 + 1, 0);
+    for (int32_t row = 0; row < L1 * L2; ++row) {
+      const uint8_t* l = lab.data() + static_cast<int64_t>(row) * L0;
+      for (int32_t x = 0; x < L0;) {
+        if (l[x] != kFree) {
+          ++x;
+          continue;
+        }
+        int32_t e = x;
+        while (e + 1 < L0 && l[e + 1] == kFree) ++e;
+        runs.push_back({x, e, row});
+        x = e + 1;
       }
-      uint8_t label = kOut;
-      if (!reaches_out) {
-        int64_t c = comp[0];
-        int32_t i = r.lo[0] + int32_t(c % L0), j = r.lo[1] + int32_t((c / L0) % L1),
-                k = r.lo[2] + int32_t(c / (int64_t(L0) * L1));
-        double o[3] = {0.5 * (g.bound(0, i) + g.bound(0, i + 1)), 0.5 * (g.bound(1, j) + g.bound(1, j + 1)),
-                       0.5 * (g.bound(2, k) + g.bound(2, k + 1))};
-        rays.fetch_add(1, std::memory_order_relaxed);
-        label = ray_enclosed(soup, bvhs[Q], o, reach, slack) ? kIn : kOut;
+      row_begin[row + 1] = static_cast<int32_t>(runs.size());
+    }
+    std::vector<int32_t> parent(runs.size());
+    for (size_t i = 0; i < runs.size(); ++i) parent[i] = static_cast<int32_t>(i);
+    auto find = [&](int32_t x) {
+      while (parent[x] != x) x = parent[x] = parent[parent[x]];
+      return x;
+    };
+    // (joined to the smaller run index: a component's root is its first run in scan order)
+    auto join_rows = [&](int32_t ra, int32_t rb) {  // runs of row ra with those of row rb
+      int32_t i = row_begin[ra], j = row_begin[rb];
+      while (i < row_begin[ra + 1] && j < row_begin[rb + 1]) {
+        if (runs[i].x1 >= runs[j].x0 && runs[j].x1 >= runs[i].x0) {
+          const int32_t u = find(i), v = find(j);
+          if (u < v) parent[v] = u;
+          else if (v < u) parent[u] = v;
+        }
+        if (runs[i].x1 < runs[j].x1) ++i;
+        else ++j;
       }
-      for (int64_t c : comp) lab[c] = label;
-      if (label != K.label) continue;
-      for (int64_t c : comp) {
-        int32_t i = r.lo[0] + int32_t(c % L0), j = r.lo[1] + int32_t((c / L0) % L1),
-                k = r.lo[2] + int32_t(c / (int64_t(L0) * L1));
-        set(K.node, g.id(i, j, k));
+    };
+    for (int32_t z = 0; z < L2; ++z)
+      for (int32_t y = 0; y < L1; ++y) {
+        const int32_t row = z * L1 + y;
+        if (y > 0) join_rows(row, row - 1);
+        if (z > 0) join_rows(row, row - L1);
       }
+    std::vector<uint8_t> out(runs.size(), 0);  // per root: reaches past the range (outside Q)
+    for (size_t i = 0; i < runs.size(); ++i) {
+      const Run& u = runs[i];
+      const int32_t y = u.row % L1, z = u.row / L1;
+      const bool beyond = (u.x0 == 0 && open_lo[0]) || (u.x1 == L0 - 1 && open_hi[0]) ||
+                          (y == 0 && open_lo[1]) || (y == L1 - 1 && open_hi[1]) ||
+                          (z == 0 && open_lo[2]) || (z == L2 - 1 && open_hi[2]);
+      if (beyond) out[find(static_cast<int32_t>(i))] = 1;
+    }
+    std::vector<uint8_t> label(runs.size(), kFree);  // per root
+    for (size_t i = 0; i < runs.size(); ++i) {
+      const int32_t root = find(static_cast<int32_t>(i));
+      if (label[root] == kFree) {
+        label[root] = kOut;
+        if (!out[root]) {
+          const Run& u = runs[root];
+          const int32_t ii = r.lo[0] + u.x0, j = r.lo[1] + u.row % L1, k = r.lo[2] + u.row / L1;
+          double o[3] = {0.5 * (g.bound(0, ii) + g.bound(0, ii + 1)),
+                         0.5 * (g.bound(1, j) + g.bound(1, j + 1)),
+                         0.5 * (g.bound(2, k) + g.bound(2, k + 1))};
+          rays.fetch_add(1, std::memory_order_relaxed);
+          label[root] = ray_enclosed(soup, bvhs[Q], o, reach, slack) ? kIn : kOut;
+        }
+      }
+      if (label[root] != K.label) continue;
+      const Run& u = runs[i];
+      const int64_t c0 = g.id(r.lo[0] + u.x0, r.lo[1] + u.row % L1, r.lo[2] + u.row / L1);
+      set_range(K.node, c0, c0 + (u.x1 - u.x0));
     }
   });
   stats.rays = rays.load();
