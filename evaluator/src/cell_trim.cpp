@@ -71,7 +71,13 @@ struct PlaneFilter {
     double half[3];
     for (int k = 0; k < 3; ++k) half[k] = 0.5 * g.h[k] * (1.0 + 1e-9);
     reach = half[0] * std::fabs(nrm[0]) + half[1] * std::fabs(nrm[1]) + half[2] * std::fabs(nrm[2]) + tol;
+    if (nrm[0] != 0) {
+      inv_n0 = 1.0 / nrm[0];
+      inv_h0 = 1.0 / g.h[0];
+      inv_cell = inv_h0 / std::fabs(nrm[0]);
+    }
   }
+  double inv_n0 = 0, inv_h0 = 0, inv_cell = 0;  // 1 / nrm[0], 1 / h[0], 1 / (|nrm[0]| h[0])
   // d: the cell's centre minus a (cell_delta)
   bool may_meet(double dx, double dy, double dz) const {
     return std::fabs(nrm[0] * dx + nrm[1] * dy + nrm[2] * dz) <= reach;
@@ -81,16 +87,18 @@ struct PlaneFilter {
   // where it holds, widened by far more than the rounding error of both computations, no cell
   // passes. (The cells are still tested one by one: the same cells as a scan of the whole
   // row, found in time proportional to the cells the plane crosses.)
+  // (by reciprocals, computed once per triangle: a quotient's rounding differs from a
+  // product's by an ulp, far inside the margin)
   void row(const Grid& g, double cy, double cz, int32_t& i0, int32_t& i1) const {
     if (nrm[0] == 0 || i0 > i1) return;
     const double d = nrm[1] * cy + nrm[2] * cz;
-    double x0 = (-reach - d) / nrm[0], x1 = (reach - d) / nrm[0];
+    double x0 = (-reach - d) * inv_n0, x1 = (reach - d) * inv_n0;
     if (x0 > x1) std::swap(x0, x1);
     const double err = 1e-9 * (std::fabs(nrm[1] * cy) + std::fabs(nrm[2] * cz) + reach +
                                std::fabs(nrm[0]) * 4.0 * g.mag);
-    const double margin = 2.0 + err / (std::fabs(nrm[0]) * g.h[0]);
-    const double f0 = std::floor((a[0] + x0 - g.lo[0]) / g.h[0] - 0.5 - margin);
-    const double f1 = std::ceil((a[0] + x1 - g.lo[0]) / g.h[0] - 0.5 + margin);
+    const double margin = 2.0 + err * inv_cell;
+    const double f0 = std::floor((a[0] + x0 - g.lo[0]) * inv_h0 - 0.5 - margin);
+    const double f1 = std::ceil((a[0] + x1 - g.lo[0]) * inv_h0 - 0.5 + margin);
     if (!(f0 <= f1)) return;  // (not finite: keep the whole row)
     if (f0 > i0) i0 = f0 > i1 ? i1 + 1 : static_cast<int32_t>(f0);
     if (f1 < i1) i1 = f1 < i0 ? i0 - 1 : static_cast<int32_t>(f1);
