@@ -137,6 +137,11 @@ struct Scratch {
   std::vector<uint8_t> first, val;
   std::vector<int32_t> dirty;
   uint32_t cur = 0;
+  // eval3: true and unknown children added to the far configuration's, three-valued values
+  std::vector<uint32_t> stamp3;
+  std::vector<int32_t> dtrue, dunk;
+  std::vector<int8_t> first3, val3;
+  uint32_t cur3 = 0;
 };
 thread_local Scratch g_scratch;
 }  // namespace
@@ -198,37 +203,71 @@ bool CsgTree::eval(const int32_t* inside, int n, int32_t forced, bool forced_val
 
 namespace ncsg {
 
+int CsgTree::node_value3(int32_t n, int32_t ntrue, int32_t nunk, int first) const {
+  const CsgNode& x = nodes_[n];
+  switch (x.op) {
+    case CsgOp::Union: return ntrue > 0 ? 1 : nunk > 0 ? 2 : 0;
+    case CsgOp::Intersection: return ntrue + nunk < x.nchild ? 0 : nunk > 0 ? 2 : 1;
+    case CsgOp::Difference:  // (the counts are of the subtracted operands)
+      return first == 0 || ntrue > 0 ? 0 : first == 2 || nunk > 0 ? 2 : 1;
+    case CsgOp::Complement: return ntrue + nunk == 0 ? 1 : nunk > 0 ? 2 : 0;
+    default: return 0;
+  }
+}
+
 int CsgTree::eval3(const int32_t* inside, int n, const int32_t* unknown, int nu, int32_t forced,
                    bool forced_value) const {
-  thread_local std::vector<int8_t> pv, first;
-  thread_local std::vector<int32_t> ntrue, nunk;
+  // (sparse, as eval: only the changed leaves' paths; unknown children counted apart, far
+  // values are never unknown)
+  Scratch& s = g_scratch;
   const size_t nn = nodes_.size();
-  pv.assign(leaf_far_.begin(), leaf_far_.end());
-  for (int i = 0; i < n; ++i) pv[inside[i]] = !leaf_far_[inside[i]];
-  for (int i = 0; i < nu; ++i) pv[unknown[i]] = 2;
-  if (forced >= 0) pv[forced] = forced_value;
-  first.assign(nn, 0);
-  ntrue.assign(nn, 0);
-  nunk.assign(nn, 0);
-  int v = 0;
-  for (size_t i = 0; i < nn; ++i) {  // postfix: children before parents
-    const CsgNode& x = nodes_[i];
-    const int32_t t = ntrue[i], u = nunk[i];
-    switch (x.op) {
-      case CsgOp::Leaf: v = pv[x.prim]; break;
-      case CsgOp::Union: v = t > 0 ? 1 : u > 0 ? 2 : 0; break;
-      case CsgOp::Intersection: v = t + u < x.nchild ? 0 : u > 0 ? 2 : 1; break;
-      case CsgOp::Difference:  // (the counts are of the subtracted operands)
-        v = first[i] == 0 || t > 0 ? 0 : first[i] == 2 || u > 0 ? 2 : 1;
-        break;
-      case CsgOp::Complement: v = t + u == 0 ? 1 : u > 0 ? 2 : 0; break;
-    }
-    if (x.parent < 0) continue;
-    if (x.first_child && nodes_[x.parent].op == CsgOp::Difference) first[x.parent] = static_cast<int8_t>(v);
-    else if (v == 1) ++ntrue[x.parent];
-    else if (v == 2) ++nunk[x.parent];
+  if (s.stamp3.size() < nn) {
+    s.stamp3.assign(nn, 0);
+    s.dtrue.assign(nn, 0);
+    s.dunk.assign(nn, 0);
+    s.first3.assign(nn, 0);
+    s.val3.assign(nn, 0);
+    s.cur3 = 0;
   }
-  return v;
+  if (++s.cur3 == 0) {
+    std::fill(s.stamp3.begin(), s.stamp3.end(), 0);
+    s.cur3 = 1;
+  }
+  s.dirty.clear();
+  auto change_leaves = [&](int32_t prim, int8_t value) {
+    for (int32_t l : prim_leaves_[prim]) {
+      for (int32_t node = l; node >= 0 && s.stamp3[node] != s.cur3; node = nodes_[node].parent) {
+        s.stamp3[node] = s.cur3;
+        s.dtrue[node] = 0;
+        s.dunk[node] = 0;
+        s.first3[node] = static_cast<int8_t>(first_far_[node]);
+        s.dirty.push_back(node);
+      }
+      s.val3[l] = value;
+    }
+  };
+  // (in eval3's order of precedence: unknown over inside, the forced one over both)
+  for (int i = 0; i < n; ++i) change_leaves(inside[i], static_cast<int8_t>(!leaf_far_[inside[i]]));
+  for (int i = 0; i < nu; ++i) change_leaves(unknown[i], 2);
+  if (forced >= 0) change_leaves(forced, static_cast<int8_t>(forced_value));
+  if (s.dirty.empty()) return far_[root_];
+  std::sort(s.dirty.begin(), s.dirty.end());  // postfix: children before parents
+  for (int32_t node : s.dirty) {
+    const CsgNode& x = nodes_[node];
+    const int v = x.op == CsgOp::Leaf
+                      ? s.val3[node]
+                      : node_value3(node, far_count_[node] + s.dtrue[node], s.dunk[node], s.first3[node]);
+    s.val3[node] = static_cast<int8_t>(v);
+    const int f = far_[node];
+    if (x.parent < 0 || v == f) continue;
+    if (x.first_child && nodes_[x.parent].op == CsgOp::Difference) {
+      s.first3[x.parent] = static_cast<int8_t>(v);
+    } else {
+      s.dtrue[x.parent] += (v == 1) - (f == 1);
+      s.dunk[x.parent] += v == 2;
+    }
+  }
+  return s.val3[root_];
 }
 
 }  // namespace ncsg
