@@ -1,6 +1,7 @@
 #include "classify.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <climits>
 #include <cmath>
 #include <deque>
@@ -141,9 +142,31 @@ ShootResult shoot(const Ctx& c, int32_t P, LoosePoint& o, const MakeExact& mk,
   if (cand.empty()) return kShootOk;
   double oa[3];
   for (int k = 0; k < 3; ++k) oa[k] = 0.5 * (ob.lo[k] + ob.hi[k]);
+  // The first directions tried in the order of their length inside the candidates' boxes
+  // (a ray's cost is the tree nodes it passes near, so the shortest way out first; any
+  // direction gives the same labels, only degenerate ones are retried)
+  constexpr int kSorted = 8;
+  int order[kSorted];
+  {
+    double cost[kSorted];
+    for (int a = 0; a < kSorted; ++a) {
+      double d[3];
+      ray_direction(a, d);
+      cost[a] = 0;
+      for (int32_t Q : cand) {
+        const Box& b = soup.prim_box[Q];
+        double t = std::numeric_limits<double>::infinity();
+        for (int k = 0; k < 3; ++k)
+          if (d[k] != 0) t = std::min(t, ((d[k] > 0 ? b.hi[k] : b.lo[k]) - oa[k]) / d[k]);
+        cost[a] += std::max(t, 0.0);
+      }
+      order[a] = a;
+    }
+    std::stable_sort(order, order + kSorted, [&](int x, int y) { return cost[x] < cost[y]; });
+  }
   for (int attempt = 0; attempt < 64; ++attempt) {
     double d[3], q[3];
-    ray_direction(attempt, d);
+    ray_direction(attempt < kSorted ? order[attempt] : attempt, d);
     for (int k = 0; k < 3; ++k) q[k] = oa[k] + c.reach * d[k];
     bool retry = false, bad = false;
     S.clear();
