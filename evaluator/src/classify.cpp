@@ -1,7 +1,6 @@
 #include "classify.hpp"
 
 #include <algorithm>
-#include <limits>
 #include <climits>
 #include <cmath>
 #include <deque>
@@ -153,13 +152,7 @@ ShootResult shoot(const Ctx& c, int32_t P, LoosePoint& o, const MakeExact& mk,
       double d[3];
       ray_direction(a, d);
       cost[a] = 0;
-      for (int32_t Q : cand) {
-        const Box& b = soup.prim_box[Q];
-        double t = std::numeric_limits<double>::infinity();
-        for (int k = 0; k < 3; ++k)
-          if (d[k] != 0) t = std::min(t, ((d[k] > 0 ? b.hi[k] : b.lo[k]) - oa[k]) / d[k]);
-        cost[a] += std::max(t, 0.0);
-      }
+      for (int32_t Q : cand) cost[a] += soup.prim_box[Q].exit_length(oa, d);
       order[a] = a;
     }
     std::stable_sort(order, order + kSorted, [&](int x, int y) { return cost[x] < cost[y]; });

@@ -2,6 +2,7 @@
 // per-primitive ranges), edge adjacency within each primitive, bounding boxes.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <limits>
@@ -55,6 +56,14 @@ struct Box {
            lo[2] <= b.lo[2] && b.hi[2] <= hi[2];
   }
   bool valid() const { return lo[0] <= hi[0]; }
+  // How far a ray from o (within the box) in direction d runs inside it (rounded; a
+  // heuristic's cost, never a decision)
+  double exit_length(const double* o, const double* d) const {
+    double t = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < 3; ++k)
+      if (d[k] != 0) t = std::min(t, ((d[k] > 0 ? hi[k] : lo[k]) - o[k]) / d[k]);
+    return std::max(t, 0.0);
+  }
 };
 
 struct PrimInput {
