@@ -144,39 +144,11 @@ void Bvh::self_pairs_from(NodePair start, const std::vector<Box>& boxes, F&& fn)
 
 template <class F>
 void Bvh::cross_pairs(const Bvh& o, const std::vector<Box>& boxes, F&& fn) const {
-  if (nodes_.empty() || o.nodes_.empty()) return;
-  std::vector<std::pair<int32_t, int32_t>> stack;
-  stack.reserve(64);
-  stack.push_back({0, 0});
-  while (!stack.empty()) {
-    auto [a, b] = stack.back();
-    stack.pop_back();
-    const Node& na = nodes_[a];
-    const Node& nb = o.nodes_[b];
-    if (!na.box.overlaps(nb.box)) continue;
-    if (na.count && nb.count) {
-      for (int32_t i = 0; i < na.count; ++i) {
-        int32_t x = items_[na.first + i];
-        const Box& bx = boxes[x];
-        if (!bx.overlaps(nb.box)) continue;
-        for (int32_t j = 0; j < nb.count; ++j) {
-          int32_t y = o.items_[nb.first + j];
-          if (bx.overlaps(boxes[y])) fn(x, y);
-        }
-      }
-    } else if (na.count) {
-      stack.push_back({a, nb.first + 1});
-      stack.push_back({a, nb.first});
-    } else if (nb.count) {
-      stack.push_back({na.first + 1, b});
-      stack.push_back({na.first, b});
-    } else {
-      stack.push_back({na.first + 1, nb.first + 1});
-      stack.push_back({na.first + 1, nb.first});
-      stack.push_back({na.first, nb.first + 1});
-      stack.push_back({na.first, nb.first});
-    }
-  }
+  dual_walk(
+      o, [&](int32_t a, int32_t b) { return nodes_[a].box.overlaps(o.nodes_[b].box); },
+      [&](int32_t x, int32_t y) {
+        if (boxes[x].overlaps(boxes[y])) fn(x, y);
+      });
 }
 
 template <class Enter, class Leaf>
