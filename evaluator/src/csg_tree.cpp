@@ -6,17 +6,6 @@
 
 namespace ncsg {
 
-bool CsgTree::node_value(int32_t n, int32_t count, bool first) const {
-  const CsgNode& x = nodes_[n];
-  switch (x.op) {
-    case CsgOp::Union: return count > 0;
-    case CsgOp::Intersection: return count == x.nchild;
-    case CsgOp::Difference: return first && count == 0;
-    case CsgOp::Complement: return count == 0;
-    default: return false;
-  }
-}
-
 void CsgTree::build(const std::vector<std::pair<int32_t, int64_t>>& ops, int n_prims,
                     const std::vector<uint8_t>& inside_out) {
   nodes_.clear();
@@ -66,7 +55,7 @@ void CsgTree::build(const std::vector<std::pair<int32_t, int64_t>>& ops, int n_p
   for (int32_t i = 0; i < n; ++i) {
     const CsgNode& x = nodes_[i];
     if (x.op == CsgOp::Leaf) far_[i] = leaf_far_[x.prim];
-    else far_[i] = node_value(i, far_count_[i], first_far_[i]);
+    else far_[i] = node_value3(i, far_count_[i], 0, first_far_[i]) == 1;
     if (x.parent >= 0) {
       bool into_first = x.first_child && nodes_[x.parent].op == CsgOp::Difference;
       if (into_first) first_far_[x.parent] = far_[i];
@@ -131,77 +120,22 @@ bool CsgTree::leaves_under(int32_t prim, int32_t node) const {
 }
 
 namespace {
+// eval3's per-thread scratch: per node, a stamp (touched by the current query), the true and
+// unknown children added to the all-far counts, and the three-valued values
 struct Scratch {
   std::vector<uint32_t> stamp;
-  std::vector<int32_t> delta;
-  std::vector<uint8_t> first, val;
+  std::vector<int32_t> dtrue, dunk;
+  std::vector<int8_t> first, val;
   std::vector<int32_t> dirty;
   uint32_t cur = 0;
-  // eval3: true and unknown children added to the far configuration's, three-valued values
-  std::vector<uint32_t> stamp3;
-  std::vector<int32_t> dtrue, dunk;
-  std::vector<int8_t> first3, val3;
-  uint32_t cur3 = 0;
 };
 thread_local Scratch g_scratch;
 }  // namespace
 
+// (two-valued: no unknown primitive, so the three-valued result is 0 or 1)
 bool CsgTree::eval(const int32_t* inside, int n, int32_t forced, bool forced_value) const {
-  Scratch& s = g_scratch;
-  size_t nn = nodes_.size();
-  if (s.stamp.size() < nn) {
-    s.stamp.assign(nn, 0);
-    s.delta.assign(nn, 0);
-    s.first.assign(nn, 0);
-    s.val.assign(nn, 0);
-    s.cur = 0;
-  }
-  if (++s.cur == 0) {
-    std::fill(s.stamp.begin(), s.stamp.end(), 0);
-    s.cur = 1;
-  }
-  s.dirty.clear();
-  auto touch = [&](int32_t node) {
-    // mark node and its ancestors dirty
-    while (node >= 0 && s.stamp[node] != s.cur) {
-      s.stamp[node] = s.cur;
-      s.delta[node] = 0;
-      s.first[node] = first_far_[node];
-      s.dirty.push_back(node);
-      node = nodes_[node].parent;
-    }
-  };
-  auto change_leaves = [&](int32_t prim, bool value) {
-    for (int32_t l : prim_leaves_[prim]) {
-      touch(l);
-      s.val[l] = value;
-    }
-  };
-  for (int i = 0; i < n; ++i) {
-    int32_t p = inside[i];
-    if (p == forced) continue;
-    change_leaves(p, !leaf_far_[p]);
-  }
-  if (forced >= 0) change_leaves(forced, forced_value);
-  if (s.dirty.empty()) return far_[root_];
-  std::sort(s.dirty.begin(), s.dirty.end());  // postfix: children before parents
-  for (int32_t node : s.dirty) {
-    const CsgNode& x = nodes_[node];
-    bool v = x.op == CsgOp::Leaf ? s.val[node]
-                                 : node_value(node, far_count_[node] + s.delta[node], s.first[node]);
-    s.val[node] = v;
-    if (x.parent >= 0 && v != static_cast<bool>(far_[node])) {
-      bool into_first = x.first_child && nodes_[x.parent].op == CsgOp::Difference;
-      if (into_first) s.first[x.parent] = v;
-      else s.delta[x.parent] += v ? 1 : -1;
-    }
-  }
-  return s.val[root_];
+  return eval3(inside, n, nullptr, 0, forced, forced_value) == 1;
 }
-
-}  // namespace ncsg
-
-namespace ncsg {
 
 int CsgTree::node_value3(int32_t n, int32_t ntrue, int32_t nunk, int first) const {
   const CsgNode& x = nodes_[n];
@@ -217,36 +151,36 @@ int CsgTree::node_value3(int32_t n, int32_t ntrue, int32_t nunk, int first) cons
 
 int CsgTree::eval3(const int32_t* inside, int n, const int32_t* unknown, int nu, int32_t forced,
                    bool forced_value) const {
-  // (sparse, as eval: only the changed leaves' paths; unknown children counted apart, far
-  // values are never unknown)
+  // (sparse: only the changed leaves' paths are recomputed, from the all-far counts of true
+  // children; unknown children counted apart, far values are never unknown)
   Scratch& s = g_scratch;
   const size_t nn = nodes_.size();
-  if (s.stamp3.size() < nn) {
-    s.stamp3.assign(nn, 0);
+  if (s.stamp.size() < nn) {
+    s.stamp.assign(nn, 0);
     s.dtrue.assign(nn, 0);
     s.dunk.assign(nn, 0);
-    s.first3.assign(nn, 0);
-    s.val3.assign(nn, 0);
-    s.cur3 = 0;
+    s.first.assign(nn, 0);
+    s.val.assign(nn, 0);
+    s.cur = 0;
   }
-  if (++s.cur3 == 0) {
-    std::fill(s.stamp3.begin(), s.stamp3.end(), 0);
-    s.cur3 = 1;
+  if (++s.cur == 0) {
+    std::fill(s.stamp.begin(), s.stamp.end(), 0);
+    s.cur = 1;
   }
   s.dirty.clear();
   auto change_leaves = [&](int32_t prim, int8_t value) {
     for (int32_t l : prim_leaves_[prim]) {
-      for (int32_t node = l; node >= 0 && s.stamp3[node] != s.cur3; node = nodes_[node].parent) {
-        s.stamp3[node] = s.cur3;
+      for (int32_t node = l; node >= 0 && s.stamp[node] != s.cur; node = nodes_[node].parent) {
+        s.stamp[node] = s.cur;
         s.dtrue[node] = 0;
         s.dunk[node] = 0;
-        s.first3[node] = static_cast<int8_t>(first_far_[node]);
+        s.first[node] = static_cast<int8_t>(first_far_[node]);
         s.dirty.push_back(node);
       }
-      s.val3[l] = value;
+      s.val[l] = value;
     }
   };
-  // (in eval3's order of precedence: unknown over inside, the forced one over both)
+  // (precedence: unknown over inside, the forced one over both)
   for (int i = 0; i < n; ++i) change_leaves(inside[i], static_cast<int8_t>(!leaf_far_[inside[i]]));
   for (int i = 0; i < nu; ++i) change_leaves(unknown[i], 2);
   if (forced >= 0) change_leaves(forced, static_cast<int8_t>(forced_value));
@@ -255,19 +189,19 @@ int CsgTree::eval3(const int32_t* inside, int n, const int32_t* unknown, int nu,
   for (int32_t node : s.dirty) {
     const CsgNode& x = nodes_[node];
     const int v = x.op == CsgOp::Leaf
-                      ? s.val3[node]
-                      : node_value3(node, far_count_[node] + s.dtrue[node], s.dunk[node], s.first3[node]);
-    s.val3[node] = static_cast<int8_t>(v);
+                      ? s.val[node]
+                      : node_value3(node, far_count_[node] + s.dtrue[node], s.dunk[node], s.first[node]);
+    s.val[node] = static_cast<int8_t>(v);
     const int f = far_[node];
     if (x.parent < 0 || v == f) continue;
     if (x.first_child && nodes_[x.parent].op == CsgOp::Difference) {
-      s.first3[x.parent] = static_cast<int8_t>(v);
+      s.first[x.parent] = static_cast<int8_t>(v);
     } else {
       s.dtrue[x.parent] += (v == 1) - (f == 1);
       s.dunk[x.parent] += v == 2;
     }
   }
-  return s.val3[root_];
+  return s.val[root_];
 }
 
 }  // namespace ncsg

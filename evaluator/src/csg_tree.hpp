@@ -35,7 +35,8 @@ class CsgTree {
   // other far, except primitive `forced` (if >= 0) whose label is `forced_value`.
   bool eval(const int32_t* inside, int n, int32_t forced, bool forced_value) const;
   // The same in Kleene's three-valued logic, with the primitives in `unknown` of unknown label:
-  // 0 or 1 when the membership is that for every label they may have, else 2. Sparse too.
+  // 0 or 1 when the membership is that for every label they may have, else 2. Sparse as eval
+  // (which is this with no unknown primitive).
   int eval3(const int32_t* inside, int n, const int32_t* unknown, int nu, int32_t forced,
             bool forced_value) const;
   bool eval_far() const { return far_.empty() ? false : far_[root_]; }
@@ -69,7 +70,6 @@ class CsgTree {
   std::vector<uint8_t> leaf_far_;     // per primitive
   int32_t root_ = -1;
   std::vector<int32_t> sub_lo_;       // postfix: the subtree of node i is [sub_lo_[i], i]
-  bool node_value(int32_t n, int32_t count, bool first) const;
   int node_value3(int32_t n, int32_t ntrue, int32_t nunk, int first) const;
   int32_t fixed_top(int32_t leaf, bool value) const;
 };
