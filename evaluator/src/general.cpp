@@ -111,29 +111,58 @@ class PointPlanes {
     return kNoTriple;
   }
 
+  // The plane classes an implicit point without a triple lies on, by its construction, to
+  // `f`: an LPI on its plane and on those of the triangles around its edge (an edge inside a
+  // flat patch names no line, but lies in that patch's plane: CAD cubes' diagonals), a TPI
+  // on its three planes (its key names them).
+  template <class F>
+  void key_planes(const PointKey& k, F&& f) const {
+    auto plane_class = [&](int32_t pl) { return pl < soup_.n_tris() ? pclass_[pl] : pl; };
+    if (k.kind == static_cast<uint8_t>(PKind::TPI)) {
+      for (int32_t pl : {k.a, k.b, k.c}) f(plane_class(pl));
+      return;
+    }
+    f(plane_class(k.c));
+    edge_faces(k.a, k.b, [&](int32_t t) { f(pclass_[t]); });
+  }
+  // The triangles with the edge (u, v), to f
+  template <class F>
+  void edge_faces(int32_t u, int32_t v, F&& f) const {
+    for (int32_t i = vt_begin_[u]; i < vt_begin_[u + 1]; ++i) {
+      const int32_t t = vt_slot_[i] / 3, j = vt_slot_[i] % 3;
+      if (soup_.T[3 * t + (j + 1) % 3] == v || soup_.T[3 * t + (j + 2) % 3] == v) f(t);
+    }
+  }
   // Per point, the plane classes it lies on by construction (CSR over the canonical ids
   // `canon`, which must outlive the queries): an input vertex on the planes of its
-  // triangles, an implicit point on those of its triple, and a point on those of every point
-  // merged into it.
-  void index_points(const std::vector<int32_t>& canon, const std::vector<PlaneTriple>& triple,
-                    int32_t n_input) {
+  // triangles, an implicit point on those of its triple (else key_planes), and a point on
+  // those of every point merged into it.
+  void index_points(const PointTable& pts, const std::vector<int32_t>& canon,
+                    const std::vector<PlaneTriple>& triple) {
     canon_ = &canon;
-    const int32_t n = static_cast<int32_t>(canon.size());
+    const int32_t n = static_cast<int32_t>(canon.size()), n_input = pts.n_input();
     // (counted, filled, then each point's few classes sorted: a global sort of the pairs
     // cost as much as the merging it serves)
     std::vector<int32_t> cnt(n + 1, 0);
     for (int32_t v = 0; v < n_input; ++v) cnt[canon[v] + 1] += vt_begin_[v + 1] - vt_begin_[v];
-    for (size_t i = 0; i < triple.size(); ++i)
-      if (triple[i][0] >= 0) cnt[canon[n_input + i] + 1] += 3;
+    for (size_t i = 0; i < triple.size(); ++i) {
+      int32_t& c = cnt[canon[n_input + i] + 1];
+      if (triple[i][0] >= 0) c += 3;
+      else key_planes(pts.key(n_input + static_cast<int32_t>(i)), [&](int32_t) { ++c; });
+    }
     for (int32_t i = 0; i < n; ++i) cnt[i + 1] += cnt[i];
     std::vector<int32_t> all(cnt[n]);
     std::vector<int32_t> fill(cnt.begin(), cnt.end() - 1);
     for (int32_t v = 0; v < n_input; ++v)
       for (int32_t i = vt_begin_[v]; i < vt_begin_[v + 1]; ++i)
         all[fill[canon[v]]++] = pclass_[vt_slot_[i] / 3];
-    for (size_t i = 0; i < triple.size(); ++i)
+    for (size_t i = 0; i < triple.size(); ++i) {
+      int32_t& at = fill[canon[n_input + i]];
       if (triple[i][0] >= 0)
-        for (int32_t c : triple[i]) all[fill[canon[n_input + i]]++] = c;
+        for (int32_t c : triple[i]) all[at++] = c;
+      else
+        key_planes(pts.key(n_input + static_cast<int32_t>(i)), [&](int32_t c) { all[at++] = c; });
+    }
     tri_begin_.assign(n + 1, 0);
     for (size_t i = 0; i < triple.size(); ++i)
       if (triple[i][0] >= 0) ++tri_begin_[canon[n_input + i] + 1];
@@ -153,6 +182,12 @@ class PointPlanes {
       on_plane_.insert(on_plane_.end(), b, std::unique(b, e));
       on_begin_[p + 1] = static_cast<int32_t>(on_plane_.size());
     }
+  }
+  // The plane classes point p lies on by construction, sorted: [first, second)
+  std::pair<const int32_t*, const int32_t*> planes_of(int32_t p) const {
+    if (p + 1 >= static_cast<int32_t>(on_begin_.size())) return {nullptr, nullptr};
+    p = (*canon_)[p];
+    return {on_plane_.data() + on_begin_[p], on_plane_.data() + on_begin_[p + 1]};
   }
   // Point p lies on the plane of class c, by construction (false: not known)
   bool on_plane(int32_t p, int32_t c) const {
@@ -193,6 +228,37 @@ class PointPlanes {
   std::vector<int32_t> on_begin_, on_plane_, tri_begin_;
   std::vector<PlaneTriple> tri_of_;  // CSR (tri_begin_): the triples of each canonical point
   std::vector<std::array<int32_t, 2>> extra_edge_;
+};
+
+// Collinearity in a face from the plane classes: points of the face's plane that all lie on
+// the plane of one other class lie on the line where it cuts the face's (checked to be another
+// plane: two classes hold one plane where its triangles never met).
+class PlaneCollinear final : public CollinearTest {
+ public:
+  PlaneCollinear(const PointTable& pts, const PointPlanes& planes, const std::vector<int32_t>& pclass)
+      : pts_(pts), planes_(planes), pclass_(pclass) {}
+  bool collinear(int32_t face, int32_t p, int32_t q, int32_t r) const override {
+    if (face < 0) return false;
+    const int32_t fc = pclass_[face];
+    auto [b, e] = planes_.planes_of(p);
+    for (; b != e; ++b)
+      if (*b != fc && planes_.on_plane(q, *b) && planes_.on_plane(r, *b) && !face_plane(face, *b))
+        return true;
+    return false;
+  }
+
+ private:
+  bool face_plane(int32_t face, int32_t plane) const {
+    const double *f[3], *g[3];
+    pts_.plane_points(face, f);
+    pts_.plane_points(plane, g);
+    for (const double* x : g)
+      if (orient3d(f[0], f[1], f[2], x) != 0) return false;
+    return true;
+  }
+  const PointTable& pts_;
+  const PointPlanes& planes_;
+  const std::vector<int32_t>& pclass_;
 };
 
 // Exact point identity: canon[id] = the smallest id with exactly the same coordinates, kept
@@ -658,6 +724,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
 
   // 2. extra planes (through an edge, off its face's plane) and the implicit points
   PointPlanes planes(soup, pclass);
+  const PlaneCollinear plane_collinear(pts, planes, pclass);
   std::map<std::tuple<int32_t, int32_t, int32_t>, int32_t> xplane;
   auto plane_id = [&](int32_t c, int32_t d, int32_t k, int32_t face) {
     auto key = std::make_tuple(c, d, k);
@@ -684,9 +751,30 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   };
   std::vector<RawSeg> raw;
   std::vector<PointKey> keys;
+  // The plane of a point's key: an extra plane through (c, d) that is the plane of a
+  // triangle with that edge is named by that triangle's class (CAD: the plane through an
+  // axis-parallel edge along an axis is often a face's), so the key is the same as the
+  // crossing of that face's plane with the edge, and no exact test merges the two.
+  std::vector<int32_t> extra_as_class;  // per extra plane: that class, -1 none, -2 not known yet
+  auto key_plane = [&](int32_t c, int32_t d, int32_t k, int32_t face) {
+    const int32_t x = plane_id(c, d, k, face);
+    const size_t i = static_cast<size_t>(x - nt);
+    if (extra_as_class.size() <= i) extra_as_class.resize(i + 1, -2);
+    if (extra_as_class[i] == -2) {
+      const double* r[3];
+      pts.plane_points(x, r);
+      extra_as_class[i] = -1;
+      planes.edge_faces(c, d, [&](int32_t t) {
+        const int32_t* v = soup.tv(t);
+        if (extra_as_class[i] < 0 && orient3d(soup.vp(v[0]), soup.vp(v[1]), soup.vp(v[2]), r[2]) == 0)
+          extra_as_class[i] = pclass[t];
+      });
+    }
+    return extra_as_class[i] >= 0 ? extra_as_class[i] : x;
+  };
   auto to_key = [&](const GEnd& e, int32_t face) {
     if (e.kind == 0) return PointKey{static_cast<uint8_t>(PKind::Input), e.a, 0, 0};
-    int32_t pl = e.kind == 1 ? e.c : plane_id(e.c, e.d, e.k, face);
+    int32_t pl = e.kind == 1 ? e.c : key_plane(e.c, e.d, e.k, face);
     PointKey k{static_cast<uint8_t>(PKind::LPI), e.a, e.b, pl};
     keys.push_back(k);
     return k;
@@ -710,10 +798,19 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   std::map<PlaneTriple, int32_t> named;
   std::vector<PointKey> built;      // the keys to construct, appended from id `base`
   std::vector<PlaneTriple> triple;  // per constructed implicit point
+  // An edge's line meets one plane once: LPI keys of one edge with triangles of one plane
+  // class are one point too (edges inside a flat patch, which name no line, have them).
+  std::map<std::tuple<int32_t, int32_t, int32_t>, int32_t> edge_plane;
   auto point_of = [&](const PointKey& key, const PlaneTriple& t, int32_t base) {
     const int32_t id = base + static_cast<int32_t>(built.size());
     if (t[0] >= 0) {
       auto [it, added] = named.try_emplace(t, id);
+      if (!added) {
+        ++st.merged_by_planes;
+        return it->second;
+      }
+    } else if (key.kind == static_cast<uint8_t>(PKind::LPI) && key.c < nt) {
+      auto [it, added] = edge_plane.try_emplace(std::make_tuple(key.a, key.b, pclass[key.c]), id);
       if (!added) {
         ++st.merged_by_planes;
         return it->second;
@@ -757,7 +854,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   int64_t merged = 0;
   std::vector<int32_t> parent;
   std::vector<int32_t> canon = merge_equal_points(pts, parent, 0, merged, threads);
-  planes.index_points(canon, triple, pts.n_input());
+  planes.index_points(pts, canon, triple);
   lap_us(st.us_points);
 
   // 3. per face: segments (canonical endpoints) and their crossings
@@ -878,7 +975,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   st.points = pts.size() - pts.n_input();
   canon = merge_equal_points(pts, parent, tfirst, merged, threads);
   st.merged_points = merged;
-  planes.index_points(canon, triple, pts.n_input());
+  planes.index_points(pts, canon, triple);
   lap_us(st.us_points);
 
   // 4. tessellation of every touched face
@@ -903,6 +1000,8 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     };
     TessInput in;
     in.axis = k;
+    in.face = f;
+    in.collinear = &plane_collinear;
     in.permissive = true;
     for (int e = 0; e < 3; ++e) in.corner[e] = c[e];
     // The points with the lines they lie on (tessellate.hpp: collinear triples known without
@@ -1030,13 +1129,14 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   struct OT {
     int32_t v[3];
     int axis;
+    int32_t face;  // the input triangle it lies in
   };
   std::vector<OT> out;
   // pseudo-intersections dropped as in the ordinary output (the points it keeps on face
   // edges may differ between neighbours here; the T-junction split below makes them agree)
   std::vector<std::vector<std::array<int32_t, 3>>> ftris;
   OutputStats ost;
-  prune_faces(soup, pts, tess_of, tess, cls, ftris, ost, threads);
+  prune_faces(soup, pts, tess_of, tess, cls, ftris, ost, threads, &plane_collinear);
   st.pseudo_pieces = ost.pseudo_pieces;
   st.retessellated_faces = ost.retessellated_faces;
   for (int32_t t = 0; t < nt; ++t) {
@@ -1046,10 +1146,10 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
       if (d == kDiscard) continue;
       const int32_t* v = soup.tv(t);
       int k = dominant_axis(soup.vp(v[0]), soup.vp(v[1]), soup.vp(v[2]));
-      out.push_back({{canon[v[0]], canon[d == kKeep ? v[1] : v[2]], canon[d == kKeep ? v[2] : v[1]]}, k});
+      out.push_back({{canon[v[0]], canon[d == kKeep ? v[1] : v[2]], canon[d == kKeep ? v[2] : v[1]]}, k, t});
       continue;
     }
-    for (const auto& v : ftris[ti]) out.push_back({{canon[v[0]], canon[v[1]], canon[v[2]]}, tess[ti].axis});
+    for (const auto& v : ftris[ti]) out.push_back({{canon[v[0]], canon[v[1]], canon[v[2]]}, tess[ti].axis, t});
   }
   std::vector<int32_t> used;
   for (const OT& o : out) used.insert(used.end(), o.v, o.v + 3);
@@ -1085,6 +1185,8 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     nsplit[oi] = 1;
     TessInput in;
     in.axis = o.axis;
+    in.face = o.face;
+    in.collinear = &plane_collinear;
     for (int e = 0; e < 3; ++e) in.corner[e] = o.v[e];
     std::sort(on.begin(), on.end());
     on.erase(std::unique(on.begin(), on.end()), on.end());

@@ -43,7 +43,7 @@ struct GeneralStats {
   int64_t coplanar_pieces = 0;  // of them from coplanar pairs
   int64_t points = 0;           // implicit points constructed
   int64_t merged_points = 0;    // of them equal to another (an exact test; ids merged)
-  int64_t merged_by_planes = 0;  // keys named by the same three planes as a constructed point
+  int64_t merged_by_planes = 0;  // keys named by the same three planes (or edge and plane) as a constructed point
                                  // (its copies: not constructed, no arithmetic)
   int64_t crossings = 0;        // crossing points inside faces
   int64_t covered_parts = 0;    // parts of pieces inside a lower primitive's face: dropped

@@ -447,9 +447,30 @@ int side_of_plane_gmp(const PointTable& pts, int32_t t, int32_t id) {
   return sign_of(plane_side_expr(s.vp(v[0]), s.vp(v[1]), s.vp(v[2]), pts.exact(id, tmp)));
 }
 
+// (LPI keys name their edge (a < b); an input vertex lies on the lines of its edges)
+bool on_one_edge_line(const PointTable& pts, int32_t p, int32_t q, int32_t r) {
+  const int32_t ids[3] = {p, q, r};
+  auto on = [&](int32_t x, int32_t a, int32_t b) {
+    if (pts.is_input(x)) return x == a || x == b;
+    const PointKey& k = pts.key(x);
+    return k.kind == static_cast<uint8_t>(PKind::LPI) && k.a == a && k.b == b;
+  };
+  for (int32_t x : ids) {
+    if (pts.is_input(x) || pts.key(x).kind != static_cast<uint8_t>(PKind::LPI)) continue;
+    const PointKey& k = pts.key(x);
+    if (on(p, k.a, k.b) && on(q, k.a, k.b) && on(r, k.a, k.b)) return true;
+  }
+  return false;
+}
+
 int orient2d_points(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r) {
   int sg = orient2d_points_filtered(pts, k, p, q, r);
   if (sg != kUncertain) return sg;
+  return orient2d_points_exact(pts, k, p, q, r);
+}
+
+int orient2d_points_exact(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r) {
+  if (on_one_edge_line(pts, p, q, r)) return 0;
   predicate_counters().implicit_exact.fetch_add(1, std::memory_order_relaxed);
   return orient2d_gmp(pts, k, p, q, r);
 }

@@ -219,6 +219,12 @@ int side_of_plane(const PointTable& pts, int32_t t, int32_t id);
 int orient2d_points(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r);
 // The same from the floating-point filters only: kUncertain where they cannot decide.
 int orient2d_points_filtered(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r);
+// The stage after the filters: 0 where on_one_edge_line (an exact zero is the case no filter
+// decides, and the most expensive one in GMP), else GMP.
+int orient2d_points_exact(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r);
+// p, q and r lie on the line of one input edge by construction (each is one of its ends or
+// a crossing of it, an LPI point with that edge), so they are collinear in every projection.
+bool on_one_edge_line(const PointTable& pts, int32_t p, int32_t q, int32_t r);
 // Stage 0 of orient2d_points: a point's coordinates along axes (k + 1) % 3 and (k + 2) % 3
 // (its projection along k) as centres of its certified box with radii, |exact - c| <=
 // r (1 + 2^-53), r = 0 for explicit points; and the sign of orient2d on three such balls from

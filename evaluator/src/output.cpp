@@ -51,7 +51,7 @@ void sort_unique(std::vector<int32_t>& v) {
 void prune_faces(const Soup& soup, const PointTable& pts, const std::vector<int32_t>& tess_of,
                  const std::vector<FaceTess>& tess, const ClassifyOutput& cls,
                  std::vector<std::vector<std::array<int32_t, 3>>>& tris, OutputStats& stats,
-                 int threads) {
+                 int threads, const CollinearTest* collinear) {
   const int64_t nfaces = static_cast<int64_t>(tess.size());
   std::vector<FaceOut> fo(nfaces);
   // 1. essential pieces and the points each face needs on its edges
@@ -129,6 +129,8 @@ void prune_faces(const Soup& soup, const PointTable& pts, const std::vector<int3
     o.retess = true;
     TessInput in;
     in.axis = ft.axis;
+    in.face = t;
+    in.collinear = collinear;
     const int32_t* c = soup.tv(t);
     for (int k = 0; k < 3; ++k) in.corner[k] = c[k];
     in.points = ess_pts;

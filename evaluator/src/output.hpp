@@ -62,7 +62,7 @@ class VertexWriter {
 void prune_faces(const Soup& soup, const PointTable& pts, const std::vector<int32_t>& tess_of,
                  const std::vector<FaceTess>& tess, const ClassifyOutput& cls,
                  std::vector<std::vector<std::array<int32_t, 3>>>& tris, OutputStats& stats,
-                 int threads);
+                 int threads, const CollinearTest* collinear = nullptr);
 
 void assemble_output(const Soup& soup, const PointTable& pts, const std::vector<int32_t>& tess_of,
                      const std::vector<FaceTess>& tess, const ClassifyOutput& cls,

@@ -23,9 +23,12 @@ class Cdt {
 
   // Start a new face, keeping the buffers' capacity (one Cdt per thread serves every face:
   // per-face allocations were a tenth of the tessellation's instructions).
-  void reset(const PointTable& pts, int axis, bool permissive) {
+  void reset(const PointTable& pts, int axis, bool permissive, int32_t face,
+             const CollinearTest* collinear) {
     pts_ = &pts;
     axis_ = axis;
+    face_ = face;
+    collinear_ = collinear;
     permissive_ = permissive;
     sign_ = 1;
     tris_.clear();
@@ -132,6 +135,8 @@ class Cdt {
  private:
   const PointTable* pts_;
   int axis_;
+  int32_t face_ = -1;
+  const CollinearTest* collinear_ = nullptr;
   bool permissive_ = false;
   int sign_ = 1;
   std::vector<Tri> tris_;
@@ -171,7 +176,7 @@ class Cdt {
   int orient(int32_t a, int32_t b, int32_t c) const {
     if (share_line(lines_[a], lines_[b], lines_[c])) return 0;
     int s = orient2d_ball_filter(ball_[a], ball_[b], ball_[c]);
-    if (s == kUncertain) s = orient2d_points(*pts_, axis_, pid_[a], pid_[b], pid_[c]);
+    if (s == kUncertain) s = exact_orient(pid_[a], pid_[b], pid_[c]);
     return sign_ * s;
   }
   // The same, or kUncertain where only the exact stage could decide (optional decisions).
@@ -185,8 +190,15 @@ class Cdt {
   int orient_pid(int32_t a, int32_t b, int32_t pid) const {
     if (share_line(lines_[a], lines_[b], cur_lines_)) return 0;
     int s = orient2d_ball_filter(ball_[a], ball_[b], cur_ball_);
-    if (s == kUncertain) s = orient2d_points(*pts_, axis_, pid_[a], pid_[b], pid);
+    if (s == kUncertain) s = exact_orient(pid_[a], pid_[b], pid);
     return sign_ * s;
+  }
+  // orient2d past the ball filter: the other filters, the caller's collinearity, the exact stage
+  int exact_orient(int32_t p, int32_t q, int32_t r) const {
+    const int s = orient2d_points_filtered(*pts_, axis_, p, q, r);
+    if (s != kUncertain) return s;
+    if (collinear_ && collinear_->collinear(face_, p, q, r)) return 0;
+    return orient2d_points_exact(*pts_, axis_, p, q, r);
   }
 
   void set_tri(int32_t t, int32_t a, int32_t b, int32_t c) {
@@ -627,7 +639,7 @@ void tessellate_face(const PointTable& pts, const TessInput& in, std::vector<Sub
   Cdt& cdt = sc.cdt;
   auto& uv = sc.uv;
   auto& order = sc.order;
-  cdt.reset(pts, in.axis, in.permissive);
+  cdt.reset(pts, in.axis, in.permissive, in.face, in.collinear);
   cdt.init(in.corner);
   // insertion in Z-order of the rounded projected coordinates: each point is found by a short
   // walk from the previous one (only the speed depends on the order)

@@ -52,8 +52,22 @@ inline void add_line(PointLines& l, int32_t id) {
 }
 inline PointLines no_lines() { return {kNoLine, kNoLine, kNoLine, kNoLine}; }
 
+// Collinearity a caller knows by construction that the points' keys do not show (general.cpp:
+// points on one plane other than the face's), asked only where the floating-point filters
+// leave an orient2d open. collinear(face, p, q, r): true only if p, q and r, points of the
+// plane of triangle `face`, are collinear.
+class CollinearTest {
+ public:
+  virtual bool collinear(int32_t face, int32_t p, int32_t q, int32_t r) const = 0;
+
+ protected:
+  ~CollinearTest() = default;
+};
+
 struct TessInput {
   int axis = 2;            // projection axis (dominant normal component of the face)
+  int32_t face = -1;       // the triangle whose plane holds the points (for `collinear`)
+  const CollinearTest* collinear = nullptr;  // optional
   int32_t corner[3];       // the face's corners (point ids), in the face's orientation
   std::vector<int32_t> points;  // further points (ids), on the edges or inside; unique
   std::vector<PointLines> lines;  // optional, parallel to points
