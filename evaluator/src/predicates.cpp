@@ -142,6 +142,40 @@ int orient3d(const double* a, const double* b, const double* c, const double* d)
   return orient3d_exact(a, b, c, d);
 }
 
+void orient3d_three(const double* a, const double* b, const double* c, const double* const d[3],
+                    int out[3]) {
+  // (a plane x_k = w: the signs are comparisons with w -- CAD scenes are full of them)
+  for (int k = 0; k < 3; ++k) {
+    if (a[k] != b[k] || b[k] != c[k]) continue;
+    const int o = orient2d_axis(k, a, b, c);
+    for (int i = 0; i < 3; ++i) out[i] = ((d[i][k] > a[k]) - (d[i][k] < a[k])) * o;
+    return;
+  }
+  const double ux = b[0] - a[0], uy = b[1] - a[1], uz = b[2] - a[2];
+  const double vx = c[0] - a[0], vy = c[1] - a[1], vz = c[2] - a[2];
+  const double m1 = uy * vz, m2 = uz * vy, m3 = uz * vx, m4 = ux * vz, m5 = ux * vy, m6 = uy * vx;
+  const double nx = m1 - m2, ny = m3 - m4, nz = m5 - m6;
+  const double px = std::fabs(m1) + std::fabs(m2), py = std::fabs(m3) + std::fabs(m4),
+               pz = std::fabs(m5) + std::fabs(m6);
+  const bool filter = input_filters_enabled();
+  for (int i = 0; i < 3; ++i) {
+    const double wx = d[i][0] - a[0], wy = d[i][1] - a[1], wz = d[i][2] - a[2];
+    const double det = wx * nx + wy * ny + wz * nz;
+    const double perm = std::fabs(wx) * px + std::fabs(wy) * py + std::fabs(wz) * pz;
+    out[i] = 2;
+    if (perm >= kTiny && perm < 1e300 && filter) {
+      const double bound = kO3dBound * perm;
+      if (det > bound) out[i] = 1;
+      else if (-det > bound) out[i] = -1;
+    }
+    if (out[i] == 2) {
+      // (as orient3d past its filter)
+      out[i] = orient3d_axis_plane(a, b, c, d[i]);
+      if (out[i] == 2) out[i] = orient3d_exact(a, b, c, d[i]);
+    }
+  }
+}
+
 template <class T>
 static T orient2d_axis_expr(int k, const double* a, const double* b, const double* c) {
   int i = (k + 1) % 3, j = (k + 2) % 3;

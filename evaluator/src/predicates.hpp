@@ -28,6 +28,11 @@ struct PredicateCounters {
 PredicateCounters& predicate_counters();
 
 int orient3d(const double* a, const double* b, const double* c, const double* d);
+// orient3d(a, b, c, d[i]) for three points, out[i]: the plane's normal (b - a) x (c - a) is
+// formed once for the filter (the same bound: each term is still a difference times a 2 by 2
+// minor of differences); undecided ones go to orient3d.
+void orient3d_three(const double* a, const double* b, const double* c, const double* const d[3],
+                    int out[3]);
 int orient2d_axis(int k, const double* a, const double* b, const double* c);
 int orient2d(const double* a, const double* b, const double* c);  // on (x, y)
 

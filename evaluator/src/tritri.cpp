@@ -38,13 +38,33 @@ bool point_in_tri_2d(int k, const double* p, const double* a, const double* b, c
          orient2d_axis(k, c, a, p) * s >= 0;
 }
 
-bool tri_tri_2d(int k, const double* const A[3], const double* const B[3]) {
+// (by edge pairs and containment: for triangles with a degenerate projection)
+bool tri_tri_2d_edges(int k, const double* const A[3], const double* const B[3]) {
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j)
       if (segs_intersect_2d(k, A[i], A[(i + 1) % 3], B[j], B[(j + 1) % 3])) return true;
   if (point_in_tri_2d(k, A[0], B[0], B[1], B[2])) return true;
   if (point_in_tri_2d(k, B[0], A[0], A[1], A[2])) return true;
   return false;
+}
+
+// Closed triangles A and B of one plane meet (in projection k): unless the line of an edge of
+// one has the other strictly outside. Two disjoint convex polygons are strictly separated by a
+// line parallel to an edge of one of them, and that edge's own line then separates them too;
+// most coplanar pairs in contact-free boxes (cap fans) are decided by the first lines.
+bool tri_tri_2d(int k, const double* const A[3], const double* const B[3]) {
+  const int sa = orient2d_axis(k, A[0], A[1], A[2]), sb = orient2d_axis(k, B[0], B[1], B[2]);
+  if (sa == 0 || sb == 0) return tri_tri_2d_edges(k, A, B);
+  auto separated = [&](const double* const X[3], int s, const double* const Y[3]) {
+    for (int i = 0; i < 3; ++i) {
+      const double *p = X[i], *q = X[(i + 1) % 3];
+      if (orient2d_axis(k, p, q, Y[0]) * s < 0 && orient2d_axis(k, p, q, Y[1]) * s < 0 &&
+          orient2d_axis(k, p, q, Y[2]) * s < 0)
+        return true;
+    }
+    return false;
+  };
+  return !separated(A, sa, B) && !separated(B, sb, A);
 }
 
 // ---------------------------------------------------------------- interval overlap on L
@@ -151,7 +171,7 @@ Ov overlap(const double* const A[3], const double* const B[3], const int sA[3], 
 }
 
 void plane_signs(const double* const P[3], const double* const Q[3], int s[3]) {
-  for (int k = 0; k < 3; ++k) s[k] = orient3d(P[0], P[1], P[2], Q[k]);
+  orient3d_three(P[0], P[1], P[2], Q, s);
 }
 
 bool all_same_strict(const int s[3]) {

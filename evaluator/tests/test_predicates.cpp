@@ -264,4 +264,93 @@ TEST(expansion_exact_agrees_with_gmp) {
   CHECK(zeros > 100);
 }
 
+TEST(orient3d_three_agrees_with_gmp_on_and_off_the_plane) {
+  // random planes, tilted and axis-parallel, with points exactly on them (integer grids),
+  // a few ulps off, and in general position: every sign as orient3d_gmp gives it
+  uint64_t st = 0x9e3779b97f4a7c15ull;
+  auto rnd = [&]() {
+    st ^= st << 13;
+    st ^= st >> 7;
+    st ^= st << 17;
+    return static_cast<double>(st >> 11) * 0x1p-53;
+  };
+  int zeros = 0, n = 0;
+  for (int it = 0; it < 3000; ++it) {
+    double a[3], b[3], c[3], d[3][3];
+    for (int k = 0; k < 3; ++k) {
+      a[k] = std::floor(rnd() * 32) - 16;
+      b[k] = std::floor(rnd() * 32) - 16;
+      c[k] = std::floor(rnd() * 32) - 16;
+    }
+    if (it % 4 == 0) b[it % 3] = c[it % 3] = a[it % 3];  // a plane x_k = w
+    if (it % 5 == 1)
+      for (double* p : {a, b, c})
+        for (int k = 0; k < 3; ++k) p[k] = p[k] * 0.1 + 1e-3;  // inexact coordinates
+    for (int i = 0; i < 3; ++i) {
+      const double s = std::floor(rnd() * 8) - 4, t = std::floor(rnd() * 8) - 4;
+      for (int k = 0; k < 3; ++k) d[i][k] = a[k] + s * (b[k] - a[k]) + t * (c[k] - a[k]);
+      if ((it + i) % 3 == 1) d[i][(it + i) % 3] = bump(d[i][(it + i) % 3], ((it + i) % 5) - 2);
+      if ((it + i) % 7 == 2)
+        for (int k = 0; k < 3; ++k) d[i][k] = (rnd() - 0.5) * 40;
+    }
+    const double* dp[3] = {d[0], d[1], d[2]};
+    int out[3];
+    orient3d_three(a, b, c, dp, out);
+    for (int i = 0; i < 3; ++i) {
+      const int g = orient3d_gmp(a, b, c, d[i]);
+      CHECK_EQ(out[i], g);
+      zeros += g == 0;
+      ++n;
+    }
+  }
+  std::printf("  %d of %d on the plane\n", zeros, n);
+  CHECK(zeros > 1000);
+  CHECK(zeros < n - 1000);
+}
+
+TEST(coplanar_triangles_meet_as_closed_sets) {
+  // triangles of one plane on a small grid (touching at vertices and along edges, nested,
+  // apart): tri_tri_intersect_coplanar against a direct test of the closed sets -- some edge
+  // pair meets, or a corner of one lies in the other
+  uint64_t st = 0x2545f4914f6cdd1dull;
+  auto grid = [&]() {
+    st ^= st << 13;
+    st ^= st >> 7;
+    st ^= st << 17;
+    return static_cast<double>(static_cast<int>((st >> 11) % 7));
+  };
+  auto o2 = [](const double* p, const double* q, const double* r) { return orient2d_axis_gmp(2, p, q, r); };
+  auto seg_meet = [&](const double* p, const double* q, const double* r, const double* s) {
+    const int d1 = o2(r, s, p), d2 = o2(r, s, q), d3 = o2(p, q, r), d4 = o2(p, q, s);
+    auto within = [](const double* x, const double* u, const double* v) {
+      return std::min(u[0], v[0]) <= x[0] && x[0] <= std::max(u[0], v[0]) &&
+             std::min(u[1], v[1]) <= x[1] && x[1] <= std::max(u[1], v[1]);
+    };
+    if (d1 * d2 < 0 && d3 * d4 < 0) return true;
+    return (d1 == 0 && within(p, r, s)) || (d2 == 0 && within(q, r, s)) ||
+           (d3 == 0 && within(r, p, q)) || (d4 == 0 && within(s, p, q));
+  };
+  auto inside = [&](const double* p, const double* const T[3]) {
+    const int s = o2(T[0], T[1], T[2]);
+    return o2(T[0], T[1], p) * s >= 0 && o2(T[1], T[2], p) * s >= 0 && o2(T[2], T[0], p) * s >= 0;
+  };
+  int meet = 0, n = 0;
+  for (int it = 0; it < 4000; ++it) {
+    double P[6][3];
+    for (auto& p : P) p[0] = grid(), p[1] = grid(), p[2] = 0.5;
+    const double* A[3] = {P[0], P[1], P[2]};
+    const double* B[3] = {P[3], P[4], P[5]};
+    if (o2(A[0], A[1], A[2]) == 0 || o2(B[0], B[1], B[2]) == 0) continue;
+    bool ref = inside(A[0], B) || inside(B[0], A);
+    for (int i = 0; i < 3 && !ref; ++i)
+      for (int j = 0; j < 3 && !ref; ++j) ref = seg_meet(A[i], A[(i + 1) % 3], B[j], B[(j + 1) % 3]);
+    CHECK_EQ(tri_tri_intersect_coplanar(2, A[0], A[1], A[2], B[0], B[1], B[2]), ref);
+    meet += ref;
+    ++n;
+  }
+  std::printf("  %d of %d pairs meet\n", meet, n);
+  CHECK(meet > 300);
+  CHECK(meet < n - 300);
+}
+
 int main() { return run_all_tests(); }
