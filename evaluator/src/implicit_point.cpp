@@ -580,9 +580,58 @@ int compare_gmp(const PointTable& pts, int k, int32_t p, int32_t q) {
   return sign_of(X.v[k] * Y.v[3] - Y.v[k] * X.v[3]);
 }
 
+int orient3d_ball_filter(const double* a, const double* b, const double* c, const double* centre,
+                         const double* radius) {
+  constexpr double u = 0x1p-53;
+  const double ux = b[0] - a[0], uy = b[1] - a[1], uz = b[2] - a[2];
+  const double vx = c[0] - a[0], vy = c[1] - a[1], vz = c[2] - a[2];
+  const double m1 = uy * vz, m2 = uz * vy, m3 = uz * vx, m4 = ux * vz, m5 = ux * vy, m6 = uy * vx;
+  const double nx = m1 - m2, ny = m3 - m4, nz = m5 - m6;
+  const double px = std::fabs(m1) + std::fabs(m2), py = std::fabs(m3) + std::fabs(m4),
+               pz = std::fabs(m5) + std::fabs(m6);
+  const double wx = centre[0] - a[0], wy = centre[1] - a[1], wz = centre[2] - a[2];
+  const double det = wx * nx + wy * ny + wz * nz;
+  // at the centre: the filter bound of orient3d (each term a difference times a 2 by 2 minor
+  // of differences, (7 + 56u) u of the permanent)
+  const double perm = std::fabs(wx) * px + std::fabs(wy) * py + std::fabs(wz) * pz;
+  // over the ball: the exact normal is within 4u of the minors' magnitudes of the rounded one
+  const double reach = (std::fabs(nx) + 4 * u * px) * radius[0] +
+                       (std::fabs(ny) + 4 * u * py) * radius[1] +
+                       (std::fabs(nz) + 4 * u * pz) * radius[2];
+  // (the radii's own rounding and the dozen rounded operations on non-negative terms: a
+  // factor 1 + 64u; the constant covers underflow)
+  const double e = (8 * u * perm + reach) * (1 + 64 * u) + 1e-300;
+  if (!(e < 1e300) || !input_filters_enabled()) return kUncertain;  // overflow, NaN
+  if (det > e) return 1;
+  if (-det > e) return -1;
+  return kUncertain;
+}
+
+namespace {
+// P's ball for orient3d_ball_filter: false when P's box cannot be formed
+bool loose_ball(LoosePoint& P) {
+  if (P.ball == 0) {
+    Box b;
+    P.ball = 2;
+    if (quotient_box(P.iv, b)) {
+      P.ball = 1;
+      for (int k = 0; k < 3; ++k) {
+        P.centre[k] = 0.5 * (b.lo[k] + b.hi[k]);
+        P.radius[k] = std::max(b.hi[k] - P.centre[k], P.centre[k] - b.lo[k]);
+      }
+    }
+  }
+  return P.ball == 1;
+}
+}  // namespace
+
 int side_of_plane_loose(const double* a, const double* b, const double* c, LoosePoint& P,
                         const std::function<void(LoosePoint&)>& make_exact) {
   if (P.is_explicit) return orient3d(a, b, c, P.xyz);
+  if (loose_ball(P)) {
+    const int s = orient3d_ball_filter(a, b, c, P.centre, P.radius);
+    if (s != kUncertain) return s;
+  }
   int r = sign_of(plane_side_expr(a, b, c, P.iv));
   if (r != kUncertain) return r;
   if (!P.has_exact) make_exact(P);
@@ -592,6 +641,11 @@ int side_of_plane_loose(const double* a, const double* b, const double* c, Loose
 int orient3d_loose(LoosePoint& P, const double* q, const double* a, const double* b,
                    const std::function<void(LoosePoint&)>& make_exact) {
   if (P.is_explicit) return orient3d(P.xyz, q, a, b);
+  // (orient3d(P, q, a, b) = -orient3d(q, a, b, P): P moved past three rows)
+  if (loose_ball(P)) {
+    const int s = orient3d_ball_filter(q, a, b, P.centre, P.radius);
+    if (s != kUncertain) return -s;
+  }
   int r = sign_of(orient3d_h_expr(P.iv, q, a, b));
   if (r != kUncertain) return r;
   if (!P.has_exact) make_exact(P);

@@ -261,7 +261,17 @@ struct LoosePoint {
   // its exact coordinates are the doubles xyz (the predicates on it are input-point ones)
   bool is_explicit = false;
   double xyz[3] = {0, 0, 0};
+  // (the predicates' first stage: centre and radii of iv's quotient box, made on first use;
+  // 0 not made, 1 made, 2 none: iv's W not certainly positive)
+  int ball = 0;
+  double centre[3], radius[3];
 };
+// Stage 0 of the predicates on a loose point: the sign of orient3d(a, b, c, x) for every x
+// with |x_i - centre_i| <= radius_i (1 + 2^-53), from doubles with a rigorous bound on the
+// error (the rounding of the determinant at the centre, bounded as orient3d's filter, plus the
+// exact normal's reach over the radii), or kUncertain.
+int orient3d_ball_filter(const double* a, const double* b, const double* c, const double* centre,
+                         const double* radius);
 int side_of_plane_loose(const double* a, const double* b, const double* c, LoosePoint& P,
                         const std::function<void(LoosePoint&)>& make_exact);
 int orient3d_loose(LoosePoint& P, const double* q, const double* a, const double* b,

@@ -353,4 +353,55 @@ TEST(coplanar_triangles_meet_as_closed_sets) {
   CHECK(meet < n - 300);
 }
 
+TEST(orient3d_ball_filter_is_right_on_the_whole_box_or_uncertain) {
+  // boxes whose corners are exact doubles (a coarse grid), near planes through integer points
+  // and on them: a decided sign must be orient3d_gmp's at all eight corners (det is affine in
+  // the point, so the box's extremes are corners); and most boxes clear of the plane decide
+  uint64_t st = 0x853c49e6748fea9bull;
+  auto rnd = [&]() {
+    st ^= st << 13;
+    st ^= st >> 7;
+    st ^= st << 17;
+    return static_cast<double>(st >> 11) * 0x1p-53;
+  };
+  int decided = 0, straddle = 0, n = 0;
+  for (int it = 0; it < 4000; ++it) {
+    double a[3], b[3], c[3], ctr[3], rad[3];
+    for (int k = 0; k < 3; ++k) {
+      a[k] = std::floor(rnd() * 16) - 8;
+      b[k] = std::floor(rnd() * 16) - 8;
+      c[k] = std::floor(rnd() * 16) - 8;
+    }
+    const double s = std::floor(rnd() * 4) / 4, t = std::floor(rnd() * 4) / 4;
+    const double scale = std::ldexp(1.0, -static_cast<int>(rnd() * 30));  // radii 2^-30 .. 1
+    for (int k = 0; k < 3; ++k) {
+      // on the plane (exactly: quarters of integer differences), then moved by a few radii
+      ctr[k] = a[k] + s * (b[k] - a[k]) + t * (c[k] - a[k]);
+      ctr[k] += std::floor(rnd() * 9 - 4) * scale;
+      rad[k] = std::floor(rnd() * 3) * scale;
+    }
+    if (orient3d_gmp(a, b, c, a) != 0 || orient2d_axis_gmp(0, a, b, c) == 0 &&
+        orient2d_axis_gmp(1, a, b, c) == 0 && orient2d_axis_gmp(2, a, b, c) == 0)
+      continue;  // (a degenerate plane)
+    const int f = orient3d_ball_filter(a, b, c, ctr, rad);
+    int lo = 2, hi = -2;
+    for (int m = 0; m < 8; ++m) {
+      double x[3];
+      for (int k = 0; k < 3; ++k) x[k] = ctr[k] + ((m >> k & 1) ? rad[k] : -rad[k]);  // exact
+      const int g = orient3d_gmp(a, b, c, x);
+      lo = std::min(lo, g);
+      hi = std::max(hi, g);
+    }
+    if (f != kUncertain) {
+      CHECK(lo == f && hi == f);
+      ++decided;
+    }
+    straddle += lo != hi;
+    ++n;
+  }
+  std::printf("  %d of %d decided, %d boxes straddle the plane\n", decided, n, straddle);
+  CHECK(decided > n / 3);
+  CHECK(straddle > n / 10);
+}
+
 int main() { return run_all_tests(); }
