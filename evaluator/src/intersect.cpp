@@ -121,7 +121,8 @@ void compute_intersections(const Soup& soup, const std::vector<std::pair<int32_t
       }
     }
   stats.intersecting_pairs = static_cast<int64_t>(out.segs.size());
-  std::sort(ends.begin(), ends.end(), [](const EndRef& x, const EndRef& y) {
+  // (slots are unique: a total order)
+  parallel_sort(ends, threads, [](const EndRef& x, const EndRef& y) {
     return x.key == y.key ? x.slot < y.slot : x.key < y.key;
   });
   std::vector<PointKey> keys;
@@ -317,7 +318,8 @@ void compute_intersections(const Soup& soup, const std::vector<std::pair<int32_t
   std::vector<CrossRef> cr;
   for (size_t fi = 0; fi < face_cross.size(); ++fi)
     for (const PointKey& k : face_cross[fi]) cr.push_back({k, out.intersected[fi]});
-  std::sort(cr.begin(), cr.end(), [](const CrossRef& x, const CrossRef& y) {
+  // (equal elements are indistinguishable: the order does not depend on the schedule)
+  parallel_sort(cr, threads, [](const CrossRef& x, const CrossRef& y) {
     return x.key == y.key ? x.face < y.face : x.key < y.key;
   });
   std::vector<PointKey> tkeys;
