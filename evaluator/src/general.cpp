@@ -1205,6 +1205,9 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     for (const auto& tr : split[oi]) vw.tri(tr[0], tr[1], tr[2]);
   }
   lap_us(st.us_output);
+  parallel_release(tess, threads);
+  parallel_release(ftris, threads);
+  parallel_release(split, threads);
 }
 
 }  // namespace ncsg

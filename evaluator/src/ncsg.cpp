@@ -316,6 +316,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
       assemble_output(soup, pts, tess_of, tess, cls, R.V, R.F, os, threads);
       R.phases.push_back({"output", clk.lap()});
       note_exact("output");
+      parallel_release(tess, threads);
     } catch (const UnsupportedError& e) {
       general_reason = e.what();
       run_general();

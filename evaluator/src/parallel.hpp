@@ -79,6 +79,15 @@ void parallel_for(int64_t n, int threads, F&& fn, int64_t grain = 1) {
   if (err) std::rethrow_exception(err);
 }
 
+// Free the elements of v (each owning heap memory) on `threads` threads, then v itself: the
+// destructors of many small containers are otherwise a serial tail after the last phase.
+template <class V>
+void parallel_release(V& v, int threads) {
+  parallel_for(static_cast<int64_t>(v.size()), threads,
+               [&](int64_t i) { v[static_cast<size_t>(i)] = typename V::value_type(); }, 256);
+  V().swap(v);
+}
+
 // Sort v (elements with a strict total order, so the result is the one std::sort gives).
 template <class V>
 void parallel_sort(V& v, int threads) {
