@@ -583,21 +583,17 @@ int compare_gmp(const PointTable& pts, int k, int32_t p, int32_t q) {
 int orient3d_ball_filter(const double* a, const double* b, const double* c, const double* centre,
                          const double* radius) {
   constexpr double u = 0x1p-53;
-  const double ux = b[0] - a[0], uy = b[1] - a[1], uz = b[2] - a[2];
-  const double vx = c[0] - a[0], vy = c[1] - a[1], vz = c[2] - a[2];
-  const double m1 = uy * vz, m2 = uz * vy, m3 = uz * vx, m4 = ux * vz, m5 = ux * vy, m6 = uy * vx;
-  const double nx = m1 - m2, ny = m3 - m4, nz = m5 - m6;
-  const double px = std::fabs(m1) + std::fabs(m2), py = std::fabs(m3) + std::fabs(m4),
-               pz = std::fabs(m5) + std::fabs(m6);
+  const RoundedNormal rn(a, b, c);
+  const double *n = rn.n, *mag = rn.mag;
   const double wx = centre[0] - a[0], wy = centre[1] - a[1], wz = centre[2] - a[2];
-  const double det = wx * nx + wy * ny + wz * nz;
+  const double det = wx * n[0] + wy * n[1] + wz * n[2];
   // at the centre: the filter bound of orient3d (each term a difference times a 2 by 2 minor
   // of differences, (7 + 56u) u of the permanent)
-  const double perm = std::fabs(wx) * px + std::fabs(wy) * py + std::fabs(wz) * pz;
+  const double perm = std::fabs(wx) * mag[0] + std::fabs(wy) * mag[1] + std::fabs(wz) * mag[2];
   // over the ball: the exact normal is within 4u of the minors' magnitudes of the rounded one
-  const double reach = (std::fabs(nx) + 4 * u * px) * radius[0] +
-                       (std::fabs(ny) + 4 * u * py) * radius[1] +
-                       (std::fabs(nz) + 4 * u * pz) * radius[2];
+  const double reach = (std::fabs(n[0]) + 4 * u * mag[0]) * radius[0] +
+                       (std::fabs(n[1]) + 4 * u * mag[1]) * radius[1] +
+                       (std::fabs(n[2]) + 4 * u * mag[2]) * radius[2];
   // (the radii's own rounding and the dozen rounded operations on non-negative terms: a
   // factor 1 + 64u; the constant covers underflow)
   const double e = (8 * u * perm + reach) * (1 + 64 * u) + 1e-300;

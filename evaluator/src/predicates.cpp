@@ -151,17 +151,12 @@ void orient3d_three(const double* a, const double* b, const double* c, const dou
     for (int i = 0; i < 3; ++i) out[i] = ((d[i][k] > a[k]) - (d[i][k] < a[k])) * o;
     return;
   }
-  const double ux = b[0] - a[0], uy = b[1] - a[1], uz = b[2] - a[2];
-  const double vx = c[0] - a[0], vy = c[1] - a[1], vz = c[2] - a[2];
-  const double m1 = uy * vz, m2 = uz * vy, m3 = uz * vx, m4 = ux * vz, m5 = ux * vy, m6 = uy * vx;
-  const double nx = m1 - m2, ny = m3 - m4, nz = m5 - m6;
-  const double px = std::fabs(m1) + std::fabs(m2), py = std::fabs(m3) + std::fabs(m4),
-               pz = std::fabs(m5) + std::fabs(m6);
+  const RoundedNormal rn(a, b, c);
   const bool filter = input_filters_enabled();
   for (int i = 0; i < 3; ++i) {
     const double wx = d[i][0] - a[0], wy = d[i][1] - a[1], wz = d[i][2] - a[2];
-    const double det = wx * nx + wy * ny + wz * nz;
-    const double perm = std::fabs(wx) * px + std::fabs(wy) * py + std::fabs(wz) * pz;
+    const double det = wx * rn.n[0] + wy * rn.n[1] + wz * rn.n[2];
+    const double perm = std::fabs(wx) * rn.mag[0] + std::fabs(wy) * rn.mag[1] + std::fabs(wz) * rn.mag[2];
     out[i] = 2;
     if (perm >= kTiny && perm < 1e300 && filter) {
       const double bound = kO3dBound * perm;

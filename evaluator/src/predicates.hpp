@@ -13,6 +13,7 @@
 #pragma once
 
 #include <atomic>
+#include <cmath>
 #include <cstdint>
 
 #include "arith.hpp"
@@ -28,6 +29,21 @@ struct PredicateCounters {
 PredicateCounters& predicate_counters();
 
 int orient3d(const double* a, const double* b, const double* c, const double* d);
+// The normal (b - a) x (c - a) of a plane through input points, rounded: n[i] is a difference
+// of two products m - m' of differences, mag[i] = |m| + |m'| (the filters' permanents use it:
+// orient3d(a, b, c, d) = (d - a) . n, each term a difference times a 2 by 2 minor).
+struct RoundedNormal {
+  double n[3], mag[3];
+  RoundedNormal(const double* a, const double* b, const double* c) {
+    const double ux = b[0] - a[0], uy = b[1] - a[1], uz = b[2] - a[2];
+    const double vx = c[0] - a[0], vy = c[1] - a[1], vz = c[2] - a[2];
+    const double m[6] = {uy * vz, uz * vy, uz * vx, ux * vz, ux * vy, uy * vx};
+    for (int i = 0; i < 3; ++i) {
+      n[i] = m[2 * i] - m[2 * i + 1];
+      mag[i] = std::fabs(m[2 * i]) + std::fabs(m[2 * i + 1]);
+    }
+  }
+};
 // orient3d(a, b, c, d[i]) for three points, out[i]: the plane's normal (b - a) x (c - a) is
 // formed once for the filter (the same bound: each term is still a difference times a 2 by 2
 // minor of differences); undecided ones go to orient3d.

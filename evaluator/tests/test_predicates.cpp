@@ -35,6 +35,18 @@ Soup make_soup(const std::vector<std::vector<std::array<double, 9>>>& prims) {
   return s;
 }
 
+// xorshift64: the same numbers on every platform
+struct Xorshift {
+  uint64_t s;
+  uint64_t next() {
+    s ^= s << 13;
+    s ^= s >> 7;
+    s ^= s << 17;
+    return s;
+  }
+  double uniform() { return static_cast<double>(next() >> 11) * 0x1p-53; }  // [0, 1)
+};
+
 double bump(double x, int ulps) {
   for (int i = 0; i < ulps; ++i) x = std::nextafter(x, 1e300);
   for (int i = 0; i < -ulps; ++i) x = std::nextafter(x, -1e300);
@@ -267,13 +279,8 @@ TEST(expansion_exact_agrees_with_gmp) {
 TEST(orient3d_three_agrees_with_gmp_on_and_off_the_plane) {
   // random planes, tilted and axis-parallel, with points exactly on them (integer grids),
   // a few ulps off, and in general position: every sign as orient3d_gmp gives it
-  uint64_t st = 0x9e3779b97f4a7c15ull;
-  auto rnd = [&]() {
-    st ^= st << 13;
-    st ^= st >> 7;
-    st ^= st << 17;
-    return static_cast<double>(st >> 11) * 0x1p-53;
-  };
+  Xorshift rng{0x9e3779b97f4a7c15ull};
+  auto rnd = [&]() { return rng.uniform(); };
   int zeros = 0, n = 0;
   for (int it = 0; it < 3000; ++it) {
     double a[3], b[3], c[3], d[3][3];
@@ -312,13 +319,8 @@ TEST(coplanar_triangles_meet_as_closed_sets) {
   // triangles of one plane on a small grid (touching at vertices and along edges, nested,
   // apart): tri_tri_intersect_coplanar against a direct test of the closed sets -- some edge
   // pair meets, or a corner of one lies in the other
-  uint64_t st = 0x2545f4914f6cdd1dull;
-  auto grid = [&]() {
-    st ^= st << 13;
-    st ^= st >> 7;
-    st ^= st << 17;
-    return static_cast<double>(static_cast<int>((st >> 11) % 7));
-  };
+  Xorshift rng{0x2545f4914f6cdd1dull};
+  auto grid = [&]() { return static_cast<double>(static_cast<int>((rng.next() >> 11) % 7)); };
   auto o2 = [](const double* p, const double* q, const double* r) { return orient2d_axis_gmp(2, p, q, r); };
   auto seg_meet = [&](const double* p, const double* q, const double* r, const double* s) {
     const int d1 = o2(r, s, p), d2 = o2(r, s, q), d3 = o2(p, q, r), d4 = o2(p, q, s);
@@ -357,13 +359,8 @@ TEST(orient3d_ball_filter_is_right_on_the_whole_box_or_uncertain) {
   // boxes whose corners are exact doubles (a coarse grid), near planes through integer points
   // and on them: a decided sign must be orient3d_gmp's at all eight corners (det is affine in
   // the point, so the box's extremes are corners); and most boxes clear of the plane decide
-  uint64_t st = 0x853c49e6748fea9bull;
-  auto rnd = [&]() {
-    st ^= st << 13;
-    st ^= st >> 7;
-    st ^= st << 17;
-    return static_cast<double>(st >> 11) * 0x1p-53;
-  };
+  Xorshift rng{0x853c49e6748fea9bull};
+  auto rnd = [&]() { return rng.uniform(); };
   int decided = 0, straddle = 0, n = 0;
   for (int it = 0; it < 4000; ++it) {
     double a[3], b[3], c[3], ctr[3], rad[3];
