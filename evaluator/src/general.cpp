@@ -1161,25 +1161,53 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   // a sort along one axis cannot isolate in lattice-like CAD scenes)
   Bvh point_bvh;
   point_bvh.build(ubox, 0, static_cast<int32_t>(used.size()), threads);
+  // The points strictly inside each edge, searched once per edge (both triangles of an edge
+  // need the same points: the test is in 3D, its axis only orders the projections tried)
+  struct OEdge {
+    int32_t a, b, axis;  // a < b
+  };
+  std::vector<OEdge> edges;
+  edges.reserve(3 * out.size());
+  for (const OT& o : out)
+    for (int e = 0; e < 3; ++e) {
+      auto [a, b] = std::minmax(o.v[e], o.v[(e + 1) % 3]);
+      edges.push_back({a, b, o.axis});
+    }
+  parallel_sort(edges, threads, [](const OEdge& x, const OEdge& y) {
+    return std::tie(x.a, x.b, x.axis) < std::tie(y.a, y.b, y.axis);
+  });
+  edges.erase(std::unique(edges.begin(), edges.end(),
+                          [](const OEdge& x, const OEdge& y) { return x.a == y.a && x.b == y.b; }),
+              edges.end());
+  std::vector<std::vector<int32_t>> inside(edges.size());
+  parallel_for(static_cast<int64_t>(edges.size()), threads, [&](int64_t i) {
+    const int32_t p = edges[i].a, q = edges[i].b;
+    Box eb = pts.box_any(p);
+    eb.add(pts.box_any(q));
+    // (a point on both planes of the edge's line, by construction, is on the line: the
+    // exact zeros of orient2d, in all three projections, are not needed for it)
+    int32_t line[2];
+    const bool named = planes.common_line(p, q, line);
+    point_bvh.query_box(eb, [&](int32_t u) {
+      const int32_t r = used[u];
+      if (r == p || r == q || !ubox[u].overlaps(eb)) return;
+      const bool on_line = named && planes.on_plane(r, line[0]) && planes.on_plane(r, line[1]);
+      if (on_line ? between_on_line(pts, p, q, r) : inside_segment(pts, p, q, r, edges[i].axis))
+        inside[i].push_back(r);
+    });
+  }, 64);
   std::vector<std::vector<std::array<int32_t, 3>>> split(out.size());
   std::vector<int64_t> nsplit(out.size(), 0);
   parallel_for(static_cast<int64_t>(out.size()), threads, [&](int64_t oi) {
     const OT& o = out[oi];
     std::vector<int32_t> on;
     for (int e = 0; e < 3; ++e) {
-      int32_t p = o.v[e], q = o.v[(e + 1) % 3];
-      Box eb = pts.box_any(p);
-      eb.add(pts.box_any(q));
-      // (a point on both planes of the edge's line, by construction, is on the line: the
-      // exact zeros of orient2d, in all three projections, are not needed for it)
-      int32_t line[2];
-      const bool named = planes.common_line(p, q, line);
-      point_bvh.query_box(eb, [&](int32_t u) {
-        const int32_t r = used[u];
-        if (r == p || r == q || !ubox[u].overlaps(eb)) return;
-        const bool on_line = named && planes.on_plane(r, line[0]) && planes.on_plane(r, line[1]);
-        if (on_line ? between_on_line(pts, p, q, r) : inside_segment(pts, p, q, r, o.axis)) on.push_back(r);
+      auto [a, b] = std::minmax(o.v[e], o.v[(e + 1) % 3]);
+      auto it = std::lower_bound(edges.begin(), edges.end(), OEdge{a, b, 0}, [](const OEdge& x, const OEdge& y) {
+        return std::tie(x.a, x.b) < std::tie(y.a, y.b);
       });
+      const auto& in_edge = inside[it - edges.begin()];
+      on.insert(on.end(), in_edge.begin(), in_edge.end());
     }
     if (on.empty()) return;
     nsplit[oi] = 1;
