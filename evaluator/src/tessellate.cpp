@@ -279,6 +279,11 @@ class Cdt {
       o[k] = orient_pid(x.v[k], x.v[(k + 1) % 3], pid);
       if (o[k] < 0) return -1;
     }
+    return kind_of_signs(o, where);
+  }
+  // The point's place in a triangle from its (non-negative) signs against the three edges:
+  // 0 inside, 1 on edge `where`, 2 on vertex `where`
+  static int kind_of_signs(const int o[3], int32_t& where) {
     int zeros = (o[0] == 0) + (o[1] == 0) + (o[2] == 0);
     if (zeros == 0) return 0;
     if (zeros == 1) {
@@ -296,25 +301,31 @@ class Cdt {
     int32_t cur = last_;
     if (cur < 0 || cur >= static_cast<int32_t>(tris_.size()) || tris_[cur].dead) cur = first_live();
     int64_t limit = 4 * static_cast<int64_t>(tris_.size()) + 64;
+    // (the edge a step entered through has the point strictly inside: its sign is the
+    // opposite of the one that made the step, and is not asked again)
+    int entered = -1;
     for (int64_t step = 0; step < limit; ++step) {
       const Tri& x = tris_[cur];
       rng_ = rng_ * 1103515245u + 12345u;
       int start = static_cast<int>((rng_ >> 16) % 3);
       int32_t move = -1;
+      int o[3];
       for (int kk = 0; kk < 3; ++kk) {
         int k = (start + kk) % 3;
-        if (orient_pid(x.v[k], x.v[(k + 1) % 3], pid) < 0) {
+        o[k] = k == entered ? 1 : orient_pid(x.v[k], x.v[(k + 1) % 3], pid);
+        if (o[k] < 0) {
           move = x.nb[k];
           if (move < 0) throw InternalError("tessellate: point outside the face");
           break;
         }
       }
       if (move < 0) {
-        int kind = classify_in(cur, pid, where);
-        if (kind < 0) throw InternalError("tessellate: locate inconsistency");
         t = cur;
-        return kind;
+        return kind_of_signs(o, where);
       }
+      entered = -1;
+      for (int j = 0; j < 3; ++j)
+        if (tris_[move].nb[j] == cur) entered = j;
       cur = move;
     }
     // fall back to a scan (the walk can cycle in a non-Delaunay triangulation)
