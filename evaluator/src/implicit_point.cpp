@@ -516,13 +516,17 @@ int orient2d_ball_filter(const Ball2& p, const Ball2& q, const Ball2& r) {
 }
 
 int orient2d_points_filtered(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r) {
-  if (pts.is_explicit(p) && pts.is_explicit(q) && pts.is_explicit(r))
-    return orient2d_axis(k, pts.xyz(p), pts.xyz(q), pts.xyz(r));
-  {
+  if (!(pts.is_explicit(p) && pts.is_explicit(q) && pts.is_explicit(r))) {
     int s0 = orient2d_ball_filter(projected_ball(pts, k, p), projected_ball(pts, k, q),
                                   projected_ball(pts, k, r));
     if (s0 != kUncertain) return s0;
   }
+  return orient2d_points_past_ball(pts, k, p, q, r);
+}
+
+int orient2d_points_past_ball(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r) {
+  if (pts.is_explicit(p) && pts.is_explicit(q) && pts.is_explicit(r))
+    return orient2d_axis(k, pts.xyz(p), pts.xyz(q), pts.xyz(r));
   {
     int i = (k + 1) % 3, j = (k + 2) % 3;
     auto civ = [&](int32_t id, int c) {

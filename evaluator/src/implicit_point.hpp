@@ -219,6 +219,8 @@ int side_of_plane(const PointTable& pts, int32_t t, int32_t id);
 int orient2d_points(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r);
 // The same from the floating-point filters only: kUncertain where they cannot decide.
 int orient2d_points_filtered(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r);
+// The filters after stage 0 (orient2d_ball_filter, below): for callers that ran it already.
+int orient2d_points_past_ball(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r);
 // The stage after the filters: 0 where on_one_edge_line (an exact zero is the case no filter
 // decides, and the most expensive one in GMP), else GMP.
 int orient2d_points_exact(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r);

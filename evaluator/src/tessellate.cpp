@@ -183,7 +183,7 @@ class Cdt {
   int orient_filtered(int32_t a, int32_t b, int32_t c) const {
     if (share_line(lines_[a], lines_[b], lines_[c])) return 0;
     int s = orient2d_ball_filter(ball_[a], ball_[b], ball_[c]);
-    if (s == kUncertain) s = orient2d_points_filtered(*pts_, axis_, pid_[a], pid_[b], pid_[c]);
+    if (s == kUncertain) s = orient2d_points_past_ball(*pts_, axis_, pid_[a], pid_[b], pid_[c]);
     return s == kUncertain ? s : sign_ * s;
   }
   // with the point being inserted (pid, lines in cur_lines_, ball in cur_ball_)
@@ -193,9 +193,10 @@ class Cdt {
     if (s == kUncertain) s = exact_orient(pid_[a], pid_[b], pid);
     return sign_ * s;
   }
-  // orient2d past the ball filter: the other filters, the caller's collinearity, the exact stage
+  // orient2d past the ball filter (run on the Cdt's own balls): the other filters, the
+  // caller's collinearity, the exact stage
   int exact_orient(int32_t p, int32_t q, int32_t r) const {
-    const int s = orient2d_points_filtered(*pts_, axis_, p, q, r);
+    const int s = orient2d_points_past_ball(*pts_, axis_, p, q, r);
     if (s != kUncertain) return s;
     if (collinear_ && collinear_->collinear(face_, p, q, r)) return 0;
     return orient2d_points_exact(*pts_, axis_, p, q, r);
