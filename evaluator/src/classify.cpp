@@ -430,11 +430,11 @@ class PrimClassifier {
     gbeg.push_back(static_cast<int32_t>(gatoms.size()));
     // decisions: a group on a lower primitive's face is discarded (no ray); another shoots
     // its ray, and its labels are carried to the groups across its simple pieces
-    // (kGeneralSimpleTag: exactly one other surface crosses there, transversally)
+    // (kGeneralSimpleTag: exactly one other surface crosses there, transversally; P's own
+    // winding numbers, self-intersecting or not, are the same on both sides)
     std::vector<int8_t> gdec(ng, -1);
     std::vector<GenLabels> glab(ng);
     std::vector<uint8_t> labelled(ng, 0);
-    const bool carry = !(in_.winding && (*in_.winding)[P_]);
     std::vector<int32_t> comp, S, queue;
     CopQuery cq;
     for (int32_t g = 0; g < ng; ++g) {
@@ -468,7 +468,6 @@ class PrimClassifier {
       glab[g] = labels_of(cq);
       labelled[g] = 1;
       gdec[g] = decide_labels(glab[g], cq.face);
-      if (!carry) continue;
       queue.assign(1, g);
       while (!queue.empty()) {
         int32_t h = queue.back();
@@ -483,7 +482,11 @@ class PrimClassifier {
             int32_t h2 = gof[atom_base_[i] + st.nb[e]];
             if (h2 == h || (gdec[h2] >= 0 && !labelled[h2])) continue;  // (covered: no labels)
             GenLabels L = glab[h];
-            if (!toggle(L, st.tag[e] - kGeneralSimpleTag)) continue;
+            const int32_t s = st.tag[e] - kGeneralSimpleTag;
+            if (s < soup_.n_prims ? !toggle(L, s)
+                                  : !step(L, soup_.tri_prim[s - soup_.n_prims],
+                                          winding_step(i, st, e, s - soup_.n_prims)))
+              continue;
             if (labelled[h2]) {
               if (!same_labels(L, glab[h2])) inconsistent();
               continue;
@@ -645,6 +648,21 @@ class PrimClassifier {
     const int w = it->wf >= t ? t - 1 : t;
     if (w == 0) L.erase(it);
     else it->wf = it->wb = w;
+    return true;
+  }
+  // Across a piece where only self-intersecting primitive q's surface crosses P's face,
+  // transversally: q's winding number changes by dw on both sides of the face. False where
+  // q's surface contains the atom.
+  static bool step(GenLabels& L, int32_t q, int dw) {
+    auto it = std::lower_bound(L.begin(), L.end(), q,
+                               [](const GenLabel& a, int32_t p) { return a.prim < p; });
+    if (it == L.end() || it->prim != q) {
+      L.insert(it, {q, dw, dw, INT32_MAX, false});
+      return true;
+    }
+    if (it->on || it->wf != it->wb) return false;
+    it->wf = it->wb = it->wf + dw;
+    if (it->wf == 0) L.erase(it);
     return true;
   }
   static bool same_labels(const GenLabels& a, const GenLabels& b) {
@@ -1104,6 +1122,11 @@ class PrimClassifier {
   // the side of the sub-triangle across is that of its vertex off the segment (exact).
   template <class F>
   void emit_winding(int32_t i, const SubTri& st, int e, int32_t gface, F&& emit) const {
+    emit(atom_base_[i] + st.nb[e], soup_.tri_prim[gface], winding_step(i, st, e, gface));
+  }
+  // The change of gface's primitive's winding number from sub-triangle st of face i to its
+  // neighbour across edge e, a segment cut by gface.
+  int winding_step(int32_t i, const SubTri& st, int e, int32_t gface) const {
     const auto& ft = (*in_.tess)[(*in_.tess_of)[tb_ + i]];
     const SubTri& y = ft.tris[st.nb[e]];
     int32_t a = st.v[e], b = st.v[(e + 1) % 3], off = -1;
@@ -1111,7 +1134,7 @@ class PrimClassifier {
       if (y.v[k] != a && y.v[k] != b) off = y.v[k];
     int side = side_of_plane(*in_.pts, gface, off);
     if (side == 0) throw InternalError("classify: a sub-triangle's vertex on its segment's plane");
-    emit(atom_base_[i] + st.nb[e], soup_.tri_prim[gface], side > 0 ? -1 : 1);
+    return side > 0 ? -1 : 1;
   }
 
   void flood(int32_t start, int32_t g) {

@@ -531,39 +531,37 @@ class CoverTest {
 };
 
 // The tags of a face's constraints (tag: the index of its piece in `ss`, in; a tessellation
-// tag, out): kGeneralSimpleTag + q where exactly one piece lies there, cut by a triangle g of
-// another clean primitive q whose interior it crosses (not along an edge line of g), and no
+// tag, out): a simple tag where exactly one piece lies there, cut by a triangle g of
+// another primitive q whose interior it crosses (not along an edge line of g), and no
 // other constraint overlaps it on its line: near it only g's plane crosses the face, so
-// moving across it changes q's membership and nothing else (classify.cpp carries labels
-// across it). 0 elsewhere. `P`: the face's primitive (not self-intersecting).
+// moving across it changes q's winding number by one and nothing else (classify.cpp carries
+// labels across it). The tag is kGeneralSimpleTag + q for a clean q (its membership
+// toggles), kGeneralSimpleTag + n_prims + g for a self-intersecting one (the step's sign is
+// the side of g's plane entered). 0 elsewhere. `P`: the face's primitive.
 void simple_tags(const Soup& soup, const PointTable& pts, const PointPlanes& planes, int k, int32_t P,
                  const std::vector<FSeg>& ss, const std::vector<int32_t>& pclass,
                  const std::vector<uint8_t>* winding, std::vector<TessInput::Con>& cons) {
   const int32_t nt = soup.n_tris();
-  if (winding && (*winding)[P]) {
-    for (auto& c : cons) c.tag = 0;
-    return;
-  }
   std::sort(cons.begin(), cons.end(), [](const TessInput::Con& x, const TessInput::Con& y) {
     return std::tie(x.a, x.b, x.tag) < std::tie(y.a, y.b, y.tag);
   });
   std::vector<TessInput::Con> uc;
-  std::vector<int32_t> prim;  // per unique constraint: q when simple so far, else -1
+  std::vector<int32_t> prim;  // per unique constraint: its simple tag's offset so far, else -1
   std::vector<int32_t> line;  // per unique constraint: its line (the plane class of a cut)
   for (size_t i = 0; i < cons.size();) {
     size_t j = i;
     while (j < cons.size() && cons[j].a == cons[i].a && cons[j].b == cons[i].b) ++j;
     const int32_t a = cons[i].a, b = cons[i].b, g = ss[cons[i].tag].cut;
     int32_t q = -1;
-    if (j - i == 1 && g < nt && soup.tri_prim[g] != P &&
-        !(winding && (*winding)[soup.tri_prim[g]])) {
+    if (j - i == 1 && g < nt && soup.tri_prim[g] != P) {
       const int32_t* v = soup.tv(g);
       const int kg = dominant_axis(soup.vp(v[0]), soup.vp(v[1]), soup.vp(v[2]));
       // (a and b lie on g's plane: the piece is cut out of the face by it)
       bool on_edge = false;
       for (int e = 0; e < 3 && !on_edge; ++e)
         on_edge = on_face_edge(pts, planes, kg, g, e, a) && on_face_edge(pts, planes, kg, g, e, b);
-      if (!on_edge) q = soup.tri_prim[g];
+      const int32_t Q = soup.tri_prim[g];
+      if (!on_edge) q = winding && (*winding)[Q] ? soup.n_prims + g : Q;
     }
     uc.push_back({a, b, 0});
     prim.push_back(q);

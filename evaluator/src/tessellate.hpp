@@ -26,9 +26,10 @@ namespace ncsg {
 
 // Edge tags of sub-triangles
 constexpr int32_t kTagPlain = -1;                     // interior, not on a constraint
-// general path (general.cpp): a constraint along which exactly one other surface, of clean
-// primitive q, crosses the face transversally has tag kGeneralSimpleTag + q (labels carried
-// across it, classify.cpp); any other constraint has tag 0
+// general path (general.cpp): a constraint along which exactly one other surface, of
+// primitive q, crosses the face transversally has tag kGeneralSimpleTag + q for a clean q,
+// kGeneralSimpleTag + n_prims + g for a self-intersecting one (g: the crossing triangle;
+// labels carried across it, classify.cpp); any other constraint has tag 0
 constexpr int32_t kGeneralSimpleTag = 1;
 inline constexpr int32_t boundary_tag(int k) { return -2 - k; }  // on the face's edge k
 inline constexpr bool is_boundary_tag(int32_t t) { return t <= -2; }
