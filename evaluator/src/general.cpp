@@ -617,8 +617,12 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   // 1. the pieces of every pair's closed intersection
   // (pieces on dead faces are not needed: those faces are discarded whole; coplanar pieces
   // inside flat patches of the other surface are not constraints, inside_flat_patch)
-  std::vector<std::vector<GSeg>> res(pairs.size());
-  std::vector<int64_t> flat_pieces(pairs.size(), 0), one_sided(pairs.size(), 0);
+  // (per block of pairs, in pair order: a container per pair would cost more than the
+  // pieces where most candidate pairs do not meet)
+  constexpr int64_t kPairBlock = 1024;
+  const int64_t nblocks = (static_cast<int64_t>(pairs.size()) + kPairBlock - 1) / kPairBlock;
+  std::vector<std::vector<GSeg>> res(nblocks);
+  std::vector<int64_t> flat_pieces(nblocks, 0), one_sided(nblocks, 0);
   // per primitive and side (front, behind): the nodes its membership there fixes
   std::vector<std::vector<int32_t>> forced(2 * static_cast<size_t>(soup.n_prims));
   for (int32_t q = 0; q < soup.n_prims; ++q)
@@ -634,45 +638,48 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
         inner_edges[t] |= 1 << j;
   }, 1024);
   std::vector<uint8_t> coplanar_pair(pairs.size(), 0);  // coplanar, in contact
-  parallel_for(static_cast<int64_t>(pairs.size()), threads, [&](int64_t i) {
-    GSeg g[8];
-    auto [t1, t2] = pairs[i];
-    bool coplanar = false;
-    int skipped = 0;
-    int n = tri_tri_general(soup, t1, t2, g, inner_edges.data(), &coplanar, &skipped);
-    coplanar_pair[i] = coplanar;
-    flat_pieces[i] = skipped;
-    // a piece along an edge of the other triangle y lying in the face's plane (coplanar:
-    // the cut is the extra plane through y's edge; else two of y's corners on the plane)
-    auto one_sided_edge_piece = [&](const GSeg& x) {
-      const int32_t y = x.face == t1 ? t2 : t1;
-      const size_t P = static_cast<size_t>(soup.tri_prim[x.face]);
-      const int32_t Q = soup.tri_prim[y];
-      // (before any predicate: the other primitive lies under a node P fixes on some side)
-      if (!tree.leaves_under_any(Q, forced[2 * P]) && !tree.leaves_under_any(Q, forced[2 * P + 1]))
-        return false;
-      const int32_t* yv = soup.tv(y);
-      if (x.cut.tri < 0) {
-        auto corner = [&](int32_t p) { return p == yv[0] || p == yv[1] || p == yv[2]; };
-        return corner(x.cut.c) && corner(x.cut.d) &&
-               one_sided_piece(soup, tree, forced, x.face, y, x.cut.c, x.cut.d, winding);
+  parallel_for(nblocks, threads, [&](int64_t blk) {
+    const int64_t pend = std::min<int64_t>((blk + 1) * kPairBlock, pairs.size());
+    for (int64_t i = blk * kPairBlock; i < pend; ++i) {
+      GSeg g[8];
+      auto [t1, t2] = pairs[i];
+      bool coplanar = false;
+      int skipped = 0;
+      int n = tri_tri_general(soup, t1, t2, g, inner_edges.data(), &coplanar, &skipped);
+      coplanar_pair[i] = coplanar;
+      flat_pieces[blk] += skipped;
+      // a piece along an edge of the other triangle y lying in the face's plane (coplanar:
+      // the cut is the extra plane through y's edge; else two of y's corners on the plane)
+      auto one_sided_edge_piece = [&](const GSeg& x) {
+        const int32_t y = x.face == t1 ? t2 : t1;
+        const size_t P = static_cast<size_t>(soup.tri_prim[x.face]);
+        const int32_t Q = soup.tri_prim[y];
+        // (before any predicate: the other primitive lies under a node P fixes on some side)
+        if (!tree.leaves_under_any(Q, forced[2 * P]) && !tree.leaves_under_any(Q, forced[2 * P + 1]))
+          return false;
+        const int32_t* yv = soup.tv(y);
+        if (x.cut.tri < 0) {
+          auto corner = [&](int32_t p) { return p == yv[0] || p == yv[1] || p == yv[2]; };
+          return corner(x.cut.c) && corner(x.cut.d) &&
+                 one_sided_piece(soup, tree, forced, x.face, y, x.cut.c, x.cut.d, winding);
+        }
+        const int32_t* fv = soup.tv(x.face);
+        int32_t on[3], n_on = 0;
+        for (int e = 0; e < 3; ++e)
+          if (orient3d(soup.vp(fv[0]), soup.vp(fv[1]), soup.vp(fv[2]), soup.vp(yv[e])) == 0)
+            on[n_on++] = yv[e];
+        return n_on == 2 && one_sided_piece(soup, tree, forced, x.face, y, on[0], on[1], winding);
+      };
+      for (int j = 0; j < n; ++j) {
+        if (dead[g[j].face]) continue;
+        if (one_sided_edge_piece(g[j])) {
+          ++one_sided[blk];
+          continue;
+        }
+        res[blk].push_back(g[j]);
       }
-      const int32_t* fv = soup.tv(x.face);
-      int32_t on[3], n_on = 0;
-      for (int e = 0; e < 3; ++e)
-        if (orient3d(soup.vp(fv[0]), soup.vp(fv[1]), soup.vp(fv[2]), soup.vp(yv[e])) == 0)
-          on[n_on++] = yv[e];
-      return n_on == 2 && one_sided_piece(soup, tree, forced, x.face, y, on[0], on[1], winding);
-    };
-    for (int j = 0; j < n; ++j) {
-      if (dead[g[j].face]) continue;
-      if (one_sided_edge_piece(g[j])) {
-        ++one_sided[i];
-        continue;
-      }
-      res[i].push_back(g[j]);
     }
-  }, 64);
+  }, 1);
   for (int64_t x : flat_pieces) st.flat_patch_pieces += x;
   for (int64_t x : one_sided) st.one_sided_pieces += x;
   // per face, the live triangles of primitives before its own exactly coplanar with it that
@@ -717,7 +724,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     for (int32_t t = 0; t < nt; ++t) pclass[t] = find(t);
   }
   auto plane_class = [&](int32_t plane) { return plane < nt ? pclass[plane] : plane; };
-  coplanar_pair.clear();
+  release(coplanar_pair);
   lap_us(st.us_pieces);
 
   // 2. extra planes (through an edge, off its face's plane) and the implicit points
@@ -787,7 +794,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
       st.coplanar_pieces += g.cut.tri < 0;
       raw.push_back(x);
     }
-  res.clear();
+  parallel_release(res, threads);
   parallel_sort(keys, threads);
   keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
   // Keys with one plane triple are one point: only the smallest of them is constructed (so
@@ -822,7 +829,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   for (size_t i = 0; i < keys.size(); ++i) key_id[i] = point_of(keys[i], planes.lpi(keys[i]), pts.n_input());
   const int32_t first = pts.append(built, threads);
   if (first != pts.n_input()) throw InternalError("general path: the point table was not empty");
-  built.clear();
+  release(built);
   auto key_index = [&](const PointKey& k) {
     return static_cast<int32_t>(std::lower_bound(keys.begin(), keys.end(), k) - keys.begin());
   };
@@ -838,7 +845,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     const RawSeg& r = raw[i];
     segs[i] = {r.face, order_of(r.p), order_of(r.q), r.cut};
   }, 4096);
-  raw.clear();
+  release(raw);
   st.segments = static_cast<int64_t>(segs.size());
   parallel_sort(segs, threads, [](const FSeg& a, const FSeg& b) {
     return std::tie(a.face, a.p, a.q, a.cut) < std::tie(b.face, b.p, b.q, b.cut);
@@ -847,8 +854,8 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     g.p = g.p < 0 ? g.p - kInputBase : key_id[g.p];
     g.q = g.q < 0 ? g.q - kInputBase : key_id[g.q];
   }
-  keys.clear();
-  key_id.clear();
+  release(keys);
+  release(key_id);
   int64_t merged = 0;
   std::vector<int32_t> parent;
   std::vector<int32_t> canon = merge_equal_points(pts, parent, 0, merged, threads);
@@ -952,7 +959,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
       all_cross.push_back({fcross[fi][j], fcross_planes[fi][j], static_cast<int32_t>(fi),
                            static_cast<int32_t>(j)});
   }
-  fcross_planes.clear();
+  release(fcross_planes);
   std::sort(all_cross.begin(), all_cross.end(), [](const Crossing& x, const Crossing& y) {
     return std::tie(x.key, x.planes) < std::tie(y.key, y.planes);
   });
@@ -966,10 +973,10 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     ++st.crossings;
     b = e;
   }
-  all_cross.clear();
-  named.clear();
+  release(all_cross);
+  release(named);
   if (pts.append(built, threads) != tfirst) throw InternalError("general path: crossing ids");
-  built.clear();
+  release(built);
   st.points = pts.size() - pts.n_input();
   canon = merge_equal_points(pts, parent, tfirst, merged, threads);
   st.merged_points = merged;
@@ -1106,7 +1113,10 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     tessellate_face(pts, in, ft.tris);
     ft.index_boundary_pieces();
   }, 4);
-  fcross.clear();
+  parallel_release(fcross, threads);
+  parallel_release(fcross_id, threads);
+  parallel_release(fcross_on, threads);
+  parallel_release(fpieces, threads);
   for (int64_t x : covered_parts) st.covered_parts += x;
   lap_us(st.us_tessellate);
 
@@ -1149,6 +1159,11 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     }
     for (const auto& v : ftris[ti]) out.push_back({{canon[v[0]], canon[v[1]], canon[v[2]]}, tess[ti].axis, t});
   }
+  // (the tessellations and their decisions are in `out` now: freed before the split's own)
+  parallel_release(tess, threads);
+  parallel_release(ftris, threads);
+  parallel_release(cls.sub_decision, threads);
+  return_free_memory();
   std::vector<int32_t> used;
   for (const OT& o : out) used.insert(used.end(), o.v, o.v + 3);
   std::sort(used.begin(), used.end());
@@ -1231,8 +1246,6 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     for (const auto& tr : split[oi]) vw.tri(tr[0], tr[1], tr[2]);
   }
   lap_us(st.us_output);
-  parallel_release(tess, threads);
-  parallel_release(ftris, threads);
   parallel_release(split, threads);
 }
 

@@ -18,6 +18,9 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 #include <cstdint>
 #include <exception>
 #include <map>
@@ -86,6 +89,22 @@ void parallel_release(V& v, int threads) {
   parallel_for(static_cast<int64_t>(v.size()), threads,
                [&](int64_t i) { v[static_cast<size_t>(i)] = typename V::value_type(); }, 256);
   V().swap(v);
+}
+
+// Free v's memory now (clear() keeps its capacity until v goes out of scope): a phase's
+// data is not kept through the phases after it.
+template <class V>
+void release(V& v) {
+  V().swap(v);
+}
+
+// Give the heap's free pages back to the system (glibc; elsewhere nothing): the many small
+// blocks a phase freed stay resident otherwise, and the next phase's large arrays are new
+// pages on top of them.
+inline void return_free_memory() {
+#ifdef __GLIBC__
+  malloc_trim(0);
+#endif
 }
 
 // Sort v (elements with a strict total order, so the result is the one std::sort gives).
