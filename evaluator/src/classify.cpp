@@ -632,30 +632,11 @@ class PrimClassifier {
     }
     L.resize(n);
   }
-  // Across a piece where only clean primitive q's surface crosses P's face, transversally:
-  // q's membership changes on both sides of the face (its winding number 0 <-> 1, or
-  // 0 <-> -1 when inside-out), nothing else. False where q's surface contains the atom.
-  bool toggle(GenLabels& L, int32_t q) const {
-    const int t = soup_.inside_out[q] ? 0 : 1;
-    auto it = std::lower_bound(L.begin(), L.end(), q,
-                               [](const GenLabel& a, int32_t p) { return a.prim < p; });
-    if (it == L.end() || it->prim != q) {
-      const int w = t == 1 ? 1 : -1;  // from 0 (outside, or inside when inside-out)
-      L.insert(it, {q, w, w, INT32_MAX, false});
-      return true;
-    }
-    if (it->on || it->wf != it->wb) return false;
-    const int w = it->wf >= t ? t - 1 : t;
-    if (w == 0) L.erase(it);
-    else it->wf = it->wb = w;
-    return true;
-  }
-  // Across a piece where only self-intersecting primitive q's surface crosses P's face,
-  // transversally: q's winding number changes by dw on both sides of the face. False where
-  // q's surface contains the atom.
+  // Across a piece where only q's surface crosses P's face, transversally: q's winding
+  // number changes by dw on both sides of the face, nothing else (a self-intersecting q: dw
+  // from the side of its triangle's plane entered). False where q's surface contains the atom.
   static bool step(GenLabels& L, int32_t q, int dw) {
-    auto it = std::lower_bound(L.begin(), L.end(), q,
-                               [](const GenLabel& a, int32_t p) { return a.prim < p; });
+    auto it = find_label(L, q);
     if (it == L.end() || it->prim != q) {
       L.insert(it, {q, dw, dw, INT32_MAX, false});
       return true;
@@ -664,6 +645,18 @@ class PrimClassifier {
     it->wf = it->wb = it->wf + dw;
     if (it->wf == 0) L.erase(it);
     return true;
+  }
+  // The same for a clean q: its membership toggles (winding number 0 <-> 1, or 0 <-> -1 when
+  // inside-out), so the step is down where q's set holds the atom (w >= t_q), else up.
+  bool toggle(GenLabels& L, int32_t q) const {
+    const int t = soup_.inside_out[q] ? 0 : 1;
+    auto it = find_label(L, q);
+    const int w = it == L.end() || it->prim != q ? 0 : it->wf;  // (no label: winding 0)
+    return step(L, q, w >= t ? -1 : 1);
+  }
+  static GenLabels::iterator find_label(GenLabels& L, int32_t q) {
+    return std::lower_bound(L.begin(), L.end(), q,
+                            [](const GenLabel& a, int32_t p) { return a.prim < p; });
   }
   static bool same_labels(const GenLabels& a, const GenLabels& b) {
     return a.size() == b.size() &&

@@ -82,20 +82,20 @@ void parallel_for(int64_t n, int threads, F&& fn, int64_t grain = 1) {
   if (err) std::rethrow_exception(err);
 }
 
+// Free v's memory now (clear() keeps its capacity until v goes out of scope): a phase's
+// data is not kept through the phases after it.
+template <class V>
+void release(V& v) {
+  V().swap(v);
+}
+
 // Free the elements of v (each owning heap memory) on `threads` threads, then v itself: the
 // destructors of many small containers are otherwise a serial tail after the last phase.
 template <class V>
 void parallel_release(V& v, int threads) {
   parallel_for(static_cast<int64_t>(v.size()), threads,
                [&](int64_t i) { v[static_cast<size_t>(i)] = typename V::value_type(); }, 256);
-  V().swap(v);
-}
-
-// Free v's memory now (clear() keeps its capacity until v goes out of scope): a phase's
-// data is not kept through the phases after it.
-template <class V>
-void release(V& v) {
-  V().swap(v);
+  release(v);
 }
 
 // Give the heap's free pages back to the system (glibc; elsewhere nothing): the many small
