@@ -29,7 +29,7 @@ namespace {
 constexpr uint8_t kFree = 0, kTouched = 1, kOut = 2, kIn = 3;
 constexpr int kMaxKillerNodes = 16;
 constexpr int kMaxOutsideFills = 4;        // cells outside a primitive's range, per node
-constexpr double kCellsPerTriangle = 8.0;  // grid resolution
+constexpr double kCellsPerTriangle = 8.0;  // grid resolution  // grid resolution  // grid resolution  // grid resolution
 constexpr int64_t kMaxCells = int64_t(1) << 22;
 constexpr int64_t kLiveHullCells = 64;     // live boxes narrowed for triangles spanning more
 constexpr int32_t kEdgeFilterRow = 8;      // rows narrowed by the edges from this many cells,
@@ -542,7 +542,32 @@ bool KillGrid::segment_killed(const Soup& soup, int32_t P, const Box& a, const B
   s.add(b);
   if (!rel_.empty() && strictly_outside(s, rel_[P])) return true;
   if (nwords_ == 0 || !applies_[P]) return false;
+  double m[3];
+  for (int k = 0; k < 3; ++k) m[k] = 0.25 * ((a.lo[k] + a.hi[k]) + (b.lo[k] + b.hi[k]));
+  if (!maybe_killed(P, m)) return false;
   return box_killed(soup, applies_[P], s, f, g, 0, a, b);
+}
+
+bool KillGrid::maybe_killed(int32_t P, const double p[3]) const {
+  if (!rel_.empty()) {
+    const Box& r = rel_[P];
+    for (int k = 0; k < 3; ++k)
+      if (!(p[k] >= r.lo[k] && p[k] <= r.hi[k])) return true;  // (outside the relevance box)
+  }
+  if (nwords_ == 0 || !applies_[P]) return false;
+  int32_t c[3];
+  for (int k = 0; k < 3; ++k) {
+    if (!(p[k] >= g_.lo[k] && p[k] <= g_.hi[k])) return true;  // (outside the domain)
+    c[k] = static_cast<int32_t>(std::clamp(std::floor((p[k] - g_.lo[k]) / g_.h[k]), 0.0, double(g_.n[k] - 1)));
+  }
+  return killed_cell(applies_[P], g_.id(c[0], c[1], c[2]));
+}
+
+bool KillGrid::plane_box_killed(const Soup& soup, int32_t P, const Box& b, int32_t f,
+                                int32_t g) const {
+  if (!rel_.empty() && strictly_outside(b, rel_[P])) return true;
+  if (nwords_ == 0 || !applies_[P]) return false;
+  return box_killed(soup, applies_[P], b, f, g, kMaxSegmentSplits, b, b);  // (no split)
 }
 
 void KillGrid::init_live(const Soup& soup, const std::vector<uint8_t>& dead) {

@@ -63,6 +63,14 @@ class KillGrid {
   // false when unsure).
   bool segment_killed(const Soup& soup, int32_t P, const Box& a, const Box& b, int32_t f,
                       int32_t g) const;
+  // A quick "no" before segment_killed, right or not: false when the cell of p (about a
+  // segment's midpoint) is not killed for P (most segments tested are not killed; the walk
+  // over their cells would find that cell later).
+  bool maybe_killed(int32_t P, const double p[3]) const;
+  // Whether every point of the planes of triangles f (P's face) and g (f again: f's plane
+  // only) in box b lies strictly outside P's relevance box or in cells killed for P
+  // (conservative, as segment_killed).
+  bool plane_box_killed(const Soup& soup, int32_t P, const Box& b, int32_t f, int32_t g) const;
   // the relevance boxes, per primitive (relevance.hpp)
   void set_relevance(std::vector<Box> rel) { rel_ = std::move(rel); }
 

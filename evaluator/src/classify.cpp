@@ -428,6 +428,7 @@ class PrimClassifier {
     }
     const int32_t ng = static_cast<int32_t>(gbeg.size());
     gbeg.push_back(static_cast<int32_t>(gatoms.size()));
+    const std::vector<uint8_t> gmixed = mixed_groups(gatoms, gbeg);
     // decisions: a group on a lower primitive's face is discarded (no ray); another shoots
     // its ray, and its labels are carried to the groups across its simple pieces
     // (kGeneralSimpleTag: exactly one other surface crosses there, transversally; P's own
@@ -444,6 +445,11 @@ class PrimClassifier {
       if (covered_by_lower(comp)) {
         gdec[g] = kDiscard;
         ++st_.covered_groups;
+        continue;
+      }
+      if (killed_group(comp)) {
+        gdec[g] = kDiscard;
+        ++st_.killed_groups;
         continue;
       }
       bool ok = false;
@@ -474,7 +480,7 @@ class PrimClassifier {
         queue.pop_back();
         for (int32_t ai = gbeg[h]; ai < gbeg[h + 1]; ++ai) {
           int32_t x = gatoms[ai];
-          if (x < nf_) continue;
+          if (x < nf_ || gmixed[h]) continue;  // (a mixed group's labels hold where sampled)
           int32_t i = face_of_atom(x);
           const SubTri& st = (*in_.tess)[(*in_.tess_of)[tb_ + i]].tris[x - atom_base_[i]];
           for (int e = 0; e < 3; ++e) {
@@ -488,7 +494,7 @@ class PrimClassifier {
                                           winding_step(i, st, e, s - soup_.n_prims)))
               continue;
             if (labelled[h2]) {
-              if (!same_labels(L, glab[h2])) inconsistent();
+              if (!gmixed[h2] && !same_labels(L, glab[h2])) inconsistent();
               continue;
             }
             glab[h2] = std::move(L);
@@ -516,6 +522,61 @@ class PrimClassifier {
   }
 
  private:
+  // Per group of the general path: whether it may hold a piece dropped as killed by the grid
+  // (general.hpp; an atom's box meets the piece's), so points of different labels. Every
+  // part of such a group has the decision its own labels give (a part next to the piece lies
+  // in cells where P does not matter and nothing coincides with the face: discarded), so its
+  // sampled or carried labels decide it, but hold only where they were found: it carries
+  // none across its simple pieces, and labels carried to it are not compared.
+  std::vector<uint8_t> mixed_groups(const std::vector<int32_t>& gatoms,
+                                    const std::vector<int32_t>& gbeg) const {
+    const int32_t ng = static_cast<int32_t>(gbeg.size()) - 1;
+    std::vector<uint8_t> mixed(ng, 0);
+    if (!in_.dropped_boxes) return mixed;
+    for (int32_t g = 0; g < ng; ++g)
+      for (int32_t ai = gbeg[g]; ai < gbeg[g + 1] && !mixed[g]; ++ai) {
+        const int32_t x = gatoms[ai];
+        if (x < nf_) {  // (a face that lost all its pieces is not tessellated)
+          mixed[g] = in_.dropped_faces && (*in_.dropped_faces)[tb_ + x];
+          continue;
+        }
+        const int32_t i = face_of_atom(x), tix = (*in_.tess_of)[tb_ + i];
+        const auto& drops = (*in_.dropped_boxes)[tix];
+        if (drops.empty()) continue;
+        const SubTri& st = (*in_.tess)[tix].tris[x - atom_base_[i]];
+        Box b = in_.pts->box_any(st.v[0]);
+        b.add(in_.pts->box_any(st.v[1]));
+        b.add(in_.pts->box_any(st.v[2]));
+        for (const Box& d : drops)
+          if (d.overlaps(b)) {
+            mixed[g] = 1;
+            break;
+          }
+      }
+    return mixed;
+  }
+
+  // Whether a few atoms of the group `comp` include one in cells killed for P, on a face whose
+  // points the grid decides (ClassifyInput::grid_faces): that atom is discarded, and a group
+  // has one decision (mixed_groups), so the group is, without a ray.
+  static constexpr int kKilledSamples = 8;
+  bool killed_group(const std::vector<int32_t>& comp) const {
+    if (!in_.killed_cells || !in_.grid_faces) return false;
+    for (size_t j = 0; j < comp.size() && j < static_cast<size_t>(kKilledSamples); ++j) {
+      const int32_t x = comp[j], i = x < nf_ ? x : face_of_atom(x), f = tb_ + i;
+      if (!(*in_.grid_faces)[f]) continue;
+      Box b = soup_.tri_box[f];
+      if (x >= nf_) {
+        const SubTri& st = (*in_.tess)[(*in_.tess_of)[f]].tris[x - atom_base_[i]];
+        b = in_.pts->box_any(st.v[0]);
+        b.add(in_.pts->box_any(st.v[1]));
+        b.add(in_.pts->box_any(st.v[2]));
+      }
+      if (in_.killed_cells->plane_box_killed(soup_, P_, b, f, f)) return true;
+    }
+    return false;
+  }
+
   // Whether the group `comp` lies on a face of a primitive before P (general path): then
   // decide_labels discards it whatever its labels (of coincident copies only the lowest
   // triangle's is output), so no ray is needed. A group lies on one side of every piece on
@@ -1208,6 +1269,7 @@ void run_classify(const ClassifyInput& in, ClassifyOutput& out, ClassifyStats& s
     stats.ray_retries += l.ray_retries;
     stats.faces_trimmed_early += l.faces_trimmed_early;
     stats.covered_groups += l.covered_groups;
+    stats.killed_groups += l.killed_groups;
     stats.carried_groups += l.carried_groups;
   }
 }

@@ -53,6 +53,15 @@ struct ClassifyInput {
   // its membership there fixes (CsgTree::fixed_nodes; general.cpp drops the pieces only the
   // primitives under them cross, classify makes their labels canonical); null: none
   const std::vector<std::vector<int32_t>>* fixed_nodes = nullptr;
+  // general path, per FaceTess: boxes of the pieces dropped from its face as killed by the
+  // grid (general.hpp): a group with an atom whose box meets one may hold points of different
+  // labels (all of one decision), so it carries none; null: none dropped
+  const std::vector<std::vector<Box>>* dropped_boxes = nullptr;
+  const std::vector<uint8_t>* dropped_faces = nullptr;  // per triangle: it lost a piece so
+  // general path: the grid's killed cells (general.hpp) and, per triangle, whether they
+  // decide its points (a face of a clean primitive in no coplanar contact); null: none
+  const KillGrid* killed_cells = nullptr;
+  const std::vector<uint8_t>* grid_faces = nullptr;
 };
 
 struct ClassifyOutput {

@@ -65,8 +65,15 @@ void CsgTree::build(const std::vector<std::pair<int32_t, int64_t>>& ops, int n_p
 }
 
 int32_t CsgTree::forced_ancestor(int32_t prim, bool enclosed) const {
-  if (prim_leaves_[prim].size() != 1) return -1;
-  return fixed_top(prim_leaves_[prim][0], enclosed != static_cast<bool>(leaf_far_[prim]));
+  // (every leaf of prim takes its value, and each leaf alone fixes its fixed_top: of several
+  // leaves, merged equivalent operands, the node with the most leaves under it is taken)
+  const bool v = enclosed != static_cast<bool>(leaf_far_[prim]);
+  int32_t best = -1;
+  for (int32_t l : prim_leaves_[prim]) {
+    const int32_t t = fixed_top(l, v);
+    if (t >= 0 && (best < 0 || t - sub_lo_[t] > best - sub_lo_[best])) best = t;
+  }
+  return best;
 }
 
 std::vector<int32_t> CsgTree::fixed_nodes(int32_t prim, bool value) const {

@@ -47,10 +47,10 @@ class CsgTree {
   const std::vector<int32_t>& leaves_of(int32_t prim) const { return prim_leaves_[prim]; }
   bool uses(int32_t prim) const { return !prim_leaves_[prim].empty(); }
 
-  // Trimming (Sheng §6.1): the highest node whose value is fixed when primitive `prim` (used at
-  // exactly one leaf) encloses (`enclosed`) or does not enclose the point; -1 if not even its
-  // parent is fixed (or prim has several leaves). Every primitive all of whose leaves lie in
-  // that node's subtree is irrelevant wherever prim's label is that value.
+  // Trimming (Sheng §6.1): the highest node whose value is fixed when primitive `prim` encloses
+  // (`enclosed`) or does not enclose the point (of a primitive at several leaves, the largest
+  // of the nodes its leaves fix); -1 if not even a parent is fixed. Every primitive all of
+  // whose leaves lie in that node's subtree is irrelevant wherever prim's label is that value.
   int32_t forced_ancestor(int32_t prim, bool enclosed) const;
   // all leaves of prim lie in the subtree of node (postfix range [lo, node])
   bool leaves_under(int32_t prim, int32_t node) const;

@@ -604,7 +604,8 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
                       const std::vector<uint8_t>& active, const std::vector<int32_t>& nb_begin,
                       const std::vector<int32_t>& nb_list, const std::vector<uint8_t>& dead,
                       int threads, std::vector<double>& V, std::vector<int64_t>& F,
-                      GeneralStats& st, const std::vector<uint8_t>* winding) {
+                      GeneralStats& st, const std::vector<uint8_t>* winding,
+                      const KillGrid* kills) {
   const int32_t nt = soup.n_tris();
   PointTable pts(&soup);
   auto t_last = std::chrono::steady_clock::now();
@@ -724,7 +725,113 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     for (int32_t t = 0; t < nt; ++t) pclass[t] = find(t);
   }
   auto plane_class = [&](int32_t plane) { return plane < nt ? pclass[plane] : plane; };
+  // the faces whose pieces the grid may drop (header: pseudo-intersections from the grid): of
+  // a clean primitive, in no coplanar contact (a part of such a face may coincide with
+  // another surface, and be output as the lowest copy even where its own primitive does not
+  // matter)
+  std::vector<uint8_t> grid_drops;
+  if (kills && !kills->empty()) {
+    grid_drops.assign(nt, 1);
+    for (size_t i = 0; i < pairs.size(); ++i)
+      if (coplanar_pair[i]) grid_drops[pairs[i].first] = grid_drops[pairs[i].second] = 0;
+    if (winding)
+      for (int32_t t = 0; t < nt; ++t)
+        if ((*winding)[soup.tri_prim[t]]) grid_drops[t] = 0;
+  }
   release(coplanar_pair);
+  // Pieces whose neighbourhood in both triangles' boxes is killed are dropped before their
+  // points are built (the piece lies in the two boxes' meet, on both planes; a coplanar
+  // piece, cut by an extra plane, on the face's plane); the rest are tested again with their
+  // ends' boxes (step 3). `killed_face`: the faces that lost a piece here (one whose pieces
+  // all go is not tessellated: classify.cpp, mixed_groups).
+  std::vector<uint8_t> killed_face;
+  std::vector<std::pair<int32_t, Box>> prekilled;  // (face, a box holding the piece)
+  if (!grid_drops.empty()) {
+    killed_face.assign(nt, 0);
+    std::vector<std::vector<std::pair<int32_t, Box>>> kb(nblocks);
+    // (the quick "no" of KillGrid::maybe_killed at about the piece's midpoint, in doubles:
+    // an end on edge a-b is about where the edge's line meets triangle c's plane)
+    auto maybe_killed_piece = [&](const GSeg& x) {
+      double m[3] = {0, 0, 0};
+      for (const GEnd* e : {&x.p, &x.q}) {
+        const double *a = soup.vp(e->a), *b = soup.vp(e->b);
+        double t = 0;
+        if (e->kind == 1) {
+          const int32_t* c = soup.tv(e->c);
+          const double *c0 = soup.vp(c[0]), *c1 = soup.vp(c[1]), *c2 = soup.vp(c[2]);
+          const double u[3] = {c1[0] - c0[0], c1[1] - c0[1], c1[2] - c0[2]};
+          const double v[3] = {c2[0] - c0[0], c2[1] - c0[1], c2[2] - c0[2]};
+          const double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+          double da = 0, db = 0;
+          for (int k = 0; k < 3; ++k) {
+            da += n[k] * (a[k] - c0[k]);
+            db += n[k] * (b[k] - c0[k]);
+          }
+          t = da != db ? da / (da - db) : 0.5;
+        } else if (e->kind != 0) {
+          t = 0.5;
+        }
+        for (int k = 0; k < 3; ++k) m[k] += 0.5 * (a[k] + t * (b[k] - a[k]));
+      }
+      return kills->maybe_killed(soup.tri_prim[x.face], m);
+    };
+    parallel_for(nblocks, threads, [&](int64_t blk) {
+      auto& r = res[blk];
+      size_t n = 0;
+      // (the last ends' boxes: a pair's pieces on its two faces have the same ends)
+      GEnd seen[4];
+      Box seen_box[4];
+      int n_seen = 0;
+      for (const GSeg& x : r) {
+        // (a coplanar piece is on a face in coplanar contact: not dropped)
+        if (grid_drops[x.face] && x.cut.tri >= 0 && maybe_killed_piece(x)) {
+          // an end's certified box: an input vertex, or the crossing of edge a-b with
+          // triangle c's plane (interval arithmetic; where its W's sign is not certain, the
+          // edge's box: the point lies on the edge)
+          auto certified_end_box = [&](const GEnd& e) {
+            Box b;
+            for (int k = 0; k < 3; ++k) b.lo[k] = b.hi[k] = soup.vp(e.a)[k];
+            if (e.kind == 0) return b;
+            for (int k = 0; k < 3; ++k) {
+              b.lo[k] = std::min(b.lo[k], soup.vp(e.b)[k]);
+              b.hi[k] = std::max(b.hi[k], soup.vp(e.b)[k]);
+            }
+            if (e.kind != 1) return b;
+            const int32_t* c = soup.tv(e.c);
+            HP<Interval> iv = hp_lpi<Interval>(soup.vp(e.a), soup.vp(e.b), soup.vp(c[0]),
+                                               soup.vp(c[1]), soup.vp(c[2]));
+            const int sw = sign_of(iv.v[3]);
+            if (sw == kUncertain || sw == 0) return b;
+            if (sw < 0) hp_negate(iv);
+            Box q;
+            return quotient_box(iv, q) ? box_meet(b, q) : b;
+          };
+          auto end_box = [&](const GEnd& e) {
+            if (e.kind != 1) return certified_end_box(e);
+            for (int i = 0; i < std::min(n_seen, 4); ++i)
+              if (seen[i].a == e.a && seen[i].b == e.b && seen[i].c == e.c) return seen_box[i];
+            Box b = certified_end_box(e);
+            seen[n_seen % 4] = e;
+            seen_box[n_seen++ % 4] = b;
+            return b;
+          };
+          const Box p = end_box(x.p), q = end_box(x.q);
+          if (kills->segment_killed(soup, soup.tri_prim[x.face], p, q, x.face, x.cut.tri)) {
+            Box b = p;
+            b.add(q);
+            kb[blk].push_back({x.face, b});
+            continue;
+          }
+        }
+        r[n++] = x;
+      }
+      r.resize(n);
+    }, 1);
+    for (auto& v : kb) prekilled.insert(prekilled.end(), v.begin(), v.end());
+    std::sort(prekilled.begin(), prekilled.end(),
+              [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (const auto& fb : prekilled) killed_face[fb.first] = 1;
+  }
   lap_us(st.us_pieces);
 
   // 2. extra planes (through an edge, off its face's plane) and the implicit points
@@ -881,8 +988,15 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   std::vector<std::vector<FSeg>> fpieces(faces.size());
   std::vector<std::vector<std::pair<int32_t, int32_t>>> fcross_on(faces.size());
   std::vector<int64_t> covered_pieces(faces.size(), 0);
+  // per face: the boxes of its pieces dropped as killed (classify.cpp: the groups they meet)
+  std::vector<std::vector<Box>> killed_boxes(faces.size());
   parallel_for(static_cast<int64_t>(faces.size()), threads, [&](int64_t fi) {
     int32_t f = faces[fi];
+    if (!prekilled.empty() && killed_face[f]) {
+      auto it = std::lower_bound(prekilled.begin(), prekilled.end(), f,
+                                 [](const std::pair<int32_t, Box>& a, int32_t x) { return a.first < x; });
+      for (; it != prekilled.end() && it->first == f; ++it) killed_boxes[fi].push_back(it->second);
+    }
     const int32_t* c = soup.tv(f);
     int k = dominant_axis(soup.vp(c[0]), soup.vp(c[1]), soup.vp(c[2]));
     axis[fi] = k;
@@ -942,6 +1056,8 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
       }
   }, 8);
   for (int64_t x : covered_pieces) st.covered_parts += x;
+  st.killed_pieces = static_cast<int64_t>(prekilled.size());
+  release(prekilled);
   lap_us(st.us_crossings);
   // the crossings' points, per face parallel to fcross: the same key built in several faces
   // is one point (any of its triples names it; the largest is taken, so a named one wins
@@ -1123,13 +1239,21 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   // 5. classification
   ClassifyInput cin{&soup, &pts, &tree, &bvhs, &active, &nb_begin, &nb_list, &tess_of, &tess, &dead,
                     winding, &edge_barrier, &cop_begin, &cop_list, nullptr, &pclass, &forced};
+  cin.dropped_boxes = &killed_boxes;
+  cin.dropped_faces = killed_face.empty() ? nullptr : &killed_face;
+  if (!grid_drops.empty()) {
+    cin.killed_cells = kills;
+    cin.grid_faces = &grid_drops;
+  }
   ClassifyOutput cls;
   ClassifyStats cst;
   classify_general(cin, cls, cst, threads);
+  parallel_release(killed_boxes, threads);
   st.groups = cst.intra_groups;
   st.rays = cst.rays;
   st.explicit_rays = cst.explicit_rays;
   st.covered_groups = cst.covered_groups;
+  st.killed_groups = cst.killed_groups;
   st.carried_groups = cst.carried_groups;
   lap_us(st.us_classify);
 

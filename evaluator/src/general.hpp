@@ -20,6 +20,12 @@
 //    triangles (trim.hpp: every part of them is discarded, whatever the configuration, since
 //    their labels come from primitives whose triangles their boxes do not meet); dead faces
 //    get no pieces, are not tessellated and are discarded.
+//  * Pseudo-intersections from the grid (`kills`, cell_trim.hpp; may be null): a piece on a
+//    face f of a clean primitive P, where f meets no coplanar face, lying in cells killed for
+//    P (the membership does not depend on P there, and nothing coincides with f: every point
+//    of f there is discarded) is dropped before its crossings are sought. Both sides of it
+//    are discarded, so a group that holds one has one decision all over, the one its own
+//    labels give; it carries no labels to its neighbours (classify.cpp, dropped_boxes).
 //  * Winding numbers: primitives flagged in `winding` (self-intersecting; their own face
 //    pairs are among `pairs`) are ray-tested against themselves too, and every label is a
 //    winding number compared with the primitive's threshold (classify.cpp).
@@ -30,6 +36,7 @@
 #include <vector>
 
 #include "bvh.hpp"
+#include "cell_trim.hpp"
 #include "csg_tree.hpp"
 #include "mesh.hpp"
 
@@ -47,9 +54,11 @@ struct GeneralStats {
                                  // (its copies: not constructed, no arithmetic)
   int64_t crossings = 0;        // crossing points inside faces
   int64_t covered_parts = 0;    // parts of pieces inside a lower primitive's face: dropped
+  int64_t killed_pieces = 0;    // pieces in cells killed for the face's primitive: dropped
   int64_t touched_faces = 0;
   int64_t groups = 0;
   int64_t covered_groups = 0;  // of them on a face of a lower primitive: discarded, no ray
+  int64_t killed_groups = 0;   // of them in cells killed for the face's primitive: discarded, no ray
   int64_t carried_groups = 0;  // of them labelled across a simple piece from a neighbour, no ray
   int64_t rays = 0;
   int64_t explicit_rays = 0;  // of them from an origin with double coordinates
@@ -67,6 +76,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
                       const std::vector<uint8_t>& active, const std::vector<int32_t>& nb_begin,
                       const std::vector<int32_t>& nb_list, const std::vector<uint8_t>& dead,
                       int threads, std::vector<double>& V, std::vector<int64_t>& F,
-                      GeneralStats& st, const std::vector<uint8_t>* winding = nullptr);
+                      GeneralStats& st, const std::vector<uint8_t>* winding = nullptr,
+                      const KillGrid* kills = nullptr);
 
 }  // namespace ncsg

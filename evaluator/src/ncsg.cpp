@@ -271,13 +271,16 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
     pts.reset(nullptr);
     isx = Intersections();
     tess.clear();
-    if (kills.has_live()) {  // (the general path assumes every pair of a live triangle tested)
+    // (its killed cells drop pseudo-intersections on the general path too; the rerun below
+    // makes the same grid and dead triangles)
+    KillGrid grid = std::move(kills);
+    if (grid.has_live()) {  // (the general path assumes every pair of a live triangle tested)
       kills = KillGrid();
       tst = TrimStats();
       broad_phase(false);
     }
     evaluate_general(soup, bvhs, tree, pairs, active, nb_begin, nb_list, dead, threads, R.V, R.F,
-                     gst, wind);
+                     gst, wind, &grid);
     pairs.clear();
     pairs.shrink_to_fit();
     R.unbounded = tree.eval_far();
@@ -380,9 +383,11 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   C("general_merged_by_planes", gst.merged_by_planes);
   C("general_crossings", gst.crossings);
   C("general_covered_parts", gst.covered_parts);
+  C("general_killed_pieces", gst.killed_pieces);
   C("general_touched_faces", gst.touched_faces);
   C("general_groups", gst.groups);
   C("general_covered_groups", gst.covered_groups);
+  C("general_killed_groups", gst.killed_groups);
   C("general_carried_groups", gst.carried_groups);
   C("general_rays", gst.rays);
   C("general_explicit_rays", gst.explicit_rays);

@@ -61,6 +61,7 @@ struct ClassifyStats {
   int64_t faces_trimmed_early = 0;  // non-intersected faces dropped by their group's label
   // general path: groups lying on a face of a lower primitive (decided without a ray)
   int64_t covered_groups = 0;
+  int64_t killed_groups = 0;  // general path: in cells killed for the face's primitive, no ray
   // general path: groups labelled from a neighbour across a simple piece (no ray)
   int64_t carried_groups = 0;
 };
