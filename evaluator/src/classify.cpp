@@ -1,6 +1,7 @@
 #include "classify.hpp"
 
 #include <algorithm>
+#include <numeric>
 #include <climits>
 #include <cmath>
 #include <deque>
@@ -429,6 +430,7 @@ class PrimClassifier {
     const int32_t ng = static_cast<int32_t>(gbeg.size());
     gbeg.push_back(static_cast<int32_t>(gatoms.size()));
     const std::vector<uint8_t> gmixed = mixed_groups(gatoms, gbeg);
+    st_.mixed_groups += std::count(gmixed.begin(), gmixed.end(), 1);
     // decisions: a group on a lower primitive's face is discarded (no ray); another shoots
     // its ray, and its labels are carried to the groups across its simple pieces
     // (kGeneralSimpleTag: exactly one other surface crosses there, transversally; P's own
@@ -438,7 +440,12 @@ class PrimClassifier {
     std::vector<uint8_t> labelled(ng, 0);
     std::vector<int32_t> comp, S, queue;
     CopQuery cq;
-    for (int32_t g = 0; g < ng; ++g) {
+    // (the groups that carry labels first: a mixed group is often labelled from one of them
+    // without a ray of its own)
+    std::vector<int32_t> seeds(ng);
+    std::iota(seeds.begin(), seeds.end(), 0);
+    std::stable_partition(seeds.begin(), seeds.end(), [&](int32_t g) { return !gmixed[g]; });
+    for (int32_t g : seeds) {
       if (gdec[g] >= 0) continue;
       comp.assign(gatoms.begin() + gbeg[g], gatoms.begin() + gbeg[g + 1]);
       ++st_.intra_groups;
@@ -1270,6 +1277,7 @@ void run_classify(const ClassifyInput& in, ClassifyOutput& out, ClassifyStats& s
     stats.faces_trimmed_early += l.faces_trimmed_early;
     stats.covered_groups += l.covered_groups;
     stats.killed_groups += l.killed_groups;
+    stats.mixed_groups += l.mixed_groups;
     stats.carried_groups += l.carried_groups;
   }
 }

@@ -1254,6 +1254,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   st.explicit_rays = cst.explicit_rays;
   st.covered_groups = cst.covered_groups;
   st.killed_groups = cst.killed_groups;
+  st.mixed_groups = cst.mixed_groups;
   st.carried_groups = cst.carried_groups;
   lap_us(st.us_classify);
 

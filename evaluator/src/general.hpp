@@ -59,6 +59,7 @@ struct GeneralStats {
   int64_t groups = 0;
   int64_t covered_groups = 0;  // of them on a face of a lower primitive: discarded, no ray
   int64_t killed_groups = 0;   // of them in cells killed for the face's primitive: discarded, no ray
+  int64_t mixed_groups = 0;    // of them that may hold a dropped piece: they carry no labels
   int64_t carried_groups = 0;  // of them labelled across a simple piece from a neighbour, no ray
   int64_t rays = 0;
   int64_t explicit_rays = 0;  // of them from an origin with double coordinates

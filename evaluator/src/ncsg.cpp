@@ -388,6 +388,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   C("general_groups", gst.groups);
   C("general_covered_groups", gst.covered_groups);
   C("general_killed_groups", gst.killed_groups);
+  C("general_mixed_groups", gst.mixed_groups);
   C("general_carried_groups", gst.carried_groups);
   C("general_rays", gst.rays);
   C("general_explicit_rays", gst.explicit_rays);

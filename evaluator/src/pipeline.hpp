@@ -62,6 +62,7 @@ struct ClassifyStats {
   // general path: groups lying on a face of a lower primitive (decided without a ray)
   int64_t covered_groups = 0;
   int64_t killed_groups = 0;  // general path: in cells killed for the face's primitive, no ray
+  int64_t mixed_groups = 0;   // general path: may hold a dropped piece (carry no labels)
   // general path: groups labelled from a neighbour across a simple piece (no ray)
   int64_t carried_groups = 0;
 };
