@@ -6,6 +6,7 @@
 #include <array>
 #include <stdexcept>
 
+#include "parallel.hpp"
 #include "predicates.hpp"
 #include "validate.hpp"
 
@@ -109,6 +110,25 @@ std::vector<TriKey> sorted_keys(const Soup& soup, int32_t q, bool reversed = fal
 // whose triangles were reordered or renumbered; the exact area test below is for the rest
 // (another triangulation of the same surface).
 int covered(const Soup& soup, const Bvh& bq, const std::vector<TriKey>& q_keys, int32_t p) {
+  // (first a necessary condition without rational arithmetic: every triangle of p that q
+  // does not have has a coplanar triangle of q in its box; primitives with equal boxes that
+  // differ, such as a cube and the cube turned by 90 - a degrees about an axis, mostly fail
+  // here)
+  for (int32_t t = soup.prim_tbegin[p]; t < soup.prim_tbegin[p + 1]; ++t) {
+    if (std::binary_search(q_keys.begin(), q_keys.end(), tri_key(soup, t, false)) ||
+        std::binary_search(q_keys.begin(), q_keys.end(), tri_key(soup, t, true)))
+      continue;
+    const int32_t* c = soup.tv(t);
+    bool coplanar = false;
+    bq.query_box(soup.tri_box[t], [&](int32_t u) {
+      if (coplanar) return;
+      const int32_t* d = soup.tv(u);
+      coplanar = true;
+      for (int i = 0; i < 3 && coplanar; ++i)
+        coplanar = orient3d(soup.vp(c[0]), soup.vp(c[1]), soup.vp(c[2]), soup.vp(d[i])) == 0;
+    });
+    if (!coplanar) return 0;
+  }
   int orient = 0;
   for (int32_t t = soup.prim_tbegin[p]; t < soup.prim_tbegin[p + 1]; ++t) {
     int known = 0;
@@ -164,11 +184,13 @@ class KeyCache {
  public:
   explicit KeyCache(const Soup& soup) : soup_(soup), keys_(soup.n_prims), made_(soup.n_prims, 0) {}
   const std::vector<TriKey>& of(int32_t p) {
-    if (!made_[p]) {
-      keys_[p] = sorted_keys(soup_, p);
-      made_[p] = 1;
-    }
+    if (!made_[p]) make(p);
     return keys_[p];
+  }
+  // (before threads share the cache: `of` then only reads)
+  void make(int32_t p) {
+    keys_[p] = sorted_keys(soup_, p);
+    made_[p] = 1;
   }
 
  private:
@@ -202,7 +224,8 @@ int same_surface(const Soup& soup, const std::vector<Bvh>& bvhs, KeyCache& keys,
 }  // namespace
 
 void detect_equivalent(const Soup& soup, const std::vector<Bvh>& bvhs,
-                       const std::vector<uint8_t>& self_intersecting, EquivalentMap& m) {
+                       const std::vector<uint8_t>& self_intersecting, EquivalentMap& m,
+                       int threads) {
   int n = soup.n_prims;
   m.rep.resize(n);
   m.flip.assign(n, 0);
@@ -222,9 +245,21 @@ void detect_equivalent(const Soup& soup, const std::vector<Bvh>& bvhs,
     auto ka = key(a), kb = key(b);
     return ka != kb ? ka < kb : a < b;
   });
+  // the groups [i, j) of order with equal boxes and two primitives or more, their keys made
+  std::vector<std::pair<int, int>> groups;
   for (int i = 0, j; i < n; i = j) {
     j = i + 1;
     while (j < n && box_equal(boxes[order[i]], boxes[order[j]])) ++j;
+    if (j - i > 1) groups.push_back({i, j});
+  }
+  std::vector<int32_t> compared;
+  for (auto [i, j] : groups) compared.insert(compared.end(), order.begin() + i, order.begin() + j);
+  parallel_for(static_cast<int64_t>(compared.size()), threads,
+               [&](int64_t x) { keys.make(compared[x]); });
+  // (a group writes the representatives of its own primitives only)
+  std::vector<int64_t> eq(groups.size(), 0), comp(groups.size(), 0);
+  parallel_for(static_cast<int64_t>(groups.size()), threads, [&](int64_t gi) {
+    auto [i, j] = groups[gi];
     for (int y = i + 1; y < j; ++y) {
       int32_t q = order[y];
       for (int x = i; x < y; ++x) {
@@ -234,10 +269,14 @@ void detect_equivalent(const Soup& soup, const std::vector<Bvh>& bvhs,
         if (s == 0) continue;
         m.rep[q] = p;
         m.flip[q] = s < 0;
-        if (s > 0) ++m.equivalent; else ++m.complementary;
+        if (s > 0) ++eq[gi]; else ++comp[gi];
         break;
       }
     }
+  }, 1);
+  for (size_t gi = 0; gi < groups.size(); ++gi) {
+    m.equivalent += eq[gi];
+    m.complementary += comp[gi];
   }
 }
 
@@ -307,7 +346,7 @@ bool merge_equivalent(const std::vector<PrimInput>& prims,
                       std::vector<Bvh>& bvhs, SelfIntersections& selfx, int threads,
                       EquivalentMap& m, std::vector<std::pair<int32_t, int64_t>>& ops_out) {
   if (soup.n_prims < 2) return false;
-  detect_equivalent(soup, bvhs, selfx.prim, m);
+  detect_equivalent(soup, bvhs, selfx.prim, m, threads);
   if (!m.any()) return false;
   std::vector<int32_t> keep;
   ops_out = ops;

@@ -39,9 +39,11 @@ struct EquivalentMap {
 };
 
 // self_intersecting: per primitive, whether it has self-intersecting triangle pairs (empty:
-// none has).
+// none has). Groups of primitives with equal boxes are compared in parallel (the result does
+// not depend on threads).
 void detect_equivalent(const Soup& soup, const std::vector<Bvh>& bvhs,
-                       const std::vector<uint8_t>& self_intersecting, EquivalentMap& m);
+                       const std::vector<uint8_t>& self_intersecting, EquivalentMap& m,
+                       int threads = 1);
 
 // Rewrite the postfix program and the primitive list for the representatives only.
 // keep: the primitives that stay, in order; ops are rewritten in place.
