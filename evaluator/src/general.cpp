@@ -32,6 +32,21 @@ struct FSeg {
 // point's construction does not name them. Points with the same triple are the same point.
 using PlaneTriple = std::array<int32_t, 3>;
 constexpr PlaneTriple kNoTriple{-1, -1, -1};
+// (hash maps keyed by three ids: looked up once per key and crossing, never iterated, so
+// their order does not matter)
+struct ThreeIdsHash {
+  size_t operator()(const PlaneTriple& t) const { return mix(t[0], t[1], t[2]); }
+  size_t operator()(const std::tuple<int32_t, int32_t, int32_t>& t) const {
+    return mix(std::get<0>(t), std::get<1>(t), std::get<2>(t));
+  }
+  static size_t mix(int32_t a, int32_t b, int32_t c) {
+    uint64_t h = (uint64_t(uint32_t(a)) * 0x9E3779B97F4A7C15ull) ^ uint64_t(uint32_t(b));
+    h = (h * 0xC2B2AE3D27D4EB4Full) ^ uint64_t(uint32_t(c));
+    h ^= h >> 29;
+    h *= 0x165667B19E3779F9ull;
+    return static_cast<size_t>(h ^ (h >> 32));
+  }
+};
 
 // The plane triples of the implicit points, from their constructions, without arithmetic
 // (CAD scenes build one point many ways: an edge of one cube's cap crossing another's side
@@ -837,7 +852,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   // 2. extra planes (through an edge, off its face's plane) and the implicit points
   PointPlanes planes(soup, pclass);
   const PlaneCollinear plane_collinear(pts, planes, pclass);
-  std::map<std::tuple<int32_t, int32_t, int32_t>, int32_t> xplane;
+  std::unordered_map<std::tuple<int32_t, int32_t, int32_t>, int32_t, ThreeIdsHash> xplane;
   auto plane_id = [&](int32_t c, int32_t d, int32_t k, int32_t face) {
     auto key = std::make_tuple(c, d, k);
     auto it = xplane.find(key);
@@ -907,12 +922,13 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   // Keys with one plane triple are one point: only the smallest of them is constructed (so
   // the smallest id of every class of equal points, canon below, is the same construction
   // as if all were), the others are its aliases. `named`: triple -> point id.
-  std::map<PlaneTriple, int32_t> named;
+  std::unordered_map<PlaneTriple, int32_t, ThreeIdsHash> named;
+  named.reserve(keys.size());
   std::vector<PointKey> built;      // the keys to construct, appended from id `base`
   std::vector<PlaneTriple> triple;  // per constructed implicit point
   // An edge's line meets one plane once: LPI keys of one edge with triangles of one plane
   // class are one point too (edges inside a flat patch, which name no line, have them).
-  std::map<std::tuple<int32_t, int32_t, int32_t>, int32_t> edge_plane;
+  std::unordered_map<std::tuple<int32_t, int32_t, int32_t>, int32_t, ThreeIdsHash> edge_plane;
   auto point_of = [&](const PointKey& key, const PlaneTriple& t, int32_t base) {
     const int32_t id = base + static_cast<int32_t>(built.size());
     if (t[0] >= 0) {
@@ -1076,7 +1092,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
                            static_cast<int32_t>(j)});
   }
   release(fcross_planes);
-  std::sort(all_cross.begin(), all_cross.end(), [](const Crossing& x, const Crossing& y) {
+  parallel_sort(all_cross, threads, [](const Crossing& x, const Crossing& y) {
     return std::tie(x.key, x.planes) < std::tie(y.key, y.planes);
   });
   const int32_t tfirst = pts.size();
