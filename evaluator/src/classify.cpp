@@ -540,6 +540,10 @@ class PrimClassifier {
     const int32_t ng = static_cast<int32_t>(gbeg.size()) - 1;
     std::vector<uint8_t> mixed(ng, 0);
     if (!in_.dropped_boxes) return mixed;
+    // (a face with many dropped pieces gets a tree over their boxes, made on first use:
+    // its atoms times its pieces would be quadratic)
+    constexpr size_t kDropsScanned = 16;
+    std::vector<Bvh> drop_tree(nf_);
     for (int32_t g = 0; g < ng; ++g)
       for (int32_t ai = gbeg[g]; ai < gbeg[g + 1] && !mixed[g]; ++ai) {
         const int32_t x = gatoms[ai];
@@ -554,6 +558,11 @@ class PrimClassifier {
         Box b = in_.pts->box_any(st.v[0]);
         b.add(in_.pts->box_any(st.v[1]));
         b.add(in_.pts->box_any(st.v[2]));
+        if (drops.size() > kDropsScanned) {
+          if (drop_tree[i].empty()) drop_tree[i].build(drops, 0, static_cast<int32_t>(drops.size()));
+          mixed[g] = drop_tree[i].any_overlap(drops, b);
+          continue;
+        }
         for (const Box& d : drops)
           if (d.overlaps(b)) {
             mixed[g] = 1;
