@@ -134,7 +134,7 @@ bool PointTable::axis_point(const PointKey& k, double out[3]) const {
   plane_points(k.a, P1);
   plane_points(k.b, P2);
   plane_points(k.c, P3);
-  double u, v, w;
+  double u = 0, v = 0, w = 0;  // (set by plane_axis where it returns an axis)
   const int a = plane_axis(P1, u), b = plane_axis(P2, v), c = plane_axis(P3, w);
   if (a < 0 || b < 0 || c < 0 || a == b || b == c || a == c) return false;
   out[a] = u;
