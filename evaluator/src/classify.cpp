@@ -551,13 +551,10 @@ class PrimClassifier {
           mixed[g] = in_.dropped_faces && (*in_.dropped_faces)[tb_ + x];
           continue;
         }
-        const int32_t i = face_of_atom(x), tix = (*in_.tess_of)[tb_ + i];
-        const auto& drops = (*in_.dropped_boxes)[tix];
+        const int32_t i = face_of_atom(x);
+        const auto& drops = (*in_.dropped_boxes)[(*in_.tess_of)[tb_ + i]];
         if (drops.empty()) continue;
-        const SubTri& st = (*in_.tess)[tix].tris[x - atom_base_[i]];
-        Box b = in_.pts->box_any(st.v[0]);
-        b.add(in_.pts->box_any(st.v[1]));
-        b.add(in_.pts->box_any(st.v[2]));
+        const Box b = atom_box(x);
         if (drops.size() > kDropsScanned) {
           if (drop_tree[i].empty()) drop_tree[i].build(drops, 0, static_cast<int32_t>(drops.size()));
           mixed[g] = drop_tree[i].any_overlap(drops, b);
@@ -572,6 +569,17 @@ class PrimClassifier {
     return mixed;
   }
 
+  // The box of atom x: its face's, or its sub-triangle's (the corners' certified boxes)
+  Box atom_box(int32_t x) const {
+    if (x < nf_) return soup_.tri_box[tb_ + x];
+    const int32_t i = face_of_atom(x);
+    const SubTri& st = (*in_.tess)[(*in_.tess_of)[tb_ + i]].tris[x - atom_base_[i]];
+    Box b = in_.pts->box_any(st.v[0]);
+    b.add(in_.pts->box_any(st.v[1]));
+    b.add(in_.pts->box_any(st.v[2]));
+    return b;
+  }
+
   // Whether a few atoms of the group `comp` include one in cells killed for P, on a face whose
   // points the grid decides (ClassifyInput::grid_faces): that atom is discarded, and a group
   // has one decision (mixed_groups), so the group is, without a ray.
@@ -579,16 +587,9 @@ class PrimClassifier {
   bool killed_group(const std::vector<int32_t>& comp) const {
     if (!in_.killed_cells || !in_.grid_faces) return false;
     for (size_t j = 0; j < comp.size() && j < static_cast<size_t>(kKilledSamples); ++j) {
-      const int32_t x = comp[j], i = x < nf_ ? x : face_of_atom(x), f = tb_ + i;
-      if (!(*in_.grid_faces)[f]) continue;
-      Box b = soup_.tri_box[f];
-      if (x >= nf_) {
-        const SubTri& st = (*in_.tess)[(*in_.tess_of)[f]].tris[x - atom_base_[i]];
-        b = in_.pts->box_any(st.v[0]);
-        b.add(in_.pts->box_any(st.v[1]));
-        b.add(in_.pts->box_any(st.v[2]));
-      }
-      if (in_.killed_cells->plane_box_killed(soup_, P_, b, f, f)) return true;
+      const int32_t x = comp[j], f = tb_ + (x < nf_ ? x : face_of_atom(x));
+      if ((*in_.grid_faces)[f] && in_.killed_cells->plane_box_killed(soup_, P_, atom_box(x), f, f))
+        return true;
     }
     return false;
   }
@@ -962,18 +963,12 @@ class PrimClassifier {
   // outside that box may be crossed by one of any primitive whose box it meets: those
   // primitives join the atom's left-out ones (dropped_).
   void taint_untested(int32_t x) {
-    const int32_t i = x < nf_ ? x : face_of_atom(x), face = tb_ + i;
+    const int32_t face = tb_ + (x < nf_ ? x : face_of_atom(x));
     const Box& L = in_.kills->live(face);
     // (a face whose live box holds its box has all its segments: nothing to do)
     if (L.contains(soup_.tri_box[face])) return;
-    Box b = soup_.tri_box[face];
-    if (x >= nf_) {
-      const SubTri& st = (*in_.tess)[(*in_.tess_of)[face]].tris[x - atom_base_[i]];
-      b = in_.pts->box_any(st.v[0]);
-      b.add(in_.pts->box_any(st.v[1]));
-      b.add(in_.pts->box_any(st.v[2]));
-      if (L.contains(b)) return;
-    }
+    const Box b = atom_box(x);
+    if (x >= nf_ && L.contains(b)) return;
     const auto& nb_begin = *in_.nb_begin;
     const auto& nb_list = *in_.nb_list;
     for (int32_t i = nb_begin[P_]; i < nb_begin[P_ + 1]; ++i)
