@@ -606,6 +606,104 @@ void simple_tags(const Soup& soup, const PointTable& pts, const PointPlanes& pla
   cons = std::move(uc);
 }
 
+// About the middle of piece x, in doubles (an end on edge a-b is about where the edge's
+// line meets triangle c's plane): where KillGrid::maybe_killed gives its quick "no".
+void approx_middle(const Soup& soup, const GSeg& x, double m[3]) {
+  m[0] = m[1] = m[2] = 0;
+  for (const GEnd* e : {&x.p, &x.q}) {
+    const double *a = soup.vp(e->a), *b = soup.vp(e->b);
+    double t = 0;
+    if (e->kind == 1) {
+      const int32_t* c = soup.tv(e->c);
+      const double *c0 = soup.vp(c[0]), *c1 = soup.vp(c[1]), *c2 = soup.vp(c[2]);
+      const double u[3] = {c1[0] - c0[0], c1[1] - c0[1], c1[2] - c0[2]};
+      const double v[3] = {c2[0] - c0[0], c2[1] - c0[1], c2[2] - c0[2]};
+      const double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+      double da = 0, db = 0;
+      for (int k = 0; k < 3; ++k) {
+        da += n[k] * (a[k] - c0[k]);
+        db += n[k] * (b[k] - c0[k]);
+      }
+      t = da != db ? da / (da - db) : 0.5;
+    } else if (e->kind != 0) {
+      t = 0.5;
+    }
+    for (int k = 0; k < 3; ++k) m[k] += 0.5 * (a[k] + t * (b[k] - a[k]));
+  }
+}
+
+// A certified box of end e: an input vertex, or the crossing of edge a-b with triangle c's
+// plane (interval arithmetic; where its W's sign is not certain, the edge's box: the point
+// lies on the edge).
+Box certified_end_box(const Soup& soup, const GEnd& e) {
+  Box b;
+  for (int k = 0; k < 3; ++k) b.lo[k] = b.hi[k] = soup.vp(e.a)[k];
+  if (e.kind == 0) return b;
+  for (int k = 0; k < 3; ++k) {
+    b.lo[k] = std::min(b.lo[k], soup.vp(e.b)[k]);
+    b.hi[k] = std::max(b.hi[k], soup.vp(e.b)[k]);
+  }
+  if (e.kind != 1) return b;
+  const int32_t* c = soup.tv(e.c);
+  HP<Interval> iv = hp_lpi<Interval>(soup.vp(e.a), soup.vp(e.b), soup.vp(c[0]), soup.vp(c[1]),
+                                     soup.vp(c[2]));
+  const int sw = sign_of(iv.v[3]);
+  if (sw == kUncertain || sw == 0) return b;
+  if (sw < 0) hp_negate(iv);
+  Box q;
+  return quotient_box(iv, q) ? box_meet(b, q) : b;
+}
+
+// The pieces of `res` (per block of pairs) on faces the grid may decide (grid_drops) whose
+// cells are all killed for the face's primitive (general.hpp): removed in place, and
+// returned as (face, a box holding the piece), sorted by face. (A coplanar piece lies on a
+// face in coplanar contact: never dropped.)
+std::vector<std::pair<int32_t, Box>> drop_killed_pieces(const Soup& soup, const KillGrid& kills,
+                                                        const std::vector<uint8_t>& grid_drops,
+                                                        std::vector<std::vector<GSeg>>& res,
+                                                        int threads) {
+  std::vector<std::vector<std::pair<int32_t, Box>>> kb(res.size());
+  parallel_for(static_cast<int64_t>(res.size()), threads, [&](int64_t blk) {
+    // (the last ends' boxes: a pair's pieces on its two faces have the same ends)
+    GEnd seen[4];
+    Box seen_box[4];
+    int n_seen = 0;
+    auto end_box = [&](const GEnd& e) {
+      if (e.kind != 1) return certified_end_box(soup, e);
+      for (int i = 0; i < std::min(n_seen, 4); ++i)
+        if (seen[i].a == e.a && seen[i].b == e.b && seen[i].c == e.c) return seen_box[i];
+      const Box b = certified_end_box(soup, e);
+      seen[n_seen % 4] = e;
+      seen_box[n_seen++ % 4] = b;
+      return b;
+    };
+    auto& r = res[blk];
+    size_t n = 0;
+    for (const GSeg& x : r) {
+      if (grid_drops[x.face] && x.cut.tri >= 0) {
+        const int32_t P = soup.tri_prim[x.face];
+        double m[3];
+        approx_middle(soup, x, m);
+        if (kills.maybe_killed(P, m)) {
+          const Box p = end_box(x.p), q = end_box(x.q);
+          if (kills.segment_killed(soup, P, p, q, x.face, x.cut.tri)) {
+            Box b = p;
+            b.add(q);
+            kb[blk].push_back({x.face, b});
+            continue;
+          }
+        }
+      }
+      r[n++] = x;
+    }
+    r.resize(n);
+  }, 1);
+  std::vector<std::pair<int32_t, Box>> out;
+  for (auto& v : kb) out.insert(out.end(), v.begin(), v.end());
+  std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  return out;
+}
+
 std::string face_name(const Soup& s, int32_t t) {
   std::ostringstream o;
   o << s.who(s.tri_prim[t]) << " (face " << s.tri_orig[t] << ")";
@@ -754,97 +852,14 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
         if ((*winding)[soup.tri_prim[t]]) grid_drops[t] = 0;
   }
   release(coplanar_pair);
-  // Pieces whose neighbourhood in both triangles' boxes is killed are dropped before their
-  // points are built (the piece lies in the two boxes' meet, on both planes; a coplanar
-  // piece, cut by an extra plane, on the face's plane); the rest are tested again with their
-  // ends' boxes (step 3). `killed_face`: the faces that lost a piece here (one whose pieces
-  // all go is not tessellated: classify.cpp, mixed_groups).
-  std::vector<uint8_t> killed_face;
+  // (a piece in cells killed for its face's primitive is dropped before its points are built)
   std::vector<std::pair<int32_t, Box>> prekilled;  // (face, a box holding the piece)
+  if (!grid_drops.empty()) prekilled = drop_killed_pieces(soup, *kills, grid_drops, res, threads);
+  // the faces that lost a piece (one whose pieces all go is not tessellated: classify.cpp,
+  // mixed_groups)
+  std::vector<uint8_t> killed_face;
   if (!grid_drops.empty()) {
     killed_face.assign(nt, 0);
-    std::vector<std::vector<std::pair<int32_t, Box>>> kb(nblocks);
-    // (the quick "no" of KillGrid::maybe_killed at about the piece's midpoint, in doubles:
-    // an end on edge a-b is about where the edge's line meets triangle c's plane)
-    auto maybe_killed_piece = [&](const GSeg& x) {
-      double m[3] = {0, 0, 0};
-      for (const GEnd* e : {&x.p, &x.q}) {
-        const double *a = soup.vp(e->a), *b = soup.vp(e->b);
-        double t = 0;
-        if (e->kind == 1) {
-          const int32_t* c = soup.tv(e->c);
-          const double *c0 = soup.vp(c[0]), *c1 = soup.vp(c[1]), *c2 = soup.vp(c[2]);
-          const double u[3] = {c1[0] - c0[0], c1[1] - c0[1], c1[2] - c0[2]};
-          const double v[3] = {c2[0] - c0[0], c2[1] - c0[1], c2[2] - c0[2]};
-          const double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
-          double da = 0, db = 0;
-          for (int k = 0; k < 3; ++k) {
-            da += n[k] * (a[k] - c0[k]);
-            db += n[k] * (b[k] - c0[k]);
-          }
-          t = da != db ? da / (da - db) : 0.5;
-        } else if (e->kind != 0) {
-          t = 0.5;
-        }
-        for (int k = 0; k < 3; ++k) m[k] += 0.5 * (a[k] + t * (b[k] - a[k]));
-      }
-      return kills->maybe_killed(soup.tri_prim[x.face], m);
-    };
-    parallel_for(nblocks, threads, [&](int64_t blk) {
-      auto& r = res[blk];
-      size_t n = 0;
-      // (the last ends' boxes: a pair's pieces on its two faces have the same ends)
-      GEnd seen[4];
-      Box seen_box[4];
-      int n_seen = 0;
-      for (const GSeg& x : r) {
-        // (a coplanar piece is on a face in coplanar contact: not dropped)
-        if (grid_drops[x.face] && x.cut.tri >= 0 && maybe_killed_piece(x)) {
-          // an end's certified box: an input vertex, or the crossing of edge a-b with
-          // triangle c's plane (interval arithmetic; where its W's sign is not certain, the
-          // edge's box: the point lies on the edge)
-          auto certified_end_box = [&](const GEnd& e) {
-            Box b;
-            for (int k = 0; k < 3; ++k) b.lo[k] = b.hi[k] = soup.vp(e.a)[k];
-            if (e.kind == 0) return b;
-            for (int k = 0; k < 3; ++k) {
-              b.lo[k] = std::min(b.lo[k], soup.vp(e.b)[k]);
-              b.hi[k] = std::max(b.hi[k], soup.vp(e.b)[k]);
-            }
-            if (e.kind != 1) return b;
-            const int32_t* c = soup.tv(e.c);
-            HP<Interval> iv = hp_lpi<Interval>(soup.vp(e.a), soup.vp(e.b), soup.vp(c[0]),
-                                               soup.vp(c[1]), soup.vp(c[2]));
-            const int sw = sign_of(iv.v[3]);
-            if (sw == kUncertain || sw == 0) return b;
-            if (sw < 0) hp_negate(iv);
-            Box q;
-            return quotient_box(iv, q) ? box_meet(b, q) : b;
-          };
-          auto end_box = [&](const GEnd& e) {
-            if (e.kind != 1) return certified_end_box(e);
-            for (int i = 0; i < std::min(n_seen, 4); ++i)
-              if (seen[i].a == e.a && seen[i].b == e.b && seen[i].c == e.c) return seen_box[i];
-            Box b = certified_end_box(e);
-            seen[n_seen % 4] = e;
-            seen_box[n_seen++ % 4] = b;
-            return b;
-          };
-          const Box p = end_box(x.p), q = end_box(x.q);
-          if (kills->segment_killed(soup, soup.tri_prim[x.face], p, q, x.face, x.cut.tri)) {
-            Box b = p;
-            b.add(q);
-            kb[blk].push_back({x.face, b});
-            continue;
-          }
-        }
-        r[n++] = x;
-      }
-      r.resize(n);
-    }, 1);
-    for (auto& v : kb) prekilled.insert(prekilled.end(), v.begin(), v.end());
-    std::sort(prekilled.begin(), prekilled.end(),
-              [](const auto& a, const auto& b) { return a.first < b.first; });
     for (const auto& fb : prekilled) killed_face[fb.first] = 1;
   }
   lap_us(st.us_pieces);
