@@ -29,7 +29,7 @@ namespace {
 constexpr uint8_t kFree = 0, kTouched = 1, kOut = 2, kIn = 3;
 constexpr int kMaxKillerNodes = 16;
 constexpr int kMaxOutsideFills = 4;        // cells outside a primitive's range, per node
-constexpr double kCellsPerTriangle = 8.0;  // grid resolution  // grid resolution  // grid resolution  // grid resolution
+constexpr double kCellsPerTriangle = 8.0;  // grid resolution
 constexpr int64_t kMaxCells = int64_t(1) << 22;
 constexpr int64_t kLiveHullCells = 64;     // live boxes narrowed for triangles spanning more
 constexpr int32_t kEdgeFilterRow = 8;      // rows narrowed by the edges from this many cells,

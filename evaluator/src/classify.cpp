@@ -1,12 +1,12 @@
 #include "classify.hpp"
 
 #include <algorithm>
-#include <numeric>
 #include <climits>
 #include <cmath>
 #include <deque>
 #include <functional>
 #include <iterator>
+#include <numeric>
 #include <sstream>
 #include <unordered_map>
 

@@ -110,30 +110,32 @@ std::vector<TriKey> sorted_keys(const Soup& soup, int32_t q, bool reversed = fal
 // whose triangles were reordered or renumbered; the exact area test below is for the rest
 // (another triangulation of the same surface).
 int covered(const Soup& soup, const Bvh& bq, const std::vector<TriKey>& q_keys, int32_t p) {
+  // q has triangle t itself (1), turned over (-1), or not (0)
+  auto known_orientation = [&](int32_t t) {
+    if (std::binary_search(q_keys.begin(), q_keys.end(), tri_key(soup, t, false))) return 1;
+    if (std::binary_search(q_keys.begin(), q_keys.end(), tri_key(soup, t, true))) return -1;
+    return 0;
+  };
+  // u's corners lie on t's plane (exact)
+  auto coplanar = [&](int32_t t, int32_t u) {
+    const int32_t *c = soup.tv(t), *d = soup.tv(u);
+    for (int i = 0; i < 3; ++i)
+      if (orient3d(soup.vp(c[0]), soup.vp(c[1]), soup.vp(c[2]), soup.vp(d[i])) != 0) return false;
+    return true;
+  };
   // (first a necessary condition without rational arithmetic: every triangle of p that q
   // does not have has a coplanar triangle of q in its box; primitives with equal boxes that
   // differ, such as a cube and the cube turned by 90 - a degrees about an axis, mostly fail
   // here)
   for (int32_t t = soup.prim_tbegin[p]; t < soup.prim_tbegin[p + 1]; ++t) {
-    if (std::binary_search(q_keys.begin(), q_keys.end(), tri_key(soup, t, false)) ||
-        std::binary_search(q_keys.begin(), q_keys.end(), tri_key(soup, t, true)))
-      continue;
-    const int32_t* c = soup.tv(t);
-    bool coplanar = false;
-    bq.query_box(soup.tri_box[t], [&](int32_t u) {
-      if (coplanar) return;
-      const int32_t* d = soup.tv(u);
-      coplanar = true;
-      for (int i = 0; i < 3 && coplanar; ++i)
-        coplanar = orient3d(soup.vp(c[0]), soup.vp(c[1]), soup.vp(c[2]), soup.vp(d[i])) == 0;
-    });
-    if (!coplanar) return 0;
+    if (known_orientation(t) != 0) continue;
+    bool found = false;
+    bq.query_box(soup.tri_box[t], [&](int32_t u) { found = found || coplanar(t, u); });
+    if (!found) return 0;
   }
   int orient = 0;
   for (int32_t t = soup.prim_tbegin[p]; t < soup.prim_tbegin[p + 1]; ++t) {
-    int known = 0;
-    if (std::binary_search(q_keys.begin(), q_keys.end(), tri_key(soup, t, false))) known = 1;
-    else if (std::binary_search(q_keys.begin(), q_keys.end(), tri_key(soup, t, true))) known = -1;
+    const int known = known_orientation(t);
     if (known != 0) {
       if (orient != 0 && known != orient) return 0;
       orient = known;
@@ -150,11 +152,9 @@ int covered(const Soup& soup, const Bvh& bq, const std::vector<TriKey>& q_keys, 
     mpq_class same = 0, opp = 0;
     bool fail = false;
     bq.query_box(soup.tri_box[t], [&](int32_t u) {
-      if (fail) return;
+      if (fail || !coplanar(t, u)) return;
       const int32_t* d = soup.tv(u);
       const double* B[3] = {soup.vp(d[0]), soup.vp(d[1]), soup.vp(d[2])};
-      for (int i = 0; i < 3; ++i)
-        if (orient3d(A[0], A[1], A[2], B[i]) != 0) return;
       int su = orient2d_axis(k, B[0], B[1], B[2]);
       if (su == 0) return;
       std::vector<P2> Q = {proj(k, B[0]), proj(k, B[1]), proj(k, B[2])};
