@@ -105,39 +105,45 @@ class Bvh {
 
 template <class F>
 void Bvh::self_pairs_from(NodePair start, const std::vector<Box>& boxes, F&& fn) const {
-  std::vector<std::pair<int32_t, int32_t>> stack;
-  stack.push_back(start);
+  // (a pair is pushed only when its boxes meet: most candidate pairs of a surface's self
+  // traversal are neighbours' nodes that do not, and a push and pop cost more than the test)
+  std::vector<NodePair> stack;
+  stack.reserve(256);
+  if (nodes_[start.first].box.overlaps(nodes_[start.second].box)) stack.push_back(start);
+  auto push = [&](int32_t a, int32_t b) {
+    if (nodes_[a].box.overlaps(nodes_[b].box)) stack.push_back({a, b});
+  };
   while (!stack.empty()) {
     auto [a, b] = stack.back();
     stack.pop_back();
     const Node& na = nodes_[a];
     const Node& nb = nodes_[b];
-    if (!na.box.overlaps(nb.box)) continue;
     if (na.count && nb.count) {
+      const int32_t* ia = items_.data() + na.first;
+      const int32_t* ib = items_.data() + nb.first;
       if (a == b) {
         for (int32_t i = 0; i < na.count; ++i)
-          for (int32_t j = i + 1; j < na.count; ++j) {
-            int32_t x = items_[na.first + i], y = items_[na.first + j];
-            if (boxes[x].overlaps(boxes[y])) fn(x, y);
-          }
+          for (int32_t j = i + 1; j < na.count; ++j)
+            if (boxes[ia[i]].overlaps(boxes[ia[j]])) fn(ia[i], ia[j]);
       } else {
-        for (int32_t i = 0; i < na.count; ++i)
-          for (int32_t j = 0; j < nb.count; ++j) {
-            int32_t x = items_[na.first + i], y = items_[nb.first + j];
-            if (boxes[x].overlaps(boxes[y])) fn(x, y);
-          }
+        for (int32_t i = 0; i < na.count; ++i) {
+          const Box& bx = boxes[ia[i]];
+          if (!bx.overlaps(nb.box)) continue;
+          for (int32_t j = 0; j < nb.count; ++j)
+            if (bx.overlaps(boxes[ib[j]])) fn(ia[i], ib[j]);
+        }
       }
     } else if (a == b) {
       int32_t l = na.first, r = na.first + 1;
       stack.push_back({l, l});
       stack.push_back({r, r});
-      stack.push_back({l, r});
+      push(l, r);
     } else if (na.count) {  // a is a leaf, b is not: descend b
-      stack.push_back({a, nb.first});
-      stack.push_back({a, nb.first + 1});
+      push(a, nb.first);
+      push(a, nb.first + 1);
     } else {
-      stack.push_back({na.first, b});
-      stack.push_back({na.first + 1, b});
+      push(na.first, b);
+      push(na.first + 1, b);
     }
   }
 }
