@@ -710,6 +710,9 @@ std::string face_name(const Soup& s, int32_t t) {
   return o.str();
 }
 
+// Pieces on a face above which their crossings are sought by a sweep, not over all pairs
+constexpr int32_t kSweepPieces = 48;
+
 }  // namespace
 
 void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgTree& tree,
@@ -1064,27 +1067,72 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     // expensive case, and CAD scenes are full of points on other pieces' lines)
     std::vector<int32_t> line(ss.size());
     for (size_t i = 0; i < ss.size(); ++i) line[i] = planes.cut_line(pclass[f], ss[i].cut);
-    auto side = [&](size_t i, int32_t r) {
-      if (planes.on_plane(r, line[i])) return 0;
-      return orient2d_points(pts, k, ss[i].p, ss[i].q, r);
+    // the pieces' ends projected once (stage 0 of orient2d_points, asked for every pair of
+    // pieces whose boxes meet: three balls per test were most of the crossings' time)
+    struct End {
+      Ball2 ball;
+      bool exact;  // explicit coordinates
     };
+    std::vector<std::array<End, 2>> end(ss.size());
     for (size_t i = 0; i < ss.size(); ++i)
-      for (size_t j = i + 1; j < ss.size(); ++j) {
-        const FSeg &a = ss[i], &b = ss[j];
-        if (a.p == b.p || a.p == b.q || a.q == b.p || a.q == b.q) continue;
-        // (cuts of one plane class cut one line out of the face: no proper crossing)
-        if (plane_class(a.cut) == plane_class(b.cut) || !bx[i].overlaps(bx[j])) continue;
-        int o1 = side(i, b.p), o2 = side(i, b.q);
-        if (o1 * o2 >= 0) continue;
-        int o3 = side(j, a.p), o4 = side(j, a.q);
-        if (o3 * o4 >= 0) continue;
-        int32_t t3[3] = {plane_class(f), plane_class(a.cut), plane_class(b.cut)};
-        std::sort(t3, t3 + 3);
-        fcross[fi].push_back(PointKey{static_cast<uint8_t>(PKind::TPI), t3[0], t3[1], t3[2]});
-        fcross_planes[fi].push_back(PointPlanes::crossing(
-            pclass[f], planes.cut_line(pclass[f], a.cut), planes.cut_line(pclass[f], b.cut)));
-        fcross_on[fi].push_back({static_cast<int32_t>(i), static_cast<int32_t>(j)});
+      for (int e = 0; e < 2; ++e) {
+        const int32_t r = e ? ss[i].q : ss[i].p;
+        end[i][e] = {projected_ball(pts, k, r), pts.is_explicit(r)};
       }
+    // the side of end e of piece j w.r.t. piece i's line: a zero known by construction, else
+    // orient2d_points' stages
+    auto side = [&](size_t i, size_t j, int e) {
+      const int32_t rid = e ? ss[j].q : ss[j].p;
+      if (planes.on_plane(rid, line[i])) return 0;
+      const End &p = end[i][0], &q = end[i][1], &r = end[j][e];
+      if (!(p.exact && q.exact && r.exact)) {
+        const int s0 = orient2d_ball_filter(p.ball, q.ball, r.ball);
+        if (s0 != kUncertain) return s0;
+      }
+      const int s1 = orient2d_points_past_ball(pts, k, ss[i].p, ss[i].q, rid);
+      return s1 != kUncertain ? s1 : orient2d_points_exact(pts, k, ss[i].p, ss[i].q, rid);
+    };
+    // a proper crossing of pieces i < j whose boxes meet: the point where they cross
+    auto cross = [&](int32_t i, int32_t j) {
+      const FSeg &a = ss[i], &b = ss[j];
+      if (a.p == b.p || a.p == b.q || a.q == b.p || a.q == b.q) return;
+      // (cuts of one plane class cut one line out of the face: no proper crossing)
+      if (plane_class(a.cut) == plane_class(b.cut)) return;
+      int o1 = side(i, j, 0), o2 = side(i, j, 1);
+      if (o1 * o2 >= 0) return;
+      int o3 = side(j, i, 0), o4 = side(j, i, 1);
+      if (o3 * o4 >= 0) return;
+      int32_t t3[3] = {plane_class(f), plane_class(a.cut), plane_class(b.cut)};
+      std::sort(t3, t3 + 3);
+      fcross[fi].push_back(PointKey{static_cast<uint8_t>(PKind::TPI), t3[0], t3[1], t3[2]});
+      fcross_planes[fi].push_back(PointPlanes::crossing(
+          pclass[f], planes.cut_line(pclass[f], a.cut), planes.cut_line(pclass[f], b.cut)));
+      fcross_on[fi].push_back({i, j});
+    };
+    // The pairs whose boxes meet: all pairs on a face with few pieces, else a sweep along the
+    // longer of the face's two projected axes (a cap crossed by hundreds of pieces made all
+    // pairs a cost). The crossings come in the sweep's order: their points and where they
+    // split their pieces do not depend on it (points come from sorted keys, step 3).
+    const int32_t n = static_cast<int32_t>(ss.size());
+    if (n <= kSweepPieces) {
+      for (int32_t i = 0; i < n; ++i)
+        for (int32_t j = i + 1; j < n; ++j)
+          if (bx[i].overlaps(bx[j])) cross(i, j);
+    } else {
+      const Box& fb = soup.tri_box[f];
+      const int i1 = (k + 1) % 3, i2 = (k + 2) % 3;
+      const int ax = fb.hi[i1] - fb.lo[i1] >= fb.hi[i2] - fb.lo[i2] ? i1 : i2;
+      std::vector<int32_t> by_lo(n);
+      for (int32_t i = 0; i < n; ++i) by_lo[i] = i;
+      std::sort(by_lo.begin(), by_lo.end(), [&](int32_t x, int32_t y) {
+        return bx[x].lo[ax] != bx[y].lo[ax] ? bx[x].lo[ax] < bx[y].lo[ax] : x < y;
+      });
+      for (int32_t u = 0; u < n; ++u) {
+        const int32_t i = by_lo[u];
+        for (int32_t w = u + 1; w < n && bx[by_lo[w]].lo[ax] <= bx[i].hi[ax]; ++w)
+          if (bx[i].overlaps(bx[by_lo[w]])) cross(std::min(i, by_lo[w]), std::max(i, by_lo[w]));
+      }
+    }
   }, 8);
   for (int64_t x : covered_pieces) st.covered_parts += x;
   st.killed_pieces = static_cast<int64_t>(prekilled.size());
