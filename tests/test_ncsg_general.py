@@ -83,6 +83,21 @@ def box_fan(lo=(-1, -1, -1), hi=(1, 1, 1)):
     return np.array(V, dtype=np.float64), np.array(F, dtype=np.int64)
 
 
+def box_split_edge(lo=(-1, -1, -1), hi=(1, 1, 1)):
+    """The same box with a vertex at the middle of the edge (lo, lo, lo)-(hi, lo, lo), the two
+    faces on that edge triangulated around it (their patch boundaries have one more edge)."""
+    V, F = box(lo, hi)
+    m = len(V)
+    V = np.vstack([V, [(lo[0] + hi[0]) / 2, lo[1], lo[2]]])
+    split = {(0, 4, 5, 1): [(0, m, 1), (m, 4, 5), (m, 5, 1)],
+             (0, 2, 6, 4): [(m, 0, 2), (m, 2, 6), (m, 6, 4)]}
+    quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+    F = []
+    for a, b, c, d in quads:
+        F += split.get((a, b, c, d), [(a, b, c), (a, c, d)])
+    return V, np.array(F, dtype=np.int64)
+
+
 def uv_sphere(n=16, m=10, r=1.0, c=(0, 0, 0)):
     th = np.pi * np.arange(1, m) / m
     ph = 2 * np.pi * np.arange(n) / n
@@ -135,6 +150,7 @@ COPIES = {
     "diagonals": lambda: (box(), box(diag=1)),
     "fan": lambda: (box(), box_fan()),
     "fan-diagonals": lambda: (box_fan(), box(diag=1)),
+    "split-edge": lambda: (box(diag=1), box_split_edge()),
     "sphere": lambda: (uv_sphere(), uv_sphere()),
     # the same triangles, renumbered, in another order, corners rotated: decided by the
     # exact triangle match before any area is computed
@@ -200,6 +216,19 @@ def test_complementary_operands(kind):
     r = raw([A, Bf], [(OP_PUSH, 0), (OP_PUSH, 1), (OP_DIFFERENCE, 2)])
     assert not r["unbounded"]
     same_set(r["V"], r["F"], *A)
+
+
+@pytest.mark.parametrize("kind,by_boundary", [("identical", 1), ("diagonals", 1), ("fan", 1),
+                                               ("fan-diagonals", 1), ("split-edge", 0)])
+def test_patch_boundaries_decide_equivalence_without_areas_where_they_match(kind, by_boundary):
+    # an edge split on one surface only leaves the pair to the exact area test
+    A, B = COPIES[kind]()
+    r = raw([A, B], [(OP_PUSH, 0), (OP_PUSH, 1), (OP_UNION, 2)])
+    c = dict(r["counters"])
+    assert c["equivalent_operands"] == 1 and c["equivalent_by_boundary"] == by_boundary
+    r = raw([A, flipped(B)], [(OP_PUSH, 0), (OP_PUSH, 1), (OP_UNION, 2)])
+    c = dict(r["counters"])
+    assert c["complementary_operands"] == 1 and c["equivalent_by_boundary"] == by_boundary
 
 
 def test_equivalent_inside_a_larger_tree():

@@ -199,11 +199,63 @@ class KeyCache {
   std::vector<uint8_t> made_;
 };
 
+// A directed edge of a flat patch's boundary (plane_id: the triangle across it lies in another
+// patch, or there is none): its ends' coordinates, and its triangle (for the plane).
+struct PatchEdge {
+  std::array<double, 6> ends;
+  int32_t tri;
+  bool operator<(const PatchEdge& o) const { return ends != o.ends ? ends < o.ends : tri < o.tri; }
+};
+
+// Primitive p's patch boundary edges, sorted (reversed: of p's triangles turned over).
+std::vector<PatchEdge> patch_boundary(const Soup& soup, int32_t p, bool reversed) {
+  std::vector<PatchEdge> out;
+  for (int32_t t = soup.prim_tbegin[p]; t < soup.prim_tbegin[p + 1]; ++t)
+    for (int e = 0; e < 3; ++e) {
+      const int32_t s = 3 * t + e, a = soup.adj[s];
+      if (a >= 0 && soup.fan_next[s] == a && soup.fan_next[a] == s && soup.plane_id[a / 3] == soup.plane_id[t])
+        continue;  // inside a patch
+      const double* u = soup.vp(soup.T[s]);
+      const double* w = soup.vp(soup.T[3 * t + (e + 1) % 3]);
+      if (reversed) std::swap(u, w);
+      out.push_back({{u[0], u[1], u[2], w[0], w[1], w[2]}, t});
+    }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// Before any rational arithmetic: 1 (-1) when q's patch boundaries are p's (reversed), edge for
+// edge, each on the same plane; 0: not shown so (the area test decides). The triangles of a
+// surface in one plane form a 2-chain whose boundary is the sum of its patches' boundary edges
+// there (the edges inside a patch cancel); a 2-chain in a plane is fixed by its boundary, so
+// equal boundaries in every plane mean the same oriented surface, whatever the patches'
+// triangulations (a box with its faces' other diagonals, a fan), and `covered` would find it so.
+// A boundary edge split in two on one surface only (another vertex on it) is left to the area
+// test.
+int same_patch_boundaries(const Soup& soup, const std::vector<PatchEdge>& bp, int32_t q) {
+  for (const bool reversed : {false, true}) {
+    const std::vector<PatchEdge> bq = patch_boundary(soup, q, reversed);
+    if (bq.size() != bp.size()) return 0;
+    bool same = true;
+    for (size_t i = 0; i < bp.size() && same; ++i) {
+      if (bp[i].ends != bq[i].ends) {
+        same = false;
+        break;
+      }
+      const int32_t *c = soup.tv(bp[i].tri), *d = soup.tv(bq[i].tri);
+      for (int j = 0; j < 3 && same; ++j)
+        same = orient3d(soup.vp(c[0]), soup.vp(c[1]), soup.vp(c[2]), soup.vp(d[j])) == 0;
+    }
+    if (same) return reversed ? -1 : 1;
+  }
+  return 0;
+}
+
 // 0: not the same surface, 1: the same surface with the same orientation, -1: opposite.
 // p and q have exactly equal bounding boxes (detect_equivalent groups them so). either_self:
 // p or q self-intersects, so only exact copies of the triangles count (equivalent.hpp).
 int same_surface(const Soup& soup, const std::vector<Bvh>& bvhs, KeyCache& keys, int32_t p,
-                 int32_t q, bool either_self) {
+                 int32_t q, bool either_self, int64_t* boundary_matches) {
   int32_t np = soup.prim_tbegin[p + 1] - soup.prim_tbegin[p];
   if (np == 0 || soup.prim_tbegin[q + 1] - soup.prim_tbegin[q] == 0) return 0;
   if (either_self) {
@@ -214,6 +266,11 @@ int same_surface(const Soup& soup, const std::vector<Bvh>& bvhs, KeyCache& keys,
     if (soup.inside_out[p] != soup.inside_out[q] && keys.of(p) == sorted_keys(soup, q, true))
       return -1;
     return 0;
+  }
+  const int by_boundary = same_patch_boundaries(soup, patch_boundary(soup, p, false), q);
+  if (by_boundary != 0) {
+    ++*boundary_matches;
+    return by_boundary;
   }
   int a = covered(soup, bvhs[q], keys.of(q), p);
   if (a == 0) return 0;
@@ -257,7 +314,7 @@ void detect_equivalent(const Soup& soup, const std::vector<Bvh>& bvhs,
   parallel_for(static_cast<int64_t>(compared.size()), threads,
                [&](int64_t x) { keys.make(compared[x]); });
   // (a group writes the representatives of its own primitives only)
-  std::vector<int64_t> eq(groups.size(), 0), comp(groups.size(), 0);
+  std::vector<int64_t> eq(groups.size(), 0), comp(groups.size(), 0), by_boundary(groups.size(), 0);
   parallel_for(static_cast<int64_t>(groups.size()), threads, [&](int64_t gi) {
     auto [i, j] = groups[gi];
     for (int y = i + 1; y < j; ++y) {
@@ -265,7 +322,7 @@ void detect_equivalent(const Soup& soup, const std::vector<Bvh>& bvhs,
       for (int x = i; x < y; ++x) {
         int32_t p = order[x];
         if (m.rep[p] != p) continue;
-        int s = same_surface(soup, bvhs, keys, p, q, self(p) || self(q));
+        int s = same_surface(soup, bvhs, keys, p, q, self(p) || self(q), &by_boundary[gi]);
         if (s == 0) continue;
         m.rep[q] = p;
         m.flip[q] = s < 0;
@@ -277,6 +334,7 @@ void detect_equivalent(const Soup& soup, const std::vector<Bvh>& bvhs,
   for (size_t gi = 0; gi < groups.size(); ++gi) {
     m.equivalent += eq[gi];
     m.complementary += comp[gi];
+    m.by_boundary += by_boundary[gi];
   }
 }
 

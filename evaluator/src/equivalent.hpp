@@ -9,7 +9,10 @@
 // overlap has the same orientation, Q denotes the same set as P (equivalent); if every
 // overlap is opposite, Q denotes P's complement. Triangulations may differ arbitrarily.
 // Only pairs with exactly equal bounding boxes are tested, and a test stops at the first
-// uncovered triangle, so general inputs pay almost nothing.
+// uncovered triangle, so general inputs pay almost nothing. Before any area: two surfaces
+// whose flat patches have the same boundary edges, each on the same plane, are the same
+// (2-chains in a plane are fixed by their boundaries), which decides a copy triangulated
+// otherwise (a CAD part and its turned twin) with comparisons and orient3d only.
 //
 // A self-intersecting primitive's coplanar triangles may overlap, so coverage by areas
 // proves nothing there: a pair with a self-intersecting primitive is equivalent only when
@@ -35,6 +38,7 @@ struct EquivalentMap {
   // flip[q]: q denotes the complement of rep[q]
   std::vector<uint8_t> flip;
   int64_t equivalent = 0, complementary = 0;
+  int64_t by_boundary = 0;  // of those, decided by their patch boundaries (no areas computed)
   bool any() const { return equivalent + complementary > 0; }
 };
 

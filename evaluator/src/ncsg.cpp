@@ -333,6 +333,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   for (auto& e : rss_by_phase) C(e.first.c_str(), e.second);
   C("equivalent_operands", eqm.equivalent);
   C("complementary_operands", eqm.complementary);
+  C("equivalent_by_boundary", eqm.by_boundary);
   C("primitives", soup.n_prims);
   C("input_triangles", soup.n_tris());
   C("dropped_degenerate_triangles", soup.dropped_degenerate);
