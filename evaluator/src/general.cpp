@@ -501,8 +501,18 @@ class CoverTest {
     }
   }
   bool covered_part(int32_t u, int32_t v) {
-    const size_t cu = cache(u), cv = cache(v);
+    // (the lower triangles whose box misses either end's are skipped before the cache: a cap
+    // coplanar with a hundred others has that many lower triangles for every piece)
+    const Box ub = pts_.box_any(u), vb = pts_.box_any(v);
+    size_t cu = 0, cv = 0;
+    bool cached = false;
     for (size_t i = 0; i < lower_.size(); ++i) {
+      if (!ub.overlaps(box_[i]) || !vb.overlaps(box_[i])) continue;
+      if (!cached) {
+        cu = cache(u);
+        cv = cache(v);
+        cached = true;
+      }
       int mu = in_closed(u, cu, i);
       if (mu < 0) continue;
       int mv = in_closed(v, cv, i);
