@@ -1413,12 +1413,19 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     eb.add(pts.box_any(q));
     // (a point on both planes of the edge's line, by construction, is on the line: the
     // exact zeros of orient2d, in all three projections, are not needed for it)
+    // (a point the ball filter puts off the line, in the edge's face's projection, is not
+    // inside it: most candidates in a long sliver's box, decided without the point table;
+    // the line's planes are looked up for the others only)
+    const int k = edges[i].axis;
+    const Ball2 bp = box_ball(pts.box_any(p), k), bq = box_ball(pts.box_any(q), k);
     int32_t line[2];
-    const bool named = planes.common_line(p, q, line);
+    int named = -1;  // not looked up yet
     point_bvh.query_box(eb, [&](int32_t u) {
       const int32_t r = used[u];
       if (r == p || r == q || !ubox[u].overlaps(eb)) return;
-      const bool on_line = named && planes.on_plane(r, line[0]) && planes.on_plane(r, line[1]);
+      if (orient2d_ball_filter(bp, bq, box_ball(ubox[u], k)) != kUncertain) return;
+      if (named < 0) named = planes.common_line(p, q, line);
+      const bool on_line = named == 1 && planes.on_plane(r, line[0]) && planes.on_plane(r, line[1]);
       if (on_line ? between_on_line(pts, p, q, r) : inside_segment(pts, p, q, r, edges[i].axis))
         inside[i].push_back(r);
     });

@@ -482,15 +482,19 @@ int orient2d_gmp(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r) 
 
 // (stage 0 of orient2d_points: implicit_point.hpp)
 Ball2 projected_ball(const PointTable& pts, int k, int32_t id) {
+  if (!pts.is_explicit(id)) return box_ball(pts.box(id), k);
+  Ball2 b;
+  for (int x = 0; x < 2; ++x) {
+    b.c[x] = pts.xyz(id)[(k + 1 + x) % 3];
+    b.r[x] = 0;
+  }
+  return b;
+}
+
+Ball2 box_ball(const Box& bx, int k) {
   Ball2 b;
   for (int x = 0; x < 2; ++x) {
     const int c = (k + 1 + x) % 3;
-    if (pts.is_explicit(id)) {
-      b.c[x] = pts.xyz(id)[c];
-      b.r[x] = 0;
-      continue;
-    }
-    const Box& bx = pts.box(id);
     b.c[x] = 0.5 * (bx.lo[c] + bx.hi[c]);
     b.r[x] = std::max(bx.hi[c] - b.c[x], b.c[x] - bx.lo[c]);
   }

@@ -237,6 +237,9 @@ struct Ball2 {
   double c[2], r[2];
 };
 Ball2 projected_ball(const PointTable& pts, int k, int32_t id);
+// The same from a certified box of the point (box_any; a point's own box is exact for an
+// explicit one, so its radii are 0 there too).
+Ball2 box_ball(const Box& b, int k);
 int orient2d_ball_filter(const Ball2& p, const Ball2& q, const Ball2& r);
 // Exact equality of two points.
 bool same_point(const PointTable& pts, int32_t p, int32_t q);
