@@ -382,19 +382,27 @@ _WARMUP_SKIP_ABOVE_S = 5.0
 _SETTLED = {"tle", "mle", "unsupported", "unavailable", "skipped", "invalid_input"}
 
 
+def sweep_tasks(case_specs: list[str], evaluators: list[str], repeat: int) -> list[Task]:
+    """The sweep's runs in order: case by case, and within a case repeat by repeat, each
+    evaluator in turn. The exact baselines come first in every round: a case's reference waits
+    only for their runs that have started (BenchTasks.reference), so one of them offers its
+    mesh before another run needs it. Evaluators alternate so that a machine slowed for a while
+    (another tenant, a frequency step) slows the runs of all of them alike: their ratios,
+    measured side by side, keep less of it than when one evaluator's repeats all came first."""
+    order: dict[str, int] = {}
+    for i, name in enumerate(list(REFERENCE_ORDER) + evaluators):
+        order.setdefault(name, i)
+    ranked = sorted(evaluators, key=order.__getitem__)
+    return [Task(c, e, r) for c in case_specs for r in range(repeat) for e in ranked]
+
+
 def run_sweep(case_specs: list[str], evaluators: list[str], settings: RunSettings,
               progress: bool = True) -> list[dict]:
     """Run every case with every evaluator ``settings.repeat`` times; return the new records."""
     evaluators = select_evaluators(evaluators)
     specs = [canonical_case_spec(c) for c in case_specs]
     tasks_of = BenchTasks(settings, {c: inputs_sha256(c) for c in specs})
-    # the exact baselines first: a case's reference waits only for their runs that have started
-    # (BenchTasks.reference), so one of them offers its mesh before another run needs it
-    order: dict[str, int] = {}
-    for i, name in enumerate(list(REFERENCE_ORDER) + evaluators):
-        order.setdefault(name, i)
-    tasks = [Task(c, e, r) for c in specs for e in sorted(evaluators, key=order.__getitem__)
-             for r in range(settings.repeat)]
+    tasks = sweep_tasks(specs, evaluators, settings.repeat)
     options = SweepOptions(out=Path(settings.out), jobs=settings.jobs,
                            executor=settings.executor, scheduler=settings.scheduler,
                            resume=settings.resume, progress=progress)

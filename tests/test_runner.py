@@ -11,7 +11,7 @@ import psutil
 import pytest
 
 from csgbench.harness.records import RUN_FIELDS, read_records
-from csgbench.harness.runner import RunSettings, run_sweep
+from csgbench.harness.runner import RunSettings, run_sweep, sweep_tasks
 
 REPO = Path(__file__).resolve().parent.parent
 CASE = "cube_sphere_sphere:res=8"
@@ -117,6 +117,12 @@ def test_unknown_case_is_a_clear_error(tmp_path):
     with pytest.raises(UsageError, match="unknown case 'nope'"):
         run_sweep(["nope"], ["manifold3d"], _settings(tmp_path / "r.jsonl"), progress=False)
     assert not (tmp_path / "r.jsonl").exists()  # refused before any work
+
+
+def test_a_cases_evaluators_alternate_repeat_by_repeat_exact_baselines_first():
+    tasks = sweep_tasks(["a", "b"], ["ncsg", "manifold3d", "cgal-nef"], 2)
+    got = [(t.case_spec, t.repeat, t.evaluator) for t in tasks]
+    assert got == [(c, r, e) for c in "ab" for r in (0, 1) for e in ("cgal-nef", "ncsg", "manifold3d")]
 
 
 def test_repeat_budget_stops_further_repeats(tmp_path):
