@@ -501,8 +501,8 @@ class CoverTest {
     }
   }
   bool covered_part(int32_t u, int32_t v) {
-    // (the lower triangles whose box misses either end's are skipped before the cache: a cap
-    // coplanar with a hundred others has that many lower triangles for every piece)
+    // (a lower triangle whose box misses the box of either end is skipped before the cache: a
+    // cap coplanar with a hundred others has that many lower triangles for every piece)
     const Box ub = pts_.box_any(u), vb = pts_.box_any(v);
     size_t cu = 0, cv = 0;
     bool cached = false;
@@ -1079,28 +1079,14 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     for (size_t i = 0; i < ss.size(); ++i) line[i] = planes.cut_line(pclass[f], ss[i].cut);
     // the pieces' ends projected once (stage 0 of orient2d_points, asked for every pair of
     // pieces whose boxes meet: three balls per test were most of the crossings' time)
-    struct End {
-      Ball2 ball;
-      bool exact;  // explicit coordinates
-    };
-    std::vector<std::array<End, 2>> end(ss.size());
+    std::vector<std::array<Ball2, 2>> ball(ss.size());
     for (size_t i = 0; i < ss.size(); ++i)
-      for (int e = 0; e < 2; ++e) {
-        const int32_t r = e ? ss[i].q : ss[i].p;
-        end[i][e] = {projected_ball(pts, k, r), pts.is_explicit(r)};
-      }
-    // the side of end e of piece j w.r.t. piece i's line: a zero known by construction, else
-    // orient2d_points' stages
+      ball[i] = {projected_ball(pts, k, ss[i].p), projected_ball(pts, k, ss[i].q)};
+    // the side of end e of piece j w.r.t. piece i's line (a zero known by construction first)
     auto side = [&](size_t i, size_t j, int e) {
-      const int32_t rid = e ? ss[j].q : ss[j].p;
-      if (planes.on_plane(rid, line[i])) return 0;
-      const End &p = end[i][0], &q = end[i][1], &r = end[j][e];
-      if (!(p.exact && q.exact && r.exact)) {
-        const int s0 = orient2d_ball_filter(p.ball, q.ball, r.ball);
-        if (s0 != kUncertain) return s0;
-      }
-      const int s1 = orient2d_points_past_ball(pts, k, ss[i].p, ss[i].q, rid);
-      return s1 != kUncertain ? s1 : orient2d_points_exact(pts, k, ss[i].p, ss[i].q, rid);
+      const int32_t r = e ? ss[j].q : ss[j].p;
+      if (planes.on_plane(r, line[i])) return 0;
+      return orient2d_points_from_balls(pts, k, ss[i].p, ss[i].q, r, ball[i][0], ball[i][1], ball[j][e]);
     };
     // a proper crossing of pieces i < j whose boxes meet: the point where they cross
     auto cross = [&](int32_t i, int32_t j) {

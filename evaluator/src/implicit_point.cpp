@@ -528,6 +528,16 @@ int orient2d_points_filtered(const PointTable& pts, int k, int32_t p, int32_t q,
   return orient2d_points_past_ball(pts, k, p, q, r);
 }
 
+int orient2d_points_from_balls(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r,
+                               const Ball2& bp, const Ball2& bq, const Ball2& br) {
+  if (!(pts.is_explicit(p) && pts.is_explicit(q) && pts.is_explicit(r))) {
+    const int s0 = orient2d_ball_filter(bp, bq, br);
+    if (s0 != kUncertain) return s0;
+  }
+  const int s1 = orient2d_points_past_ball(pts, k, p, q, r);
+  return s1 != kUncertain ? s1 : orient2d_points_exact(pts, k, p, q, r);
+}
+
 int orient2d_points_past_ball(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r) {
   if (pts.is_explicit(p) && pts.is_explicit(q) && pts.is_explicit(r))
     return orient2d_axis(k, pts.xyz(p), pts.xyz(q), pts.xyz(r));

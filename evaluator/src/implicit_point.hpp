@@ -241,6 +241,10 @@ Ball2 projected_ball(const PointTable& pts, int k, int32_t id);
 // explicit one, so its radii are 0 there too).
 Ball2 box_ball(const Box& b, int k);
 int orient2d_ball_filter(const Ball2& p, const Ball2& q, const Ball2& r);
+// orient2d_points with stage 0's balls of p, q and r given (callers that project each point
+// once and ask it many times).
+int orient2d_points_from_balls(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r,
+                               const Ball2& bp, const Ball2& bq, const Ball2& br);
 // Exact equality of two points.
 bool same_point(const PointTable& pts, int32_t p, int32_t q);
 // Sign of coordinate k of p minus that of q.
