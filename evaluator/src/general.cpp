@@ -533,8 +533,7 @@ class CoverTest {
   int in_closed(int32_t p, size_t cp, size_t i) {
     int8_t& m = pool_[cp + i];
     if (m != kUnknown) return m;
-    m = -1;
-    if (!pts_.box_any(p).overlaps(box_[i])) return m;
+    m = -1;  // (covered_part asks only where p's box meets g's)
     int mask = 0;
     for (int e = 0; e < 3; ++e) {
       // (p lies in the face's plane, which is g's)
@@ -1395,15 +1394,16 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   std::vector<std::vector<int32_t>> inside(edges.size());
   parallel_for(static_cast<int64_t>(edges.size()), threads, [&](int64_t i) {
     const int32_t p = edges[i].a, q = edges[i].b;
-    Box eb = pts.box_any(p);
-    eb.add(pts.box_any(q));
-    // (a point on both planes of the edge's line, by construction, is on the line: the
-    // exact zeros of orient2d, in all three projections, are not needed for it)
+    const Box pb = pts.box_any(p), qb = pts.box_any(q);
+    Box eb = pb;
+    eb.add(qb);
     // (a point the ball filter puts off the line, in the edge's face's projection, is not
-    // inside it: most candidates in a long sliver's box, decided without the point table;
-    // the line's planes are looked up for the others only)
+    // inside it: most candidates in a long sliver's box, decided without the point table. A
+    // point on both planes of the edge's line, by construction, is on the line, so the exact
+    // zeros of orient2d in all three projections are not needed for it; the line's planes are
+    // looked up for the points the filter leaves only.)
     const int k = edges[i].axis;
-    const Ball2 bp = box_ball(pts.box_any(p), k), bq = box_ball(pts.box_any(q), k);
+    const Ball2 bp = box_ball(pb, k), bq = box_ball(qb, k);
     int32_t line[2];
     int named = -1;  // not looked up yet
     point_bvh.query_box(eb, [&](int32_t u) {
