@@ -338,6 +338,69 @@ def test_cube_minus_bars_flush_with_its_faces_vs_nef(ev, nef):
     assert got.counters["general_flat_patch_pieces"] > 0
 
 
+# ------------------------------------------- pieces along face edges
+# Bars crossing on one base plane (thingiCSG's 20x20): the two triangles of a bar's cap split
+# the piece another bar's wall leaves along a face edge where their diagonal meets it. That
+# end is no constraint's and no crossing's, so the face's tessellation leaves it out; had it
+# gone in, the first tessellation would hold a point the output does not need, and the face
+# would be tessellated a second time (general_retessellated_faces).
+def _crossing_bars():
+    ys = [P(f"y{i}", box((2 * i, 0, 0), (2 * i + 1, 9, 1))) for i in range(3)]
+    xs = [P(f"x{j}", box((0, 2 * j + 1, 0), (5, 2 * j + 2, 1))) for j in range(3)]
+    return ys, xs
+
+
+@pytest.mark.parametrize("op", ["union", "difference"])
+def test_ends_of_pieces_along_face_edges_do_not_force_a_second_tessellation_vs_nef(ev, nef, op):
+    ys, xs = _crossing_bars()
+    tree = Union(*ys, *xs) if op == "union" else Difference(Union(*ys), Union(*xs))
+    got = check(ev, nef, tree, haus=True)
+    assert got.counters["general_retessellated_faces"] == 0, got.counters
+
+
+# ------------------------------------------- exposed faces: cutters flush with what they cut
+# A cutter's face in the plane of a face of the box it cuts, every other primitive near it
+# behind that plane, separates nothing in a difference (in front: outside everything; behind:
+# inside the cutter, so outside the result): it is dead before any piece is made
+# (mark_exposed_faces, trim.hpp). A primitive lying in front of it keeps it live, and so does
+# a tree the cutter does not fix (a union outputs such faces). The results must stay exact.
+SLAB = ((0, 0, 0), (4, 4, 1))
+THROUGH = ((1, -1, 0), (2, 5, 1))  # caps in the slab's top and bottom planes, ends outside it
+NOTCH = ((3, 3, 0.5), (4, 4, 1))   # flush with three of the slab's faces
+ON_TOP = ((1, 1, 1), (2, 2, 2))    # in front of THROUGH's top cap
+
+
+def _flush_trees():
+    A, T, N, E = (P(n, box(*b)) for n, b in (("slab", SLAB), ("through", THROUGH), ("notch", NOTCH),
+                                             ("on_top", ON_TOP)))
+    return {  # tree, its reference for CGAL Nef (None: the tree), its volume, exposed faces?
+        "A-T": (Difference(A, T), None, 12.0, True),
+        "A-(T+N)": (Difference(A, Union(T, N)), None, 11.5, True),
+        "A*~T": (Intersection(A, Complement(T)), Difference(A, T), 12.0, True),
+        "A-T-E": (Difference(A, T, E), None, 12.0, True),
+        "A+T": (Union(A, T), None, 18.0, False),
+        "(A-T)+E": (Union(Difference(A, T), E), None, 13.0, False),
+    }
+
+
+@pytest.mark.parametrize("name", list(_flush_trees()))
+def test_flush_cutters_exposed_faces_vs_nef(ev, nef, name):
+    tree, ref, volume, exposed = _flush_trees()[name]
+    got = check(ev, nef, tree, ref_tree=ref, haus=True)
+    assert inspect_mesh(got.V, got.F).volume == pytest.approx(volume, rel=1e-12)
+    assert (got.counters["general_exposed_faces"] > 0) == exposed, got.counters
+
+
+def test_a_primitive_in_front_keeps_a_flush_cap_live(ev):
+    A, T, E = (P(n, box(*b)) for n, b in (("slab", SLAB), ("through", THROUGH), ("on_top", ON_TOP)))
+    alone = ev.evaluate(Difference(A, T), threads=2).counters["general_exposed_faces"]
+    beside = ev.evaluate(Difference(A, T, E), threads=2).counters["general_exposed_faces"]
+    # T's two caps (4 triangles; its ends outside the slab are dead by trimming already)
+    assert alone == 4
+    # E, subtracted too, lies in front of T's top cap: only the bottom cap is exposed
+    assert beside == 2
+
+
 # ------------------------------------------- boxes turned about one axis, caps in two planes
 # Every box's caps lie in the planes z = 0 and z = 1 (nasty_gear_0, multi_rot_cube of
 # thingiCSG): each cap triangle holds the arrangement of all the other caps. Where a group of
@@ -363,12 +426,18 @@ def test_turned_boxes_sharing_cap_planes_vs_nef(ev, nef, kind):
             "difference": lambda: Difference(boxes[0], Union(*boxes[1:]))}[kind]()
     got = check(ev, nef, tree, haus=kind == "union")
     c = got.counters
-    # a group covered by a lower primitive's face, or labelled across a simple piece, shoots
-    # no ray
-    assert c["general_covered_groups"] > 0, c
+    if kind == "difference":
+        # the subtrahends' caps lie in the first box's cap planes, every box behind them:
+        # exposed faces (4 boxes, 2 caps of 2 triangles), dead before any piece is made
+        assert c["general_exposed_faces"] == 16, c
+    else:
+        assert c["general_exposed_faces"] == 0, c
+        # a group covered by a lower primitive's face shoots no ray
+        assert c["general_covered_groups"] > 0, c
+        # the later caps' pieces inside the earlier caps are not constraints
+        assert c["general_covered_parts"] > 0, c
+    # a group labelled across a simple piece shoots no ray
     assert c["general_carried_groups"] > 0, c
-    # the later caps' pieces inside the earlier caps are not constraints
-    assert c["general_covered_parts"] > 0, c
     assert (c["general_covered_groups"] + c["general_carried_groups"] + c["general_rays"]
             <= c["general_groups"]), c
 
@@ -476,8 +545,12 @@ ONE_SIDED = {
 def test_one_sided_pieces_dropped_only_where_the_tree_ignores_them_vs_nef(ev, nef, kind):
     got = check(ev, nef, ONE_SIDED[kind](), haus=kind in ("union", "union_in_intersection"))
     c = got.counters
-    if kind in ("union", "nested_unions_one_box_twice", "slab_minus_union", "union_with_lids"):
+    if kind in ("union", "nested_unions_one_box_twice", "union_with_lids"):
         assert c["general_one_sided_pieces"] > 0, c
+    if kind == "slab_minus_union":
+        # the boxes' caps, in the slab's cap planes with everything behind them, are exposed:
+        # dead before their pieces (one-sided or not) are made
+        assert c["general_exposed_faces"] > 0, c
     if kind == "intersection":
         # (in front of a cap the box is outside, the intersection too; the walls are behind)
         assert c["general_one_sided_pieces"] == 0, c

@@ -18,6 +18,7 @@
 #include "pipeline.hpp"
 #include "predicates.hpp"
 #include "tessellate.hpp"
+#include "trim.hpp"
 #include "tritri.hpp"
 
 namespace ncsg {
@@ -727,7 +728,7 @@ constexpr int32_t kSweepPieces = 48;
 void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgTree& tree,
                       const std::vector<std::pair<int32_t, int32_t>>& pairs,
                       const std::vector<uint8_t>& active, const std::vector<int32_t>& nb_begin,
-                      const std::vector<int32_t>& nb_list, const std::vector<uint8_t>& dead,
+                      const std::vector<int32_t>& nb_list, const std::vector<uint8_t>& trim_dead,
                       int threads, std::vector<double>& V, std::vector<int64_t>& F,
                       GeneralStats& st, const std::vector<uint8_t>* winding,
                       const KillGrid* kills) {
@@ -739,6 +740,10 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     into += std::chrono::duration_cast<std::chrono::microseconds>(t - t_last).count();
     t_last = t;
   };
+  // the dead faces: the ordinary path's, and the exposed faces (trim.hpp), which coplanar
+  // contact (a cutter flush with what it cuts) keeps from being dead by boxes alone
+  std::vector<uint8_t> dead(trim_dead);
+  st.exposed_faces = mark_exposed_faces(soup, tree, nb_begin, nb_list, winding, dead, threads);
 
   // 1. the pieces of every pair's closed intersection
   // (pieces on dead faces are not needed: those faces are discarded whole; coplanar pieces

@@ -18,8 +18,10 @@
 //    inside an output edge splits it).
 //  * Trimming: `pairs` are the ordinary path's trimmed candidate pairs and `dead` its dead
 //    triangles (trim.hpp: every part of them is discarded, whatever the configuration, since
-//    their labels come from primitives whose triangles their boxes do not meet); dead faces
-//    get no pieces, are not tessellated and are discarded.
+//    their labels come from primitives whose triangles their boxes do not meet), to which
+//    the exposed faces are added (mark_exposed_faces, trim.hpp: faces every other primitive
+//    near them lies behind, whose primitive fixes the tree there); dead faces get no pieces,
+//    are not tessellated and are discarded.
 //  * Pseudo-intersections from the grid (`kills`, cell_trim.hpp; may be null): a piece on a
 //    face f of a clean primitive P, where f meets no coplanar face, lying in cells killed for
 //    P (the membership does not depend on P there, and nothing coincides with f: every point
@@ -56,6 +58,7 @@ struct GeneralStats {
   int64_t covered_parts = 0;    // parts of pieces inside a lower primitive's face: dropped
   int64_t killed_pieces = 0;    // pieces in cells killed for the face's primitive: dropped
   int64_t touched_faces = 0;
+  int64_t exposed_faces = 0;  // dead by mark_exposed_faces (trim.hpp), beyond the trimmed ones
   int64_t groups = 0;
   int64_t covered_groups = 0;  // of them on a face of a lower primitive: discarded, no ray
   int64_t killed_groups = 0;   // of them in cells killed for the face's primitive: discarded, no ray
@@ -75,7 +78,7 @@ struct GeneralStats {
 void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgTree& tree,
                       const std::vector<std::pair<int32_t, int32_t>>& pairs,
                       const std::vector<uint8_t>& active, const std::vector<int32_t>& nb_begin,
-                      const std::vector<int32_t>& nb_list, const std::vector<uint8_t>& dead,
+                      const std::vector<int32_t>& nb_list, const std::vector<uint8_t>& trim_dead,
                       int threads, std::vector<double>& V, std::vector<int64_t>& F,
                       GeneralStats& st, const std::vector<uint8_t>* winding = nullptr,
                       const KillGrid* kills = nullptr);

@@ -386,6 +386,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   C("general_covered_parts", gst.covered_parts);
   C("general_killed_pieces", gst.killed_pieces);
   C("general_touched_faces", gst.touched_faces);
+  C("general_exposed_faces", gst.exposed_faces);
   C("general_groups", gst.groups);
   C("general_covered_groups", gst.covered_groups);
   C("general_killed_groups", gst.killed_groups);

@@ -357,4 +357,62 @@ std::vector<std::pair<int32_t, int32_t>> trimmed_box_pairs(
   return pairs;
 }
 
+namespace {
+
+// Whether box b lies in the closed half-space behind the plane of triangle t (orient3d <= 0 at
+// every corner; an axis-parallel t, e.g. a CAD face, by comparing one coordinate, where the
+// corners on its plane would each be an exact zero of orient3d).
+bool box_behind(const Soup& soup, int32_t t, const Box& b) {
+  const int32_t* v = soup.tv(t);
+  const double *a = soup.vp(v[0]), *p = soup.vp(v[1]), *q = soup.vp(v[2]);
+  for (int k = 0; k < 3; ++k) {
+    if (a[k] != p[k] || a[k] != q[k]) continue;
+    double r[3] = {a[0], a[1], a[2]};
+    r[k] += std::fabs(r[k]) >= 1.0 ? std::fabs(r[k]) : 1.0;  // strictly above the plane along k
+    const int front = orient3d(a, p, q, r);  // +k is the front side when positive
+    return front > 0 ? b.hi[k] <= a[k] : b.lo[k] >= a[k];
+  }
+  for (int c = 0; c < 8; ++c) {
+    const double x[3] = {c & 1 ? b.hi[0] : b.lo[0], c & 2 ? b.hi[1] : b.lo[1], c & 4 ? b.hi[2] : b.lo[2]};
+    if (orient3d(a, p, q, x) > 0) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+int64_t mark_exposed_faces(const Soup& soup, const CsgTree& tree, const std::vector<int32_t>& nb_begin,
+                           const std::vector<int32_t>& nb_list, const std::vector<uint8_t>* winding,
+                           std::vector<uint8_t>& dead, int threads) {
+  const int32_t root = tree.size() - 1;
+  std::vector<int32_t> prims;
+  for (int32_t P = 0; P < soup.n_prims; ++P) {
+    if (!tree.uses(P) || soup.inside_out[P] || (winding && (*winding)[P])) continue;
+    const std::vector<int32_t> fixed = tree.fixed_nodes(P, true);
+    if (std::find(fixed.begin(), fixed.end(), root) == fixed.end()) continue;
+    if (tree.eval(nullptr, 0, P, true) != tree.eval(nullptr, 0, P, false)) continue;
+    prims.push_back(P);
+  }
+  std::vector<int64_t> marked(prims.size(), 0);
+  parallel_for(static_cast<int64_t>(prims.size()), threads, [&](int64_t i) {
+    const int32_t P = prims[i];
+    for (int32_t t = soup.prim_tbegin[P]; t < soup.prim_tbegin[P + 1]; ++t) {
+      if (dead[t]) continue;
+      const Box& tb = soup.tri_box[t];
+      bool exposed = true;
+      for (int32_t j = nb_begin[P]; j < nb_begin[P + 1] && exposed; ++j) {
+        const int32_t Q = nb_list[j];
+        if (Q != P && soup.prim_box[Q].overlaps(tb)) exposed = box_behind(soup, t, soup.prim_box[Q]);
+      }
+      if (exposed) {
+        dead[t] = 1;
+        ++marked[i];
+      }
+    }
+  }, 1);
+  int64_t n = 0;
+  for (int64_t x : marked) n += x;
+  return n;
+}
+
 }  // namespace ncsg

@@ -63,4 +63,17 @@ std::vector<std::pair<int32_t, int32_t>> trimmed_box_pairs(
     std::vector<uint8_t>& dead, TrimStats& stats, int64_t& box_pairs, bool trim, int threads,
     double& trim_seconds, bool cell_trimming = true, KillGrid* kills = nullptr);
 
+// Exposed faces (the general path's trimming; CAD: a cutter flush with what it cuts). A face t
+// of a clean primitive P (not inside-out, not flagged in `winding`) is exposed when every other
+// primitive whose box meets t's box lies in the closed half-space behind t's plane (exact
+// orient3d of the box's corners). Near t in front of it every primitive then has its far label
+// (P too: it is outside there); behind it P encloses. Where P enclosing fixes the tree's root
+// (CsgTree::fixed_nodes) to the value it has with every primitive far, the membership is the
+// same on both sides of all of t, whatever the others' labels behind it: t separates nothing,
+// so every part of it is discarded, like a dead triangle's. Marks such faces in `dead`
+// (live ones only; dead faces are kept); returns how many it marked.
+int64_t mark_exposed_faces(const Soup& soup, const CsgTree& tree, const std::vector<int32_t>& nb_begin,
+                           const std::vector<int32_t>& nb_list, const std::vector<uint8_t>* winding,
+                           std::vector<uint8_t>& dead, int threads);
+
 }  // namespace ncsg
