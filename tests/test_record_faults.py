@@ -145,20 +145,31 @@ def test_the_memory_cap_counts_the_evaluation_not_the_worker(workdir):
     assert 100 < h["peak_mem_mb"] < h["peak_rss_mb"] and h["n_primitives"] == 3
 
 
+def _worker_folders_of(pid: int) -> list[Path]:
+    """The worker folders a parent process ``pid`` made (owner.json), among all on the machine:
+    other csgbench runs there make and remove their own meanwhile."""
+    found = []
+    for p in Path(tempfile.gettempdir()).glob("csgbench-worker-*"):
+        try:
+            if json.loads((p / "owner.json").read_text())["pid"] == pid:
+                found.append(p)
+        except (OSError, ValueError, KeyError):
+            continue  # another run's folder, being made or removed
+    return found
+
+
 def test_worker_folders_are_removed_after_a_killed_worker_and_a_killed_parent(tmp_path):
     before = set(Path(tempfile.gettempdir()).glob("csgbench-worker-*"))
     out = run_isolated("os:abort", {}, timeout_s=60)
     assert out.status == "fail" and "SIGABRT" in out.error
-    assert set(Path(tempfile.gettempdir()).glob("csgbench-worker-*")) <= before
+    assert _worker_folders_of(os.getpid()) == []
     # a parent killed with SIGKILL leaves its folder; the next sweep removes it
     code = ("from csgbench.harness.isolation import run_isolated\n"
             "run_isolated('time:sleep', {'secs': 60}, timeout_s=120)")
     parent = subprocess.Popen([sys.executable, "-c", code],
                               env={**os.environ, "PYTHONPATH": str(REPO)})
     for _ in range(200):
-        mine = [p for p in Path(tempfile.gettempdir()).glob("csgbench-worker-*")
-                if p not in before and (p / "owner.json").exists()
-                and json.loads((p / "owner.json").read_text())["pid"] == parent.pid]
+        mine = [p for p in _worker_folders_of(parent.pid) if p not in before]
         if mine:
             break
         time.sleep(0.05)
