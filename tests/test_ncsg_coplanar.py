@@ -370,9 +370,14 @@ NOTCH = ((3, 3, 0.5), (4, 4, 1))   # flush with three of the slab's faces
 ON_TOP = ((1, 1, 1), (2, 2, 2))    # in front of THROUGH's top cap
 
 
+def _flush_prims():
+    """The slab, the through-bar, the notch and the box on top, in that order."""
+    return [P(n, box(*b)) for n, b in (("slab", SLAB), ("through", THROUGH), ("notch", NOTCH),
+                                       ("on_top", ON_TOP))]
+
+
 def _flush_trees():
-    A, T, N, E = (P(n, box(*b)) for n, b in (("slab", SLAB), ("through", THROUGH), ("notch", NOTCH),
-                                             ("on_top", ON_TOP)))
+    A, T, N, E = _flush_prims()
     return {  # tree, its reference for CGAL Nef (None: the tree), its volume, exposed faces?
         "A-T": (Difference(A, T), None, 12.0, True),
         "A-(T+N)": (Difference(A, Union(T, N)), None, 11.5, True),
@@ -392,7 +397,7 @@ def test_flush_cutters_exposed_faces_vs_nef(ev, nef, name):
 
 
 def test_a_primitive_in_front_keeps_a_flush_cap_live(ev):
-    A, T, E = (P(n, box(*b)) for n, b in (("slab", SLAB), ("through", THROUGH), ("on_top", ON_TOP)))
+    A, T, _, E = _flush_prims()
     alone = ev.evaluate(Difference(A, T), threads=2).counters["general_exposed_faces"]
     beside = ev.evaluate(Difference(A, T, E), threads=2).counters["general_exposed_faces"]
     # T's two caps (4 triangles; its ends outside the slab are dead by trimming already)

@@ -1224,15 +1224,17 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     };
     std::vector<std::pair<int32_t, int32_t>> pl;  // (point, line)
     std::vector<uint8_t> is_con(ss.size(), 0);  // the piece is a constraint (not along an edge)
-    // The points the tessellation needs: ends of constraints (with covered parts dropped, of
-    // their parts still there) and crossings. A piece along a face edge is no constraint: it
-    // makes the edge a barrier (classification carries no label across it, so the edge's
-    // points do not matter there), and its ends alone are not needed (the output keeps a
-    // point on a face edge only where an essential piece ends, prune_faces; one another
-    // face needs is restored by the T-junction split). Inserted, such an end (two triangles of
-    // a flat patch split a piece along the edge where their diagonal meets it: every box of a
-    // CAD scene standing on another's face) made the face's first tessellation unfit for the
-    // output and the face was tessellated again.
+    // The points the tessellation needs: ends of constraints and crossings (where covered
+    // parts are dropped, `prune` below, the ends of the parts still there). A piece along a
+    // face edge is no constraint: it makes the edge a barrier (classification carries no
+    // label across it, so the edge's points do not matter there), and its ends alone are not
+    // needed (the output keeps a point on a face edge only where an essential piece ends,
+    // prune_faces; one another face needs is restored by the T-junction split). Inserted,
+    // such an end (two triangles of a flat patch split a piece along the edge where their
+    // diagonal meets it: every box of a CAD scene standing on another's face) made the face's
+    // first tessellation unfit for the output and the face was tessellated again.
+    const bool prune = cop_begin[f] < cop_begin[f + 1] &&
+                       !(winding && (*winding)[soup.tri_prim[f]]);
     std::vector<int32_t> needed;
     bool any_along = false;
     for (size_t i = 0; i < ss.size(); ++i) {
@@ -1248,13 +1250,11 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
         // (tag: the piece, until simple_tags)
         in.cons.push_back({std::min(a, b), std::max(a, b), static_cast<int32_t>(i)});
         is_con[i] = 1;
-        needed.insert(needed.end(), {a, b});
+        if (!prune) needed.insert(needed.end(), {a, b});
       } else {
         any_along = true;
       }
     }
-    const bool prune = cop_begin[f] < cop_begin[f + 1] &&
-                       !(winding && (*winding)[soup.tri_prim[f]]);
     for (size_t j = 0; j < ends.size(); ++j)
       for (int e = 0; e < 3; ++e)
         if (on_edges[j] >> e & 1) pl.push_back({ends[j], edge_line(e)});
@@ -1264,8 +1264,8 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
       int32_t x = local(fcross_id[fi][j]);
       for (int32_t plane : {key.a, key.b, key.c})
         if (plane != pclass[f]) pl.push_back({x, line_of_plane(plane)});
-      needed.push_back(x);
-      if (prune) {
+      if (!prune) needed.push_back(x);
+      else {
         on_piece.push_back({fcross_on[fi][j].first, x});
         on_piece.push_back({fcross_on[fi][j].second, x});
       }
@@ -1278,7 +1278,6 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
                       cop_begin[f + 1] - cop_begin[f]);
       in.cons.clear();
       std::vector<int32_t> along_line;
-      needed.clear();  // (the constraints' parts still there, below)
       size_t h = 0;
       for (size_t i = 0; i < ss.size(); ++i) {
         along_line.clear();

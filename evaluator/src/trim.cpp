@@ -359,25 +359,32 @@ std::vector<std::pair<int32_t, int32_t>> trimmed_box_pairs(
 
 namespace {
 
-// Whether box b lies in the closed half-space behind the plane of triangle t (orient3d <= 0 at
-// every corner; an axis-parallel t, e.g. a CAD face, by comparing one coordinate, where the
-// corners on its plane would each be an exact zero of orient3d).
-bool box_behind(const Soup& soup, int32_t t, const Box& b) {
-  const int32_t* v = soup.tv(t);
-  const double *a = soup.vp(v[0]), *p = soup.vp(v[1]), *q = soup.vp(v[2]);
-  for (int k = 0; k < 3; ++k) {
-    if (a[k] != p[k] || a[k] != q[k]) continue;
-    double r[3] = {a[0], a[1], a[2]};
-    r[k] += std::fabs(r[k]) >= 1.0 ? std::fabs(r[k]) : 1.0;  // strictly above the plane along k
-    const int front = orient3d(a, p, q, r);  // +k is the front side when positive
-    return front > 0 ? b.hi[k] <= a[k] : b.lo[k] >= a[k];
+// Which boxes lie in the closed half-space behind the plane of triangle t (its back: the
+// normal points to the front): an axis-parallel t (a CAD face) compares one coordinate with
+// its plane's (the sign of orient3d there, orient3d_three), any other asks orient3d of the
+// box's eight corners.
+class BehindTest {
+ public:
+  BehindTest(const Soup& soup, int32_t t) {
+    const int32_t* v = soup.tv(t);
+    for (int i = 0; i < 3; ++i) c_[i] = soup.vp(v[i]);
+    k_ = shared_coordinate(c_, 3);
+    if (k_ >= 0) front_up_ = orient2d_axis(k_, c_[0], c_[1], c_[2]) > 0;
   }
-  for (int c = 0; c < 8; ++c) {
-    const double x[3] = {c & 1 ? b.hi[0] : b.lo[0], c & 2 ? b.hi[1] : b.lo[1], c & 4 ? b.hi[2] : b.lo[2]};
-    if (orient3d(a, p, q, x) > 0) return false;
+  bool behind(const Box& b) const {
+    if (k_ >= 0) return front_up_ ? b.hi[k_] <= c_[0][k_] : b.lo[k_] >= c_[0][k_];
+    for (int i = 0; i < 8; ++i) {
+      const double x[3] = {i & 1 ? b.hi[0] : b.lo[0], i & 2 ? b.hi[1] : b.lo[1], i & 4 ? b.hi[2] : b.lo[2]};
+      if (orient3d(c_[0], c_[1], c_[2], x) > 0) return false;
+    }
+    return true;
   }
-  return true;
-}
+
+ private:
+  const double* c_[3];
+  int k_;               // the shared coordinate of an axis-parallel t, else -1
+  bool front_up_ = false;  // (axis-parallel t) its front is where coordinate k_ is larger
+};
 
 }  // namespace
 
@@ -399,10 +406,11 @@ int64_t mark_exposed_faces(const Soup& soup, const CsgTree& tree, const std::vec
     for (int32_t t = soup.prim_tbegin[P]; t < soup.prim_tbegin[P + 1]; ++t) {
       if (dead[t]) continue;
       const Box& tb = soup.tri_box[t];
+      const BehindTest back(soup, t);
       bool exposed = true;
       for (int32_t j = nb_begin[P]; j < nb_begin[P + 1] && exposed; ++j) {
         const int32_t Q = nb_list[j];
-        if (Q != P && soup.prim_box[Q].overlaps(tb)) exposed = box_behind(soup, t, soup.prim_box[Q]);
+        if (Q != P && soup.prim_box[Q].overlaps(tb)) exposed = back.behind(soup.prim_box[Q]);
       }
       if (exposed) {
         dead[t] = 1;
