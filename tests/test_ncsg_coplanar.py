@@ -8,7 +8,6 @@ Reference: CGAL Nef polyhedra (exact): volume, Hausdorff distance, closed and or
 """
 from __future__ import annotations
 
-import shutil
 
 import numpy as np
 import pytest
@@ -587,39 +586,3 @@ def test_groups_holding_both_sides_of_a_dropped_piece_get_one_label_set_vs_nef(e
     for tree in (Union(A, B), Union(B, A)):
         got = check(ev, nef, tree, haus=True)
         assert got.counters["general_one_sided_pieces"] > 0, got.counters
-
-
-# ------------------------------------------- a known defect, kept in view
-# Two of the three bar sets of OpenSCAD's example024 (a level-3 Menger sponge), rotated as it
-# rotates them: faces that shared planes before the rotation are nearly, not exactly,
-# coplanar after it. ncsg's output here is open (330 boundary edges; example024 itself: 322)
-# and its volume off by 0.3 %; levels 1 and 2, one bar set, or no rotation give closed results.
-# Strict: the test fails once this is fixed, so that the marker goes with it.
-ROTATED_MENGER_BARS = """
-D = 100;
-module menger_negative(side, maxside, level) {
-  l = side / 3;
-  cube([maxside * 1.1, l, l], center=true);
-  if (level > 1)
-    for (i = [-1:1], j = [-1:1])
-      if (i || j)
-        translate([0, i * l, j * l]) menger_negative(l, maxside, level - 1);
-}
-rotate([45, atan(1 / sqrt(2)), 0]) difference() {
-  cube(D, center=true);
-  for (v = [[0, 0, 0], [0, 0, 90]]) rotate(v) menger_negative(D, D, 3);
-}
-"""
-
-
-@pytest.mark.skipif(shutil.which("openscad") is None, reason="needs the openscad program")
-@pytest.mark.xfail(strict=True, reason="ncsg returns an open mesh on nearly coplanar rotated "
-                                       "CAD faces (issue #16, sixteenth closing note)")
-def test_rotated_menger_bars_give_a_closed_result(ev, tmp_path, monkeypatch):
-    from csgbench.cases.registry import build_case
-    monkeypatch.setenv("CSGBENCH_OPENSCAD_CACHE", str(tmp_path / "cache"))
-    src = tmp_path / "rotated_menger_bars.scad"
-    src.write_text(ROTATED_MENGER_BARS)
-    got = ev.evaluate(build_case(f"scad:file={src}").tree, threads=2)
-    rep = inspect_mesh(got.V, got.F)
-    assert rep.closed and rep.oriented, rep

@@ -117,8 +117,17 @@ ShootResult shoot(const Ctx& c, int32_t P, LoosePoint& o, const MakeExact& mk,
   const Soup& soup = *c.in.soup;
   S.clear();
   if (cq) cq->hits.clear();
+  // The walk over each candidate's tree follows the segment from oa (the middle of the
+  // origin's box) to q, every box grown by the slack: it meets every triangle the ray from
+  // the exact origin meets only while oa lies within the slack of that origin. A sample among
+  // nearly parallel planes (W near zero) has an interval box far wider than that (seen: a
+  // box centre 700 units from its point, the ray then missing the triangles beside it): its
+  // box is then the exact origin's rounding.
   Box ob;
-  if (!quotient_box(o.iv, ob)) {
+  bool boxed = quotient_box(o.iv, ob);
+  for (int k = 0; k < 3 && boxed; ++k)
+    if (!(ob.hi[k] - ob.lo[k] <= c.slack)) boxed = false;
+  if (!boxed) {
     if (!o.has_exact) mk(o);
     double a[3];
     exact_approx(o.ex, a);
