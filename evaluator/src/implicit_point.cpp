@@ -171,13 +171,20 @@ void PointTable::init_point(size_t i) {
     }
   }
   if (!tight) {
+    // A wide interval box (nearly parallel planes: W near zero) costs every box filter and
+    // every box query after it (rotated CAD: T-junction candidates by the tens of millions).
+    // The exact value is within one ulp of its rounding a: the box is a few ulps around a,
+    // within the interval box where there is one (both hold the point).
     HP<Exact> tmp;
     exact_approx(exact(n_input_ + static_cast<int32_t>(i), tmp), a);
-    if (!quotient_box(iv, b)) {
-      for (int c = 0; c < 3; ++c) {
-        // within one ulp of the exact value: widen by a few ulps
-        b.lo[c] = next_down(next_down(next_down(a[c])));
-        b.hi[c] = next_up(next_up(next_up(a[c])));
+    Box wide;
+    const bool has_wide = quotient_box(iv, wide);
+    for (int c = 0; c < 3; ++c) {
+      b.lo[c] = next_down(next_down(next_down(a[c])));
+      b.hi[c] = next_up(next_up(next_up(a[c])));
+      if (has_wide) {
+        b.lo[c] = std::max(b.lo[c], wide.lo[c]);
+        b.hi[c] = std::min(b.hi[c], wide.hi[c]);
       }
     }
   }
