@@ -586,3 +586,35 @@ def test_groups_holding_both_sides_of_a_dropped_piece_get_one_label_set_vs_nef(e
     for tree in (Union(A, B), Union(B, A)):
         got = check(ev, nef, tree, haus=True)
         assert got.counters["general_one_sided_pieces"] > 0, got.counters
+
+
+def rim_fan_prism(radius, z0, z1, segments=64):
+    """A prism over a regular polygon whose caps are fans from one rim vertex, as OpenSCAD
+    triangulates a cylinder's caps: long thin triangles across the whole cap."""
+    phi = 2 * np.pi * np.arange(segments) / segments
+    ring = np.stack([radius * np.cos(phi), radius * np.sin(phi)], axis=1)
+    V = np.vstack([np.column_stack([ring, np.full(segments, z0)]),
+                   np.column_stack([ring, np.full(segments, z1)])])
+    n = segments
+    F = []
+    for i in range(n):
+        j = (i + 1) % n
+        F += [(i, j, n + j), (i, n + j, n + i)]
+    for i in range(1, n - 1):
+        F += [(0, i + 1, i), (n, n + i, n + i + 1)]
+    return V, np.array(F, dtype=np.int64)
+
+
+def test_a_later_cap_over_a_dead_fan_triangle_of_a_lower_cap_is_output_vs_nef(ev, nef):
+    # (thingiCSG Presentation/14_LightSaber.scad, reduced.) A slot cut from a cylinder leaves
+    # some of its cap's long fan triangles wholly where the cylinder does not matter: the grid
+    # makes them dead. A smaller cylinder's cap, coplanar, fills the slot back: over a dead
+    # triangle its copy is the one output, over the live triangles beside it the cylinder's.
+    # Its groups must not span both sides of the edge between a live and a dead triangle
+    # (seen: one group, discarded whole as covered by the live lower copy: an open result).
+    big = P("big", rim_fan_prism(34.5, -62.5, 62.5, 128))
+    slot = P("slot", box((-15.25, -3.8125, -38.5), (45.75, 3.8125, 86.5)))
+    ring = P("ring", rim_fan_prism(30.5, 56.5, 62.5, 128))
+    half = P("half", box((-200.0, -100.0, -125.0), (0.0, 100.0, 125.0)))
+    got = check(ev, nef, Difference(Union(Difference(big, slot), ring), half))
+    assert got.counters["cell_trim_dead"] > 0, got.counters

@@ -760,12 +760,17 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     for (int b = 0; b < 2; ++b) forced[2 * static_cast<size_t>(q) + b] = tree.fixed_nodes(q, b == 1);
   // per triangle, bit j: edge j lies inside its flat patch (its coplanar pieces on other
   // faces are not constraints: inside_flat_patch), so coplanar pair tests do not clip it. Cap
-  // fans are made of such edges, and most coplanar pairs are two slivers of two caps.
+  // fans are made of such edges, and most coplanar pairs are two slivers of two caps. Not an
+  // edge between a dead and a live triangle: where a later primitive's face coincides with
+  // the patch, the patch's copy is output only on the live side (a dead triangle is never
+  // output, so the later copy is there), and a group of the later face must not span both
+  // (covered_by_lower, classify.cpp, discards it whole on a sample of the live side).
   std::vector<uint8_t> inner_edges(nt, 0);
   parallel_for(nt, threads, [&](int64_t t) {
     const int32_t* v = soup.tv(static_cast<int32_t>(t));
     for (int j = 0; j < 3; ++j)
-      if (inside_flat_patch(soup, static_cast<int32_t>(t), v[j], v[(j + 1) % 3], winding))
+      if (inside_flat_patch(soup, static_cast<int32_t>(t), v[j], v[(j + 1) % 3], winding) &&
+          dead[t] == dead[soup.adj[3 * t + j] / 3])
         inner_edges[t] |= 1 << j;
   }, 1024);
   std::vector<uint8_t> coplanar_pair(pairs.size(), 0);  // coplanar, in contact
