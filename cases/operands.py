@@ -26,6 +26,10 @@ intra_mesh_disjoint    intra_mesh_disjointness      operands made of disjoint co
                                                     nested shells (a hollow ball)
 non_manifold           non_manifoldness             grids of cubes meeting along edges or at
                                                     corners, shifted copies (coincident faces)
+coplanar               --                           axis-aligned boxes meeting in exactly
+                                                    coplanar faces (shared, flush, touching)
+rotated_coplanar       --                           the same boxes all turned by one random
+                                                    rotation: nearly, not exactly, coplanar
 combinatorially_open   combinatorial_opening        vertices inserted on edges (T-junctions):
                                                     geometrically closed, combinatorially open
 degenerate_facets      degenerate_facets            injected zero-area triangles
@@ -777,6 +781,20 @@ def _gen_coplanar(rng, ctx):
     for op in ops:
         if rng.random() < 0.2:
             _flip(op, "node")
+    return ops
+
+
+@_family("rotated_coplanar", "the coplanar family's operands all turned by one random "
+         "rotation, their corners rounded to doubles after it (a CAD part rotated after it was "
+         "modelled): faces that shared a plane are nearly, not exactly, coplanar and cross "
+         "each other inside their overlap")
+def _gen_rotated_coplanar(rng, ctx):
+    from .shapes import random_rotation
+    ops = _gen_coplanar(rng, ctx)
+    R = random_rotation(rng)
+    for op in ops:
+        op.V = op.V @ R.T
+        op.transform = dict(op.transform or {}, rotation=R.tolist())
     return ops
 
 

@@ -84,7 +84,9 @@ def _point_triangle_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.
         m = np.cross(qb - qa, qc - qa)
         plane[thin], inside[thin] = _plane_and_inside(qa, qb, qc, m,
                                                       np.sqrt(np.einsum("ij,ij->i", m, m)))
-    inside &= nn > 0
+    # (a row whose normal vanishes, in doubles or only in extended precision, is a segment:
+    # its edges gave the distance, and its plane distance is 0 / 0)
+    inside &= (nn > 0) & np.isfinite(plane)
     d[inside] = np.minimum(d[inside], plane[inside])
     return d
 

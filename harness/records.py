@@ -54,8 +54,9 @@ METRICS = {
                  "0 when they are the same triangles exactly; inf when one is empty)",
     "bbox_diagonal": "diagonal of the bounding box of both meshes' used vertices together",
     "hausdorff_rel": "hausdorff / bbox_diagonal (0 for two empty meshes)",
-    "volume_rel_diff": "|volume - reference volume| / max(|volume|, |reference volume|) of the "
-                       "signed volumes (0 when both are 0)",
+    "volume_rel_diff": "(|volume - reference volume| less what the rounding of both meshes' "
+                       "vertices to doubles can explain) / max(|volume|, |reference volume|) of "
+                       "the signed volumes (0 when both are 0)",
 }
 
 # status of a run

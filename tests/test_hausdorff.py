@@ -77,3 +77,18 @@ def test_two_triangulations_of_a_face_with_a_near_collinear_point_coincide():
     F1 = np.array([[0, 1, 2], [0, 2, 3]])
     F2 = np.array([[0, 1, 3], [1, 2, 3]])
     assert hausdorff(V, F1, V, F2, n_face_samples=4000) < 1e-15
+
+
+def test_a_triangle_collinear_in_extended_precision_has_its_edges_distance():
+    """A needle whose double normal is nonzero but whose extended-precision one vanishes gave
+    0 / 0 as its plane distance and a NaN Hausdorff distance (seen: an identity law's output,
+    a sliver of two rotated boxes; this is its triangle and sample point)."""
+    from csgbench.harness.hausdorff import _point_triangle_distance
+    a = np.array([[0.7096865980678824, -0.06899993700065199, -0.7230725698135295]])
+    b = np.array([[0.598456644581359, -0.3974862460695667, -0.8657247419023811]])
+    c = np.array([[0.6540716213246207, -0.23324309153510933, -0.7943986558579553]])
+    p = np.array([[0.6343302876985194, 0.11140400088488986, -0.09394331166327993]])
+    d = _point_triangle_distance(p, a, b, c)
+    assert np.isfinite(d).all()
+    edges = min(_point_triangle_distance(p, x, y, y)[0] for x, y in ((a, b), (b, c), (c, a)))
+    assert np.isclose(d[0], edges, rtol=1e-12)

@@ -148,6 +148,42 @@ def test_coplanar_family_has_exactly_coplanar_faces():
             assert rep.closed and rep.oriented and rep.volume > 0
 
 
+def test_rotated_coplanar_family_has_nearly_not_exactly_coplanar_faces():
+    from fractions import Fraction
+
+    def planes(op):
+        # exact plane (n, d) with n.x = d of every triangle, n scaled to a unit first entry
+        out = set()
+        for f in op.F:
+            a, b, c = ([Fraction(float(x)) for x in op.V[i]] for i in f)
+            u = [b[k] - a[k] for k in range(3)]
+            v = [c[k] - a[k] for k in range(3)]
+            n = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]]
+            out.add(tuple(n + [sum(n[k] * a[k] for k in range(3))]))
+        return out
+
+    def normalised(p):
+        m = max(abs(x) for x in p[:3])
+        return tuple(x / m for x in p)
+
+    near = 0
+    for seed in range(1, 6):
+        ops = generate("rotated_coplanar", seed).operands
+        P, Q = ops["P"], ops["Q"]
+        for op in ops.values():
+            rep = inspect_mesh(op.V, op.F)
+            assert rep.closed and rep.oriented and rep.volume > 0
+        pp = {normalised(p) for p in planes(P)}
+        pq = {normalised(p) for p in planes(Q)}
+        # rotated, the boxes' shared planes are no longer exactly shared...
+        assert not pp & pq, seed
+        # ...but within rounding of each other
+        close = [(a, b) for a in pp for b in pq
+                 if max(abs(float(x - y)) for x, y in zip(a, b)) < 1e-12]
+        near += bool(close)
+    assert near >= 4
+
+
 def test_count_deals_cases_round_robin_over_the_families():
     from csgbench.harness.identities.sweep import plan_cases
     from csgbench.cases.operands import select_families
@@ -232,6 +268,22 @@ def test_compare_files(tmp_path):
     d = compare_files(str(tmp_path / "a.npz"), str(tmp_path / "c.npz"), samples=500)
     assert 1e-7 < d["hausdorff_rel"] < 1e-5 and d["volume_rel_diff"] < 1e-12
     assert not d["identical"]
+
+
+def test_volume_difference_counts_only_beyond_the_rounding_of_the_vertices():
+    from csgbench.harness.metrics import compare
+    from tests.test_ncsg_general import box
+    # a sliver 1e-16 thick (two exact evaluators' rounded outputs between nearly coplanar
+    # faces): its volume is all rounding, so the two volumes may differ by most of it
+    V, F = box((0.0, 0.0, 0.0), (1.0, 1.0, 1e-16))
+    W, _ = box((0.0, 0.0, 0.0), (1.0, 1.0, 3e-16))
+    d = compare((V, F, False), (W, F, False), samples=200)
+    assert d["volume_rel_diff"] == 0 and d["volume_rounding"] > 2e-16
+    # a real difference is not explained by rounding: the same boxes 1e-3 thick vs 3e-3
+    V, F = box((0.0, 0.0, 0.0), (1.0, 1.0, 1e-3))
+    W, _ = box((0.0, 0.0, 0.0), (1.0, 1.0, 3e-3))
+    d = compare((V, F, False), (W, F, False), samples=200)
+    assert abs(d["volume_rel_diff"] - 2 / 3) < 1e-9
 
 
 # ---------------------------------------------------------------- summaries, synthetic
