@@ -545,6 +545,16 @@ bool KillGrid::segment_killed(const Soup& soup, int32_t P, const Box& a, const B
   double m[3];
   for (int k = 0; k < 3; ++k) m[k] = 0.25 * ((a.lo[k] + a.hi[k]) + (b.lo[k] + b.hi[k]));
   if (!maybe_killed(P, m)) return false;
+  // An end box wider than the split aims for (a point of nearly parallel planes, whose
+  // certified box is wide): the halves holding it never get under kSegmentBoxCells, so the
+  // split goes kMaxSegmentSplits deep and scans hundreds of cells per box (OpenSCAD's
+  // example024, a rotated Menger sponge: 3.3 M boxes and 2 G cells for 37 K segments, 6/7 of
+  // the run). Such a segment is not killed (conservative: it is inserted, and its pieces
+  // are found pseudo later where they are).
+  for (const Box* e : {&a, &b}) {
+    Range r;
+    if (box_range(g_, *e, r) && r.cells() > kSegmentBoxCells) return false;
+  }
   return box_killed(soup, applies_[P], s, f, g, 0, a, b);
 }
 
