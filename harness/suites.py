@@ -22,10 +22,11 @@ SMALL_SCENES = ("ring_spheres:n=25", "cube_sphere_sphere", "equivalent:model=spo
                 SMALL_SCAD)
 # Coplanar CAD programs of thingiCSG for the perf suite: boxes on a shared base plane
 # (20x20), gears cut from discs with faces in their caps (nasty_gear_2), OpenSCAD's CSG
-# demo and example002 (boxes and cylinders sharing planes).
+# demo and example002 (boxes and cylinders sharing planes), and example024, a Menger sponge
+# turned by a rotation after it was built (faces that shared planes nearly coplanar).
 PERF_SCAD = tuple(f"scad:file={THINGICSG_PREFIX}{p}" for p in (
     "Basic/20x20.scad", "Basic/nasty_gear_2.scad", "OpenSCAD/CSG.scad",
-    "OpenSCAD/example002.scad"))
+    "OpenSCAD/example002.scad", "OpenSCAD/example024.scad"))
 # Ring n=100..800, step 100: the points of the perf suite's fitted slope.
 PERF_RING_CASES = tuple(f"ring_spheres:n={n}" for n in range(100, 801, 100))
 # ncsg on all CPUs, ncsg on one thread (the 1-vs-2-thread figures), and the target.
