@@ -131,10 +131,7 @@ ShootResult shoot(const Ctx& c, int32_t P, LoosePoint& o, const MakeExact& mk,
     if (!o.has_exact) mk(o);
     double a[3];
     exact_approx(o.ex, a);
-    for (int k = 0; k < 3; ++k) {
-      ob.lo[k] = next_down(next_down(next_down(a[k])));
-      ob.hi[k] = next_up(next_up(next_up(a[k])));
-    }
+    ob = ulps_around(a);
   }
   std::vector<int32_t> cand;
   const auto& nb_begin = *c.in.nb_begin;

@@ -102,6 +102,15 @@ void exact_approx(const HP<Exact>& p, double out[3]) {
   for (int k = 0; k < 3; ++k) out[k] = exact_ratio_to_double(p.v[k], p.v[3]);
 }
 
+Box ulps_around(const double a[3]) {
+  Box b;
+  for (int k = 0; k < 3; ++k) {
+    b.lo[k] = next_down(next_down(next_down(a[k])));
+    b.hi[k] = next_up(next_up(next_up(a[k])));
+  }
+  return b;
+}
+
 namespace {
 // The axis of a plane through three points that share one coordinate (shared_coordinate; three
 // non-collinear points share at most one), with its value; -1 if none.
@@ -179,13 +188,10 @@ void PointTable::init_point(size_t i) {
     exact_approx(exact(n_input_ + static_cast<int32_t>(i), tmp), a);
     Box wide;
     const bool has_wide = quotient_box(iv, wide);
-    for (int c = 0; c < 3; ++c) {
-      b.lo[c] = next_down(next_down(next_down(a[c])));
-      b.hi[c] = next_up(next_up(next_up(a[c])));
-      if (has_wide) {
-        b.lo[c] = std::max(b.lo[c], wide.lo[c]);
-        b.hi[c] = std::min(b.hi[c], wide.hi[c]);
-      }
+    b = ulps_around(a);
+    for (int c = 0; c < 3 && has_wide; ++c) {
+      b.lo[c] = std::max(b.lo[c], wide.lo[c]);
+      b.hi[c] = std::min(b.hi[c], wide.hi[c]);
     }
   }
   approx_[i] = {a[0], a[1], a[2]};

@@ -210,6 +210,8 @@ class PointTable {
 bool quotient_box(const HP<Interval>& p, Box& b);
 // Approximate X/W of an exact homogeneous point.
 void exact_approx(const HP<Exact>& p, double out[3]);
+// A box certain to hold a point whose exact_approx is a (within one ulp): a few ulps around a.
+Box ulps_around(const double a[3]);
 
 // ---------------------------------------------------------------- predicates on points
 
