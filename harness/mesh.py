@@ -9,7 +9,7 @@ from dataclasses import dataclass, asdict
 
 import numpy as np
 
-__all__ = ["MeshReport", "inspect_mesh", "signed_volume", "bbox_diagonal",
+__all__ = ["MeshReport", "inspect_mesh", "signed_volume", "volume_rounding", "bbox_diagonal",
            "merge_duplicate_vertices"]
 
 
@@ -46,15 +46,40 @@ def _edge_counts(F: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return uniq, n_fwd, n_all - n_fwd
 
 
+def _centred_corners(V: np.ndarray, F: np.ndarray):
+    """The corners of every triangle relative to the bounding-box centre (three #F by 3):
+    the volume's sum is then not dominated by cancellation."""
+    o = 0.5 * (V.min(axis=0) + V.max(axis=0))
+    return V[F[:, 0]] - o, V[F[:, 1]] - o, V[F[:, 2]] - o
+
+
 def signed_volume(V: np.ndarray, F: np.ndarray) -> float:
     """Signed volume by the divergence theorem (positive for outward-facing triangles)."""
     if len(F) == 0:
         return 0.0
-    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
-    # Translate to the bounding-box centre first so the sum is not dominated by cancellation.
-    o = 0.5 * (V.min(axis=0) + V.max(axis=0))
-    a, b, c = a - o, b - o, c - o
+    a, b, c = _centred_corners(V, F)
     return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
+
+
+def volume_rounding(V: np.ndarray, F: np.ndarray) -> float:
+    """How far rounding the vertices ``V`` (#V by 3) of the triangles ``F`` (#F by 3) to
+    doubles, and :func:`signed_volume`'s own floating-point sum, can move the signed volume:
+    the volume within ``d = sqrt(3) 2^-53 max|x|`` (the move of a vertex whose coordinates
+    were each rounded) of the surface, ``2 d A + (pi/2) d^2 P + (4/3) pi d^3 #F`` (Steiner's
+    formula per triangle; area ``A``, perimeter ``P``: it holds the region such moves sweep),
+    plus ``(8 + log2 #F) u / 6`` times the sum over triangles of the product of the centred
+    corners' lengths (each triple product within 8u of it, the pairwise sum within log2 #F u)."""
+    if len(F) == 0:
+        return 0.0
+    u = 2.0 ** -53
+    d = np.sqrt(3.0) * u * float(np.abs(V[np.unique(F)]).max())
+    a, b, c = _centred_corners(V, F)
+    area = 0.5 * float(np.linalg.norm(np.cross(b - a, c - a), axis=1).sum())
+    perimeter = float((np.linalg.norm(b - a, axis=1) + np.linalg.norm(c - b, axis=1)
+                       + np.linalg.norm(a - c, axis=1)).sum())
+    la, lb, lc = (np.linalg.norm(x, axis=1) for x in (a, b, c))
+    return (2 * d * area + 0.5 * np.pi * d * d * perimeter + 4 / 3 * np.pi * d ** 3 * len(F)
+            + (8 + np.log2(len(F))) * u * float((la * lb * lc).sum()) / 6.0)
 
 
 def bbox_diagonal(V: np.ndarray) -> float:

@@ -14,10 +14,8 @@ definitions (also in :data:`csgbench.harness.records.METRICS`):
   the reference's box alone).
 * ``hausdorff_rel = hausdorff / bbox_diagonal`` (0 for two empty meshes).
 * ``volume_rounding``: how far the rounding of both meshes can move their signed volumes
-  apart: per mesh, the volume within ``d`` of its surface, ``2 d A + (pi/2) d^2 P + (4/3) pi
-  d^3 #F`` (Steiner's formula per triangle; area ``A``, perimeter ``P``), which holds the
-  region a move of every vertex by at most ``d = sqrt(3) 2^-53 max|x|`` (each coordinate
-  rounded) sweeps, plus the floating-point error of the volume's own sum.
+  apart, the sum of :func:`csgbench.harness.mesh.volume_rounding` of each (the volume a move
+  of every vertex by its rounding sweeps, plus the floating-point error of the volume's sum).
 * ``volume_rel_diff = max(0, |v - v_ref| - volume_rounding) / max(|v|, |v_ref|)`` of the
   signed volumes (symmetric, at most 2; 0 when both volumes are 0): the difference the
   output's rounding cannot explain. (Two exact evaluators' slivers -- volumes of 1e-17 between
@@ -32,10 +30,10 @@ import numpy as np
 
 from .exact_match import same_triangles
 from .hausdorff import hausdorff
-from .mesh import bbox_diagonal, signed_volume
+from .mesh import bbox_diagonal, signed_volume, volume_rounding
 from .treeio import load_mesh
 
-__all__ = ["compare", "compare_files", "relative", "volume_rounding", "DEFAULT_SAMPLES"]
+__all__ = ["compare", "compare_files", "relative", "DEFAULT_SAMPLES"]
 
 #: face samples per mesh of the Hausdorff distance (the benchmark's; the sweeps that compare
 #: thousands of small meshes pass fewer, ``--samples``)
@@ -58,29 +56,6 @@ def relative(value: float, scale: float) -> float:
     return 0.0 if value == 0 else float("inf")
 
 
-def volume_rounding(V: np.ndarray, F: np.ndarray, VR: np.ndarray, FR: np.ndarray) -> float:
-    """The module's ``volume_rounding`` of the meshes ``(V, F)`` and ``(VR, FR)`` (#V by 3
-    float64, #F by 3 int64)."""
-    u = 2.0 ** -53
-    total = 0.0
-    for W, G in ((V, F), (VR, FR)):
-        if not len(G):
-            continue
-        d = np.sqrt(3.0) * u * float(np.abs(W[np.unique(G)]).max())
-        a, b, c = W[G[:, 0]], W[G[:, 1]], W[G[:, 2]]
-        area = 0.5 * float(np.linalg.norm(np.cross(b - a, c - a), axis=1).sum())
-        perimeter = float((np.linalg.norm(b - a, axis=1) + np.linalg.norm(c - b, axis=1)
-                           + np.linalg.norm(a - c, axis=1)).sum())
-        total += 2 * d * area + 0.5 * np.pi * d * d * perimeter + 4 / 3 * np.pi * d ** 3 * len(G)
-        # signed_volume's sum: each triple product (about the box centre) within 8u of the
-        # product of its rows' lengths, the pairwise sum within log2(#F) u of the terms' sum
-        o = 0.5 * (W.min(axis=0) + W.max(axis=0))
-        terms = (np.linalg.norm(a - o, axis=1) * np.linalg.norm(b - o, axis=1)
-                 * np.linalg.norm(c - o, axis=1)).sum()
-        total += (8 + np.log2(len(G))) * u * float(terms) / 6.0
-    return total
-
-
 def compare(result, reference, samples: int = DEFAULT_SAMPLES) -> dict:
     """The distances of ``result`` to ``reference`` (see the module's definitions).
 
@@ -98,7 +73,7 @@ def compare(result, reference, samples: int = DEFAULT_SAMPLES) -> dict:
     diag = bbox_diagonal(np.concatenate(used)) if used else 0.0
     d = 0.0 if identical else hausdorff(V, F, VR, FR, n_face_samples=int(samples))
     vol, vol_ref = signed_volume(V, F), signed_volume(VR, FR)
-    rounding = volume_rounding(V, F, VR, FR)
+    rounding = volume_rounding(V, F) + volume_rounding(VR, FR)
     return {"hausdorff": float(d), "bbox_diagonal": float(diag),
             "hausdorff_rel": float(relative(d, diag)), "volume": float(vol),
             "volume_ref": float(vol_ref),
