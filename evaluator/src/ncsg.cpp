@@ -212,7 +212,9 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   std::vector<std::pair<int32_t, int32_t>> pairs;
   // (with_kills: the killed cells and live boxes kept, and the pairs narrowed to the needed
   // ones, KillGrid::pair_needed; the general path takes all pairs of a live triangle)
-  auto broad_phase = [&](bool with_kills) {
+  // (dead_known: the rerun of the general path, without kills, on the first run's dead
+  // triangles -- the same marks, not computed again; BVH pairs only)
+  auto broad_phase = [&](bool with_kills, bool dead_known = false) {
     KillGrid* kp = with_kills ? &kills : nullptr;
     // (phases and exact counts of the first run only: a rerun counts as the general path's)
     auto phase = [&](const char* name, double sec) {
@@ -236,7 +238,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
       // (phase "octree" keeps Sheng's name for phase 1; the broad phase is a BVH dual traversal)
       double trim_s = 0;
       pairs = trimmed_box_pairs(soup, tree, bvhs, nb_begin, nb_list, dead, tst, all_pairs, opt.trim,
-                                threads, trim_s, opt.cell_trim, kp);
+                                threads, trim_s, opt.cell_trim, kp, dead_known);
       double both = with_kills ? clk.lap() : 0;
       phase("octree", both - trim_s);
       phase("trim", trim_s);
@@ -271,13 +273,12 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
     pts.reset(nullptr);
     isx = Intersections();
     tess.clear();
-    // (its killed cells drop pseudo-intersections on the general path too; the rerun below
-    // makes the same grid and dead triangles)
+    // (its killed cells drop pseudo-intersections on the general path too; the pairs are
+    // listed again, without the live boxes, for the same dead triangles)
     KillGrid grid = std::move(kills);
     if (grid.has_live()) {  // (the general path assumes every pair of a live triangle tested)
       kills = KillGrid();
-      tst = TrimStats();
-      broad_phase(false);
+      broad_phase(false, !opt.octree);
     }
     evaluate_general(soup, bvhs, tree, pairs, active, nb_begin, nb_list, dead, threads, R.V, R.F,
                      gst, wind, &grid);
@@ -375,6 +376,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   C("general_path", general_reason.empty() ? 0 : 1);
   C("self_intersecting_primitives", self_prims);
   C("self_intersecting_pairs", self_pairs);
+  C("validate_star_certified", selfx.star_certified);
   C("general_segments", gst.segments);
   C("general_flat_patch_pieces", gst.flat_patch_pieces);
   C("general_one_sided_pieces", gst.one_sided_pieces);

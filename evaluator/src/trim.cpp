@@ -277,12 +277,12 @@ std::vector<std::pair<int32_t, int32_t>> trimmed_box_pairs(
     const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bvhs,
     const std::vector<int32_t>& nb_begin, const std::vector<int32_t>& nb_list,
     std::vector<uint8_t>& dead, TrimStats& stats, int64_t& box_pairs, bool trim, int threads,
-    double& trim_seconds, bool cell_trimming, KillGrid* kills) {
+    double& trim_seconds, bool cell_trimming, KillGrid* kills, bool dead_known) {
   const int np = soup.n_prims;
   auto t0 = std::chrono::steady_clock::now();
-  dead.assign(soup.n_tris(), 0);
+  if (!dead_known) dead.assign(soup.n_tris(), 0);
   std::vector<TrimStats> local(np);
-  if (trim)
+  if (trim && !dead_known)
     mark_dead(soup, tree, bvhs, dead, stats, threads, cell_trimming, kills, [&] {
       TrimCtx ctx(soup, tree, bvhs, nb_begin, nb_list);
       parallel_for(np, threads, [&](int64_t pp) {
@@ -295,7 +295,7 @@ std::vector<std::pair<int32_t, int32_t>> trimmed_box_pairs(
         });
       });
     });
-  sum_stats(local, dead, stats);
+  if (!dead_known) sum_stats(local, dead, stats);
   const KillGrid* lv = kills && trim ? kills : nullptr;
   trim_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   // the pairs (t < u) of overlapping boxes of triangles of different primitives, except those

@@ -56,12 +56,16 @@ void trim_candidate_pairs(const Soup& soup, const CsgTree& tree, const std::vect
 // dual traversal of their BVHs (exactly the octree's candidate pairs), the dead triangles
 // marked first so pairs of two dead triangles are never listed. Sorted; box_pairs counts all;
 // trim_seconds: the time spent marking the dead triangles, per grid cell (cell_trim.hpp) when
-// cell_trimming, else (or where no grid fits) per triangle; kills as above.
+// cell_trimming, else (or where no grid fits) per triangle; kills as above. dead_known: `dead`
+// already holds the marks of an earlier call on the same input (the general path's pairs,
+// all those of a live triangle, after the ordinary path's narrowed ones): only the pairs are
+// listed, and stats is left as it is.
 std::vector<std::pair<int32_t, int32_t>> trimmed_box_pairs(
     const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bvhs,
     const std::vector<int32_t>& nb_begin, const std::vector<int32_t>& nb_list,
     std::vector<uint8_t>& dead, TrimStats& stats, int64_t& box_pairs, bool trim, int threads,
-    double& trim_seconds, bool cell_trimming = true, KillGrid* kills = nullptr);
+    double& trim_seconds, bool cell_trimming = true, KillGrid* kills = nullptr,
+    bool dead_known = false);
 
 // Exposed faces (the general path's trimming; CAD: a cutter flush with what it cuts). A face t
 // of a clean primitive P (not inside-out, not flagged in `winding`) is exposed when every other

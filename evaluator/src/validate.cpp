@@ -4,6 +4,7 @@
 #include <array>
 #include <atomic>
 #include <climits>
+#include <cmath>
 #include <cstdint>
 #include <sstream>
 
@@ -105,8 +106,109 @@ bool umbrella_certified(const Soup& s, int32_t v, int32_t slot, int32_t deg,
   return false;
 }
 
+// A coordinate the predicates' filters take (predicates.hpp: 0 or in [2^-200, 2^200]).
+bool in_filter_range(const double* x) {
+  for (int k = 0; k < 3; ++k) {
+    const double a = std::fabs(x[k]);
+    if (a != 0 && !(a >= 0x1p-200 && a <= 0x1p200)) return false;
+  }
+  return true;
+}
+
+// Is primitive p free of self-intersections by one certificate for the whole mesh, with no
+// pair tested? Most CSG primitives (spheres, boxes, cylinders, cones, their affine images) are
+// star-shaped about their centre. Certificate: every edge of p is manifold and joins two of
+// its triangles with opposite directions; a point c (the box centre, else the mean vertex)
+// lies strictly on one side of every triangle's plane, the same side for all; and a ray from
+// c through the interior of one triangle's cone meets the interior of exactly one triangle's
+// cone, and no cone's boundary. Then the central projection from c onto the unit sphere maps
+// every triangle injectively with one orientation, and across each edge the two triangles
+// fall on opposite sides of the edge's great circle: on the closed surface glued along the
+// adjacency it is a branched covering, each component of degree >= 1 (its image is open and
+// compact). The ray counts the total degree: 1, so there is one component, no branch point,
+// and the projection is a homeomorphism onto the sphere. Two points of the surface are then
+// never on one ray from c, so never at one place: triangles meet only where the adjacency
+// says (shared edges and vertices). Exact (orient3d on doubles in the filters' range); false
+// whenever unsure, and the pairs are then tested one by one.
+bool star_certified(const Soup& s, int32_t p) {
+  const int32_t t0 = s.prim_tbegin[p], t1 = s.prim_tbegin[p + 1];
+  if (t1 - t0 < 4) return false;
+  for (int32_t t = t0; t < t1; ++t)
+    for (int e = 0; e < 3; ++e) {
+      const int32_t a = s.adj[3 * t + e];
+      if (a < 0 || s.fan_next[3 * t + e] != a) return false;
+      const int32_t u = a / 3, f = a % 3;
+      if (u < t0 || u >= t1 || s.T[3 * u + f] != s.T[3 * t + (e + 1) % 3] ||
+          s.T[3 * u + (f + 1) % 3] != s.T[3 * t + e])
+        return false;
+    }
+  // the centre: strictly on one side of every triangle's plane
+  auto sees_all = [&](const double* c, int& side) {
+    side = 0;
+    for (int32_t t = t0; t < t1; ++t) {
+      const int32_t* v = s.tv(t);
+      const int o = orient3d(s.vp(v[0]), s.vp(v[1]), s.vp(v[2]), c);
+      if (o == 0 || (side != 0 && o != side)) return false;
+      side = o;
+    }
+    return true;
+  };
+  double c[3];
+  int side = 0;
+  const Box& b = s.prim_box[p];
+  for (int k = 0; k < 3; ++k) c[k] = b.lo[k] + 0.5 * (b.hi[k] - b.lo[k]);
+  if (!in_filter_range(c) || !sees_all(c, side)) {
+    double sum[3] = {0, 0, 0};
+    for (int32_t t = t0; t < t1; ++t)  // (the corners' mean: a vertex counts once per corner)
+      for (int i = 0; i < 3; ++i)
+        for (int k = 0; k < 3; ++k) sum[k] += s.vp(s.tv(t)[i])[k];
+    for (int k = 0; k < 3; ++k) c[k] = sum[k] / (3.0 * (t1 - t0));
+    if (!in_filter_range(c) || !sees_all(c, side)) return false;
+  }
+  // the ray from c through q, the centroid of one of the first few triangles: the number of
+  // triangles whose cone from c it passes through (all three edge signs those of a cone
+  // holding the ray); none may hold it on its boundary
+  for (int32_t r = t0; r < std::min(t1, t0 + 4); ++r) {
+    double q[3];
+    const int32_t* rv = s.tv(r);
+    for (int k = 0; k < 3; ++k) q[k] = (s.vp(rv[0])[k] + s.vp(rv[1])[k] + s.vp(rv[2])[k]) / 3.0;
+    if (!in_filter_range(q)) continue;
+    int fwd = 0;  // the edge sign of a cone holding the ray (r's, when q is inside its cone)
+    {
+      int o[3];
+      for (int i = 0; i < 3; ++i) o[i] = orient3d(c, q, s.vp(rv[i]), s.vp(rv[(i + 1) % 3]));
+      if (o[0] == 0 || o[0] != o[1] || o[1] != o[2]) continue;
+      fwd = o[0];
+    }
+    int64_t hits = 0;
+    bool clean = true;
+    for (int32_t t = t0; t < t1 && clean && hits <= 1; ++t) {
+      const int32_t* v = s.tv(t);
+      bool any_zero = false, against = false;
+      for (int i = 0; i < 3 && !against; ++i) {
+        const int o = orient3d(c, q, s.vp(v[i]), s.vp(v[(i + 1) % 3]));
+        if (o == 0) any_zero = true;
+        else if (o != fwd) against = true;
+      }
+      if (against) continue;  // the ray misses this cone (or runs through it backwards)
+      if (any_zero) clean = false;
+      else ++hits;
+    }
+    if (clean) return hits == 1;
+  }
+  return false;
+}
+
+// The primitive of global vertex v.
+int32_t vertex_prim(const Soup& s, int32_t v) {
+  return static_cast<int32_t>(std::upper_bound(s.prim_vbegin.begin(), s.prim_vbegin.end(), v) -
+                              s.prim_vbegin.begin()) - 1;
+}
+
 // Per vertex (global ids): is its umbrella certified (umbrella_certified)?
-void certify_umbrellas(const Soup& s, int threads, std::vector<uint8_t>& cert) {
+// skip: per primitive, certified already (star_certified): its vertices are not looked at.
+void certify_umbrellas(const Soup& s, const std::vector<uint8_t>& skip, int threads,
+                       std::vector<uint8_t>& cert) {
   const int32_t nv = s.n_verts();
   std::vector<int32_t> deg(nv, 0), first(nv, -1);
   for (int32_t t = 0; t < s.n_tris(); ++t)
@@ -120,7 +222,7 @@ void certify_umbrellas(const Soup& s, int threads, std::vector<uint8_t>& cert) {
     std::vector<std::pair<int32_t, int32_t>> wedges;
     int32_t e = static_cast<int32_t>(std::min<int64_t>(nv, (ci + 1) * chunk));
     for (int32_t v = static_cast<int32_t>(ci * chunk); v < e; ++v)
-      cert[v] = umbrella_certified(s, v, first[v], deg[v], wedges);
+      if (!skip[vertex_prim(s, v)]) cert[v] = umbrella_certified(s, v, first[v], deg[v], wedges);
   });
 }
 
@@ -197,10 +299,10 @@ bool patch_fan_certified(const Soup& s, int32_t v, const int32_t* slots, int32_t
   return closed ? total == 4 : total <= 3;
 }
 
-// Per vertex whose umbrella is not certified: the flat patches whose triangles around it are
-// (patch_fan_certified), as sorted keys (vertex << 32 | patch).
-void certify_patch_fans(const Soup& s, const std::vector<uint8_t>& cert, int threads,
-                        std::vector<uint64_t>& out) {
+// Per vertex whose umbrella is not certified (of a primitive not in skip): the flat patches
+// whose triangles around it are (patch_fan_certified), as sorted keys (vertex << 32 | patch).
+void certify_patch_fans(const Soup& s, const std::vector<uint8_t>& cert,
+                        const std::vector<uint8_t>& skip, int threads, std::vector<uint64_t>& out) {
   const int32_t nv = s.n_verts(), nt = s.n_tris();
   std::vector<int32_t> beg(nv + 1, 0), slot(3 * static_cast<size_t>(nt));
   for (int32_t v : s.T) ++beg[v + 1];
@@ -217,7 +319,7 @@ void certify_patch_fans(const Soup& s, const std::vector<uint8_t>& cert, int thr
     std::vector<std::array<int32_t, 2>> wx, wy;
     const int32_t e = static_cast<int32_t>(std::min<int64_t>(nv, (ci + 1) * chunk));
     for (int32_t v = static_cast<int32_t>(ci * chunk); v < e; ++v) {
-      if (cert[v] || beg[v + 1] - beg[v] < 3) continue;
+      if (cert[v] || beg[v + 1] - beg[v] < 3 || skip[vertex_prim(s, v)]) continue;
       by.clear();
       for (int32_t i = beg[v]; i < beg[v + 1]; ++i) by.push_back({s.plane_id[slot[i] / 3], slot[i]});
       std::sort(by.begin(), by.end());
@@ -390,10 +492,14 @@ void find_self_intersections(const Soup& soup, const std::vector<Bvh>& bvhs, int
                              bool strict, SelfIntersections& out) {
   out.prim.assign(soup.n_prims, 0);
   out.pairs.clear();
+  // (whole primitives first: a certified one has no pair to test)
+  std::vector<uint8_t> star(soup.n_prims, 0);
+  parallel_for(soup.n_prims, threads, [&](int64_t p) { star[p] = star_certified(soup, static_cast<int32_t>(p)); });
+  out.star_certified = std::count(star.begin(), star.end(), 1);
   std::vector<uint8_t> cert;
-  certify_umbrellas(soup, threads, cert);
+  certify_umbrellas(soup, star, threads, cert);
   std::vector<uint64_t> fans;
-  certify_patch_fans(soup, cert, threads, fans);
+  certify_patch_fans(soup, cert, star, threads, fans);
   // independent parts of every primitive's self traversal (a large primitive in many), all
   // run by one parallel loop; each part keeps its own pairs. (A clean primitive costs the
   // same with strict or not: every pair is tested once. With strict, all pairs are found
@@ -406,6 +512,7 @@ void find_self_intersections(const Soup& soup, const std::vector<Bvh>& bvhs, int
   std::vector<Bvh::NodePair> parts;
   const size_t want = threads > 1 ? 32 * static_cast<size_t>(threads) : 1;
   for (int32_t p = 0; p < soup.n_prims; ++p) {
+    if (star[p]) continue;
     bvhs[p].self_pair_tasks(soup.prim_tbegin[p + 1] - soup.prim_tbegin[p] > 2048 ? want : 1, parts);
     for (auto& np : parts) tasks.push_back({p, np});
   }

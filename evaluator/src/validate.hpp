@@ -24,6 +24,7 @@ void check_self_intersections(const Soup& soup, const std::vector<Bvh>& bvhs, in
 struct SelfIntersections {
   std::vector<uint8_t> prim;                        // per primitive: has such pairs
   std::vector<std::pair<int32_t, int32_t>> pairs;   // all of them (global triangle ids, x < y)
+  int64_t star_certified = 0;  // primitives certified whole, without testing pairs
   bool any() const { return !pairs.empty(); }
 };
 // strict: throw as check_self_intersections does (the first primitive with a pair).
