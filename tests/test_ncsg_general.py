@@ -589,3 +589,25 @@ def test_boxes_sharing_a_face(ev):
     B = Primitive("B", *box((1, 0, 0), (2, 1, 1)))
     res = ev.evaluate(Union(A, B))
     assert closed_oriented(res.V, res.F).volume == pytest.approx(2.0, rel=1e-15)
+
+
+@pytest.mark.parametrize("expr", ["A+B+T", "(A+T)-B", "T+(A-B)"])
+def test_a_vertex_touching_an_edge_of_a_face_output_whole_splits_that_edge_vs_nef(ev, nef, expr):
+    # T's apex lies exactly inside the box's edge y = z = 1 and T touches A nowhere else: the
+    # two faces of A at that edge make no piece and are output whole, yet the apex must split
+    # their edge (no T-junction). B shares A's bottom plane: the general path.
+    A = Primitive("A", *box())
+    B = Primitive("B", *box((-0.5, -0.5, -1), (0.5, 0.5, -0.2)))
+    T = Primitive("T", *_tet([[0.0, 1.0, 1.0], [0.1, 1.5, 1.6], [0.5, 1.7, 1.2], [-0.4, 1.6, 1.3]]))
+    tree = {"A+B+T": Union(A, B, T), "(A+T)-B": Difference(Union(A, T), B),
+            "T+(A-B)": Union(T, Difference(A, B))}[expr]
+    ours, theirs = ev.evaluate(tree), nef.evaluate(tree)
+    assert ours.counters["general_path"] == 1
+    # (closed and oriented either way: the apex is also a corner of a triangle of A's top)
+    apex = np.flatnonzero(np.all(ours.V == [0.0, 1.0, 1.0], axis=1))
+    on_top = np.all(ours.V[ours.F][:, :, 2] == 1.0, axis=1)
+    assert len(apex) == 1 and np.any(np.isin(ours.F[on_top], apex))
+    rep = closed_oriented(ours.V, ours.F)
+    vt = signed_volume(theirs.V, theirs.F)
+    assert abs(rep.volume - vt) <= REL * abs(vt), (rep.volume, vt)
+    assert hausdorff(ours.V, ours.F, theirs.V, theirs.F, n_face_samples=2000) <= 1e-9

@@ -723,6 +723,10 @@ std::string face_name(const Soup& s, int32_t t) {
 // Pieces on a face above which their crossings are sought by a sweep, not over all pairs
 constexpr int32_t kSweepPieces = 48;
 
+// Output triangles above which the freed tessellations are returned to the system before the
+// T-junction split (a peak-memory saving that matters only for large results)
+constexpr size_t kTrimAfterTriangles = size_t(1) << 18;
+
 }  // namespace
 
 void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgTree& tree,
@@ -774,6 +778,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
         inner_edges[t] |= 1 << j;
   }, 1024);
   std::vector<uint8_t> coplanar_pair(pairs.size(), 0);  // coplanar, in contact
+  std::vector<uint8_t> meet_pair(pairs.size(), 0);      // perhaps in contact (closed)
   parallel_for(nblocks, threads, [&](int64_t blk) {
     const int64_t pend = std::min<int64_t>((blk + 1) * kPairBlock, pairs.size());
     for (int64_t i = blk * kPairBlock; i < pend; ++i) {
@@ -781,8 +786,10 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
       auto [t1, t2] = pairs[i];
       bool coplanar = false;
       int skipped = 0;
-      int n = tri_tri_general(soup, t1, t2, g, inner_edges.data(), &coplanar, &skipped);
+      bool meet = false;
+      int n = tri_tri_general(soup, t1, t2, g, inner_edges.data(), &coplanar, &skipped, &meet);
       coplanar_pair[i] = coplanar;
+      meet_pair[i] = meet;
       flat_pieces[blk] += skipped;
       // a piece along an edge of the other triangle y lying in the face's plane (coplanar:
       // the cut is the extra plane through y's edge; else two of y's corners on the plane)
@@ -816,6 +823,19 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
       }
     }
   }, 1);
+  // Per triangle: whether another surface may touch it (a pair that may meet; every
+  // triangle of a self-intersecting primitive). A point strictly inside an edge of a clean
+  // triangle t lies on another primitive's face (an intersection point, a crossing of pieces,
+  // or a vertex: a vertex of t's own primitive there would be a self-intersection), and
+  // that face's box meets t's, so it is in a pair with t that meets; a triangle output whole
+  // with no such pair has no T-junction to split (output, step 6).
+  std::vector<uint8_t> touched_by_other(nt, 0);
+  for (size_t i = 0; i < pairs.size(); ++i)
+    if (meet_pair[i]) touched_by_other[pairs[i].first] = touched_by_other[pairs[i].second] = 1;
+  release(meet_pair);
+  if (winding)
+    for (int32_t t = 0; t < nt; ++t)
+      if ((*winding)[soup.tri_prim[t]]) touched_by_other[t] = 1;
   for (int64_t x : flat_pieces) st.flat_patch_pieces += x;
   for (int64_t x : one_sided) st.one_sided_pieces += x;
   // per face, the live triangles of primitives before its own exactly coplanar with it that
@@ -1361,6 +1381,8 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     int32_t v[3];
     int axis;
     int32_t face;  // the input triangle it lies in
+    bool whole;    // the input triangle output whole, touched by no other surface: no point
+                   // lies inside its edges (touched_by_other)
   };
   std::vector<OT> out;
   // pseudo-intersections dropped as in the ordinary output (the points it keeps on face
@@ -1377,18 +1399,27 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
       if (d == kDiscard) continue;
       const int32_t* v = soup.tv(t);
       int k = dominant_axis(soup.vp(v[0]), soup.vp(v[1]), soup.vp(v[2]));
-      out.push_back({{canon[v[0]], canon[d == kKeep ? v[1] : v[2]], canon[d == kKeep ? v[2] : v[1]]}, k, t});
+      out.push_back({{canon[v[0]], canon[d == kKeep ? v[1] : v[2]], canon[d == kKeep ? v[2] : v[1]]}, k, t,
+                     !touched_by_other[t]});
       continue;
     }
-    for (const auto& v : ftris[ti]) out.push_back({{canon[v[0]], canon[v[1]], canon[v[2]]}, tess[ti].axis, t});
+    for (const auto& v : ftris[ti])
+      out.push_back({{canon[v[0]], canon[v[1]], canon[v[2]]}, tess[ti].axis, t, false});
   }
   // (the tessellations and their decisions are in `out` now: freed before the split's own)
   parallel_release(tess, threads);
   parallel_release(ftris, threads);
   parallel_release(cls.sub_decision, threads);
-  return_free_memory();
+  // (returned to the system only when it is much: trimming costs milliseconds, and the pages
+  // it returns fault in again for the split below)
+  if (out.size() > kTrimAfterTriangles) return_free_memory();
+  // (the candidates: the corners of the triangles that are not whole. A corner of whole
+  // triangles only is a vertex r of a primitive R touched by no other surface there; inside
+  // an edge on a face f, r would lie on f, which is R's only at f's own corners, which no
+  // edge holds inside, so f is another primitive's, touching the triangles at r)
   std::vector<int32_t> used;
-  for (const OT& o : out) used.insert(used.end(), o.v, o.v + 3);
+  for (const OT& o : out)
+    if (!o.whole) used.insert(used.end(), o.v, o.v + 3);
   std::sort(used.begin(), used.end());
   used.erase(std::unique(used.begin(), used.end()), used.end());
   std::vector<Box> ubox(used.size());
@@ -1405,7 +1436,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   std::vector<OEdge> edges;
   edges.reserve(3 * out.size());
   for (const OT& o : out)
-    for (int e = 0; e < 3; ++e) {
+    for (int e = 0; e < 3 && !o.whole; ++e) {
       auto [a, b] = std::minmax(o.v[e], o.v[(e + 1) % 3]);
       edges.push_back({a, b, o.axis});
     }
@@ -1444,6 +1475,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   std::vector<int64_t> nsplit(out.size(), 0);
   parallel_for(static_cast<int64_t>(out.size()), threads, [&](int64_t oi) {
     const OT& o = out[oi];
+    if (o.whole) return;
     std::vector<int32_t> on;
     for (int e = 0; e < 3; ++e) {
       auto [a, b] = std::minmax(o.v[e], o.v[(e + 1) % 3]);

@@ -540,11 +540,12 @@ bool clip_edge(const Soup& soup, int k, const int32_t* ia, int32_t ip, int32_t i
 }  // namespace
 
 int tri_tri_general(const Soup& soup, int32_t t1, int32_t t2, GSeg out[8], const uint8_t* inner,
-                    bool* coplanar, int* skipped) {
+                    bool* coplanar, int* skipped, bool* meet) {
   if (coplanar) *coplanar = false;
   if (skipped) *skipped = 0;
+  if (meet) *meet = false;
   PairSetup ps;
-  if (!ps.init(soup, t1, t2)) return 0;
+  if (!ps.init(soup, t1, t2)) return 0;  // (a plane strictly separates them)
   const int32_t *ia = ps.ia, *ib = ps.ib;
   const double* const* A = ps.A;
   const double* const* B = ps.B;
@@ -555,6 +556,7 @@ int tri_tri_general(const Soup& soup, int32_t t1, int32_t t2, GSeg out[8], const
     int k = dominant_axis(A[0], A[1], A[2]);
     if (!tri_tri_2d(k, A, B)) return 0;
     if (coplanar) *coplanar = true;
+    if (meet) *meet = true;
     for (int side = 0; side < 2; ++side) {
       const int32_t* ix = side == 0 ? ia : ib;  // the face the pieces lie on
       const int32_t* iy = side == 0 ? ib : ia;  // the triangle whose edges are clipped
@@ -577,12 +579,25 @@ int tri_tri_general(const Soup& soup, int32_t t1, int32_t t2, GSeg out[8], const
   Iv I1, I2;
   make_iv(sA, true, I1);
   make_iv(sB, false, I2);
-  if (I1.point || I2.point) return 0;
+  if (I1.point || I2.point) {
+    if (meet) *meet = true;  // (perhaps touching in that point: not told apart)
+    return 0;
+  }
   auto cmp = [&](const End& x, const End& y) {
     return orient3d(A[x.a], A[x.b], B[y.a], B[y.b]) * sdiff(sB, y.a, y.b) * sdiff(sA, x.a, x.b);
   };
-  if (cmp(I1.hi, I2.lo) >= 0) return 0;
-  if (cmp(I1.lo, I2.hi) <= 0) return 0;
+  // (the intervals of the two triangles on their planes' line: apart, one common end, or
+  // overlapping)
+  const int above = cmp(I1.hi, I2.lo);
+  if (above > 0) return 0;
+  if (above == 0) {
+    if (meet) *meet = true;
+    return 0;
+  }
+  const int below = cmp(I1.lo, I2.hi);
+  if (below < 0) return 0;
+  if (meet) *meet = true;
+  if (below == 0) return 0;
   GEnd lo = cmp(I1.lo, I2.lo) > 0 ? end_of(ib, I2.lo, t1) : end_of(ia, I1.lo, t2);
   GEnd hi = cmp(I1.hi, I2.hi) > 0 ? end_of(ia, I1.hi, t2) : end_of(ib, I2.hi, t1);
   out[n++] = GSeg{t1, lo, hi, GCut{t2, 0, 0, 0}};

@@ -83,9 +83,11 @@ struct GSeg {
 // inner (optional, per triangle): bit j set where edge j of the triangle is not to be clipped
 // (general.cpp: it lies inside a flat patch, where its pieces would be dropped); *skipped
 // (optional) counts those edges of a coplanar pair in contact. *coplanar (optional): whether
-// the triangles are coplanar and meet (closed), whatever pieces are made.
+// the triangles are coplanar and meet (closed), whatever pieces are made. *meet (optional):
+// false only when the closed triangles are certainly disjoint (true for a contact in a point,
+// which makes no piece).
 int tri_tri_general(const Soup& soup, int32_t t1, int32_t t2, GSeg out[8],
                     const uint8_t* inner = nullptr, bool* coplanar = nullptr,
-                    int* skipped = nullptr);
+                    int* skipped = nullptr, bool* meet = nullptr);
 
 }  // namespace ncsg
