@@ -111,3 +111,23 @@ def test_cell_trimming_keeps_the_output_of_sliver_fans(kind):
     same, why = same_triangles(per_cell["V"], per_cell["F"], per_triangle["V"], per_triangle["F"])
     assert same, why
     assert per_cell["counters"]["cell_trim_cells"] > 0
+
+
+def test_no_grid_is_laid_where_few_triangle_pairs_meet():
+    # two spheres apart, and a sphere with a small box just over its surface: fewer pairs of
+    # overlapping triangle boxes than a quarter of the triangles, so the grid's cost could not
+    # pay off; the output is the per-triangle trimming's, the same triangles
+    from csgbench.cases import shapes
+    from csgbench.harness.tree import Primitive, Union
+    a = Primitive("a", *shapes.icosphere((0, 0, 0), 1.0, 3))
+    b = Primitive("b", *shapes.icosphere((3, 0, 0), 1.0, 3))
+    c = Primitive("c", *shapes.box((0.9, -0.05, -0.05), (1.2, 0.05, 0.05)))
+    for second in (b, c):
+        flat = flatten(Union(a, second))
+        args = (flat.V, flat.F, flat.names, flat.ops)
+        grid = _ncsg.evaluate(*args, threads=2)
+        none = _ncsg.evaluate(*args, threads=2, cell_trim=False)
+        assert grid["counters"]["cell_trim_cells"] == 0
+        assert len(grid["F"]) >= 1280
+        same, why = same_triangles(grid["V"], grid["F"], none["V"], none["F"])
+        assert same, why

@@ -250,6 +250,29 @@ void sort_by_first(std::vector<std::pair<int32_t, int32_t>>& v, int32_t lo, int3
   v.swap(out);
 }
 
+// Whether the pairs of overlapping triangle boxes of different primitives are few: at most
+// kGridPairsPerTriangle per triangle (counted up to that many). The grid of cell_trim costs
+// about its cells and each triangle's cells, several per triangle; what it saves is work on
+// pairs (tests, pieces, tessellation). With fewer pairs than that, the per-triangle trimming
+// decides alone (CAD parts that meet in a few places; objects apart).
+constexpr double kGridPairsPerTriangle = 0.25;
+
+bool few_box_pairs(const Soup& soup, const std::vector<Bvh>& bvhs,
+                   const std::vector<int32_t>& nb_begin, const std::vector<int32_t>& nb_list) {
+  const int64_t limit = static_cast<int64_t>(kGridPairsPerTriangle * soup.n_tris());
+  int64_t n = 0;
+  for (int32_t P = 0; P < soup.n_prims && n <= limit; ++P)
+    for (int32_t i = nb_begin[P]; i < nb_begin[P + 1] && n <= limit; ++i) {
+      const int32_t Q = nb_list[i];
+      if (Q <= P) continue;
+      const Bvh &A = bvhs[P], &B = bvhs[Q];
+      A.dual_walk(
+          B, [&](int32_t a, int32_t b) { return n <= limit && A.node(a).box.overlaps(B.node(b).box); },
+          [&](int32_t x, int32_t y) { n += soup.tri_box[x].overlaps(soup.tri_box[y]); });
+    }
+  return n <= limit;
+}
+
 }  // namespace
 
 void trim_candidate_pairs(const Soup& soup, const CsgTree& tree, const std::vector<Bvh>& bvhs,
@@ -260,6 +283,9 @@ void trim_candidate_pairs(const Soup& soup, const CsgTree& tree, const std::vect
   dead.assign(soup.n_tris(), 0);
   if (pairs.empty()) return;
   std::vector<TrimStats> local;
+  // (few pairs, kGridPairsPerTriangle: no grid)
+  cell_trimming = cell_trimming &&
+                  static_cast<double>(pairs.size()) > kGridPairsPerTriangle * soup.n_tris();
   mark_dead(soup, tree, bvhs, dead, stats, threads, cell_trimming, kills, [&] {
     mark_dead_by_partners(soup, tree, bvhs, nb_begin, nb_list, pairs, dead, local, threads);
   });
@@ -282,6 +308,8 @@ std::vector<std::pair<int32_t, int32_t>> trimmed_box_pairs(
   auto t0 = std::chrono::steady_clock::now();
   if (!dead_known) dead.assign(soup.n_tris(), 0);
   std::vector<TrimStats> local(np);
+  if (trim && !dead_known && cell_trimming && few_box_pairs(soup, bvhs, nb_begin, nb_list))
+    cell_trimming = false;
   if (trim && !dead_known)
     mark_dead(soup, tree, bvhs, dead, stats, threads, cell_trimming, kills, [&] {
       TrimCtx ctx(soup, tree, bvhs, nb_begin, nb_list);
