@@ -73,6 +73,9 @@ struct GeneralStats {
   // crossings, tessellation, classification, output (pruning, T-junction split, writing)
   int64_t us_pieces = 0, us_points = 0, us_crossings = 0, us_tessellate = 0, us_classify = 0,
           us_output = 0;
+  // (set by the caller, ncsg.cpp: the ordinary path's attempt before it met what it does not
+  // handle, and the pairs listed again for this path)
+  int64_t us_ordinary_attempt = 0, us_pairs = 0;
 };
 
 void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgTree& tree,

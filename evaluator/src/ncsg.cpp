@@ -275,11 +275,13 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
     tess.clear();
     // (its killed cells drop pseudo-intersections on the general path too; the pairs are
     // listed again, without the live boxes, for the same dead triangles)
+    gst.us_ordinary_attempt = static_cast<int64_t>(1e6 * clk.lap());
     KillGrid grid = std::move(kills);
     if (grid.has_live()) {  // (the general path assumes every pair of a live triangle tested)
       kills = KillGrid();
       broad_phase(false, !opt.octree);
     }
+    gst.us_pairs = static_cast<int64_t>(1e6 * clk.lap());
     evaluate_general(soup, bvhs, tree, pairs, active, nb_begin, nb_list, dead, threads, R.V, R.F,
                      gst, wind, &grid);
     pairs.clear();
@@ -287,7 +289,8 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
     R.unbounded = tree.eval_far();
     os.out_triangles = static_cast<int64_t>(R.F.size() / 3);
     os.out_vertices = static_cast<int64_t>(R.V.size() / 3);
-    R.phases.push_back({"general", clk.lap()});
+    // (the phase holds the ordinary path's attempt and the pairs too, both lapped above)
+    R.phases.push_back({"general", clk.lap() + 1e-6 * static_cast<double>(gst.us_ordinary_attempt + gst.us_pairs)});
     note_exact("general");
   };
   {
@@ -405,6 +408,8 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   C("general_us_tessellate", gst.us_tessellate);
   C("general_us_classify", gst.us_classify);
   C("general_us_output", gst.us_output);
+  C("general_us_ordinary_attempt", gst.us_ordinary_attempt);
+  C("general_us_pairs", gst.us_pairs);
   C("exact_orient3d", static_cast<int64_t>(pc.orient3d_exact.load() - ex3));
   C("exact_orient2d", static_cast<int64_t>(pc.orient2d_exact.load() - ex2));
   C("exact_implicit", static_cast<int64_t>(pc.implicit_exact.load() - exi));
