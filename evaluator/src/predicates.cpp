@@ -38,9 +38,20 @@ static constexpr double kTiny = 1e-280;
 
 std::atomic<bool> detail::filters_ok{true};
 
+// The filters' input range: every coordinate 0 or of a magnitude in [kRangeLo, kRangeHi].
+static constexpr double kRangeLo = 0x1p-200, kRangeHi = 0x1p200;
+
 void note_input_range(double abs_min_nonzero, double abs_max) {
-  if (!(abs_max <= 0x1p200) || !(abs_min_nonzero >= 0x1p-200))
+  if (!(abs_max <= kRangeHi) || !(abs_min_nonzero >= kRangeLo))
     detail::filters_ok.store(false, std::memory_order_relaxed);
+}
+
+bool in_filter_range(const double p[3]) {
+  for (int k = 0; k < 3; ++k) {
+    const double a = std::fabs(p[k]);
+    if (a != 0 && !(a >= kRangeLo && a <= kRangeHi)) return false;
+  }
+  return true;
 }
 
 // Exact orient3d in expansion arithmetic (valid in the filters' input range).

@@ -57,6 +57,9 @@ int orient2d(const double* a, const double* b, const double* c);  // on (x, y)
 // [2^-200, 2^200]. Call this with the input's coordinates' range before any predicate;
 // outside that range the filters are switched off for good (every call goes exact).
 void note_input_range(double abs_min_nonzero, double abs_max);
+// Whether a point made by the caller (not an input vertex: a centre, a centroid) has every
+// coordinate 0 or in that range, so the filters hold for it too.
+bool in_filter_range(const double p[3]);
 namespace detail {
 extern std::atomic<bool> filters_ok;  // (predicates.cpp; inline below: it is on every filter's path)
 }

@@ -4,7 +4,6 @@
 #include <array>
 #include <atomic>
 #include <climits>
-#include <cmath>
 #include <cstdint>
 #include <sstream>
 
@@ -104,15 +103,6 @@ bool umbrella_certified(const Soup& s, int32_t v, int32_t slot, int32_t deg,
     if (good && total == 4) return true;
   }
   return false;
-}
-
-// A coordinate the predicates' filters take (predicates.hpp: 0 or in [2^-200, 2^200]).
-bool in_filter_range(const double* x) {
-  for (int k = 0; k < 3; ++k) {
-    const double a = std::fabs(x[k]);
-    if (a != 0 && !(a >= 0x1p-200 && a <= 0x1p200)) return false;
-  }
-  return true;
 }
 
 // Is primitive p free of self-intersections by one certificate for the whole mesh, with no
