@@ -8,9 +8,11 @@ from __future__ import annotations
 
 import pytest
 
+from csgbench.cases import shapes
 from csgbench.cases.registry import build_case
 from csgbench.evaluator.adapter import flatten
 from csgbench.harness.exact_match import same_triangles
+from csgbench.harness.tree import Primitive, Union
 
 _ncsg = pytest.importorskip("csgbench.evaluator._ncsg")
 
@@ -117,8 +119,6 @@ def test_no_grid_is_laid_where_few_triangle_pairs_meet():
     # two spheres apart, and a sphere with a small box just over its surface: fewer pairs of
     # overlapping triangle boxes than a quarter of the triangles, so the grid's cost could not
     # pay off; the output is the per-triangle trimming's, the same triangles
-    from csgbench.cases import shapes
-    from csgbench.harness.tree import Primitive, Union
     a = Primitive("a", *shapes.icosphere((0, 0, 0), 1.0, 3))
     b = Primitive("b", *shapes.icosphere((3, 0, 0), 1.0, 3))
     c = Primitive("c", *shapes.box((0.9, -0.05, -0.05), (1.2, 0.05, 0.05)))

@@ -275,13 +275,13 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
     tess.clear();
     // (its killed cells drop pseudo-intersections on the general path too; the pairs are
     // listed again, without the live boxes, for the same dead triangles)
-    gst.us_ordinary_attempt = static_cast<int64_t>(1e6 * clk.lap());
+    const double attempt_s = clk.lap();
     KillGrid grid = std::move(kills);
     if (grid.has_live()) {  // (the general path assumes every pair of a live triangle tested)
       kills = KillGrid();
       broad_phase(false, !opt.octree);
     }
-    gst.us_pairs = static_cast<int64_t>(1e6 * clk.lap());
+    const double pairs_s = clk.lap();
     evaluate_general(soup, bvhs, tree, pairs, active, nb_begin, nb_list, dead, threads, R.V, R.F,
                      gst, wind, &grid);
     pairs.clear();
@@ -289,8 +289,10 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
     R.unbounded = tree.eval_far();
     os.out_triangles = static_cast<int64_t>(R.F.size() / 3);
     os.out_vertices = static_cast<int64_t>(R.V.size() / 3);
-    // (the phase holds the ordinary path's attempt and the pairs too, both lapped above)
-    R.phases.push_back({"general", clk.lap() + 1e-6 * static_cast<double>(gst.us_ordinary_attempt + gst.us_pairs)});
+    // (the phase holds the ordinary path's attempt and the pairs listed again too)
+    R.phases.push_back({"general", attempt_s + pairs_s + clk.lap()});
+    gst.us_ordinary_attempt = static_cast<int64_t>(1e6 * attempt_s);
+    gst.us_pairs = static_cast<int64_t>(1e6 * pairs_s);
     note_exact("general");
   };
   {

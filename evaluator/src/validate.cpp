@@ -123,15 +123,9 @@ bool umbrella_certified(const Soup& s, int32_t v, int32_t slot, int32_t deg,
 bool star_certified(const Soup& s, int32_t p) {
   const int32_t t0 = s.prim_tbegin[p], t1 = s.prim_tbegin[p + 1];
   if (t1 - t0 < 4) return false;
-  for (int32_t t = t0; t < t1; ++t)
-    for (int e = 0; e < 3; ++e) {
-      const int32_t a = s.adj[3 * t + e];
-      if (a < 0 || s.fan_next[3 * t + e] != a) return false;
-      const int32_t u = a / 3, f = a % 3;
-      if (u < t0 || u >= t1 || s.T[3 * u + f] != s.T[3 * t + (e + 1) % 3] ||
-          s.T[3 * u + (f + 1) % 3] != s.T[3 * t + e])
-        return false;
-    }
+  // (build_soup checked the mesh closed and oriented: a partner runs the edge the other way)
+  for (int32_t i = 3 * t0; i < 3 * t1; ++i)
+    if (s.adj[i] < 0 || s.fan_next[i] != s.adj[i]) return false;  // next to a dropped sliver; non-manifold
   // the centre: strictly on one side of every triangle's plane
   auto sees_all = [&](const double* c, int& side) {
     side = 0;
@@ -189,12 +183,6 @@ bool star_certified(const Soup& s, int32_t p) {
   return false;
 }
 
-// The primitive of global vertex v.
-int32_t vertex_prim(const Soup& s, int32_t v) {
-  return static_cast<int32_t>(std::upper_bound(s.prim_vbegin.begin(), s.prim_vbegin.end(), v) -
-                              s.prim_vbegin.begin()) - 1;
-}
-
 // Per vertex (global ids): is its umbrella certified (umbrella_certified)?
 // skip: per primitive, certified already (star_certified): its vertices are not looked at.
 void certify_umbrellas(const Soup& s, const std::vector<uint8_t>& skip, int threads,
@@ -212,7 +200,8 @@ void certify_umbrellas(const Soup& s, const std::vector<uint8_t>& skip, int thre
     std::vector<std::pair<int32_t, int32_t>> wedges;
     int32_t e = static_cast<int32_t>(std::min<int64_t>(nv, (ci + 1) * chunk));
     for (int32_t v = static_cast<int32_t>(ci * chunk); v < e; ++v)
-      if (!skip[vertex_prim(s, v)]) cert[v] = umbrella_certified(s, v, first[v], deg[v], wedges);
+      if (first[v] >= 0 && !skip[s.tri_prim[first[v] / 3]])
+        cert[v] = umbrella_certified(s, v, first[v], deg[v], wedges);
   });
 }
 
@@ -309,7 +298,7 @@ void certify_patch_fans(const Soup& s, const std::vector<uint8_t>& cert,
     std::vector<std::array<int32_t, 2>> wx, wy;
     const int32_t e = static_cast<int32_t>(std::min<int64_t>(nv, (ci + 1) * chunk));
     for (int32_t v = static_cast<int32_t>(ci * chunk); v < e; ++v) {
-      if (cert[v] || beg[v + 1] - beg[v] < 3 || skip[vertex_prim(s, v)]) continue;
+      if (cert[v] || beg[v + 1] - beg[v] < 3 || skip[s.tri_prim[slot[beg[v]] / 3]]) continue;
       by.clear();
       for (int32_t i = beg[v]; i < beg[v + 1]; ++i) by.push_back({s.plane_id[slot[i] / 3], slot[i]});
       std::sort(by.begin(), by.end());
