@@ -45,7 +45,7 @@ target_link_libraries(_ncsg_bench PRIVATE ncsg_core)
 csgbench_python_module(_ncsg_bench evaluator)
 
 # C++ unit tests
-foreach(t predicates tessellate implicit_expansion csg_tree)
+foreach(t predicates tessellate implicit_expansion dd_ball csg_tree)
   add_executable(ncsg_test_${t} tests/test_${t}.cpp)
   target_link_libraries(ncsg_test_${t} PRIVATE ncsg_core)
   add_test(NAME ncsg_${t} COMMAND ncsg_test_${t})

@@ -8,6 +8,7 @@
 #include <iterator>
 #include <numeric>
 #include <sstream>
+#include <type_traits>
 #include <unordered_map>
 
 #include "parallel.hpp"
@@ -39,14 +40,14 @@ void FaceTess::index_boundary_pieces() {
 
 namespace {
 
-using MakeExact = std::function<void(LoosePoint&)>;
-
-int orient2d_loose(int k, const double* a, const double* b, LoosePoint& P, const MakeExact& mk) {
+int orient2d_loose(int k, const double* a, const double* b, LoosePoint& P, const MakeFiner& mk) {
   if (P.is_explicit) return orient2d_axis(k, a, b, P.xyz);
   int r = sign_of(orient2d_h_expr(k, hp_input<Interval>(a), hp_input<Interval>(b), P.iv));
   if (r != kUncertain) return r;
-  if (!P.has_exact) mk(P);
-  return sign_of(orient2d_h_expr(k, hp_input<Exact>(a), hp_input<Exact>(b), P.ex));
+  return loose_finer_sign(P, mk, [&](const auto& h) {
+    using T = std::decay_t<decltype(h.v[0])>;
+    return orient2d_h_expr(k, hp_input<T>(a), hp_input<T>(b), h);
+  });
 }
 
 void ray_direction(int i, double d[3]) {
@@ -110,7 +111,7 @@ bool coplanar_with_face(const ClassifyInput& in, int32_t t, int32_t face, const 
   return orient3d(a, b, c, p) == 0 && orient3d(a, b, c, q) == 0 && orient3d(a, b, c, r) == 0;
 }
 
-ShootResult shoot(const Ctx& c, int32_t P, LoosePoint& o, const MakeExact& mk,
+ShootResult shoot(const Ctx& c, int32_t P, LoosePoint& o, const MakeFiner& mk,
                   std::vector<int32_t>& S, ClassifyStats& st, CopQuery* cq = nullptr,
                   WindQuery* wq = nullptr) {
   const std::vector<uint8_t>* wflags = c.in.winding;
@@ -128,7 +129,7 @@ ShootResult shoot(const Ctx& c, int32_t P, LoosePoint& o, const MakeExact& mk,
   for (int k = 0; k < 3 && boxed; ++k)
     if (!(ob.hi[k] - ob.lo[k] <= c.slack)) boxed = false;
   if (!boxed) {
-    if (!o.has_exact) mk(o);
+    if (!o.has_exact) mk(o, true);
     double a[3];
     exact_approx(o.ex, a);
     ob = ulps_around(a);
@@ -471,7 +472,7 @@ class PrimClassifier {
         if (j >= comp.size()) continue;
         int32_t x = comp[j];
         LoosePoint o;
-        MakeExact mk;
+        MakeFiner mk;
         origin(x, o, mk, h / kSampleAtoms);
         cq.face = tb_ + (x < nf_ ? x : face_of_atom(x));
         cq.corners = soup_.tv(cq.face);
@@ -618,7 +619,7 @@ class PrimClassifier {
       int32_t x = comp[j], f = tb_ + (x < nf_ ? x : face_of_atom(x));
       if ((*beg)[f] == (*beg)[f + 1]) continue;
       LoosePoint o;
-      MakeExact mk;
+      MakeFiner mk;
       origin(x, o, mk);
       const int32_t* fv = soup_.tv(f);
       int k = dominant_axis(soup_.vp(fv[0]), soup_.vp(fv[1]), soup_.vp(fv[2]));
@@ -954,7 +955,7 @@ class PrimClassifier {
   // when the centroid lies on another surface.
   bool shoot_from(int32_t x, std::vector<int32_t>& S) {
     LoosePoint o;
-    MakeExact mk;
+    MakeFiner mk;
     origin(x, o, mk);
     WindQuery* wq = nullptr;
     if (in_.winding) {
@@ -1119,36 +1120,58 @@ class PrimClassifier {
     std::copy(p, p + 3, o.xyz);
     return true;
   }
-  static void make_explicit_exact(LoosePoint& p) {
-    p.ex = hp_input<Exact>(p.xyz);
-    p.has_exact = true;
+  static void make_explicit_finer(LoosePoint& p, bool exact) {
+    if (exact) {
+      p.ex = hp_input<Exact>(p.xyz);
+      p.has_exact = true;
+    } else {
+      p.dd = hp_input<DdBall>(p.xyz);
+      p.has_dd = true;
+    }
   }
-  void origin(int32_t atom, LoosePoint& o, MakeExact& mk, int variant = 0) const {
+  void origin(int32_t atom, LoosePoint& o, MakeFiner& mk, int variant = 0) const {
     const int32_t face = tb_ + (atom < nf_ ? atom : face_of_atom(atom));
     const int32_t* fv = soup_.tv(face);
     const double* fc[3] = {soup_.vp(fv[0]), soup_.vp(fv[1]), soup_.vp(fv[2])};
     HP<Interval> C[3];  // the atom's corners
+    // (the finer samples, made where a test on the ray needs them: in double-double first,
+    // which decides most of what the intervals leave open -- rotated CAD scenes, where the
+    // exact origin's GMP coordinates were asked for every triangle the ray passes)
     if (atom < nf_) {
       for (int j = 0; j < 3; ++j) C[j] = hp_input<Interval>(fc[j]);
       const double *a = fc[0], *b = fc[1], *cc = fc[2];
-      mk = [a, b, cc, variant](LoosePoint& p) {
-        p.ex = sample(hp_input<Exact>(a), hp_input<Exact>(b), hp_input<Exact>(cc), variant);
-        p.has_exact = true;
+      mk = [a, b, cc, variant](LoosePoint& p, bool exact) {
+        if (exact) {
+          p.ex = sample(hp_input<Exact>(a), hp_input<Exact>(b), hp_input<Exact>(cc), variant);
+          p.has_exact = true;
+        } else {
+          p.dd = sample(hp_input<DdBall>(a), hp_input<DdBall>(b), hp_input<DdBall>(cc), variant);
+          p.has_dd = true;
+        }
       };
     } else {  // a sub-triangle of its face
       const SubTri& st = (*in_.tess)[(*in_.tess_of)[face]].tris[atom - atom_base_[face - tb_]];
       const PointTable* pts = in_.pts;
       for (int j = 0; j < 3; ++j) C[j] = pts->ival(st.v[j]);
       int32_t p0 = st.v[0], p1 = st.v[1], p2 = st.v[2];
-      mk = [pts, p0, p1, p2, variant](LoosePoint& p) {
-        HP<Exact> t0, t1, t2;
-        p.ex = sample(pts->exact(p0, t0), pts->exact(p1, t1), pts->exact(p2, t2), variant);
-        p.has_exact = true;
+      mk = [pts, p0, p1, p2, variant](LoosePoint& p, bool exact) {
+        if (exact) {
+          HP<Exact> t0, t1, t2;
+          p.ex = sample(pts->exact(p0, t0), pts->exact(p1, t1), pts->exact(p2, t2), variant);
+          p.has_exact = true;
+          return;
+        }
+        HP<DdBall> t0, t1, t2;
+        const HP<DdBall>*d0 = pts->dd(p0, t0), *d1 = pts->dd(p1, t1), *d2 = pts->dd(p2, t2);
+        if (d0 && d1 && d2) {
+          p.dd = sample(*d0, *d1, *d2, variant);
+          p.has_dd = true;
+        }
       };
     }
     o.iv = sample(C[0], C[1], C[2], variant);
     const int k = shared_coordinate(fc, 3);
-    if (k >= 0 && explicit_origin(o.iv, C, k, fc[0][k], o)) mk = make_explicit_exact;
+    if (k >= 0 && explicit_origin(o.iv, C, k, fc[0][k], o)) mk = make_explicit_finer;
   }
 
   int32_t face_of_atom(int32_t atom) const { return atom_face_[atom - nf_]; }

@@ -12,13 +12,25 @@ PointTable::PointTable(const Soup* soup) : soup_(soup) {
   if (soup) n_input_ = soup->n_verts();
 }
 
-PointTable::~PointTable() {
+namespace {
+// dd_'s mark of a point whose W has no certain sign in double-double
+const HP<DdBall> kNoDd{};
+}  // namespace
+
+PointTable::~PointTable() { clear_cache(); }
+
+void PointTable::clear_cache() {
   for (auto& a : ex_) delete a.load();
+  ex_.clear();
+  for (auto& a : dd_) {
+    const HP<DdBall>* p = a.load();
+    if (p != &kNoDd) delete p;
+  }
+  dd_.clear();
 }
 
 void PointTable::reset(const Soup* soup) {
-  for (auto& a : ex_) delete a.load();
-  ex_.clear();
+  clear_cache();
   keys_.clear();
   iv_.clear();
   approx_.clear();
@@ -81,6 +93,78 @@ const HP<Exact>& PointTable::exact(int32_t id, HP<Exact>& tmp) const {
   if (slot.compare_exchange_strong(expected, fresh, std::memory_order_acq_rel)) return *fresh;
   delete fresh;
   return *expected;
+}
+
+namespace {
+// Whether double-double coordinates locate the point (approximately a) to within 2^-80 of its
+// magnitude: else they came from differences of nearly equal terms (an edge nearly in the
+// plane it crosses), and the nearly degenerate predicates the stage is for would not be decided.
+bool well_conditioned(const HP<DdBall>& h, const double a[3]) {
+  const double w = std::fabs(h.v[3].hi);
+  if (!(h.v[3].err <= 0x1p-80 * w)) return false;  // (also NaN)
+  const double mag = std::max(std::fabs(a[0]), std::max(std::fabs(a[1]), std::fabs(a[2])));
+  for (int c = 0; c < 3; ++c)
+    if (!(h.v[c].err <= 0x1p-80 * w * mag)) return false;
+  return true;
+}
+
+// Where the double-double stage keeps failing it is mostly skipped: CAD scenes without
+// rotations send the stage exact zeros, which only GMP decides, and there the attempt (a
+// quarter of a GMP evaluation) is pure cost. Per thread, over windows of 64 attempts: under
+// one in 8 decided, the next 448 calls skip it (it is tried again after them). Only which
+// stage decides depends on this, never a sign.
+struct DdGate {
+  uint32_t tries = 0, wins = 0, skip = 0;
+};
+thread_local DdGate dd_gate;
+bool dd_worth_trying() {
+  if (dd_gate.skip == 0) return true;
+  --dd_gate.skip;
+  return false;
+}
+int dd_outcome(int sign) {
+  DdGate& g = dd_gate;
+  const bool won = sign != kUncertain;
+  if (won) predicate_counters().dd_decided.fetch_add(1, std::memory_order_relaxed);
+  ++g.tries;
+  g.wins += won;
+  if (g.tries == 64) {
+    if (g.wins * 8 < g.tries) g.skip = 448;
+    g.tries = g.wins = 0;
+  }
+  return sign;
+}
+}  // namespace
+
+const HP<DdBall>* PointTable::dd(int32_t id, HP<DdBall>& tmp) const {
+  if (is_explicit(id)) {
+    tmp = hp_input<DdBall>(xyz(id));
+    return &tmp;
+  }
+  auto& slot = dd_[id - n_input_];
+  const HP<DdBall>* p = slot.load(std::memory_order_acquire);
+  if (!p) {
+    HP<DdBall> h = raw_point<DdBall>(*this, keys_[id - n_input_]);
+    if (!well_conditioned(h, approx_[id - n_input_].data())) {
+      HP<Exact> unused;
+      const HP<Exact>& x = exact(id, unused);
+      for (int c = 0; c < 4; ++c) h.v[c] = dd_of(x.v[c]);
+    }
+    const int sw = sign_of(h.v[3]);
+    const HP<DdBall>* fresh = &kNoDd;
+    if (sw == 1 || sw == -1) {
+      if (sw < 0) hp_negate(h);
+      fresh = new HP<DdBall>(h);
+    }
+    const HP<DdBall>* expected = nullptr;
+    if (slot.compare_exchange_strong(expected, fresh, std::memory_order_acq_rel)) {
+      p = fresh;
+    } else {
+      if (fresh != &kNoDd) delete fresh;
+      p = expected;
+    }
+  }
+  return p == &kNoDd ? nullptr : p;
 }
 
 bool quotient_box(const HP<Interval>& p, Box& b) {
@@ -206,7 +290,10 @@ int32_t PointTable::append(const std::vector<PointKey>& keys, int threads) {
   approx_.resize(keys_.size());
   box_.resize(keys_.size());
   explicit_.resize(keys_.size(), 0);
-  for (size_t i = old; i < keys_.size(); ++i) ex_.emplace_back(nullptr);
+  for (size_t i = old; i < keys_.size(); ++i) {
+    ex_.emplace_back(nullptr);
+    dd_.emplace_back(nullptr);
+  }
   parallel_for(static_cast<int64_t>(keys.size()), threads,
                [&](int64_t i) { init_point(old + static_cast<size_t>(i)); }, 256);
   return first;
@@ -449,8 +536,21 @@ int side_of_plane(const PointTable& pts, int32_t t, int32_t id) {
   }
   int r = sign_of(plane_side_expr(s.vp(v[0]), s.vp(v[1]), s.vp(v[2]), pts.ival(id)));
   if (r != kUncertain) return r;
+  if (dd_worth_trying()) {
+    r = dd_outcome(side_of_plane_dd(pts, t, id));
+    if (r != kUncertain) return r;
+  }
   predicate_counters().implicit_exact.fetch_add(1, std::memory_order_relaxed);
   return side_of_plane_gmp(pts, t, id);
+}
+
+int side_of_plane_dd(const PointTable& pts, int32_t t, int32_t id) {
+  HP<DdBall> tmp;
+  const HP<DdBall>* P = pts.dd(id, tmp);
+  if (!P) return kUncertain;
+  const Soup& s = pts.soup();
+  const int32_t* v = s.tv(t);
+  return sign_of(plane_side_expr(s.vp(v[0]), s.vp(v[1]), s.vp(v[2]), *P));
 }
 
 int side_of_plane_gmp(const PointTable& pts, int32_t t, int32_t id) {
@@ -484,8 +584,19 @@ int orient2d_points(const PointTable& pts, int k, int32_t p, int32_t q, int32_t 
 
 int orient2d_points_exact(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r) {
   if (on_one_edge_line(pts, p, q, r)) return 0;
+  if (dd_worth_trying()) {
+    const int s = dd_outcome(orient2d_dd(pts, k, p, q, r));
+    if (s != kUncertain) return s;
+  }
   predicate_counters().implicit_exact.fetch_add(1, std::memory_order_relaxed);
   return orient2d_gmp(pts, k, p, q, r);
+}
+
+int orient2d_dd(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r) {
+  HP<DdBall> t1, t2, t3;
+  const HP<DdBall>*P = pts.dd(p, t1), *Q = pts.dd(q, t2), *R = pts.dd(r, t3);
+  if (!P || !Q || !R) return kUncertain;
+  return sign_of(orient2d_h_expr(k, *P, *Q, *R));
 }
 
 int orient2d_gmp(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r) {
@@ -600,8 +711,19 @@ int compare_coord(const PointTable& pts, int k, int32_t p, int32_t q) {
   HP<Interval> P = pts.ival(p), Q = pts.ival(q);
   int r = sign_of(P.v[k] * Q.v[3] - Q.v[k] * P.v[3]);
   if (r != kUncertain) return r;
+  if (dd_worth_trying()) {
+    r = dd_outcome(compare_dd(pts, k, p, q));
+    if (r != kUncertain) return r;
+  }
   predicate_counters().implicit_exact.fetch_add(1, std::memory_order_relaxed);
   return compare_gmp(pts, k, p, q);
+}
+
+int compare_dd(const PointTable& pts, int k, int32_t p, int32_t q) {
+  HP<DdBall> t1, t2;
+  const HP<DdBall>*X = pts.dd(p, t1), *Y = pts.dd(q, t2);
+  if (!X || !Y) return kUncertain;
+  return sign_of(X->v[k] * Y->v[3] - Y->v[k] * X->v[3]);
 }
 
 int compare_gmp(const PointTable& pts, int k, int32_t p, int32_t q) {
@@ -653,7 +775,7 @@ bool loose_ball(LoosePoint& P) {
 }  // namespace
 
 int side_of_plane_loose(const double* a, const double* b, const double* c, LoosePoint& P,
-                        const std::function<void(LoosePoint&)>& make_exact) {
+                        const MakeFiner& make) {
   if (P.is_explicit) return orient3d(a, b, c, P.xyz);
   if (loose_ball(P)) {
     const int s = orient3d_ball_filter(a, b, c, P.centre, P.radius);
@@ -661,12 +783,11 @@ int side_of_plane_loose(const double* a, const double* b, const double* c, Loose
   }
   int r = sign_of(plane_side_expr(a, b, c, P.iv));
   if (r != kUncertain) return r;
-  if (!P.has_exact) make_exact(P);
-  return sign_of(plane_side_expr(a, b, c, P.ex));
+  return loose_finer_sign(P, make, [&](const auto& h) { return plane_side_expr(a, b, c, h); });
 }
 
 int orient3d_loose(LoosePoint& P, const double* q, const double* a, const double* b,
-                   const std::function<void(LoosePoint&)>& make_exact) {
+                   const MakeFiner& make) {
   if (P.is_explicit) return orient3d(P.xyz, q, a, b);
   // (orient3d(P, q, a, b) = -orient3d(q, a, b, P): P moved past three rows)
   if (loose_ball(P)) {
@@ -675,8 +796,7 @@ int orient3d_loose(LoosePoint& P, const double* q, const double* a, const double
   }
   int r = sign_of(orient3d_h_expr(P.iv, q, a, b));
   if (r != kUncertain) return r;
-  if (!P.has_exact) make_exact(P);
-  return sign_of(orient3d_h_expr(P.ex, q, a, b));
+  return loose_finer_sign(P, make, [&](const auto& h) { return orient3d_h_expr(h, q, a, b); });
 }
 
 }  // namespace ncsg

@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "arith.hpp"
+#include "dd_ball.hpp"
 #include "mesh.hpp"
 #include "predicates.hpp"
 
@@ -175,6 +176,10 @@ class PointTable {
   }
   // The exact coordinates; for an input point `tmp` is filled and returned.
   const HP<Exact>& exact(int32_t id, HP<Exact>& tmp) const;
+  // The coordinates as double-doubles with error radii (dd_ball.hpp), W > 0 certain, made on
+  // first use and kept; for an explicit point `tmp` is filled and returned; nullptr where
+  // W's sign is not certain in double-double (nearly parallel planes).
+  const HP<DdBall>* dd(int32_t id, HP<DdBall>& tmp) const;
   void approx(int32_t id, double out[3]) const;
   const Box& box(int32_t id) const { return box_[id - n_input_]; }  // implicit points only
   Box box_any(int32_t id) const;
@@ -196,6 +201,8 @@ class PointTable {
   std::vector<Box> box_;
   std::vector<uint8_t> explicit_;
   mutable std::deque<std::atomic<HP<Exact>*>> ex_;
+  mutable std::deque<std::atomic<const HP<DdBall>*>> dd_;
+  void clear_cache();
   HP<Exact> compute_exact(const PointKey& k) const;
   void init_point(size_t i);
   bool axis_point(const PointKey& k, double out[3]) const;
@@ -247,6 +254,12 @@ int orient2d_ball_filter(const Ball2& p, const Ball2& q, const Ball2& r);
 // once and ask it many times).
 int orient2d_points_from_balls(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r,
                                const Ball2& bp, const Ball2& bq, const Ball2& br);
+// The double-double stage of the predicates above (dd_ball.hpp), between their filters and
+// GMP: the sign, or kUncertain (exact zeros among them). (Not for same_point: the points it
+// is asked about past their boxes are nearly always equal, which only GMP decides.)
+int side_of_plane_dd(const PointTable& pts, int32_t t, int32_t id);
+int orient2d_dd(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r);
+int compare_dd(const PointTable& pts, int k, int32_t p, int32_t q);
 // Exact equality of two points.
 bool same_point(const PointTable& pts, int32_t p, int32_t q);
 // Sign of coordinate k of p minus that of q.
@@ -269,6 +282,10 @@ struct LoosePoint {
   HP<Interval> iv;
   HP<Exact> ex;
   bool has_exact = false;
+  // its coordinates in double-double (the stage between iv and ex): asked for once
+  // (dd_tried), and there where its corners have them (has_dd)
+  HP<DdBall> dd;
+  bool dd_tried = false, has_dd = false;
   // its exact coordinates are the doubles xyz (the predicates on it are input-point ones)
   bool is_explicit = false;
   double xyz[3] = {0, 0, 0};
@@ -283,9 +300,30 @@ struct LoosePoint {
 // exact normal's reach over the radii), or kUncertain.
 int orient3d_ball_filter(const double* a, const double* b, const double* c, const double* centre,
                          const double* radius);
+// Makes a loose point's finer coordinates where a predicate needs them: its double-double
+// ones (dd, has_dd) when `exact` is false, its exact ones (ex, has_exact) when true.
+using MakeFiner = std::function<void(LoosePoint&, bool exact)>;
+// The finer stages of a predicate on a loose point, after its intervals: double-double, then
+// exact (expr_of evaluates the predicate's expression on either coordinates).
+template <class Expr>
+int loose_finer_sign(LoosePoint& P, const MakeFiner& make, Expr expr_of) {
+  if (!P.dd_tried) {
+    P.dd_tried = true;
+    make(P, false);
+  }
+  if (P.has_dd) {
+    const int r = sign_of(expr_of(P.dd));
+    if (r != kUncertain) {
+      predicate_counters().dd_decided.fetch_add(1, std::memory_order_relaxed);
+      return r;
+    }
+  }
+  if (!P.has_exact) make(P, true);
+  return sign_of(expr_of(P.ex));
+}
 int side_of_plane_loose(const double* a, const double* b, const double* c, LoosePoint& P,
-                        const std::function<void(LoosePoint&)>& make_exact);
+                        const MakeFiner& make);
 int orient3d_loose(LoosePoint& P, const double* q, const double* a, const double* b,
-                   const std::function<void(LoosePoint&)>& make_exact);
+                   const MakeFiner& make);
 
 }  // namespace ncsg

@@ -154,7 +154,8 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   if (prims.empty()) throw InputError("no primitives");
   Clock clk;
   auto& pc = predicate_counters();
-  uint64_t ex3 = pc.orient3d_exact.load(), ex2 = pc.orient2d_exact.load(), exi = pc.implicit_exact.load();
+  uint64_t ex3 = pc.orient3d_exact.load(), ex2 = pc.orient2d_exact.load(), exi = pc.implicit_exact.load(),
+           exd = pc.dd_decided.load();
 
   // validate
   Soup soup;
@@ -415,6 +416,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   C("exact_orient3d", static_cast<int64_t>(pc.orient3d_exact.load() - ex3));
   C("exact_orient2d", static_cast<int64_t>(pc.orient2d_exact.load() - ex2));
   C("exact_implicit", static_cast<int64_t>(pc.implicit_exact.load() - exi));
+  C("double_double_decided", static_cast<int64_t>(pc.dd_decided.load() - exd));
   return R;
 }
 

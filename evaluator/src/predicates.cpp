@@ -1,5 +1,6 @@
 #include "predicates.hpp"
 
+#include "dd_ball.hpp"
 #include "expansion.hpp"
 
 #include <cmath>
@@ -98,9 +99,30 @@ static int orient3d_expansion(const double* a, const double* b, const double* c,
   return xp::sign(acc, accn);
 }
 
+// The double-double stage (dd_ball.hpp) before the expansions: from the exact differences,
+// it decides the nearly degenerate cases (rotated CAD faces: most of what the filter leaves
+// there has a nonzero sign), not the exact zeros.
+static int orient3d_dd(const double* a, const double* b, const double* c, const double* d) {
+  DdBall u[3], v[3], w[3];
+  for (int k = 0; k < 3; ++k) {
+    u[k] = dd_difference(b[k], a[k]);
+    v[k] = dd_difference(c[k], a[k]);
+    w[k] = dd_difference(d[k], a[k]);
+  }
+  return sign_of(det3(u[0], u[1], u[2], v[0], v[1], v[2], w[0], w[1], w[2]));
+}
+
 int orient3d_exact(const double* a, const double* b, const double* c, const double* d) {
+  if (input_filters_enabled()) {
+    const int s = orient3d_dd(a, b, c, d);
+    if (s != kUncertain) {
+      predicate_counters().dd_decided.fetch_add(1, std::memory_order_relaxed);
+      return s;
+    }
+    predicate_counters().orient3d_exact.fetch_add(1, std::memory_order_relaxed);
+    return orient3d_expansion(a, b, c, d);
+  }
   predicate_counters().orient3d_exact.fetch_add(1, std::memory_order_relaxed);
-  if (input_filters_enabled()) return orient3d_expansion(a, b, c, d);
   return sign_of(orient3d_expr<Exact>(a, b, c, d));
 }
 

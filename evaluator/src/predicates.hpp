@@ -25,6 +25,7 @@ struct PredicateCounters {
   std::atomic<uint64_t> orient3d_exact{0};
   std::atomic<uint64_t> orient2d_exact{0};
   std::atomic<uint64_t> implicit_exact{0};
+  std::atomic<uint64_t> dd_decided{0};  // predicates decided by the double-double stage (dd_ball.hpp)
 };
 PredicateCounters& predicate_counters();
 

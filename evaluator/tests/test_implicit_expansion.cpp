@@ -82,6 +82,8 @@ int compare_all(const Soup& s, const PointTable& pts, int& decided, int& total) 
   for (int32_t p = pts.n_input(); p < n; ++p) {
     for (int32_t t = 0; t < s.n_tris(); ++t) {
       int x = side_of_plane_expansion(pts, t, p), g = side_of_plane_gmp(pts, t, p);
+      const int d = side_of_plane_dd(pts, t, p);
+      CHECK(d == kUncertain || d == g);
       ++total;
       if (x != kUncertain) {
         ++decided;
@@ -93,6 +95,8 @@ int compare_all(const Soup& s, const PointTable& pts, int& decided, int& total) 
     for (int32_t q = 0; q < n; ++q) {
       for (int k = 0; k < 3; ++k) {
         int x = compare_expansion(pts, k, p, q), g = compare_gmp(pts, k, p, q);
+        const int d = compare_dd(pts, k, p, q);
+        CHECK(d == kUncertain || d == g);
         ++total;
         if (x != kUncertain) {
           ++decided;
@@ -105,6 +109,8 @@ int compare_all(const Soup& s, const PointTable& pts, int& decided, int& total) 
       for (int32_t r = q + 1; r < n; r += 3) {
         for (int k = 0; k < 3; ++k) {
           int x = orient2d_expansion(pts, k, p, q, r), g = orient2d_gmp(pts, k, p, q, r);
+          const int d = orient2d_dd(pts, k, p, q, r);
+          CHECK(d == kUncertain || d == g);
           ++total;
           if (x != kUncertain) {
             ++decided;
@@ -266,6 +272,70 @@ TEST(implicit_filters_near_degenerate) {
     zeros += compare_all(s, pts, decided, total);
   }
   std::printf("  %d of %d decided by expansions, %d exact zeros\n", decided, total, zeros);
+}
+
+// Rotated CAD: a box and a bar through it sharing two of its face planes, every vertex
+// rotated (and rounded) as OpenSCAD's rotate() does. Faces coplanar before rounding are now
+// nearly coplanar, and the predicates on their crossing points have nonzero values near 2^-53
+// of their terms: the double intervals leave them open, the double-double stage must decide
+// nearly all of them, and agree with GMP wherever it decides (compare_all).
+TEST(double_double_stage_decides_rotated_near_coplanar_predicates) {
+  const double ca = std::cos(0.7853981633974483), sa = std::sin(0.7853981633974483);
+  const double cb = std::cos(0.6154797086703874), sb = std::sin(0.6154797086703874);
+  auto rot = [&](double x, double y, double z, double* o) {
+    const double y1 = ca * y - sa * z, z1 = sa * y + ca * z;  // about x
+    o[0] = cb * x + sb * z1;                                   // about y
+    o[1] = y1;
+    o[2] = -sb * x + cb * z1;
+  };
+  // two triangles per face: the box [0,1]^3's faces x = 0, x = 1, y = 0; the bar
+  // [-0.5,1.5] x [0,0.5] x [0.25,0.75]'s faces y = 0 (the box's plane), z = 0.25, x = -0.5
+  const double quads[6][4][3] = {
+      {{0, 0, 0}, {0, 1, 0}, {0, 1, 1}, {0, 0, 1}},   {{1, 0, 0}, {1, 1, 0}, {1, 1, 1}, {1, 0, 1}},
+      {{0, 0, 0}, {1, 0, 0}, {1, 0, 1}, {0, 0, 1}},   {{-0.5, 0, 0.25}, {1.5, 0, 0.25}, {1.5, 0, 0.75}, {-0.5, 0, 0.75}},
+      {{-0.5, 0, 0.25}, {1.5, 0, 0.25}, {1.5, 0.5, 0.25}, {-0.5, 0.5, 0.25}},
+      {{-0.5, 0, 0.25}, {-0.5, 0.5, 0.25}, {-0.5, 0.5, 0.75}, {-0.5, 0, 0.75}}};
+  std::vector<std::array<double, 9>> tris;
+  for (const auto& q : quads)
+    for (int h = 0; h < 2; ++h) {
+      std::array<double, 9> t;
+      const int c[2][3] = {{0, 1, 2}, {0, 2, 3}};
+      for (int j = 0; j < 3; ++j) rot(q[c[h][j]][0], q[c[h][j]][1], q[c[h][j]][2], &t[3 * j]);
+      tris.push_back(t);
+    }
+  Soup s = soup_of(tris);
+  PointTable pts(&s);
+  std::vector<PointKey> keys;
+  // the bar's edges against the box's planes and back; TPIs of a bar plane and two box planes
+  for (int32_t t = 6; t < 12; ++t)
+    for (int e = 0; e < 3; ++e)
+      for (int32_t pl : {0, 2, 4}) keys.push_back({kLpi, 3 * t + e, 3 * t + (e + 1) % 3, pl});
+  for (int32_t t = 0; t < 6; ++t)
+    for (int e = 0; e < 3; ++e)
+      for (int32_t pl : {6, 8, 10}) keys.push_back({kLpi, 3 * t + e, 3 * t + (e + 1) % 3, pl});
+  for (auto& k : keys)
+    if (k.a > k.b) std::swap(k.a, k.b);
+  for (int32_t b : {6, 8, 10}) keys.push_back({kTpi, 0, 2, b});
+  keys.push_back({kTpi, 2, 8, 10});
+  pts.append(finite_keys(s, keys), 1);
+  int decided = 0, total = 0;
+  compare_all(s, pts, decided, total);
+  // the cases this stage is for: the intervals undecided, the exact sign nonzero
+  int open = 0, open_decided = 0;
+  const int32_t n = pts.size();
+  for (int32_t p = pts.n_input(); p < n; ++p)
+    for (int32_t q = p + 1; q < n; ++q)
+      for (int32_t r = q + 1; r < n; ++r)
+        for (int k = 0; k < 3; ++k) {
+          if (orient2d_points_filtered(pts, k, p, q, r) != kUncertain) continue;
+          if (orient2d_gmp(pts, k, p, q, r) == 0) continue;
+          ++open;
+          open_decided += orient2d_dd(pts, k, p, q, r) != kUncertain;
+        }
+  std::printf("  %d of %d nonzero orient2d the intervals leave open decided in double-double\n",
+              open_decided, open);
+  CHECK(open > 100);
+  CHECK(open_decided >= open * 9 / 10);
 }
 
 TEST(implicit_expansion_declines_outside_its_range) {

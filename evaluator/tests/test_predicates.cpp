@@ -97,11 +97,12 @@ TEST(orient3d_with_three_points_in_an_axis_parallel_plane_agrees_with_gmp) {
 TEST(orient3d_filter_falls_back_where_doubles_fail) {
   // Points nearly on a plane, perturbed by a few ulps: the naive determinant has the wrong
   // sign for some; the filtered predicate must agree with the exact one on all of them and
-  // must have used the exact fallback.
+  // must have used the stages past the double filter (double-double, then expansions).
   double a[3] = {0.5, 0.5, 0.5}, b[3] = {12.1, 12.1, 12.3}, c[3] = {24.7, 24.3, 24.1};
   double base[3];
   for (int k = 0; k < 3; ++k) base[k] = a[k] + (b[k] - a[k]) * 0.37 + (c[k] - a[k]) * 0.21;
-  uint64_t before = predicate_counters().orient3d_exact.load();
+  auto past_filter = [] { return predicate_counters().orient3d_exact.load() + predicate_counters().dd_decided.load(); };
+  uint64_t before = past_filter();
   int naive_wrong = 0, total = 0;
   for (int i = -8; i <= 8; ++i)
     for (int j = -8; j <= 8; ++j) {
@@ -116,7 +117,7 @@ TEST(orient3d_filter_falls_back_where_doubles_fail) {
     }
   std::printf("  naive wrong on %d of %d near-coplanar points\n", naive_wrong, total);
   CHECK(naive_wrong > 0);
-  CHECK(predicate_counters().orient3d_exact.load() > before + static_cast<uint64_t>(total));
+  CHECK(past_filter() > before + static_cast<uint64_t>(total));
 }
 
 TEST(orient3d_nearly_parallel_planes) {
