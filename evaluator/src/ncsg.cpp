@@ -153,6 +153,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   R.threads = threads;
   if (prims.empty()) throw InputError("no primitives");
   Clock clk;
+  const auto start = std::chrono::steady_clock::now();
   auto& pc = predicate_counters();
   uint64_t ex3 = pc.orient3d_exact.load(), ex2 = pc.orient2d_exact.load(), exi = pc.implicit_exact.load(),
            exd = pc.dd_decided.load();
@@ -189,8 +190,19 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   std::vector<std::pair<std::string, int64_t>> exact_by_phase;
   uint64_t last_exact = ex3 + ex2 + exi;
   std::vector<std::pair<std::string, int64_t>> rss_by_phase;
+  // (a /proc read costs about 40 us, the kernel formatting the whole status file: half of a
+  // tiny scene's run when made after every phase. A phase ending within kRssEverySeconds of
+  // the last reading reports -1, not read; the run's peak is always read at its end.)
+  constexpr double kRssEverySeconds = 1e-3;
+  double last_rss_s = 0;
   auto note_exact = [&](const char* phase) {
-    rss_by_phase.push_back({std::string("peak_rss_kb_after_") + phase, peak_rss_kb()});
+    const double now_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    int64_t kb = -1;
+    if (now_s - last_rss_s >= kRssEverySeconds) {
+      kb = peak_rss_kb();
+      last_rss_s = now_s;
+    }
+    rss_by_phase.push_back({std::string("peak_rss_kb_after_") + phase, kb});
     uint64_t now = pc.orient3d_exact.load() + pc.orient2d_exact.load() + pc.implicit_exact.load();
     exact_by_phase.push_back({std::string("exact_in_") + phase, static_cast<int64_t>(now - last_exact)});
     last_exact = now;
@@ -338,6 +350,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   for (auto& e : exact_by_phase) C(e.first.c_str(), e.second);
   for (auto& e : vsub) C(e.first.c_str(), e.second);
   for (auto& e : rss_by_phase) C(e.first.c_str(), e.second);
+  C("peak_rss_kb", peak_rss_kb());
   C("equivalent_operands", eqm.equivalent);
   C("complementary_operands", eqm.complementary);
   C("equivalent_by_boundary", eqm.by_boundary);
