@@ -73,6 +73,23 @@ def test_a_cube_minus_rotated_crossing_bars_vs_nef(ev, nef):
     same_result(ev.evaluate(tree, threads=2), nef.evaluate(tree), haus=False)
 
 
+def test_nearly_coplanar_predicates_are_decided_in_double_double_and_agree_with_nef(ev, nef):
+    # the predicates the double filters leave open here have values near 2^-53 of their terms,
+    # not exact zeros: the double-double stage (dd_ball.hpp) decides most of them, GMP and the
+    # expansions the rest, and the result is Nef's
+    R = rotation(*MENGER_ROTATION)
+    bars = [b for at in ((11.111, -14.815, 14.815), (-3.7, 3.7, -11.1))
+            for b in crossing_bars(R, 100 / 27, at)]
+    V, F = box(np.array([-50.0] * 3), np.array([50.0] * 3))
+    cube = Primitive("cube", V @ R.T, F)
+    tree = Difference(cube, Union(Union(bars[0], bars[1]), Union(bars[2], bars[3])))
+    got = ev.evaluate(tree, threads=2)
+    c = got.counters
+    assert c["double_double_decided"] > 0
+    assert c["double_double_decided"] > c["exact_implicit"] + c["exact_orient3d"], c
+    same_result(got, nef.evaluate(tree), haus=False)
+
+
 # Two of the three bar sets of OpenSCAD's example024 (a level-3 Menger sponge), rotated as it
 # rotates them: 146 bars whose faces pairwise nearly share planes.
 ROTATED_MENGER_BARS = """
