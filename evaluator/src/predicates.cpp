@@ -101,7 +101,9 @@ static int orient3d_expansion(const double* a, const double* b, const double* c,
 
 // The double-double stage (dd_ball.hpp) before the expansions: from the exact differences,
 // it decides the nearly degenerate cases (rotated CAD faces: most of what the filter leaves
-// there has a nonzero sign), not the exact zeros.
+// there has a nonzero sign), not the exact zeros. (Not gated as the implicit points' stage
+// is: the exact zeros of CAD scenes without rotations mostly stop at orient3d_axis_plane,
+// before it; fishy_sphere, the most zeros seen here, still has a third of its cases nonzero.)
 static int orient3d_dd(const double* a, const double* b, const double* c, const double* d) {
   DdBall u[3], v[3], w[3];
   for (int k = 0; k < 3; ++k) {
