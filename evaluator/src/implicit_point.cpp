@@ -13,7 +13,8 @@ PointTable::PointTable(const Soup* soup) : soup_(soup) {
 }
 
 namespace {
-// dd_'s mark of a point whose W has no certain sign in double-double
+// dd_'s mark of a point without double-double coordinates (W's sign not certain in them:
+// outside the double range)
 const HP<DdBall> kNoDd{};
 }  // namespace
 

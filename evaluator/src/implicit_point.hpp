@@ -177,8 +177,9 @@ class PointTable {
   // The exact coordinates; for an input point `tmp` is filled and returned.
   const HP<Exact>& exact(int32_t id, HP<Exact>& tmp) const;
   // The coordinates as double-doubles with error radii (dd_ball.hpp), W > 0 certain, made on
-  // first use and kept; for an explicit point `tmp` is filled and returned; nullptr where
-  // W's sign is not certain in double-double (nearly parallel planes).
+  // first use and kept (from the input doubles, or where that is ill-conditioned from the
+  // exact coordinates, rounded); for an explicit point `tmp` is filled and returned; nullptr
+  // where they leave the double range.
   const HP<DdBall>* dd(int32_t id, HP<DdBall>& tmp) const;
   void approx(int32_t id, double out[3]) const;
   const Box& box(int32_t id) const { return box_[id - n_input_]; }  // implicit points only

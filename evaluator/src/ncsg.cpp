@@ -42,16 +42,19 @@ int64_t peak_rss_kb() {
 
 class Clock {
  public:
-  Clock() : t0_(std::chrono::steady_clock::now()) {}
+  Clock() : start_(std::chrono::steady_clock::now()), t0_(start_) {}
   double lap() {
     auto t = std::chrono::steady_clock::now();
     double s = std::chrono::duration<double>(t - t0_).count();
     t0_ = t;
     return s;
   }
+  double since_start() const {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  }
 
  private:
-  std::chrono::steady_clock::time_point t0_;
+  std::chrono::steady_clock::time_point start_, t0_;
 };
 
 void tessellate_intersected(const Soup& soup, const PointTable& pts, const Intersections& isx,
@@ -153,7 +156,6 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   R.threads = threads;
   if (prims.empty()) throw InputError("no primitives");
   Clock clk;
-  const auto start = std::chrono::steady_clock::now();
   auto& pc = predicate_counters();
   uint64_t ex3 = pc.orient3d_exact.load(), ex2 = pc.orient2d_exact.load(), exi = pc.implicit_exact.load(),
            exd = pc.dd_decided.load();
@@ -196,7 +198,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   constexpr double kRssEverySeconds = 1e-3;
   double last_rss_s = 0;
   auto note_exact = [&](const char* phase) {
-    const double now_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double now_s = clk.since_start();
     int64_t kb = -1;
     if (now_s - last_rss_s >= kRssEverySeconds) {
       kb = peak_rss_kb();
