@@ -14,16 +14,6 @@ using namespace ncsg;
 
 namespace {
 
-struct Rng {
-  uint64_t x = 0x9E3779B97F4A7C15ull;
-  double operator()() {
-    x ^= x << 13;
-    x ^= x >> 7;
-    x ^= x << 17;
-    return static_cast<double>(x >> 11) / 9007199254740992.0;
-  }
-};
-
 // An exact value with the DdBall computed alongside it.
 struct Pair {
   Exact x;
@@ -53,7 +43,7 @@ bool sign_right(const Pair& p) {
 }  // namespace
 
 TEST(dd_ball_encloses_the_exact_value_of_random_expressions) {
-  Rng rnd;
+  Rng rnd(0x9E3779B97F4A7C15ull);
   int decided = 0, total = 0;
   for (int it = 0; it < 3000; ++it) {
     // operands of one scale (as a predicate's coordinates are), some nearly cancelling
@@ -83,7 +73,7 @@ TEST(dd_ball_encloses_the_exact_value_of_random_expressions) {
 TEST(dd_ball_decides_what_double_intervals_cannot) {
   // (a + b) - a - b with a >> b, and products of values one ulp apart: the double intervals
   // straddle zero, the double-double ball does not
-  Rng rnd;
+  Rng rnd(0x9E3779B97F4A7C15ull);
   int interval_decided = 0, dd_decided = 0;
   for (int it = 0; it < 1000; ++it) {
     const double a = 1 + rnd(), b = std::nextafter(a, 2.0), c = 1 + rnd();
@@ -101,7 +91,7 @@ TEST(dd_ball_decides_what_double_intervals_cannot) {
 TEST(dd_ball_stays_rigorous_into_underflow) {
   // products of values near 2^-540 fall below the normal range; the balls widen (kEta) but
   // still hold the exact value
-  Rng rnd;
+  Rng rnd(0x9E3779B97F4A7C15ull);
   for (int it = 0; it < 500; ++it) {
     Pair a = of((rnd() + 0.5) * 0x1p-540), b = of((rnd() - 0.5) * 0x1p-540), c = of(rnd() - 0.5);
     Pair p = mul(mul(a, b), c);
@@ -121,7 +111,7 @@ TEST(dd_ball_overflow_is_undecided) {
 }
 
 TEST(dd_of_exact_rounds_within_its_radius) {
-  Rng rnd;
+  Rng rnd(0x9E3779B97F4A7C15ull);
   for (int it = 0; it < 2000; ++it) {
     // long exact values: products of a few doubles of mixed scales
     Exact x(1.0);

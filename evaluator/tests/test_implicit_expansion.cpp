@@ -15,16 +15,6 @@ using namespace ncsg;
 
 namespace {
 
-struct Rng {
-  uint64_t x = 88172645463325252ull;
-  double operator()() {
-    x ^= x << 13;
-    x ^= x >> 7;
-    x ^= x << 17;
-    return static_cast<double>(x >> 11) / 9007199254740992.0;
-  }
-};
-
 // One primitive of the given triangles (no validation: the point table needs only V and T).
 Soup soup_of(const std::vector<std::array<double, 9>>& tris) {
   Soup s;

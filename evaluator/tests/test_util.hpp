@@ -1,5 +1,6 @@
 // Tiny test macros for the ncsg C++ unit tests.
 #pragma once
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <functional>
@@ -55,6 +56,18 @@ struct TestRegistrar {
       ++test_failures();                                                                   \
     }                                                                                      \
   } while (0)
+
+// A small deterministic generator (xorshift64) of doubles in [0, 1): the tests' random scenes.
+struct Rng {
+  uint64_t x;
+  explicit Rng(uint64_t seed = 88172645463325252ull) : x(seed) {}
+  double operator()() {
+    x ^= x << 13;
+    x ^= x >> 7;
+    x ^= x << 17;
+    return static_cast<double>(x >> 11) / 9007199254740992.0;
+  }
+};
 
 inline int run_all_tests() {
   for (auto& t : test_registry()) {
