@@ -1120,14 +1120,12 @@ class PrimClassifier {
     std::copy(p, p + 3, o.xyz);
     return true;
   }
+  // (only the exact coordinates are ever asked of an explicit origin, for its box: its
+  // predicates are input-point ones, before any finer stage)
   static void make_explicit_finer(LoosePoint& p, bool exact) {
-    if (exact) {
-      p.ex = hp_input<Exact>(p.xyz);
-      p.has_exact = true;
-    } else {
-      p.dd = hp_input<DdBall>(p.xyz);
-      p.has_dd = true;
-    }
+    if (!exact) return;
+    p.ex = hp_input<Exact>(p.xyz);
+    p.has_exact = true;
   }
   void origin(int32_t atom, LoosePoint& o, MakeFiner& mk, int variant = 0) const {
     const int32_t face = tb_ + (atom < nf_ ? atom : face_of_atom(atom));

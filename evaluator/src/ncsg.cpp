@@ -352,7 +352,8 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   for (auto& e : exact_by_phase) C(e.first.c_str(), e.second);
   for (auto& e : vsub) C(e.first.c_str(), e.second);
   for (auto& e : rss_by_phase) C(e.first.c_str(), e.second);
-  C("peak_rss_kb", peak_rss_kb());
+  // (the last phase's reading where it made one: nothing runs after it)
+  C("peak_rss_kb", rss_by_phase.back().second >= 0 ? rss_by_phase.back().second : peak_rss_kb());
   C("equivalent_operands", eqm.equivalent);
   C("complementary_operands", eqm.complementary);
   C("equivalent_by_boundary", eqm.by_boundary);
