@@ -109,32 +109,8 @@ bool well_conditioned(const HP<DdBall>& h, const double a[3]) {
   return true;
 }
 
-// Where the double-double stage keeps failing it is mostly skipped: CAD scenes without
-// rotations send the stage exact zeros, which only GMP decides, and there the attempt (a
-// quarter of a GMP evaluation) is pure cost. Per thread, over windows of 64 attempts: under
-// one in 8 decided, the next 448 calls skip it (it is tried again after them). Only which
-// stage decides depends on this, never a sign.
-struct DdGate {
-  uint32_t tries = 0, wins = 0, skip = 0;
-};
-thread_local DdGate dd_gate;
-bool dd_worth_trying() {
-  if (dd_gate.skip == 0) return true;
-  --dd_gate.skip;
-  return false;
-}
-int dd_outcome(int sign) {
-  DdGate& g = dd_gate;
-  const bool won = sign != kUncertain;
-  if (won) predicate_counters().dd_decided.fetch_add(1, std::memory_order_relaxed);
-  ++g.tries;
-  g.wins += won;
-  if (g.tries == 64) {
-    if (g.wins * 8 < g.tries) g.skip = 448;
-    g.tries = g.wins = 0;
-  }
-  return sign;
-}
+// the implicit points' double-double stage skipped where it keeps failing (predicates.hpp)
+thread_local DdGate implicit_dd_gate;
 }  // namespace
 
 const HP<DdBall>* PointTable::dd(int32_t id, HP<DdBall>& tmp) const {
@@ -537,8 +513,8 @@ int side_of_plane(const PointTable& pts, int32_t t, int32_t id) {
   }
   int r = sign_of(plane_side_expr(s.vp(v[0]), s.vp(v[1]), s.vp(v[2]), pts.ival(id)));
   if (r != kUncertain) return r;
-  if (dd_worth_trying()) {
-    r = dd_outcome(side_of_plane_dd(pts, t, id));
+  if (implicit_dd_gate.worth_trying()) {
+    r = implicit_dd_gate.outcome(side_of_plane_dd(pts, t, id));
     if (r != kUncertain) return r;
   }
   predicate_counters().implicit_exact.fetch_add(1, std::memory_order_relaxed);
@@ -585,8 +561,8 @@ int orient2d_points(const PointTable& pts, int k, int32_t p, int32_t q, int32_t 
 
 int orient2d_points_exact(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r) {
   if (on_one_edge_line(pts, p, q, r)) return 0;
-  if (dd_worth_trying()) {
-    const int s = dd_outcome(orient2d_dd(pts, k, p, q, r));
+  if (implicit_dd_gate.worth_trying()) {
+    const int s = implicit_dd_gate.outcome(orient2d_dd(pts, k, p, q, r));
     if (s != kUncertain) return s;
   }
   predicate_counters().implicit_exact.fetch_add(1, std::memory_order_relaxed);
@@ -712,8 +688,8 @@ int compare_coord(const PointTable& pts, int k, int32_t p, int32_t q) {
   HP<Interval> P = pts.ival(p), Q = pts.ival(q);
   int r = sign_of(P.v[k] * Q.v[3] - Q.v[k] * P.v[3]);
   if (r != kUncertain) return r;
-  if (dd_worth_trying()) {
-    r = dd_outcome(compare_dd(pts, k, p, q));
+  if (implicit_dd_gate.worth_trying()) {
+    r = implicit_dd_gate.outcome(compare_dd(pts, k, p, q));
     if (r != kUncertain) return r;
   }
   predicate_counters().implicit_exact.fetch_add(1, std::memory_order_relaxed);

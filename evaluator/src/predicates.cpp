@@ -101,9 +101,9 @@ static int orient3d_expansion(const double* a, const double* b, const double* c,
 
 // The double-double stage (dd_ball.hpp) before the expansions: from the exact differences,
 // it decides the nearly degenerate cases (rotated CAD faces: most of what the filter leaves
-// there has a nonzero sign), not the exact zeros. (Not gated as the implicit points' stage
-// is: the exact zeros of CAD scenes without rotations mostly stop at orient3d_axis_plane,
-// before it; fishy_sphere, the most zeros seen here, still has a third of its cases nonzero.)
+// there has a nonzero sign), not the exact zeros. Gated (DdGate): coplanar faces off the
+// axis planes send it exact zeros only (thingiCSG's 16_Ring5: 176,758, none decided; the
+// attempts were 1.16x its time at one thread).
 static int orient3d_dd(const double* a, const double* b, const double* c, const double* d) {
   DdBall u[3], v[3], w[3];
   for (int k = 0; k < 3; ++k) {
@@ -114,12 +114,13 @@ static int orient3d_dd(const double* a, const double* b, const double* c, const 
   return sign_of(det3(u[0], u[1], u[2], v[0], v[1], v[2], w[0], w[1], w[2]));
 }
 
+static thread_local DdGate orient3d_dd_gate;
+
 int orient3d_exact(const double* a, const double* b, const double* c, const double* d) {
   if (input_filters_enabled()) {
-    const int s = orient3d_dd(a, b, c, d);
-    if (s != kUncertain) {
-      predicate_counters().dd_decided.fetch_add(1, std::memory_order_relaxed);
-      return s;
+    if (orient3d_dd_gate.worth_trying()) {
+      const int s = orient3d_dd_gate.outcome(orient3d_dd(a, b, c, d));
+      if (s != kUncertain) return s;
     }
     predicate_counters().orient3d_exact.fetch_add(1, std::memory_order_relaxed);
     return orient3d_expansion(a, b, c, d);

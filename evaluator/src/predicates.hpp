@@ -29,6 +29,36 @@ struct PredicateCounters {
 };
 PredicateCounters& predicate_counters();
 
+// Where a double-double stage (dd_ball.hpp) keeps failing it is mostly skipped: the cases the
+// filters leave open are then exact zeros (CAD scenes without rotations), which only the
+// exact stages decide, and each attempt is pure cost. Over windows of 64 attempts: under one
+// in 8 decided, the next 448 calls skip the stage (tried again after them). One gate per
+// stage and thread (thread_local at its user); only which stage decides depends on it, never
+// a sign. outcome() counts the decided ones (dd_decided) and returns the sign it is given.
+class DdGate {
+ public:
+  bool worth_trying() {
+    if (skip_ == 0) return true;
+    --skip_;
+    return false;
+  }
+  int outcome(int sign) {
+    const bool won = sign != kUncertain;
+    if (won) predicate_counters().dd_decided.fetch_add(1, std::memory_order_relaxed);
+    ++tries_;
+    wins_ += won;
+    if (tries_ == kWindow) {
+      if (wins_ * 8 < tries_) skip_ = 7 * kWindow;
+      tries_ = wins_ = 0;
+    }
+    return sign;
+  }
+
+ private:
+  static constexpr uint32_t kWindow = 64;
+  uint32_t tries_ = 0, wins_ = 0, skip_ = 0;
+};
+
 int orient3d(const double* a, const double* b, const double* c, const double* d);
 // The normal (b - a) x (c - a) of a plane through input points, rounded: n[i] is a difference
 // of two products m - m' of differences, mag[i] = |m| + |m'| (the filters' permanents use it:

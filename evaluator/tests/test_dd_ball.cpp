@@ -127,4 +127,20 @@ TEST(dd_of_exact_rounds_within_its_radius) {
   CHECK_EQ(sign_of(dd_of(Exact())), 0);
 }
 
+TEST(dd_gate_skips_a_stage_that_keeps_failing_and_tries_it_again) {
+  DdGate failing;
+  for (int i = 0; i < 64; ++i) {
+    CHECK(failing.worth_trying());
+    CHECK_EQ(failing.outcome(kUncertain), kUncertain);
+  }
+  int skipped = 0;
+  while (!failing.worth_trying()) ++skipped;
+  CHECK_EQ(skipped, 448);
+  DdGate deciding;  // one in four decided: never skipped
+  for (int i = 0; i < 1000; ++i) {
+    CHECK(deciding.worth_trying());
+    CHECK_EQ(deciding.outcome(i % 4 == 0 ? 1 : kUncertain), i % 4 == 0 ? 1 : kUncertain);
+  }
+}
+
 int main() { return run_all_tests(); }
