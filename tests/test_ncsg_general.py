@@ -611,3 +611,38 @@ def test_a_vertex_touching_an_edge_of_a_face_output_whole_splits_that_edge_vs_ne
     vt = signed_volume(theirs.V, theirs.F)
     assert abs(rep.volume - vt) <= REL * abs(vt), (rep.volume, vt)
     assert hausdorff(ours.V, ours.F, theirs.V, theirs.F, n_face_samples=2000) <= 1e-9
+
+
+# ---------------------------------------------------------------- T-junctions
+def _vertices_inside_edges(V, F, tol=1e-12):
+    """(vertex, edge) pairs with the vertex inside the edge, more than tol from its ends and
+    less than tol from its line (the output's coordinates are its exact points rounded)."""
+    E = np.unique(np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1), axis=0)
+    found = []
+    for a, b in E:
+        d = V[b] - V[a]
+        L = np.linalg.norm(d)
+        w = V - V[a]
+        t = (w @ d) / L
+        off = np.linalg.norm(np.cross(d, w), axis=1) / L
+        on = (off < tol) & (t > tol) & (t < L - tol)
+        on[[a, b]] = False
+        found += [(int(r), (int(a), int(b))) for r in np.flatnonzero(on)]
+    return found
+
+
+def test_t_junctions_of_a_lattice_are_split_and_the_output_is_conforming(ev):
+    # Bars along x minus bars along y sharing their bottom and top planes (thingiCSG's
+    # 50x50.scad, 4 by 4): every cut face's tessellation keeps points its neighbours do not
+    # (the bars' own face diagonals cross the cuts), so edges along the cuts meet points
+    # inside them. The output must be closed, manifold, and have no vertex inside an edge.
+    n, d = 4, 0.25
+    xs = Union(*[Primitive(f"x{i}", *box((i * d, 0, 0), (i * d + d / 2, 1, d / 2))) for i in range(n)])
+    ys = Union(*[Primitive(f"y{i}", *box((0, i * d, 0), (1, i * d + d / 2, d / 2))) for i in range(n)])
+    res = ev.evaluate(Difference(xs, ys))
+    assert res.counters["general_path"] == 1
+    assert res.counters["general_tjunction_splits"] > 0
+    rep = closed_oriented(res.V, res.F)
+    assert rep.manifold, rep
+    assert rep.volume == pytest.approx(n * n * (d / 2) ** 2 * (d / 2), rel=1e-15)
+    assert _vertices_inside_edges(res.V, res.F) == []

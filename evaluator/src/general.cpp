@@ -594,10 +594,26 @@ void simple_tags(const Soup& soup, const PointTable& pts, const PointPlanes& pla
     i = j;
   }
   // collinear constraints overlapping in more than a point: neither is simple
+  // (the pairs whose boxes meet, by a sweep along the axis the boxes spread most on: one face
+  // of a CAD plate holds the cuts of a hundred holes. Which pair comes first does not matter:
+  // a pair only ever clears both of its tags)
   std::vector<Box> bx(uc.size());
-  for (size_t i = 0; i < uc.size(); ++i) bx[i] = segment_box(pts, uc[i].a, uc[i].b);
-  for (size_t i = 0; i < uc.size(); ++i)
-    for (size_t j = i + 1; j < uc.size(); ++j) {
+  Box all = Box::empty();
+  for (size_t i = 0; i < uc.size(); ++i) {
+    bx[i] = segment_box(pts, uc[i].a, uc[i].b);
+    all.add(bx[i]);
+  }
+  int sweep = 0;
+  for (int ax = 1; ax < 3; ++ax)
+    if (all.hi[ax] - all.lo[ax] > all.hi[sweep] - all.lo[sweep]) sweep = ax;
+  std::vector<int32_t> by_lo(uc.size());
+  for (size_t i = 0; i < uc.size(); ++i) by_lo[i] = static_cast<int32_t>(i);
+  std::sort(by_lo.begin(), by_lo.end(), [&](int32_t x, int32_t y) {
+    return std::make_pair(bx[x].lo[sweep], x) < std::make_pair(bx[y].lo[sweep], y);
+  });
+  for (size_t x = 0; x < by_lo.size(); ++x)
+    for (size_t y = x + 1; y < by_lo.size() && bx[by_lo[y]].lo[sweep] <= bx[by_lo[x]].hi[sweep]; ++y) {
+      const size_t i = std::min(by_lo[x], by_lo[y]), j = std::max(by_lo[x], by_lo[y]);
       if ((prim[i] < 0 && prim[j] < 0) || !bx[i].overlaps(bx[j])) continue;
       const int32_t a = uc[i].a, b = uc[i].b, c = uc[j].a, d = uc[j].b;
       // (cuts of one plane class: one line, known without arithmetic)
@@ -779,6 +795,10 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   }, 1024);
   std::vector<uint8_t> coplanar_pair(pairs.size(), 0);  // coplanar, in contact
   std::vector<uint8_t> meet_pair(pairs.size(), 0);      // perhaps in contact (closed)
+  // per block: (triangle, input vertex of another primitive lying on its plane that perhaps
+  // touches it): the only vertices that can touch an edge of the output on that triangle
+  // from outside the edge (output, step 6)
+  std::vector<std::vector<std::pair<int32_t, int32_t>>> on_other(nblocks);
   parallel_for(nblocks, threads, [&](int64_t blk) {
     const int64_t pend = std::min<int64_t>((blk + 1) * kPairBlock, pairs.size());
     for (int64_t i = blk * kPairBlock; i < pend; ++i) {
@@ -787,9 +807,15 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
       bool coplanar = false;
       int skipped = 0;
       bool meet = false;
-      int n = tri_tri_general(soup, t1, t2, g, inner_edges.data(), &coplanar, &skipped, &meet);
+      uint8_t on_plane = 0;
+      int n = tri_tri_general(soup, t1, t2, g, inner_edges.data(), &coplanar, &skipped, &meet, &on_plane);
       coplanar_pair[i] = coplanar;
       meet_pair[i] = meet;
+      // (a coplanar pair with pieces: a vertex of one on an edge of the other's output ends
+      // pieces along that edge, and is found as an open end there)
+      if (meet && (!coplanar || n == 0))
+        for (int c = 0; c < 6; ++c)
+          if (on_plane >> c & 1) on_other[blk].push_back({c < 3 ? t2 : t1, soup.tv(c < 3 ? t1 : t2)[c % 3]});
       flat_pieces[blk] += skipped;
       // a piece along an edge of the other triangle y lying in the face's plane (coplanar:
       // the cut is the extra plane through y's edge; else two of y's corners on the plane)
@@ -833,9 +859,19 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   for (size_t i = 0; i < pairs.size(); ++i)
     if (meet_pair[i]) touched_by_other[pairs[i].first] = touched_by_other[pairs[i].second] = 1;
   release(meet_pair);
+  // the triangles with vertices perhaps touching them, and those vertices (on_other); of a
+  // self-intersecting primitive, whose vertices may touch its own faces (no pair tells), all
+  std::vector<uint8_t> touched_face(nt, 0), touching_vertex(static_cast<size_t>(soup.n_verts()), 0);
+  for (const auto& blk : on_other)
+    for (const auto& [f, v] : blk) touched_face[f] = touching_vertex[v] = 1;
+  parallel_release(on_other, threads);
+  std::vector<uint8_t> self_touching(soup.n_prims, 0);  // a self-intersecting primitive
   if (winding)
     for (int32_t t = 0; t < nt; ++t)
-      if ((*winding)[soup.tri_prim[t]]) touched_by_other[t] = 1;
+      if ((*winding)[soup.tri_prim[t]]) {
+        touched_by_other[t] = 1;
+        self_touching[soup.tri_prim[t]] = 1;
+      }
   for (int64_t x : flat_pieces) st.flat_patch_pieces += x;
   for (int64_t x : one_sided) st.one_sided_pieces += x;
   // per face, the live triangles of primitives before its own exactly coplanar with it that
@@ -1413,39 +1449,104 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   // (returned to the system only when it is much: trimming costs milliseconds, and the pages
   // it returns fault in again for the split below)
   if (out.size() > kTrimAfterTriangles) return_free_memory();
-  // (the candidates: the corners of the triangles that are not whole. A corner of whole
-  // triangles only is a vertex r of a primitive R touched by no other surface there; inside
-  // an edge on a face f, r would lie on f, which is R's only at f's own corners, which no
-  // edge holds inside, so f is another primitive's, touching the triangles at r)
-  std::vector<int32_t> used;
+  // T-junctions: a point of the output strictly inside an edge of a triangle that is not
+  // whole splits it. Two kinds of points do:
+  // - Ends of edges along it. The unsplit output is geometrically closed (the boundary of the
+  //   exact result), so along any line its triangle edges running one way cover every stretch
+  //   as often as those running the other way. The edges {a, b} whose own records balance
+  //   (a -> b as often as b -> a) need no such point: taken out, what remains still balances
+  //   stretch by stretch. Every remaining ("open") edge ends at an open end; split at the open
+  //   ends strictly inside it, each becomes pieces between consecutive open ends on its line,
+  //   and those balance exactly. So open edges are searched for open ends (lattice-like CAD
+  //   scenes: a few in ten of the edges, and of the output's points).
+  // - Input vertices touching an edge (a cone's apex on a box's edge): no edge of theirs runs
+  //   along it, but the output is conforming there (the apex a shared vertex, not a point
+  //   inside another triangle's edge, so a later self-intersection test sees an adjacency).
+  //   Such a vertex lies on the triangle the edge is on, in a pair that meets: the edges on
+  //   triangles with vertices perhaps touching them (touched_face, step 1) are searched for
+  //   those vertices (touching_vertex).
+  // (A corner of whole triangles only is a vertex r of a primitive R touched by no other
+  // surface there; inside an edge on a face f, r would lie on f, which is R's only at f's own
+  // corners, which no edge holds inside, so f is another primitive's, touching the triangles
+  // at r. So an edge with such an end has only whole triangles' records, and they balance:
+  // whole triangles' edges count only where both ends are corners of other triangles too.)
+  std::vector<uint8_t> cut_corner(static_cast<size_t>(pts.size()), 0);
   for (const OT& o : out)
-    if (!o.whole) used.insert(used.end(), o.v, o.v + 3);
-  std::sort(used.begin(), used.end());
-  used.erase(std::unique(used.begin(), used.end()), used.end());
-  std::vector<Box> ubox(used.size());
-  for (size_t i = 0; i < used.size(); ++i) ubox[i] = pts.box_any(used[i]);
-  // (a BVH over the points' boxes: the candidates of an edge are the points in its box, which
-  // a sort along one axis cannot isolate in lattice-like CAD scenes)
-  Bvh point_bvh;
-  point_bvh.build(ubox, 0, static_cast<int32_t>(used.size()), threads);
-  // The points strictly inside each edge, searched once per edge (both triangles of an edge
-  // need the same points: the test is in 3D, its axis only orders the projections tried)
-  struct OEdge {
-    int32_t a, b, axis;  // a < b
+    if (!o.whole)
+      for (int e = 0; e < 3; ++e) cut_corner[o.v[e]] = 1;
+  auto touched = [&](int32_t f) { return touched_face[f] || self_touching[soup.tri_prim[f]]; };
+  struct ERecord {
+    int32_t a, b;  // a < b
+    int32_t axis;  // the triangle's projection axis; 3: a whole triangle
+    int32_t dir;   // +1: the triangle runs a -> b, -1: b -> a
+    bool touched;  // on a triangle with vertices perhaps touching it (touched)
   };
-  std::vector<OEdge> edges;
-  edges.reserve(3 * out.size());
-  for (const OT& o : out)
-    for (int e = 0; e < 3 && !o.whole; ++e) {
-      auto [a, b] = std::minmax(o.v[e], o.v[(e + 1) % 3]);
-      edges.push_back({a, b, o.axis});
+  std::vector<ERecord> records;
+  records.reserve(3 * out.size());
+  for (const OT& o : out) {
+    const bool on_touched = !o.whole && touched(o.face);
+    for (int e = 0; e < 3; ++e) {
+      const int32_t u = o.v[e], v = o.v[(e + 1) % 3];
+      if (o.whole && !(cut_corner[u] && cut_corner[v])) continue;
+      records.push_back({std::min(u, v), std::max(u, v), o.whole ? 3 : o.axis, u < v ? 1 : -1, on_touched});
     }
-  parallel_sort(edges, threads, [](const OEdge& x, const OEdge& y) {
+  }
+  parallel_sort(records, threads, [](const ERecord& x, const ERecord& y) {
     return std::tie(x.a, x.b, x.axis) < std::tie(y.a, y.b, y.axis);
   });
-  edges.erase(std::unique(edges.begin(), edges.end(),
-                          [](const OEdge& x, const OEdge& y) { return x.a == y.a && x.b == y.b; }),
-              edges.end());
+  // the edges searched: open ones, and those on touched triangles (axis: the smallest of the
+  // records' that are not whole)
+  struct OEdge {
+    int32_t a, b, axis;  // a < b
+    bool open, touched;
+  };
+  std::vector<OEdge> edges;
+  for (size_t i = 0; i < records.size();) {
+    size_t j = i;
+    int32_t net = 0;
+    bool on_touched = false;
+    for (; j < records.size() && records[j].a == records[i].a && records[j].b == records[i].b; ++j) {
+      net += records[j].dir;
+      on_touched = on_touched || records[j].touched;
+    }
+    if (records[i].axis < 3 && (net || on_touched))
+      edges.push_back({records[i].a, records[i].b, records[i].axis, net != 0, on_touched});
+    i = j;
+  }
+  parallel_release(records, threads);
+  // the candidates: open ends (cut_corner 2), and the vertices perhaps touching (by their
+  // canonical ids: a vertex may be named by an equal one of another primitive)
+  for (const OEdge& e : edges)
+    if (e.open) cut_corner[e.a] = cut_corner[e.b] = 2;
+  std::vector<int32_t> open_ends, vertices;
+  for (int32_t q = 0; q < soup.n_prims; ++q)
+    for (int32_t v = soup.prim_vbegin[q]; v < soup.prim_vbegin[q + 1]; ++v)
+      if ((touching_vertex[v] || self_touching[q]) && cut_corner[canon[v]]) vertices.push_back(canon[v]);
+  std::sort(vertices.begin(), vertices.end());
+  vertices.erase(std::unique(vertices.begin(), vertices.end()), vertices.end());
+  for (int32_t r = 0; r < static_cast<int32_t>(cut_corner.size()); ++r)
+    if (cut_corner[r] == 2) open_ends.push_back(r);
+  parallel_release(cut_corner, threads);
+  parallel_release(touched_face, threads);
+  parallel_release(touching_vertex, threads);
+  // (BVHs over the points' boxes: the candidates of an edge are the points in its box, which
+  // a sort along one axis cannot isolate in lattice-like CAD scenes)
+  struct Candidates {
+    std::vector<int32_t> id;
+    std::vector<Box> box;
+    Bvh bvh;
+  };
+  auto candidates = [&](std::vector<int32_t>& ids) {
+    Candidates c;
+    c.id = std::move(ids);
+    c.box.resize(c.id.size());
+    for (size_t i = 0; i < c.id.size(); ++i) c.box[i] = pts.box_any(c.id[i]);
+    c.bvh.build(c.box, 0, static_cast<int32_t>(c.id.size()), threads);
+    return c;
+  };
+  const Candidates at_open = candidates(open_ends), at_vertex = candidates(vertices);
+  // The points strictly inside each edge, searched once per edge (both triangles of an edge
+  // need the same points: the test is in 3D, its axis only orders the projections tried)
   std::vector<std::vector<int32_t>> inside(edges.size());
   parallel_for(static_cast<int64_t>(edges.size()), threads, [&](int64_t i) {
     const int32_t p = edges[i].a, q = edges[i].b;
@@ -1461,15 +1562,19 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     const Ball2 bp = box_ball(pb, k), bq = box_ball(qb, k);
     int32_t line[2];
     int named = -1;  // not looked up yet
-    point_bvh.query_box(eb, [&](int32_t u) {
-      const int32_t r = used[u];
-      if (r == p || r == q || !ubox[u].overlaps(eb)) return;
-      if (orient2d_ball_filter(bp, bq, box_ball(ubox[u], k)) != kUncertain) return;
-      if (named < 0) named = planes.common_line(p, q, line);
-      const bool on_line = named == 1 && planes.on_plane(r, line[0]) && planes.on_plane(r, line[1]);
-      if (on_line ? between_on_line(pts, p, q, r) : inside_segment(pts, p, q, r, edges[i].axis))
-        inside[i].push_back(r);
-    });
+    auto search = [&](const Candidates& c) {
+      c.bvh.query_box(eb, [&](int32_t u) {
+        const int32_t r = c.id[u];
+        if (r == p || r == q || !c.box[u].overlaps(eb)) return;
+        if (orient2d_ball_filter(bp, bq, box_ball(c.box[u], k)) != kUncertain) return;
+        if (named < 0) named = planes.common_line(p, q, line);
+        const bool on_line = named == 1 && planes.on_plane(r, line[0]) && planes.on_plane(r, line[1]);
+        if (on_line ? between_on_line(pts, p, q, r) : inside_segment(pts, p, q, r, edges[i].axis))
+          inside[i].push_back(r);
+      });
+    };
+    if (edges[i].touched) search(at_vertex);
+    if (edges[i].open) search(at_open);  // (a point found twice: made unique below)
   }, 64);
   std::vector<std::vector<std::array<int32_t, 3>>> split(out.size());
   std::vector<int64_t> nsplit(out.size(), 0);
@@ -1479,9 +1584,10 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     std::vector<int32_t> on;
     for (int e = 0; e < 3; ++e) {
       auto [a, b] = std::minmax(o.v[e], o.v[(e + 1) % 3]);
-      auto it = std::lower_bound(edges.begin(), edges.end(), OEdge{a, b, 0}, [](const OEdge& x, const OEdge& y) {
+      auto it = std::lower_bound(edges.begin(), edges.end(), OEdge{a, b, 0, false, false}, [](const OEdge& x, const OEdge& y) {
         return std::tie(x.a, x.b) < std::tie(y.a, y.b);
       });
+      if (it == edges.end() || it->a != a || it->b != b) continue;  // not searched: no point
       const auto& in_edge = inside[it - edges.begin()];
       on.insert(on.end(), in_edge.begin(), in_edge.end());
     }

@@ -560,7 +560,9 @@ int orient2d_points(const PointTable& pts, int k, int32_t p, int32_t q, int32_t 
 }
 
 int orient2d_points_exact(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r) {
-  if (on_one_edge_line(pts, p, q, r)) return 0;
+  // (a repeated point: callers ask about segments sharing an end, a polygon's consecutive
+  // pieces, where no filter decides the zero)
+  if (p == q || q == r || p == r || on_one_edge_line(pts, p, q, r)) return 0;
   if (implicit_dd_gate.worth_trying()) {
     const int s = implicit_dd_gate.outcome(orient2d_dd(pts, k, p, q, r));
     if (s != kUncertain) return s;

@@ -231,8 +231,9 @@ int orient2d_points(const PointTable& pts, int k, int32_t p, int32_t q, int32_t 
 int orient2d_points_filtered(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r);
 // The filters after stage 0 (orient2d_ball_filter, below): for callers that ran it already.
 int orient2d_points_past_ball(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r);
-// The stage after the filters: 0 where on_one_edge_line (an exact zero is the case no filter
-// decides, and the most expensive one in GMP), else GMP.
+// The stage after the filters: 0 where two of the points are one (the same id) or
+// on_one_edge_line (an exact zero is the case no filter decides, and the most expensive one
+// in GMP), else double-double, else GMP.
 int orient2d_points_exact(const PointTable& pts, int k, int32_t p, int32_t q, int32_t r);
 // p, q and r lie on the line of one input edge by construction (each is one of its ends or
 // a crossing of it, an LPI point with that edge), so they are collinear in every projection.

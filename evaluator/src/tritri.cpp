@@ -540,12 +540,15 @@ bool clip_edge(const Soup& soup, int k, const int32_t* ia, int32_t ip, int32_t i
 }  // namespace
 
 int tri_tri_general(const Soup& soup, int32_t t1, int32_t t2, GSeg out[8], const uint8_t* inner,
-                    bool* coplanar, int* skipped, bool* meet) {
+                    bool* coplanar, int* skipped, bool* meet, uint8_t* on_plane) {
   if (coplanar) *coplanar = false;
   if (skipped) *skipped = 0;
   if (meet) *meet = false;
+  if (on_plane) *on_plane = 0;
   PairSetup ps;
   if (!ps.init(soup, t1, t2)) return 0;  // (a plane strictly separates them)
+  if (on_plane)
+    for (int i = 0; i < 3; ++i) *on_plane |= (ps.sA[i] == 0) << i | (ps.sB[i] == 0) << (3 + i);
   const int32_t *ia = ps.ia, *ib = ps.ib;
   const double* const* A = ps.A;
   const double* const* B = ps.B;

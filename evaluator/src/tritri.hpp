@@ -85,9 +85,10 @@ struct GSeg {
 // (optional) counts those edges of a coplanar pair in contact. *coplanar (optional): whether
 // the triangles are coplanar and meet (closed), whatever pieces are made. *meet (optional):
 // false only when the closed triangles are certainly disjoint (true for a contact in a point,
-// which makes no piece).
+// which makes no piece). *on_plane (optional): bit i set where corner i of t1 lies on t2's
+// plane, bit 3 + i where corner i of t2 lies on t1's (0 where a plane separates them).
 int tri_tri_general(const Soup& soup, int32_t t1, int32_t t2, GSeg out[8],
                     const uint8_t* inner = nullptr, bool* coplanar = nullptr,
-                    int* skipped = nullptr, bool* meet = nullptr);
+                    int* skipped = nullptr, bool* meet = nullptr, uint8_t* on_plane = nullptr);
 
 }  // namespace ncsg
