@@ -375,6 +375,16 @@ int axis_apart(const PointTable& pts, int skip, int32_t a, int32_t b, int& dir) 
   return -1;
 }
 
+// x and y lie on opposite sides of s along some axis, by their certified boxes (a filter:
+// false says nothing)
+bool opposite_sides(const PointTable& pts, int32_t s, int32_t x, int32_t y) {
+  const Box bs = pts.box_any(s), bx = pts.box_any(x), by = pts.box_any(y);
+  for (int j = 0; j < 3; ++j)
+    if ((bx.hi[j] < bs.lo[j] && bs.hi[j] < by.lo[j]) || (by.hi[j] < bs.lo[j] && bs.hi[j] < bx.lo[j]))
+      return true;
+  return false;
+}
+
 // r, a point of the line p-q, lies strictly between p and q (exact)
 bool between_on_line(const PointTable& pts, int32_t p, int32_t q, int32_t r) {
   int s = 0;
@@ -562,11 +572,12 @@ class CoverTest {
 // moving across it changes q's winding number by one and nothing else (classify.cpp carries
 // labels across it). The tag is kGeneralSimpleTag + q for a clean q (its membership
 // toggles), kGeneralSimpleTag + n_prims + g for a self-intersecting one (the step's sign is
-// the side of g's plane entered). 0 elsewhere. `P`: the face's primitive.
-void simple_tags(const Soup& soup, const PointTable& pts, const PointPlanes& planes, int k, int32_t P,
+// the side of g's plane entered). 0 elsewhere. `f`: the face.
+void simple_tags(const Soup& soup, const PointTable& pts, const PointPlanes& planes, int k, int32_t f,
                  const std::vector<FSeg>& ss, const std::vector<int32_t>& pclass,
                  const std::vector<uint8_t>* winding, std::vector<TessInput::Con>& cons) {
-  const int32_t nt = soup.n_tris();
+  const int32_t nt = soup.n_tris(), P = soup.tri_prim[f];
+  const int32_t* fv = soup.tv(f);
   std::sort(cons.begin(), cons.end(), [](const TessInput::Con& x, const TessInput::Con& y) {
     return std::tie(x.a, x.b, x.tag) < std::tie(y.a, y.b, y.tag);
   });
@@ -581,10 +592,18 @@ void simple_tags(const Soup& soup, const PointTable& pts, const PointPlanes& pla
     if (j - i == 1 && g < nt && soup.tri_prim[g] != P) {
       const int32_t* v = soup.tv(g);
       const int kg = dominant_axis(soup.vp(v[0]), soup.vp(v[1]), soup.vp(v[2]));
-      // (a and b lie on g's plane: the piece is cut out of the face by it)
+      // (a and b lie on g's plane: the piece is cut out of the face by it. It lies along an
+      // edge of g only if that edge lies in f's plane, both its ends: asked first, of input
+      // points, where most pieces cross g and the ends' orient2d is the expensive test)
+      int in_f = 0;  // bit e: g's corner e on f's plane (by its plane classes, else exactly)
+      for (int e = 0; e < 3; ++e)
+        if (planes.on_plane(v[e], pclass[f]) ||
+            orient3d(soup.vp(fv[0]), soup.vp(fv[1]), soup.vp(fv[2]), soup.vp(v[e])) == 0)
+          in_f |= 1 << e;
       bool on_edge = false;
       for (int e = 0; e < 3 && !on_edge; ++e)
-        on_edge = on_face_edge(pts, planes, kg, g, e, a) && on_face_edge(pts, planes, kg, g, e, b);
+        on_edge = (in_f >> e & 1) && (in_f >> (e + 1) % 3 & 1) &&
+                  on_face_edge(pts, planes, kg, g, e, a) && on_face_edge(pts, planes, kg, g, e, b);
       const int32_t Q = soup.tri_prim[g];
       if (!on_edge) q = winding && (*winding)[Q] ? soup.n_prims + g : Q;
     }
@@ -616,6 +635,13 @@ void simple_tags(const Soup& soup, const PointTable& pts, const PointPlanes& pla
       const size_t i = std::min(by_lo[x], by_lo[y]), j = std::max(by_lo[x], by_lo[y]);
       if ((prim[i] < 0 && prim[j] < 0) || !bx[i].overlaps(bx[j])) continue;
       const int32_t a = uc[i].a, b = uc[i].b, c = uc[j].a, d = uc[j].b;
+      // (consecutive pieces of one cut, a polygon's sides: two pieces with a common end
+      // overlap beyond it only if their other ends lie on one side of it, and ends certified
+      // on opposite sides of it along an axis never do. Asked before the collinearity below,
+      // whose orient2d is nearly zero on the sides of a fine polygon)
+      if ((a == c && opposite_sides(pts, a, b, d)) || (a == d && opposite_sides(pts, a, b, c)) ||
+          (b == c && opposite_sides(pts, b, a, d)) || (b == d && opposite_sides(pts, b, a, c)))
+        continue;
       // (cuts of one plane class: one line, known without arithmetic)
       if (line[i] != line[j] &&
           (orient2d_points(pts, k, a, b, c) != 0 || orient2d_points(pts, k, a, b, d) != 0))
@@ -1368,7 +1394,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
                pl.end());
     }
     add_points_with_lines(pl, in);
-    if (!prune) simple_tags(soup, pts, planes, k, soup.tri_prim[f], ss, pclass, winding, in.cons);
+    if (!prune) simple_tags(soup, pts, planes, k, f, ss, pclass, winding, in.cons);
     std::sort(in.cons.begin(), in.cons.end(), [](const TessInput::Con& x, const TessInput::Con& y) {
       return std::tie(x.a, x.b) < std::tie(y.a, y.b);
     });
