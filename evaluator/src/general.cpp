@@ -1018,26 +1018,35 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     }
     return extra_as_class[i] >= 0 ? extra_as_class[i] : x;
   };
-  auto to_key = [&](const GEnd& e, int32_t face) {
+  // (each implicit key with the raw segment end it names, 2 i or 2 i + 1: sorted once, they
+  // give every end its key's index, where a search per end cost a fifth of the phase)
+  std::vector<std::pair<PointKey, int32_t>> key_refs;
+  auto to_key = [&](const GEnd& e, int32_t face, int32_t ref) {
     if (e.kind == 0) return PointKey{static_cast<uint8_t>(PKind::Input), e.a, 0, 0};
     int32_t pl = e.kind == 1 ? e.c : key_plane(e.c, e.d, e.k, face);
     PointKey k{static_cast<uint8_t>(PKind::LPI), e.a, e.b, pl};
-    keys.push_back(k);
+    key_refs.push_back({k, ref});
     return k;
   };
   for (const auto& r : res)
     for (const GSeg& g : r) {
       RawSeg x;
+      const int32_t ref = 2 * static_cast<int32_t>(raw.size());
       x.face = g.face;
-      x.p = to_key(g.p, g.face);
-      x.q = to_key(g.q, g.face);
+      x.p = to_key(g.p, g.face, ref);
+      x.q = to_key(g.q, g.face, ref + 1);
       x.cut = g.cut.tri >= 0 ? g.cut.tri : plane_id(g.cut.c, g.cut.d, g.cut.k, g.face);
       st.coplanar_pieces += g.cut.tri < 0;
       raw.push_back(x);
     }
   parallel_release(res, threads);
-  parallel_sort(keys, threads);
-  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  parallel_sort(key_refs, threads);
+  std::vector<int32_t> key_of_end(2 * raw.size(), -1);  // per raw end: its key's index in keys
+  for (size_t i = 0; i < key_refs.size(); ++i) {
+    if (i == 0 || !(key_refs[i].first == key_refs[i - 1].first)) keys.push_back(key_refs[i].first);
+    key_of_end[key_refs[i].second] = static_cast<int32_t>(keys.size()) - 1;
+  }
+  release(key_refs);
   // Keys with one plane triple are one point: only the smallest of them is constructed (so
   // the smallest id of every class of equal points, canon below, is the same construction
   // as if all were), the others are its aliases. `named`: triple -> point id.
@@ -1072,22 +1081,20 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   const int32_t first = pts.append(built, threads);
   if (first != pts.n_input()) throw InternalError("general path: the point table was not empty");
   release(built);
-  auto key_index = [&](const PointKey& k) {
-    return static_cast<int32_t>(std::lower_bound(keys.begin(), keys.end(), k) - keys.begin());
-  };
   // (sorted by the keys' own order, then named by their points: the order of the pieces is
   // that of the keys, whichever copies were built)
   std::vector<FSeg> segs;
   const int32_t kInputBase = -1 - pts.n_input();  // input vertex v sorts as kInputBase + v
-  auto order_of = [&](const PointKey& k) {
-    return k.kind == static_cast<uint8_t>(PKind::Input) ? kInputBase + k.a : key_index(k);
+  auto order_of = [&](const PointKey& k, size_t end) {
+    return k.kind == static_cast<uint8_t>(PKind::Input) ? kInputBase + k.a : key_of_end[end];
   };
   segs.resize(raw.size());
   parallel_for(static_cast<int64_t>(raw.size()), threads, [&](int64_t i) {
     const RawSeg& r = raw[i];
-    segs[i] = {r.face, order_of(r.p), order_of(r.q), r.cut};
+    segs[i] = {r.face, order_of(r.p, 2 * i), order_of(r.q, 2 * i + 1), r.cut};
   }, 4096);
   release(raw);
+  release(key_of_end);
   st.segments = static_cast<int64_t>(segs.size());
   parallel_sort(segs, threads, [](const FSeg& a, const FSeg& b) {
     return std::tie(a.face, a.p, a.q, a.cut) < std::tie(b.face, b.p, b.q, b.cut);
@@ -1303,9 +1310,17 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     std::sort(ends.begin(), ends.end());
     ends.erase(std::unique(ends.begin(), ends.end()), ends.end());
     std::vector<uint8_t> on_edges(ends.size());  // bit e: on the line of face edge e
-    for (size_t j = 0; j < ends.size(); ++j)
+    // (most ends are off the edges' lines, which the ball filter tells from each point's ball
+    // made once, before the lines' lookups and the exact stages)
+    const Ball2 corner_ball[3] = {projected_ball(pts, k, c[0]), projected_ball(pts, k, c[1]),
+                                  projected_ball(pts, k, c[2])};
+    for (size_t j = 0; j < ends.size(); ++j) {
+      const Ball2 b = projected_ball(pts, k, ends[j]);
       for (int e = 0; e < 3; ++e)
-        if (on_face_edge(pts, planes, k, f, e, ends[j])) on_edges[j] |= 1 << e;
+        if (orient2d_ball_filter(corner_ball[e], corner_ball[(e + 1) % 3], b) == kUncertain &&
+            on_face_edge(pts, planes, k, f, e, ends[j]))
+          on_edges[j] |= 1 << e;
+    }
     auto edges_of = [&](int32_t p) {
       return on_edges[std::lower_bound(ends.begin(), ends.end(), p) - ends.begin()];
     };
