@@ -278,38 +278,64 @@ class PlaneCollinear final : public CollinearTest {
 };
 
 // Exact point identity: canon[id] = the smallest id with exactly the same coordinates, kept
-// in `parent` (a union-find over all points) across calls; points [from, n) are new. The
-// candidates of each new point come from a BVH over the boxes (equal points have overlapping
-// boxes; a sweep along x is quadratic in the points of one plane x = c, which CAD scenes are
-// made of). The classes, hence canon, do not depend on the order the pairs are met in.
+// in `parent` (a union-find over all points) across calls; the points from `index.box.size()`
+// (those of earlier calls) to the table's end are new. The candidates of each new implicit
+// point come from BVHs over the boxes (equal points have overlapping boxes; a sweep along x is
+// quadratic in the points of one plane x = c, which CAD scenes are made of): one per call, kept
+// in `index` for the later calls. Input vertices (the first call's first points) are equal
+// where their doubles are: a sort. The classes, hence canon, do not depend on the order the
+// pairs are met in.
+struct PointMergeIndex {
+  std::vector<Box> box;  // per point indexed so far
+  std::vector<Bvh> bvh;  // per call, over its new points
+};
 std::vector<int32_t> merge_equal_points(const PointTable& pts, std::vector<int32_t>& parent,
-                                        int32_t from, int64_t& merged, int threads) {
-  const int32_t n = pts.size();
+                                        PointMergeIndex& index, int64_t& merged, int threads) {
+  const int32_t n = pts.size(), from = static_cast<int32_t>(index.box.size());
   parent.resize(n);
   auto find = [&](int32_t x) {
     while (parent[x] != x) x = parent[x] = parent[parent[x]];
     return x;
   };
-  std::vector<Box> box(n);
-  for (int32_t i = 0; i < n; ++i) box[i] = pts.box_any(i);
-  Bvh bvh;
-  bvh.build(box, 0, n, threads);
-  // Per new point a, in parallel: the smallest earlier point equal to it, or -1. Its
-  // candidates are tried in increasing order and the first equal one ends the search, so a
-  // point of a class of k copies mostly costs one exact test. (Pairs of old points were
-  // settled by an earlier call.) Equality is transitive: joining a to that point's class,
-  // in increasing a, gives every class with its smallest point as root.
+  std::vector<Box>& box = index.box;
+  box.resize(n);
+  for (int32_t i = from; i < n; ++i) box[i] = pts.box_any(i);
+  index.bvh.emplace_back();
+  index.bvh.back().build(box, from, n, threads);
+  // Per new point a: the smallest earlier point equal to it, or -1.
   std::vector<int32_t> earlier(static_cast<size_t>(n - from), -1);
-  parallel_for(n - from, threads, [&](int64_t i) {
-    const int32_t a = from + static_cast<int32_t>(i);
-    std::vector<int32_t> cand;
-    bvh.query_box(box[a], [&](int32_t b) {
-      if (b < a && box[a].overlaps(box[b])) cand.push_back(b);
+  // (input vertices: by their coordinates, sorted; the smallest of a run is every other's)
+  const int32_t inputs_end = std::max(from, std::min(n, pts.n_input()));
+  if (inputs_end > from) {
+    std::vector<int32_t> order(inputs_end - from);
+    for (int32_t v = from; v < inputs_end; ++v) order[v - from] = v;
+    auto coords = [&](int32_t v) {
+      const double* x = pts.xyz(v);
+      return std::make_tuple(x[0], x[1], x[2]);
+    };
+    parallel_sort(order, threads, [&](int32_t x, int32_t y) {
+      const auto cx = coords(x), cy = coords(y);
+      return cx < cy || (!(cy < cx) && x < y);
     });
+    for (size_t i = 1; i < order.size(); ++i)
+      if (coords(order[i]) == coords(order[i - 1]))
+        earlier[order[i] - from] = earlier[order[i - 1] - from] >= 0 ? earlier[order[i - 1] - from] : order[i - 1];
+  }
+  // (the others: their candidates are tried in increasing order and the first equal one ends
+  // the search, so a point of a class of k copies mostly costs one exact test. Pairs of old
+  // points were settled by an earlier call. Equality is transitive: joining a to that
+  // point's class, in increasing a, gives every class with its smallest point as root.)
+  parallel_for(n - inputs_end, threads, [&](int64_t i) {
+    const int32_t a = inputs_end + static_cast<int32_t>(i);
+    std::vector<int32_t> cand;
+    for (const Bvh& t : index.bvh)
+      t.query_box(box[a], [&](int32_t b) {
+        if (b < a && box[a].overlaps(box[b])) cand.push_back(b);
+      });
     std::sort(cand.begin(), cand.end());
     for (int32_t b : cand)
       if (same_point(pts, a, b)) {
-        earlier[i] = b;
+        earlier[a - from] = b;
         return;
       }
   }, 256);
@@ -1107,7 +1133,8 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   release(key_id);
   int64_t merged = 0;
   std::vector<int32_t> parent;
-  std::vector<int32_t> canon = merge_equal_points(pts, parent, 0, merged, threads);
+  PointMergeIndex merge_index;
+  std::vector<int32_t> canon = merge_equal_points(pts, parent, merge_index, merged, threads);
   planes.index_points(pts, canon, triple);
   lap_us(st.us_points);
 
@@ -1267,7 +1294,10 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   if (pts.append(built, threads) != tfirst) throw InternalError("general path: crossing ids");
   release(built);
   st.points = pts.size() - pts.n_input();
-  canon = merge_equal_points(pts, parent, tfirst, merged, threads);
+  if (static_cast<int32_t>(merge_index.box.size()) != tfirst) throw InternalError("general path: merged points");
+  canon = merge_equal_points(pts, parent, merge_index, merged, threads);
+  release(merge_index.box);
+  release(merge_index.bvh);
   st.merged_points = merged;
   planes.index_points(pts, canon, triple);
   lap_us(st.us_points);
