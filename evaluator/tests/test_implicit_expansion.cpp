@@ -346,4 +346,37 @@ TEST(implicit_expansion_declines_outside_its_range) {
            orient2d_gmp(pts, 0, first, first + 1, first + 2));
 }
 
+// Two of the three points one (the same id): a zero no filter decides (their balls overlap),
+// asked of the consecutive sides of a polygon by the general path's constraint tags. It must
+// be 0 before the exact stages: no GMP decision counted, whatever the points.
+TEST(orient2d_of_a_repeated_point_is_zero_before_the_exact_stages) {
+  Rng rnd(7);
+  std::vector<std::array<double, 9>> tris(4);
+  for (auto& t : tris)
+    for (auto& c : t) c = rnd() - 0.5;
+  Soup s = soup_of(tris);
+  PointTable pts(&s);
+  std::vector<PointKey> keys;
+  for (int32_t t = 0; t < 4; ++t)
+    for (int e = 0; e < 3; ++e) {
+      int32_t a = 3 * ((t + 1) % 4) + e, b = 3 * ((t + 1) % 4) + (e + 1) % 3;
+      keys.push_back({kLpi, std::min(a, b), std::max(a, b), t});
+    }
+  pts.append(finite_keys(s, keys), 1);
+  CHECK(pts.size() > pts.n_input());
+  const uint64_t before = predicate_counters().implicit_exact.load();
+  int asked = 0;
+  for (int32_t p = pts.n_input(); p < pts.size(); ++p)
+    for (int32_t q = 0; q < pts.size(); ++q)
+      for (int k = 0; k < 3; ++k) {
+        CHECK_EQ(orient2d_points(pts, k, p, p, q), 0);
+        CHECK_EQ(orient2d_points(pts, k, p, q, p), 0);
+        CHECK_EQ(orient2d_points(pts, k, q, p, p), 0);
+        CHECK_EQ(orient2d_points_exact(pts, k, p, q, q), 0);
+        asked += 4;
+      }
+  CHECK_EQ(predicate_counters().implicit_exact.load(), before);
+  std::printf("  %d orient2d with a repeated point, none decided past the filters' zero\n", asked);
+}
+
 int main() { return run_all_tests(); }
