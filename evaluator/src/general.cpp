@@ -317,9 +317,10 @@ std::vector<int32_t> merge_equal_points(const PointTable& pts, std::vector<int32
       const auto cx = coords(x), cy = coords(y);
       return cx < cy || (!(cy < cx) && x < y);
     });
-    for (size_t i = 1; i < order.size(); ++i)
-      if (coords(order[i]) == coords(order[i - 1]))
-        earlier[order[i] - from] = earlier[order[i - 1] - from] >= 0 ? earlier[order[i - 1] - from] : order[i - 1];
+    for (size_t i = 1, first = 0; i < order.size(); ++i) {
+      if (coords(order[i]) != coords(order[first])) first = i;
+      else earlier[order[i] - from] = order[first];
+    }
   }
   // (the others: their candidates are tried in increasing order and the first equal one ends
   // the search, so a point of a class of k copies mostly costs one exact test. Pairs of old
@@ -1545,17 +1546,17 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   for (const OT& o : out)
     if (!o.whole)
       for (int e = 0; e < 3; ++e) cut_corner[o.v[e]] = 1;
-  auto touched = [&](int32_t f) { return touched_face[f] || self_touching[soup.tri_prim[f]]; };
+  auto face_touched = [&](int32_t f) { return touched_face[f] || self_touching[soup.tri_prim[f]]; };
   struct ERecord {
     int32_t a, b;  // a < b
     int32_t axis;  // the triangle's projection axis; 3: a whole triangle
     int32_t dir;   // +1: the triangle runs a -> b, -1: b -> a
-    bool touched;  // on a triangle with vertices perhaps touching it (touched)
+    bool touched;  // on a triangle with vertices perhaps touching it (face_touched)
   };
   std::vector<ERecord> records;
   records.reserve(3 * out.size());
   for (const OT& o : out) {
-    const bool on_touched = !o.whole && touched(o.face);
+    const bool on_touched = !o.whole && face_touched(o.face);
     for (int e = 0; e < 3; ++e) {
       const int32_t u = o.v[e], v = o.v[(e + 1) % 3];
       if (o.whole && !(cut_corner[u] && cut_corner[v])) continue;
@@ -1584,22 +1585,22 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
       edges.push_back({records[i].a, records[i].b, records[i].axis, net != 0, on_touched});
     i = j;
   }
-  parallel_release(records, threads);
-  // the candidates: open ends (cut_corner 2), and the vertices perhaps touching (by their
+  release(records);
+  // the candidates: the open edges' ends, and the vertices perhaps touching (by their
   // canonical ids: a vertex may be named by an equal one of another primitive)
-  for (const OEdge& e : edges)
-    if (e.open) cut_corner[e.a] = cut_corner[e.b] = 2;
   std::vector<int32_t> open_ends, vertices;
+  for (const OEdge& e : edges)
+    if (e.open) open_ends.insert(open_ends.end(), {e.a, e.b});
   for (int32_t q = 0; q < soup.n_prims; ++q)
     for (int32_t v = soup.prim_vbegin[q]; v < soup.prim_vbegin[q + 1]; ++v)
       if ((touching_vertex[v] || self_touching[q]) && cut_corner[canon[v]]) vertices.push_back(canon[v]);
-  std::sort(vertices.begin(), vertices.end());
-  vertices.erase(std::unique(vertices.begin(), vertices.end()), vertices.end());
-  for (int32_t r = 0; r < static_cast<int32_t>(cut_corner.size()); ++r)
-    if (cut_corner[r] == 2) open_ends.push_back(r);
-  parallel_release(cut_corner, threads);
-  parallel_release(touched_face, threads);
-  parallel_release(touching_vertex, threads);
+  for (auto* ids : {&open_ends, &vertices}) {
+    std::sort(ids->begin(), ids->end());
+    ids->erase(std::unique(ids->begin(), ids->end()), ids->end());
+  }
+  release(cut_corner);
+  release(touched_face);
+  release(touching_vertex);
   // (BVHs over the points' boxes: the candidates of an edge are the points in its box, which
   // a sort along one axis cannot isolate in lattice-like CAD scenes)
   struct Candidates {

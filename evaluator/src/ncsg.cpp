@@ -194,7 +194,8 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   std::vector<std::pair<std::string, int64_t>> rss_by_phase;
   // (a /proc read costs about 40 us, the kernel formatting the whole status file: half of a
   // tiny scene's run when made after every phase. A phase ending within kRssEverySeconds of
-  // the last reading reports -1, not read; the run's peak is always read at its end.)
+  // the last reading reports -1, not read; the run's peak is the last phase's reading, or
+  // read at the end where that phase made none.)
   constexpr double kRssEverySeconds = 1e-3;
   double last_rss_s = 0;
   auto note_exact = [&](const char* phase) {
