@@ -885,11 +885,11 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
           return corner(x.cut.c) && corner(x.cut.d) &&
                  one_sided_piece(soup, tree, forced, x.face, y, x.cut.c, x.cut.d, winding);
         }
-        const int32_t* fv = soup.tv(x.face);
+        // (y's corners on the face's plane: the pair test's signs, on_plane)
+        const int y_on = y == t2 ? on_plane >> 3 : on_plane & 7;
         int32_t on[3], n_on = 0;
         for (int e = 0; e < 3; ++e)
-          if (orient3d(soup.vp(fv[0]), soup.vp(fv[1]), soup.vp(fv[2]), soup.vp(yv[e])) == 0)
-            on[n_on++] = yv[e];
+          if (y_on >> e & 1) on[n_on++] = yv[e];
         return n_on == 2 && one_sided_piece(soup, tree, forced, x.face, y, on[0], on[1], winding);
       };
       for (int j = 0; j < n; ++j) {
