@@ -24,6 +24,7 @@ set(NCSG_SOURCES
   src/ncsg.cpp
   src/trim.cpp
   src/cell_trim.cpp
+  src/convex_kill.cpp
   src/relevance.cpp
   src/general.cpp
 )

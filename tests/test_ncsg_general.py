@@ -646,3 +646,56 @@ def test_t_junctions_of_a_lattice_are_split_and_the_output_is_conforming(ev):
     assert rep.manifold, rep
     assert rep.volume == pytest.approx(n * n * (d / 2) ** 2 * (d / 2), rel=1e-15)
     assert _vertices_inside_edges(res.V, res.F) == []
+
+
+# ---------------------------------------------------------------- pseudo-intersections in convex operands
+def _rotated_box(angle_deg, lo=(-0.5, -0.5, -0.5), hi=(0.5, 0.5, 0.5), shift=(0.0, 0.0)):
+    V, F = box(lo, hi)
+    a = np.radians(angle_deg)
+    R = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
+    return V @ R.T + [shift[0], shift[1], 0.0], F
+
+
+@pytest.mark.parametrize("expr", ["union", "intersection", "gear"])
+def test_pieces_inside_or_outside_a_convex_operand_fixing_the_tree_are_dropped_vs_nef(ev, nef, expr):
+    # Rotated copies of one box sharing its top and bottom planes (thingiCSG's multi_rot_cube):
+    # each side is crossed by every other copy's sides, mostly where a third copy already holds
+    # the point (a union: the tree does not depend on the side's box there) or where a third
+    # one does not (an intersection). The pieces end on the shared planes, so no box around
+    # them lies strictly inside a copy: the ends are placed by their edges' vertices, exactly.
+    n = 9
+    copies = [Primitive(f"c{i}", *_rotated_box(i * 90.0 / n + 3.0)) for i in range(n)]
+    if expr == "union":
+        tree = Union(*copies)
+    elif expr == "intersection":
+        tree = Intersection(*[Primitive(f"c{i}", *_rotated_box(i * 37.0 + 5.0, shift=(0.03 * (i % 3), 0.02 * (i % 2))))
+                              for i in range(n)])
+    else:
+        big = [Primitive(f"b{i}", *_rotated_box(i * 90.0 / n + 1.0, (-1, -1, -0.5), (1, 1, 0.5))) for i in range(n)]
+        tree = Difference(Union(*big), Union(*copies))
+    ours, theirs = ev.evaluate(tree), nef.evaluate(tree)
+    assert ours.counters["general_path"] == 1
+    assert ours.counters["general_convex_killed_pieces"] > 0
+    rep = closed_oriented(ours.V, ours.F)
+    assert rep.manifold, rep
+    vt = signed_volume(theirs.V, theirs.F)
+    assert abs(rep.volume - vt) <= REL * abs(vt), (rep.volume, vt)
+    assert hausdorff(ours.V, ours.F, theirs.V, theirs.F, n_face_samples=2000) <= 1e-9
+
+
+def test_a_piece_along_a_face_edge_is_kept_though_inside_a_convex_operand(ev):
+    # thingiCSG's BasWheel: spokes minus cylinders, their caps flush with the wheel's. Where a
+    # cap's plane cuts a spoke's side exactly along the side's top edge inside a subtracted
+    # cylinder, that piece is the edge's barrier between the side (which the cylinder makes
+    # irrelevant) and the cap (coincident with another cap, output as the lowest copy even
+    # there). Dropped as a pseudo-intersection, the two faces' groups merged and parts of the
+    # caps were lost (65 boundary edges).
+    from csgbench.evaluator.adapter import flatten
+    from csgbench.harness.exact_match import same_triangles
+    fl = flatten(build_case("scad:file=thingicsg/Presentation/21_BasWheel.scad").tree)
+    res, plain = (_ncsg.evaluate(fl.V, fl.F, fl.names, fl.ops, threads=2, convex_kill=ck) for ck in (True, False))
+    assert res["counters"]["general_convex_killed_pieces"] > 0
+    rep = closed_oriented(res["V"], res["F"])
+    assert rep.manifold and rep.boundary_edges == 0, rep
+    same, why = same_triangles(res["V"], res["F"], plain["V"], plain["F"])
+    assert same, why

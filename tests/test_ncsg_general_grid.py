@@ -113,3 +113,27 @@ def test_primitives_at_several_leaves_kill_cells():
     assert c["equivalent_operands"] > 0
     assert c["cell_trim_cells"] > 0
     assert c0["cell_trim_cells"] == 0
+
+
+@pytest.mark.parametrize("op", [OP_UNION, OP_INTERSECTION, OP_DIFFERENCE])
+def test_pieces_dropped_inside_or_outside_convex_operands_change_the_work_not_the_result(op):
+    # turned boxes with shared caps: most crossings of their sides lie strictly inside (a
+    # union), outside (an intersection) or inside a subtracted box (a difference) of a third
+    # box, on segments ending on the shared caps; dropping them must give the same triangles
+    meshes = star(9, layers=2)
+    ops = chain(len(meshes), op)
+    with_ck = _ncsg.evaluate([np.ascontiguousarray(V) for V, _ in meshes],
+                             [np.ascontiguousarray(F) for _, F in meshes],
+                             [f"P{i}" for i in range(len(meshes))], np.array(ops, np.int64).reshape(-1, 2),
+                             threads=2)
+    without = _ncsg.evaluate([np.ascontiguousarray(V) for V, _ in meshes],
+                             [np.ascontiguousarray(F) for _, F in meshes],
+                             [f"P{i}" for i in range(len(meshes))], np.array(ops, np.int64).reshape(-1, 2),
+                             threads=2, convex_kill=False)
+    assert with_ck["counters"]["general_path"] == 1
+    assert with_ck["counters"]["general_convex_killed_pieces"] > 0
+    assert without["counters"]["general_convex_killed_pieces"] == 0
+    rep = inspect_mesh(with_ck["V"], with_ck["F"])
+    assert rep.closed and rep.oriented and rep.manifold, rep
+    same, why = same_triangles(with_ck["V"], with_ck["F"], without["V"], without["F"])
+    assert same, why

@@ -24,7 +24,8 @@ static nb::ndarray<nb::numpy, T, nb::shape<-1, 3>> to_numpy(std::vector<T>&& v) 
 
 static nb::dict evaluate(const std::vector<VArr>& Vs, const std::vector<FArr>& Fs,
                          const std::vector<std::string>& names, const OpArr& ops, bool validate,
-                         int threads, bool trim, bool octree, bool cell_trim, bool strict) {
+                         int threads, bool trim, bool octree, bool cell_trim, bool strict,
+                         bool convex_kill) {
   std::vector<ncsg::PrimInput> prims = ncsg_bind::prim_inputs(Vs, Fs, &names);
   std::vector<std::pair<int32_t, int64_t>> prog(ops.shape(0));
   for (size_t i = 0; i < prog.size(); ++i) {
@@ -39,6 +40,7 @@ static nb::dict evaluate(const std::vector<VArr>& Vs, const std::vector<FArr>& F
   opt.octree = octree;
   opt.cell_trim = cell_trim;
   opt.strict = strict;
+  opt.convex_kill = convex_kill;
   ncsg::EvalResult R;
   {
     nb::gil_scoped_release release;
@@ -75,12 +77,14 @@ NB_MODULE(_ncsg, m) {
   m.doc() = "ncsg: exact non-incremental CSG evaluation of triangle meshes (Sheng et al. 2018)";
   m.def("evaluate", &evaluate, "V"_a, "F"_a, "names"_a, "ops"_a, "validate"_a = true,
         "threads"_a = 0, "trim"_a = true, "octree"_a = false, "cell_trim"_a = true,
-        "strict"_a = false,
+        "strict"_a = false, "convex_kill"_a = true,
         "Evaluate a CSG tree. V, F: lists of (#V,3) float64 and (#F,3) int64 arrays; names: "
         "primitive names; ops: (#ops,2) int64 postfix program (op, arg) with op 0 = push "
         "primitive arg, 1 = union of arg operands, 2 = intersection of arg, 3 = difference of "
         "arg (first minus the rest), 4 = complement. strict: refuse self-intersecting primitives "
-        "(else each denotes the set where its winding number reaches 1, or 0 if inside-out). Returns a dict with V, F, unbounded, "
+        "(else each denotes the set where its winding number reaches 1, or 0 if inside-out). "
+        "convex_kill: the general path drops pieces lying strictly inside or outside a convex "
+        "operand that fixes the tree (work only, the same result). Returns a dict with V, F, unbounded, "
         "threads, phases, counters.");
   m.def("validate", &validate_input, "V"_a, "F"_a, "names"_a, "threads"_a = 0,
         "ncsg's input checks alone (closed, oriented, non-zero volume, exact "

@@ -7,11 +7,13 @@
 #include <map>
 #include <memory>
 #include <numeric>
+#include <optional>
 #include <sstream>
 #include <tuple>
 #include <unordered_map>
 
 #include "classify.hpp"
+#include "convex_kill.hpp"
 #include "implicit_point.hpp"
 #include "output.hpp"
 #include "parallel.hpp"
@@ -685,52 +687,15 @@ void simple_tags(const Soup& soup, const PointTable& pts, const PointPlanes& pla
   cons = std::move(uc);
 }
 
-// About the middle of piece x, in doubles (an end on edge a-b is about where the edge's
-// line meets triangle c's plane): where KillGrid::maybe_killed gives its quick "no".
-void approx_middle(const Soup& soup, const GSeg& x, double m[3]) {
-  m[0] = m[1] = m[2] = 0;
-  for (const GEnd* e : {&x.p, &x.q}) {
-    const double *a = soup.vp(e->a), *b = soup.vp(e->b);
-    double t = 0;
-    if (e->kind == 1) {
-      const int32_t* c = soup.tv(e->c);
-      const double *c0 = soup.vp(c[0]), *c1 = soup.vp(c[1]), *c2 = soup.vp(c[2]);
-      const double u[3] = {c1[0] - c0[0], c1[1] - c0[1], c1[2] - c0[2]};
-      const double v[3] = {c2[0] - c0[0], c2[1] - c0[1], c2[2] - c0[2]};
-      const double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
-      double da = 0, db = 0;
-      for (int k = 0; k < 3; ++k) {
-        da += n[k] * (a[k] - c0[k]);
-        db += n[k] * (b[k] - c0[k]);
-      }
-      t = da != db ? da / (da - db) : 0.5;
-    } else if (e->kind != 0) {
-      t = 0.5;
-    }
-    for (int k = 0; k < 3; ++k) m[k] += 0.5 * (a[k] + t * (b[k] - a[k]));
-  }
-}
-
-// A certified box of end e: an input vertex, or the crossing of edge a-b with triangle c's
-// plane (interval arithmetic; where its W's sign is not certain, the edge's box: the point
-// lies on the edge).
-Box certified_end_box(const Soup& soup, const GEnd& e) {
-  Box b;
-  for (int k = 0; k < 3; ++k) b.lo[k] = b.hi[k] = soup.vp(e.a)[k];
-  if (e.kind == 0) return b;
-  for (int k = 0; k < 3; ++k) {
-    b.lo[k] = std::min(b.lo[k], soup.vp(e.b)[k]);
-    b.hi[k] = std::max(b.hi[k], soup.vp(e.b)[k]);
-  }
-  if (e.kind != 1) return b;
-  const int32_t* c = soup.tv(e.c);
-  HP<Interval> iv = hp_lpi<Interval>(soup.vp(e.a), soup.vp(e.b), soup.vp(c[0]), soup.vp(c[1]),
-                                     soup.vp(c[2]));
-  const int sw = sign_of(iv.v[3]);
-  if (sw == kUncertain || sw == 0) return b;
-  if (sw < 0) hp_negate(iv);
-  Box q;
-  return quotient_box(iv, q) ? box_meet(b, q) : b;
+// Whether piece x (cut by a triangle's plane) lies on the line of an edge of its face: the
+// cutting plane holds two of the face's corners (exact)
+bool along_face_edge(const Soup& soup, const GSeg& x) {
+  const int32_t* v = soup.tv(x.face);
+  const int32_t* g = soup.tv(x.cut.tri);
+  int on = 0;
+  for (int e = 0; e < 3; ++e)
+    on += orient3d(soup.vp(g[0]), soup.vp(g[1]), soup.vp(g[2]), soup.vp(v[e])) == 0;
+  return on >= 2;
 }
 
 // The pieces of `res` (per block of pairs) on faces the grid may decide (grid_drops) whose
@@ -783,6 +748,46 @@ std::vector<std::pair<int32_t, Box>> drop_killed_pieces(const Soup& soup, const 
   return out;
 }
 
+// The pieces of `res` on faces that may drop them (may_drop) lying strictly inside or outside
+// a convex primitive whose membership there fixes the tree over the face's primitive
+// (convex_kill.hpp): removed in place, and returned as (face, a box holding the piece), as
+// drop_killed_pieces' are. Never a piece along an edge of its face: it is the edge's barrier
+// (classify.cpp, visit_across), and without it a group of the face, where P does not matter,
+// joins one of the face across, which may coincide with another surface and be output as the
+// lowest copy even there. No longer asked in a block of pairs where hardly any piece has been
+// dropped (a block is the same set of pairs at any thread count: the result does not depend
+// on it).
+std::vector<std::pair<int32_t, Box>> drop_convex_killed_pieces(const Soup& soup, const ConvexKillers& killers,
+                                                               const std::vector<uint8_t>& may_drop,
+                                                               std::vector<std::vector<GSeg>>& res,
+                                                               int threads) {
+  constexpr int64_t kTrial = 16, kRate = 32;  // (stop: kTrial tests, under one in kRate dropped)
+  std::vector<std::vector<std::pair<int32_t, Box>>> kb(res.size());
+  parallel_for(static_cast<int64_t>(res.size()), threads, [&](int64_t blk) {
+    ConvexKillers::Hints hints;  // (neighbouring pieces often lie in one primitive)
+    int64_t tests = 0, dropped = 0;
+    auto& r = res[blk];
+    size_t n = 0;
+    for (const GSeg& x : r) {
+      if (may_drop[x.face] && x.cut.tri >= 0 && !(tests >= kTrial && dropped * kRate < tests) &&
+          !along_face_edge(soup, x)) {
+        ++tests;
+        Box b;
+        if (killers.killed(soup.tri_prim[x.face], soup.tri_prim[x.cut.tri], x, b, hints)) {
+          ++dropped;
+          kb[blk].push_back({x.face, b});
+          continue;
+        }
+      }
+      r[n++] = x;
+    }
+    r.resize(n);
+  }, 1);
+  std::vector<std::pair<int32_t, Box>> out;
+  for (auto& v : kb) out.insert(out.end(), v.begin(), v.end());
+  return out;
+}
+
 std::string face_name(const Soup& s, int32_t t) {
   std::ostringstream o;
   o << s.who(s.tri_prim[t]) << " (face " << s.tri_orig[t] << ")";
@@ -804,7 +809,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
                       const std::vector<int32_t>& nb_list, const std::vector<uint8_t>& trim_dead,
                       int threads, std::vector<double>& V, std::vector<int64_t>& F,
                       GeneralStats& st, const std::vector<uint8_t>* winding,
-                      const KillGrid* kills) {
+                      const KillGrid* kills, bool convex_kill) {
   const int32_t nt = soup.n_tris();
   PointTable pts(&soup);
   auto t_last = std::chrono::steady_clock::now();
@@ -969,27 +974,39 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     for (int32_t t = 0; t < nt; ++t) pclass[t] = find(t);
   }
   auto plane_class = [&](int32_t plane) { return plane < nt ? pclass[plane] : plane; };
-  // the faces whose pieces the grid may drop (header: pseudo-intersections from the grid): of
-  // a clean primitive, in no coplanar contact (a part of such a face may coincide with
-  // another surface, and be output as the lowest copy even where its own primitive does not
-  // matter)
-  std::vector<uint8_t> grid_drops;
-  if (kills && !kills->empty()) {
-    grid_drops.assign(nt, 1);
+  // the faces whose pieces may be dropped as pseudo-intersections (header: from the grid; and
+  // inside or outside a convex primitive fixing the tree, convex_kill.hpp): of a clean
+  // primitive, in no coplanar contact (a part of such a face may coincide with another
+  // surface, and be output as the lowest copy even where its own primitive does not matter)
+  std::optional<ConvexKillers> convex_killers;
+  if (convex_kill) convex_killers.emplace(soup, tree, forced, winding, threads);
+  const bool use_convex = convex_killers && !convex_killers->empty();
+  const bool grid_kills = kills && !kills->empty();
+  std::vector<uint8_t> may_drop, grid_drops;
+  if (grid_kills || use_convex) {
+    may_drop.assign(nt, 1);
     for (size_t i = 0; i < pairs.size(); ++i)
-      if (coplanar_pair[i]) grid_drops[pairs[i].first] = grid_drops[pairs[i].second] = 0;
+      if (coplanar_pair[i]) may_drop[pairs[i].first] = may_drop[pairs[i].second] = 0;
     if (winding)
       for (int32_t t = 0; t < nt; ++t)
-        if ((*winding)[soup.tri_prim[t]]) grid_drops[t] = 0;
+        if ((*winding)[soup.tri_prim[t]]) may_drop[t] = 0;
+    if (grid_kills) grid_drops = may_drop;
   }
   release(coplanar_pair);
   // (a piece in cells killed for its face's primitive is dropped before its points are built)
-  std::vector<std::pair<int32_t, Box>> prekilled;  // (face, a box holding the piece)
-  if (!grid_drops.empty()) prekilled = drop_killed_pieces(soup, *kills, grid_drops, res, threads);
+  std::vector<std::pair<int32_t, Box>> prekilled;  // (face, a box holding the piece), by face
+  if (grid_kills) prekilled = drop_killed_pieces(soup, *kills, grid_drops, res, threads);
+  if (use_convex) {
+    auto more = drop_convex_killed_pieces(soup, *convex_killers, may_drop, res, threads);
+    st.convex_killed_pieces = static_cast<int64_t>(more.size());
+    prekilled.insert(prekilled.end(), more.begin(), more.end());
+    std::stable_sort(prekilled.begin(), prekilled.end(),
+                     [](const auto& x, const auto& y) { return x.first < y.first; });
+  }
   // the faces that lost a piece (one whose pieces all go is not tessellated: classify.cpp,
   // mixed_groups)
   std::vector<uint8_t> killed_face;
-  if (!grid_drops.empty()) {
+  if (!may_drop.empty()) {
     killed_face.assign(nt, 0);
     for (const auto& fb : prekilled) killed_face[fb.first] = 1;
   }
@@ -1176,9 +1193,8 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     const bool prune = cop_begin[f] < cop_begin[f + 1] &&
                        !(winding && (*winding)[soup.tri_prim[f]]);
     std::unique_ptr<CoverTest> cover;
-    if (prune)
-      cover = std::make_unique<CoverTest>(soup, pts, planes, k, &cop_list[cop_begin[f]],
-                                          cop_begin[f + 1] - cop_begin[f]);
+    const int32_t n_lower = cop_begin[f + 1] - cop_begin[f];
+    if (prune) cover = std::make_unique<CoverTest>(soup, pts, planes, k, &cop_list[cop_begin[f]], n_lower);
     for (int32_t i = fbeg[fi]; i < fbeg[fi + 1]; ++i) {
       FSeg s = segs[i];
       s.p = canon[s.p];
@@ -1257,7 +1273,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     }
   }, 8);
   for (int64_t x : covered_pieces) st.covered_parts += x;
-  st.killed_pieces = static_cast<int64_t>(prekilled.size());
+  st.killed_pieces = static_cast<int64_t>(prekilled.size()) - st.convex_killed_pieces;
   release(prekilled);
   lap_us(st.us_crossings);
   // the crossings' points, per face parallel to fcross: the same key built in several faces

@@ -57,6 +57,7 @@ struct GeneralStats {
   int64_t crossings = 0;        // crossing points inside faces
   int64_t covered_parts = 0;    // parts of pieces inside a lower primitive's face: dropped
   int64_t killed_pieces = 0;    // pieces in cells killed for the face's primitive: dropped
+  int64_t convex_killed_pieces = 0;  // pieces inside or outside a convex primitive fixing the tree: dropped
   int64_t touched_faces = 0;
   int64_t exposed_faces = 0;  // dead by mark_exposed_faces (trim.hpp), beyond the trimmed ones
   int64_t groups = 0;
@@ -84,6 +85,6 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
                       const std::vector<int32_t>& nb_list, const std::vector<uint8_t>& trim_dead,
                       int threads, std::vector<double>& V, std::vector<int64_t>& F,
                       GeneralStats& st, const std::vector<uint8_t>* winding = nullptr,
-                      const KillGrid* kills = nullptr);
+                      const KillGrid* kills = nullptr, bool convex_kill = true);
 
 }  // namespace ncsg

@@ -299,7 +299,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
     }
     const double pairs_s = clk.lap();
     evaluate_general(soup, bvhs, tree, pairs, active, nb_begin, nb_list, dead, threads, R.V, R.F,
-                     gst, wind, &grid);
+                     gst, wind, &grid, opt.convex_kill);
     pairs.clear();
     pairs.shrink_to_fit();
     R.unbounded = tree.eval_far();
@@ -410,6 +410,7 @@ EvalResult evaluate(const std::vector<PrimInput>& prims,
   C("general_crossings", gst.crossings);
   C("general_covered_parts", gst.covered_parts);
   C("general_killed_pieces", gst.killed_pieces);
+  C("general_convex_killed_pieces", gst.convex_killed_pieces);
   C("general_touched_faces", gst.touched_faces);
   C("general_exposed_faces", gst.exposed_faces);
   C("general_groups", gst.groups);

@@ -24,6 +24,7 @@ struct EvalOptions {
   bool trim = true;      // CSG-tree trimming of candidate pairs (trim.hpp)
   bool cell_trim = true; // trimming also per grid cell (cell_trim.hpp; with trim)
   bool octree = false;   // candidate pairs from the adaptive octree (else BVH pairs, trim.hpp)
+  bool convex_kill = true;  // general path: drop pieces inside/outside convex operands (convex_kill.hpp)
 };
 
 struct EvalResult {

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <vector>
 
+#include "implicit_point.hpp"
 #include "predicates.hpp"
 
 namespace ncsg {
@@ -606,6 +607,59 @@ int tri_tri_general(const Soup& soup, int32_t t1, int32_t t2, GSeg out[8], const
   out[n++] = GSeg{t1, lo, hi, GCut{t2, 0, 0, 0}};
   out[n++] = GSeg{t2, lo, hi, GCut{t1, 0, 0, 0}};
   return n;
+}
+
+// About the middle of piece x, in doubles (an end on edge a-b is about where the edge's
+// line meets triangle c's plane): where KillGrid::maybe_killed gives its quick "no".
+void approx_middle(const Soup& soup, const GSeg& x, double m[3]) {
+  m[0] = m[1] = m[2] = 0;
+  for (const GEnd* e : {&x.p, &x.q}) {
+    const double *a = soup.vp(e->a), *b = soup.vp(e->b);
+    double t = 0;
+    if (e->kind == 1) {
+      const int32_t* c = soup.tv(e->c);
+      const double *c0 = soup.vp(c[0]), *c1 = soup.vp(c[1]), *c2 = soup.vp(c[2]);
+      const double u[3] = {c1[0] - c0[0], c1[1] - c0[1], c1[2] - c0[2]};
+      const double v[3] = {c2[0] - c0[0], c2[1] - c0[1], c2[2] - c0[2]};
+      const double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+      double da = 0, db = 0;
+      for (int k = 0; k < 3; ++k) {
+        da += n[k] * (a[k] - c0[k]);
+        db += n[k] * (b[k] - c0[k]);
+      }
+      t = da != db ? da / (da - db) : 0.5;
+    } else if (e->kind != 0) {
+      t = 0.5;
+    }
+    for (int k = 0; k < 3; ++k) m[k] += 0.5 * (a[k] + t * (b[k] - a[k]));
+  }
+}
+
+// A certified box of end e: an input vertex, or the crossing of edge a-b with triangle c's
+// plane (interval arithmetic; where its W's sign is not certain, the edge's box: the point
+// lies on the edge).
+Box certified_end_box(const Soup& soup, const GEnd& e) {
+  Box b;
+  for (int k = 0; k < 3; ++k) b.lo[k] = b.hi[k] = soup.vp(e.a)[k];
+  if (e.kind == 0) return b;
+  for (int k = 0; k < 3; ++k) {
+    b.lo[k] = std::min(b.lo[k], soup.vp(e.b)[k]);
+    b.hi[k] = std::max(b.hi[k], soup.vp(e.b)[k]);
+  }
+  if (e.kind != 1) return b;
+  const int32_t* c = soup.tv(e.c);
+  HP<Interval> iv = hp_lpi<Interval>(soup.vp(e.a), soup.vp(e.b), soup.vp(c[0]), soup.vp(c[1]),
+                                     soup.vp(c[2]));
+  const int sw = sign_of(iv.v[3]);
+  if (sw == kUncertain || sw == 0) return b;
+  if (sw < 0) hp_negate(iv);
+  Box q;
+  if (!quotient_box(iv, q)) return b;
+  for (int k = 0; k < 3; ++k) {  // (both hold the point: their common part does)
+    b.lo[k] = std::max(b.lo[k], q.lo[k]);
+    b.hi[k] = std::min(b.hi[k], q.hi[k]);
+  }
+  return b;
 }
 
 }  // namespace ncsg

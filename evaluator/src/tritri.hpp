@@ -91,4 +91,12 @@ int tri_tri_general(const Soup& soup, int32_t t1, int32_t t2, GSeg out[8],
                     const uint8_t* inner = nullptr, bool* coplanar = nullptr,
                     int* skipped = nullptr, bool* meet = nullptr, uint8_t* on_plane = nullptr);
 
+// About the middle of piece x, in doubles (an end on edge a-b is about where the edge's line
+// meets triangle c's plane): for quick "no"s, never a decision.
+void approx_middle(const Soup& soup, const GSeg& x, double m[3]);
+// A certified box of end e: an input vertex, or the crossing of edge a-b with triangle c's
+// plane (interval arithmetic; where its W's sign is not certain, the edge's box: the point lies
+// on the edge); for kind 2 the edge's box.
+Box certified_end_box(const Soup& soup, const GEnd& e);
+
 }  // namespace ncsg
