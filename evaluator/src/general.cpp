@@ -698,45 +698,22 @@ bool along_face_edge(const Soup& soup, const GSeg& x) {
   return on >= 2;
 }
 
-// The pieces of `res` (per block of pairs) on faces the grid may decide (grid_drops) whose
-// cells are all killed for the face's primitive (general.hpp): removed in place, and
-// returned as (face, a box holding the piece), sorted by face. (A coplanar piece lies on a
-// face in coplanar contact: never dropped.)
-std::vector<std::pair<int32_t, Box>> drop_killed_pieces(const Soup& soup, const KillGrid& kills,
-                                                        const std::vector<uint8_t>& grid_drops,
-                                                        std::vector<std::vector<GSeg>>& res,
-                                                        int threads) {
+// Removes in place the pieces of `res` (per block of pairs, in order) that drop(state, x, box)
+// drops (then `box` holds the piece), with a fresh State per block: a block is the same pairs
+// at any thread count. Returns them as (face, box), sorted by face.
+template <class State, class Drop>
+std::vector<std::pair<int32_t, Box>> remove_pieces(std::vector<std::vector<GSeg>>& res, int threads,
+                                                   Drop&& drop) {
   std::vector<std::vector<std::pair<int32_t, Box>>> kb(res.size());
   parallel_for(static_cast<int64_t>(res.size()), threads, [&](int64_t blk) {
-    // (the last ends' boxes: a pair's pieces on its two faces have the same ends)
-    GEnd seen[4];
-    Box seen_box[4];
-    int n_seen = 0;
-    auto end_box = [&](const GEnd& e) {
-      if (e.kind != 1) return certified_end_box(soup, e);
-      for (int i = 0; i < std::min(n_seen, 4); ++i)
-        if (seen[i].a == e.a && seen[i].b == e.b && seen[i].c == e.c) return seen_box[i];
-      const Box b = certified_end_box(soup, e);
-      seen[n_seen % 4] = e;
-      seen_box[n_seen++ % 4] = b;
-      return b;
-    };
+    State state;
     auto& r = res[blk];
     size_t n = 0;
     for (const GSeg& x : r) {
-      if (grid_drops[x.face] && x.cut.tri >= 0) {
-        const int32_t P = soup.tri_prim[x.face];
-        double m[3];
-        approx_middle(soup, x, m);
-        if (kills.maybe_killed(P, m)) {
-          const Box p = end_box(x.p), q = end_box(x.q);
-          if (kills.segment_killed(soup, P, p, q, x.face, x.cut.tri)) {
-            Box b = p;
-            b.add(q);
-            kb[blk].push_back({x.face, b});
-            continue;
-          }
-        }
+      Box b;
+      if (drop(state, x, b)) {
+        kb[blk].push_back({x.face, b});
+        continue;
       }
       r[n++] = x;
     }
@@ -744,48 +721,70 @@ std::vector<std::pair<int32_t, Box>> drop_killed_pieces(const Soup& soup, const 
   }, 1);
   std::vector<std::pair<int32_t, Box>> out;
   for (auto& v : kb) out.insert(out.end(), v.begin(), v.end());
-  std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::stable_sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   return out;
+}
+
+// The pieces of `res` on faces the grid may decide (grid_drops) whose cells are all killed
+// for the face's primitive (general.hpp): removed, as remove_pieces. (A coplanar piece lies
+// on a face in coplanar contact: never dropped.)
+std::vector<std::pair<int32_t, Box>> drop_killed_pieces(const Soup& soup, const KillGrid& kills,
+                                                        const std::vector<uint8_t>& grid_drops,
+                                                        std::vector<std::vector<GSeg>>& res,
+                                                        int threads) {
+  struct LastEnds {  // (the last ends' boxes: a pair's pieces on its two faces have the same ends)
+    GEnd seen[4];
+    Box seen_box[4];
+    int n_seen = 0;
+  };
+  return remove_pieces<LastEnds>(res, threads, [&](LastEnds& st, const GSeg& x, Box& b) {
+    if (!grid_drops[x.face] || x.cut.tri < 0) return false;
+    auto end_box = [&](const GEnd& e) {
+      if (e.kind != 1) return certified_end_box(soup, e);
+      for (int i = 0; i < std::min(st.n_seen, 4); ++i)
+        if (st.seen[i].a == e.a && st.seen[i].b == e.b && st.seen[i].c == e.c) return st.seen_box[i];
+      const Box eb = certified_end_box(soup, e);
+      st.seen[st.n_seen % 4] = e;
+      st.seen_box[st.n_seen++ % 4] = eb;
+      return eb;
+    };
+    const int32_t P = soup.tri_prim[x.face];
+    double m[3];
+    approx_middle(soup, x, m);
+    if (!kills.maybe_killed(P, m)) return false;
+    const Box p = end_box(x.p), q = end_box(x.q);
+    if (!kills.segment_killed(soup, P, p, q, x.face, x.cut.tri)) return false;
+    b = p;
+    b.add(q);
+    return true;
+  });
 }
 
 // The pieces of `res` on faces that may drop them (may_drop) lying strictly inside or outside
 // a convex primitive whose membership there fixes the tree over the face's primitive
-// (convex_kill.hpp): removed in place, and returned as (face, a box holding the piece), as
-// drop_killed_pieces' are. Never a piece along an edge of its face: it is the edge's barrier
-// (classify.cpp, visit_across), and without it a group of the face, where P does not matter,
-// joins one of the face across, which may coincide with another surface and be output as the
-// lowest copy even there. No longer asked in a block of pairs where hardly any piece has been
-// dropped (a block is the same set of pairs at any thread count: the result does not depend
-// on it).
+// (convex_kill.hpp): removed, as remove_pieces. Never a piece along an edge of its face: it
+// is the edge's barrier (classify.cpp, visit_across), and without it a group of the face,
+// where P does not matter, joins one of the face across, which may coincide with another
+// surface and be output as the lowest copy even there. No longer asked in a block of pairs
+// where hardly any piece has been dropped.
 std::vector<std::pair<int32_t, Box>> drop_convex_killed_pieces(const Soup& soup, const ConvexKillers& killers,
                                                                const std::vector<uint8_t>& may_drop,
                                                                std::vector<std::vector<GSeg>>& res,
                                                                int threads) {
   constexpr int64_t kTrial = 16, kRate = 32;  // (stop: kTrial tests, under one in kRate dropped)
-  std::vector<std::vector<std::pair<int32_t, Box>>> kb(res.size());
-  parallel_for(static_cast<int64_t>(res.size()), threads, [&](int64_t blk) {
+  struct Tally {
     ConvexKillers::Hints hints;  // (neighbouring pieces often lie in one primitive)
     int64_t tests = 0, dropped = 0;
-    auto& r = res[blk];
-    size_t n = 0;
-    for (const GSeg& x : r) {
-      if (may_drop[x.face] && x.cut.tri >= 0 && !(tests >= kTrial && dropped * kRate < tests) &&
-          !along_face_edge(soup, x)) {
-        ++tests;
-        Box b;
-        if (killers.killed(soup.tri_prim[x.face], soup.tri_prim[x.cut.tri], x, b, hints)) {
-          ++dropped;
-          kb[blk].push_back({x.face, b});
-          continue;
-        }
-      }
-      r[n++] = x;
-    }
-    r.resize(n);
-  }, 1);
-  std::vector<std::pair<int32_t, Box>> out;
-  for (auto& v : kb) out.insert(out.end(), v.begin(), v.end());
-  return out;
+  };
+  return remove_pieces<Tally>(res, threads, [&](Tally& st, const GSeg& x, Box& b) {
+    if (!may_drop[x.face] || x.cut.tri < 0 || (st.tests >= kTrial && st.dropped * kRate < st.tests) ||
+        along_face_edge(soup, x))
+      return false;
+    ++st.tests;
+    if (!killers.killed(soup.tri_prim[x.face], soup.tri_prim[x.cut.tri], x, b, st.hints)) return false;
+    ++st.dropped;
+    return true;
+  });
 }
 
 std::string face_name(const Soup& s, int32_t t) {
@@ -999,9 +998,10 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   if (use_convex) {
     auto more = drop_convex_killed_pieces(soup, *convex_killers, may_drop, res, threads);
     st.convex_killed_pieces = static_cast<int64_t>(more.size());
+    const size_t from_grid = prekilled.size();
     prekilled.insert(prekilled.end(), more.begin(), more.end());
-    std::stable_sort(prekilled.begin(), prekilled.end(),
-                     [](const auto& x, const auto& y) { return x.first < y.first; });
+    std::inplace_merge(prekilled.begin(), prekilled.begin() + from_grid, prekilled.end(),
+                       [](const auto& x, const auto& y) { return x.first < y.first; });
   }
   // the faces that lost a piece (one whose pieces all go is not tessellated: classify.cpp,
   // mixed_groups)
