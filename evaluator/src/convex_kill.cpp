@@ -1,8 +1,8 @@
 #include "convex_kill.hpp"
 
 #include <algorithm>
-#include <cmath>
 #include <atomic>
+#include <cmath>
 #include <memory>
 #include <mutex>
 
@@ -62,48 +62,46 @@ const std::vector<ConvexKillers::Face>& ConvexKillers::faces_of(int32_t R) const
 
 void ConvexKillers::build_faces(int32_t R) const {
   const Soup& soup = soup_;
-  {
-    const int32_t t0 = soup.prim_tbegin[R], t1 = soup.prim_tbegin[R + 1];
-    // every edge convex (the triangle across it on or behind the plane: a quick "no"), and one
-    // component (two convex parts side by side would pass the planes' test one by one)
-    std::vector<uint8_t> seen(t1 - t0, 0);
-    std::vector<int32_t> stack{t0};
-    seen[0] = 1;
-    int32_t reached = 1;
-    while (!stack.empty()) {
-      const int32_t t = stack.back();
-      stack.pop_back();
-      const int32_t* v = soup.tv(t);
-      for (int j = 0; j < 3; ++j) {
-        const int32_t a = soup.adj[3 * t + j];
-        if (a < 0 || soup.fan_next[3 * t + j] != a) return;  // (open or non-manifold edge)
-        const int32_t u = a / 3;
-        if (u < t0 || u >= t1) return;
-        const int32_t w = soup.T[3 * u + (a % 3 + 2) % 3];  // (u's corner off the edge)
-        if (orient3d(soup.vp(v[0]), soup.vp(v[1]), soup.vp(v[2]), soup.vp(w)) > 0) return;
-        if (!seen[u - t0]) {
-          seen[u - t0] = 1;
-          ++reached;
-          stack.push_back(u);
-        }
+  const int32_t t0 = soup.prim_tbegin[R], t1 = soup.prim_tbegin[R + 1];
+  // every edge convex (the triangle across it on or behind the plane: a quick "no"), and one
+  // component (two convex parts side by side would pass the planes' test one by one)
+  std::vector<uint8_t> seen(t1 - t0, 0);
+  std::vector<int32_t> stack{t0};
+  seen[0] = 1;
+  int32_t reached = 1;
+  while (!stack.empty()) {
+    const int32_t t = stack.back();
+    stack.pop_back();
+    const int32_t* v = soup.tv(t);
+    for (int j = 0; j < 3; ++j) {
+      const int32_t a = soup.adj[3 * t + j];
+      if (a < 0 || soup.fan_next[3 * t + j] != a) return;  // (open or non-manifold edge)
+      const int32_t u = a / 3;
+      if (u < t0 || u >= t1) return;
+      const int32_t w = soup.T[3 * u + (a % 3 + 2) % 3];  // (u's corner off the edge)
+      if (orient3d(soup.vp(v[0]), soup.vp(v[1]), soup.vp(v[2]), soup.vp(w)) > 0) return;
+      if (!seen[u - t0]) {
+        seen[u - t0] = 1;
+        ++reached;
+        stack.push_back(u);
       }
     }
-    if (reached != t1 - t0) return;
-    std::vector<Face> fs;
-    for (int32_t t = t0; t < t1; ++t) {
-      const int32_t* v = soup.tv(t);
-      Face f{soup.vp(v[0]), soup.vp(v[1]), soup.vp(v[2]), {0, 0, 0}, {0, 0, 0}, 0};
-      for (int k = 0; k < 3; ++k) f.sign[k] = static_cast<int8_t>(orient2d_axis(k, f.a, f.b, f.c));
-      const double e1[3] = {f.b[0] - f.a[0], f.b[1] - f.a[1], f.b[2] - f.a[2]};
-      const double e2[3] = {f.c[0] - f.a[0], f.c[1] - f.a[1], f.c[2] - f.a[2]};
-      f.n[0] = e1[1] * e2[2] - e1[2] * e2[1];
-      f.n[1] = e1[2] * e2[0] - e1[0] * e2[2];
-      f.n[2] = e1[0] * e2[1] - e1[1] * e2[0];
-      f.d = f.n[0] * f.a[0] + f.n[1] * f.a[1] + f.n[2] * f.a[2];
-      fs.push_back(f);
-    }
-    faces_[R] = std::move(fs);
   }
+  if (reached != t1 - t0) return;
+  std::vector<Face> fs;
+  for (int32_t t = t0; t < t1; ++t) {
+    const int32_t* v = soup.tv(t);
+    Face f{soup.vp(v[0]), soup.vp(v[1]), soup.vp(v[2]), {0, 0, 0}, {0, 0, 0}, 0};
+    for (int k = 0; k < 3; ++k) f.sign[k] = static_cast<int8_t>(orient2d_axis(k, f.a, f.b, f.c));
+    const double e1[3] = {f.b[0] - f.a[0], f.b[1] - f.a[1], f.b[2] - f.a[2]};
+    const double e2[3] = {f.c[0] - f.a[0], f.c[1] - f.a[1], f.c[2] - f.a[2]};
+    f.n[0] = e1[1] * e2[2] - e1[2] * e2[1];
+    f.n[1] = e1[2] * e2[0] - e1[0] * e2[2];
+    f.n[2] = e1[0] * e2[1] - e1[1] * e2[0];
+    f.d = f.n[0] * f.a[0] + f.n[1] * f.a[1] + f.n[2] * f.a[2];
+    fs.push_back(f);
+  }
+  faces_[R] = std::move(fs);
 }
 
 // R (with faces) is convex: every vertex on or behind every face's plane (exact; asked only
@@ -263,7 +261,9 @@ bool ConvexKillers::killed(int32_t P, int32_t Q, const GSeg& x, Box& box, Hints&
       rough.add(soup_.vp(e->a));
       if (e->kind != 0) rough.add(soup_.vp(e->b));
     }
-    bvh_.walk([&](const Box& nb) { return nb.overlaps(rough) && !nb.contains(at_mid); }, leaf);
+    // (those whose box holds the middle were asked above)
+    bvh_.walk([&](const Box& nb) { return nb.overlaps(rough); },
+              [&](int32_t R) { return !box_[R].contains(at_mid) && leaf(R); });
   }
   if (found < 0) return false;
   ++hints.found;

@@ -74,8 +74,13 @@ class ConvexKillers {
     int8_t sign[3];  // of the outward normal's components
     double n[3], d;  // the plane n.x = d, approximately (a filter for "no", nothing else)
   };
-  // 1: inside R kills P's pieces, 2: outside R does, 0: neither (or R not convex)
+  // bit 0: R's membership inside it fixes a node over every leaf of P; bit 1: outside does
   int kills(int32_t R, int32_t P) const;
+  // R's faces if every edge of R is convex and R is one component, else none (made on first
+  // use); R convex: every vertex on or behind every face (checked on first use, exactly)
+  const std::vector<Face>& faces_of(int32_t R) const;
+  void build_faces(int32_t R) const;
+  bool convex(int32_t R) const;
   // the point m lies, approximately, strictly behind every face of R (a quick "no" to both
   // tests: m is a piece's middle)
   bool roughly_inside(int32_t R, const double m[3]) const;
@@ -90,9 +95,6 @@ class ConvexKillers {
   const Soup& soup_;
   const CsgTree& tree_;
   const std::vector<std::vector<int32_t>>& forced_;
-  const std::vector<Face>& faces_of(int32_t R) const;
-  void build_faces(int32_t R) const;
-  bool convex(int32_t R) const;
 
   mutable std::vector<std::vector<Face>> faces_;  // per candidate primitive: its faces (faces_of)
   mutable std::unique_ptr<std::once_flag[]> built_;
