@@ -25,7 +25,8 @@ ConvexKillers::ConvexKillers(const Soup& soup, const CsgTree& tree,
   for (int32_t R = 0; R < np; ++R) ready_[R].store(0, std::memory_order_relaxed);
   last_beyond_ = std::make_unique<std::atomic<int32_t>[]>(static_cast<size_t>(np));
   for (int32_t R = 0; R < np; ++R) last_beyond_[R].store(0, std::memory_order_relaxed);
-  convex_.assign(np, 0);
+  convex_ = std::make_unique<std::atomic<int8_t>[]>(static_cast<size_t>(np));
+  for (int32_t R = 0; R < np; ++R) convex_[R].store(-1, std::memory_order_relaxed);
   const int32_t root = tree.size() - 1;  // (postfix: the last node)
   for (int32_t R = 0; R < np; ++R) {
     const int32_t nt = soup.prim_tbegin[R + 1] - soup.prim_tbegin[R];
@@ -107,14 +108,18 @@ void ConvexKillers::build_faces(int32_t R) const {
 // R (with faces) is convex: every vertex on or behind every face's plane (exact; asked only
 // before an exact test would drop a piece)
 bool ConvexKillers::convex(int32_t R) const {
+  if (convex_[R].load(std::memory_order_acquire) >= 0) return convex_[R].load(std::memory_order_relaxed) == 1;
   std::call_once(verified_[R], [&] {
     const std::vector<Face>& fs = faces_of(R);
     for (const Face& f : fs)
       for (int32_t w = soup_.prim_vbegin[R]; w < soup_.prim_vbegin[R + 1]; ++w)
-        if (orient3d(f.a, f.b, f.c, soup_.vp(w)) > 0) return;  // (a vertex in front)
-    convex_[R] = !fs.empty();
+        if (orient3d(f.a, f.b, f.c, soup_.vp(w)) > 0) {  // (a vertex in front)
+          convex_[R].store(0, std::memory_order_release);
+          return;
+        }
+    convex_[R].store(fs.empty() ? 0 : 1, std::memory_order_release);
   });
-  return convex_[R];
+  return convex_[R].load(std::memory_order_acquire) == 1;
 }
 
 int ConvexKillers::kills(int32_t R, int32_t P) const {
@@ -179,43 +184,34 @@ bool ConvexKillers::outside(int32_t R, const GEnd& p, const Box& bp, const GEnd&
   return false;
 }
 
-bool ConvexKillers::killed(int32_t P, int32_t Q, const GSeg& x, Box& box, Hints& hints) const {
-  if (n_candidates_ == 0) return false;
-  auto same = [](const GEnd& g, const GEnd& e) {
-    return g.kind == e.kind && g.a == e.a && g.b == e.b && g.c == e.c && g.d == e.d && g.k == e.k;
-  };
-  // (a pair's two pieces, on its two faces, are one segment: the last one decided is asked again
+bool ConvexKillers::killed(int32_t P, int32_t Q, const GSeg& x, Box& box, Block& block) const {
+  if (n_candidates_ == 0 || (block.asks >= Block::kTrialAsks && block.dropped * Block::kAskRate < block.asks))
+    return false;
+  ++block.asks;
+  // (a pair's two pieces, on its two faces, are one segment: the last one dropped is asked again
   // only of which nodes its primitive fixes there)
-  if (hints.last_r >= 0 && same(hints.last_p, x.p) && same(hints.last_q, x.q)) {
-    const int32_t R = hints.last_r;
-    if (R != P && R != Q && (kills(R, P) & (hints.last_inside ? 1 : 2))) {
-      box = hints.last_box;
+  if (block.last_r >= 0 && block.last_p == x.p && block.last_q == x.q) {
+    const int32_t R = block.last_r;
+    if (R != P && R != Q && (kills(R, P) & (block.last_inside ? 1 : 2))) {
+      box = block.last_box;
+      ++block.dropped;
       return true;
     }
   }
   double mid[3];
   approx_middle(soup_, x, mid);
-  // (the ends' certified boxes, made only for a primitive the middle's rough test lets by; a
-  // pair's pieces on its two faces have the same ends)
-  auto end_box = [&](const GEnd& e) {
-    if (e.kind == 0) return certified_end_box(soup_, e);
-    for (int i = 0; i < Hints::kSize; ++i)
-      if (same(hints.end[i], e)) return hints.end_box[i];
-    const int i = hints.next_end++ % Hints::kSize;
-    hints.end[i] = e;
-    return hints.end_box[i] = certified_end_box(soup_, e);
-  };
+  // (the ends' certified boxes, made only for a primitive the middle's rough test lets by)
   Box bp, bq;
-  bool boxed = false;
+  bool boxed = false, in = false;
   auto test = [&](int32_t R) {
-    if (R == P || R == Q || box_[R].lo[0] > box_[R].hi[0]) return false;
+    if (R == P || R == Q || !candidate(R)) return false;
     const int m = kills(R, P);
     if (!m || faces_of(R).empty()) return false;
-    const bool in = roughly_inside(R, mid);
+    in = roughly_inside(R, mid);
     if (!((m & 1) && in) && !((m & 2) && !in)) return false;
     if (!boxed) {
-      bp = end_box(x.p);
-      bq = end_box(x.q);
+      bp = block.ends.get(soup_, x.p);
+      bq = block.ends.get(soup_, x.q);
       box = bp;
       box.add(bq);
       boxed = true;
@@ -224,24 +220,24 @@ bool ConvexKillers::killed(int32_t P, int32_t Q, const GSeg& x, Box& box, Hints&
            convex(R);
   };
   auto remember = [&](int32_t R, int from) {  // (most recently deciding first)
-    for (int i = from; i > 0; --i) hints.r[i] = hints.r[i - 1];
-    hints.r[0] = R;
-    hints.last_r = R;
-    hints.last_p = x.p;
-    hints.last_q = x.q;
-    hints.last_box = box;
-    hints.last_inside = roughly_inside(R, mid);
+    for (int i = from; i > 0; --i) block.r[i] = block.r[i - 1];
+    block.r[0] = R;
+    block.last_r = R;
+    block.last_p = x.p;
+    block.last_q = x.q;
+    block.last_box = box;
+    block.last_inside = in;
+    ++block.dropped;
     return true;
   };
-  for (int i = 0; i < Hints::kSize && hints.r[i] >= 0; ++i)
-    if (test(hints.r[i])) return remember(hints.r[i], i);
-  // (a search over every primitive around the piece: not when few of this caller's have found
-  // one; the caller's order of pieces is fixed, so this does not depend on the threads)
-  if (hints.searches >= Hints::kTrialSearches && hints.found * Hints::kSearchRate < hints.searches)
+  for (int i = 0; i < Block::kSize && block.r[i] >= 0; ++i)
+    if (test(block.r[i])) return remember(block.r[i], i);
+  // (a search over every primitive around the piece: not where few of this block's have found one)
+  if (block.searches >= Block::kTrialSearches && block.found * Block::kSearchRate < block.searches)
     return false;
-  ++hints.searches;
+  ++block.searches;
   auto tried = [&](int32_t R) {
-    for (int32_t h : hints.r)
+    for (int32_t h : block.r)
       if (h == R) return true;
     return false;
   };
@@ -266,8 +262,8 @@ bool ConvexKillers::killed(int32_t P, int32_t Q, const GSeg& x, Box& box, Hints&
               [&](int32_t R) { return !box_[R].contains(at_mid) && leaf(R); });
   }
   if (found < 0) return false;
-  ++hints.found;
-  return remember(found, Hints::kSize - 1);
+  ++block.found;
+  return remember(found, Block::kSize - 1);
 }
 
 }  // namespace ncsg

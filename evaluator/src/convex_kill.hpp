@@ -45,28 +45,27 @@ class ConvexKillers {
                 const std::vector<uint8_t>* winding, int threads);
   bool empty() const { return n_candidates_ == 0; }
 
-  // A caller's memory: the primitives that decided last, most recent first (tried before a
-  // search), and the last ends' certified boxes.
-  struct Hints {
+  // A caller's pass over one block of pieces (in a fixed order: a block is the same pairs at
+  // any thread count, so what it remembers does not make the result depend on the threads):
+  // the primitives that decided last, most recent first (tried before a search), the last
+  // ends' boxes, the last piece dropped, and how often asking and searching paid. After
+  // kTrialAsks pieces with under one in kAskRate dropped, no more are asked; after
+  // kTrialSearches searches with under one in kSearchRate finding one, no more searches.
+  struct Block {
     static constexpr int kSize = 4;
+    static constexpr int64_t kTrialAsks = 16, kAskRate = 32, kTrialSearches = 32, kSearchRate = 16;
     int32_t r[kSize] = {-1, -1, -1, -1};
-    GEnd end[kSize] = {{255, 0, 0, 0, 0, 0}, {255, 0, 0, 0, 0, 0}, {255, 0, 0, 0, 0, 0}, {255, 0, 0, 0, 0, 0}};
-    Box end_box[kSize];
-    int next_end = 0;
-    // searches beyond the remembered primitives, and those that found one: after
-    // kTrialSearches, no more where under one in kSearchRate did
-    static constexpr int64_t kTrialSearches = 32, kSearchRate = 16;
-    int64_t searches = 0, found = 0;
-    // the last piece dropped: its ends, box, the primitive and whether inside it
-    int32_t last_r = -1;
+    RecentEndBoxes ends;
+    int64_t asks = 0, dropped = 0, searches = 0, found = 0;
+    int32_t last_r = -1;  // the last piece dropped: its primitive, ends, box, inside or not
     GEnd last_p{}, last_q{};
     Box last_box;
     bool last_inside = false;
   };
   // Whether the open piece x on a face of P, cut by a triangle of primitive Q, lies strictly
   // inside or strictly outside a convex primitive R != P, Q whose membership there fixes a
-  // node over every leaf of P; then `box` is a certified box of the piece. `hints`: updated.
-  bool killed(int32_t P, int32_t Q, const GSeg& x, Box& box, Hints& hints) const;
+  // node over every leaf of P; then `box` is a certified box of the piece. `block`: updated.
+  bool killed(int32_t P, int32_t Q, const GSeg& x, Box& box, Block& block) const;
 
  private:
   struct Face {
@@ -81,6 +80,7 @@ class ConvexKillers {
   const std::vector<Face>& faces_of(int32_t R) const;
   void build_faces(int32_t R) const;
   bool convex(int32_t R) const;
+  bool candidate(int32_t R) const { return box_[R].lo[0] <= box_[R].hi[0]; }
   // the point m lies, approximately, strictly behind every face of R (a quick "no" to both
   // tests: m is a piece's middle)
   bool roughly_inside(int32_t R, const double m[3]) const;
@@ -100,7 +100,7 @@ class ConvexKillers {
   mutable std::unique_ptr<std::once_flag[]> built_;
   mutable std::unique_ptr<std::atomic<uint8_t>[]> ready_;  // per primitive: faces_ is set
   mutable std::unique_ptr<std::once_flag[]> verified_;  // per primitive: convex_ is set
-  mutable std::vector<uint8_t> convex_;
+  mutable std::unique_ptr<std::atomic<int8_t>[]> convex_;  // per primitive: -1 not known yet, 0, 1
   mutable std::unique_ptr<std::atomic<int32_t>[]> last_beyond_;  // per primitive (roughly_inside)
   std::vector<Box> box_;  // per candidate primitive: its box grown by a rounding margin (a
                           // filter), else empty

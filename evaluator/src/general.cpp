@@ -732,27 +732,13 @@ std::vector<std::pair<int32_t, Box>> drop_killed_pieces(const Soup& soup, const 
                                                         const std::vector<uint8_t>& grid_drops,
                                                         std::vector<std::vector<GSeg>>& res,
                                                         int threads) {
-  struct LastEnds {  // (the last ends' boxes: a pair's pieces on its two faces have the same ends)
-    GEnd seen[4];
-    Box seen_box[4];
-    int n_seen = 0;
-  };
-  return remove_pieces<LastEnds>(res, threads, [&](LastEnds& st, const GSeg& x, Box& b) {
+  return remove_pieces<RecentEndBoxes>(res, threads, [&](RecentEndBoxes& ends, const GSeg& x, Box& b) {
     if (!grid_drops[x.face] || x.cut.tri < 0) return false;
-    auto end_box = [&](const GEnd& e) {
-      if (e.kind != 1) return certified_end_box(soup, e);
-      for (int i = 0; i < std::min(st.n_seen, 4); ++i)
-        if (st.seen[i].a == e.a && st.seen[i].b == e.b && st.seen[i].c == e.c) return st.seen_box[i];
-      const Box eb = certified_end_box(soup, e);
-      st.seen[st.n_seen % 4] = e;
-      st.seen_box[st.n_seen++ % 4] = eb;
-      return eb;
-    };
     const int32_t P = soup.tri_prim[x.face];
     double m[3];
     approx_middle(soup, x, m);
     if (!kills.maybe_killed(P, m)) return false;
-    const Box p = end_box(x.p), q = end_box(x.q);
+    const Box p = ends.get(soup, x.p), q = ends.get(soup, x.q);
     if (!kills.segment_killed(soup, P, p, q, x.face, x.cut.tri)) return false;
     b = p;
     b.add(q);
@@ -765,25 +751,14 @@ std::vector<std::pair<int32_t, Box>> drop_killed_pieces(const Soup& soup, const 
 // (convex_kill.hpp): removed, as remove_pieces. Never a piece along an edge of its face: it
 // is the edge's barrier (classify.cpp, visit_across), and without it a group of the face,
 // where P does not matter, joins one of the face across, which may coincide with another
-// surface and be output as the lowest copy even there. No longer asked in a block of pairs
-// where hardly any piece has been dropped.
+// surface and be output as the lowest copy even there.
 std::vector<std::pair<int32_t, Box>> drop_convex_killed_pieces(const Soup& soup, const ConvexKillers& killers,
                                                                const std::vector<uint8_t>& may_drop,
                                                                std::vector<std::vector<GSeg>>& res,
                                                                int threads) {
-  constexpr int64_t kTrial = 16, kRate = 32;  // (stop: kTrial tests, under one in kRate dropped)
-  struct Tally {
-    ConvexKillers::Hints hints;  // (neighbouring pieces often lie in one primitive)
-    int64_t tests = 0, dropped = 0;
-  };
-  return remove_pieces<Tally>(res, threads, [&](Tally& st, const GSeg& x, Box& b) {
-    if (!may_drop[x.face] || x.cut.tri < 0 || (st.tests >= kTrial && st.dropped * kRate < st.tests) ||
-        along_face_edge(soup, x))
-      return false;
-    ++st.tests;
-    if (!killers.killed(soup.tri_prim[x.face], soup.tri_prim[x.cut.tri], x, b, st.hints)) return false;
-    ++st.dropped;
-    return true;
+  return remove_pieces<ConvexKillers::Block>(res, threads, [&](ConvexKillers::Block& block, const GSeg& x, Box& b) {
+    return may_drop[x.face] && x.cut.tri >= 0 && !along_face_edge(soup, x) &&
+           killers.killed(soup.tri_prim[x.face], soup.tri_prim[x.cut.tri], x, b, block);
   });
 }
 
@@ -981,7 +956,7 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
   if (convex_kill) convex_killers.emplace(soup, tree, forced, winding, threads);
   const bool use_convex = convex_killers && !convex_killers->empty();
   const bool grid_kills = kills && !kills->empty();
-  std::vector<uint8_t> may_drop, grid_drops;
+  std::vector<uint8_t> may_drop;
   if (grid_kills || use_convex) {
     may_drop.assign(nt, 1);
     for (size_t i = 0; i < pairs.size(); ++i)
@@ -989,12 +964,12 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     if (winding)
       for (int32_t t = 0; t < nt; ++t)
         if ((*winding)[soup.tri_prim[t]]) may_drop[t] = 0;
-    if (grid_kills) grid_drops = may_drop;
   }
   release(coplanar_pair);
   // (a piece in cells killed for its face's primitive is dropped before its points are built)
   std::vector<std::pair<int32_t, Box>> prekilled;  // (face, a box holding the piece), by face
-  if (grid_kills) prekilled = drop_killed_pieces(soup, *kills, grid_drops, res, threads);
+  if (grid_kills) prekilled = drop_killed_pieces(soup, *kills, may_drop, res, threads);
+  st.killed_pieces = static_cast<int64_t>(prekilled.size());
   if (use_convex) {
     auto more = drop_convex_killed_pieces(soup, *convex_killers, may_drop, res, threads);
     st.convex_killed_pieces = static_cast<int64_t>(more.size());
@@ -1273,7 +1248,6 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
     }
   }, 8);
   for (int64_t x : covered_pieces) st.covered_parts += x;
-  st.killed_pieces = static_cast<int64_t>(prekilled.size()) - st.convex_killed_pieces;
   release(prekilled);
   lap_us(st.us_crossings);
   // the crossings' points, per face parallel to fcross: the same key built in several faces
@@ -1483,9 +1457,9 @@ void evaluate_general(const Soup& soup, const std::vector<Bvh>& bvhs, const CsgT
                     winding, &edge_barrier, &cop_begin, &cop_list, nullptr, &pclass, &forced};
   cin.dropped_boxes = &killed_boxes;
   cin.dropped_faces = killed_face.empty() ? nullptr : &killed_face;
-  if (!grid_drops.empty()) {
+  if (grid_kills) {
     cin.killed_cells = kills;
-    cin.grid_faces = &grid_drops;
+    cin.grid_faces = &may_drop;
   }
   ClassifyOutput cls;
   ClassifyStats cst;

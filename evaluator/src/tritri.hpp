@@ -65,7 +65,10 @@ TTResult tri_tri_csg(const Soup& soup, int32_t t1, int32_t t2);
 // the crossing of two coplanar edges.
 struct GEnd {
   uint8_t kind;
-  int32_t a, b, c, d, k;
+  int32_t a, b, c, d, k;  // (unused fields 0: equal constructions compare equal)
+  bool operator==(const GEnd& o) const {
+    return kind == o.kind && a == o.a && b == o.b && c == o.c && d == o.d && k == o.k;
+  }
 };
 // The plane cutting a segment out of its face: triangle tri's plane (tri >= 0), or the extra
 // plane through edge (c < d) with axis k.
@@ -98,5 +101,24 @@ void approx_middle(const Soup& soup, const GSeg& x, double m[3]);
 // plane (interval arithmetic; where its W's sign is not certain, the edge's box: the point lies
 // on the edge); for kind 2 the edge's box.
 Box certified_end_box(const Soup& soup, const GEnd& e);
+// certified_end_box of the last few implicit ends asked (a pair's pieces on its two faces
+// have the same ends: a pass over the pieces in pair order asks each twice in a row)
+class RecentEndBoxes {
+ public:
+  Box get(const Soup& soup, const GEnd& e) {
+    if (e.kind == 0) return certified_end_box(soup, e);
+    for (int i = 0; i < kSize; ++i)
+      if (end_[i] == e) return box_[i];
+    const int i = next_++ % kSize;
+    end_[i] = e;
+    return box_[i] = certified_end_box(soup, e);
+  }
+
+ private:
+  static constexpr int kSize = 4;
+  GEnd end_[kSize] = {{255, 0, 0, 0, 0, 0}, {255, 0, 0, 0, 0, 0}, {255, 0, 0, 0, 0, 0}, {255, 0, 0, 0, 0, 0}};
+  Box box_[kSize];
+  int next_ = 0;
+};
 
 }  // namespace ncsg
